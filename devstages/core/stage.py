@@ -1,0 +1,46 @@
+"""The contract every stage implements; see docs/ARCHITECTURE.md."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping
+
+if TYPE_CHECKING:
+    from devstages.core.context import RunContext
+
+
+def param(default: Any, *, help: str, unit: str = "", min: float | None = None,
+          max: float | None = None, choices: tuple | None = None) -> Any:
+    """A stage parameter: its default plus what `devstages stages` and validation need."""
+    meta = {"help": help, "unit": unit, "min": min, "max": max, "choices": choices}
+    if isinstance(default, (list, dict)):
+        raise TypeError("use a tuple default for sequences so params stay frozen")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+class Stage:
+    """One developmental stage. Subclasses set the class attributes and implement `run`."""
+
+    name: ClassVar[str]
+    Params: ClassVar[type]
+    requires: ClassVar[tuple[str, ...]] = ()
+    provides: ClassVar[tuple[str, ...]] = ()
+    default_gate: ClassVar[Mapping[str, Mapping[str, float]]] = {}
+    needs_world: ClassVar[bool] = True
+    summary: ClassVar[str] = ""
+
+    @classmethod
+    def metric_names(cls, params: Any) -> tuple[str, ...]:
+        """Every metric `run` returns for these params (gates are checked against it)."""
+        raise NotImplementedError
+
+    @classmethod
+    def metric_help(cls) -> Mapping[str, str]:
+        """Optional one-line descriptions of metrics (pattern names allowed)."""
+        return {}
+
+    def __init__(self, params: Any, ctx: "RunContext") -> None:
+        self.params = params
+
+    def run(self, ctx: "RunContext", attempt: int) -> dict[str, float]:
+        raise NotImplementedError

@@ -1,0 +1,95 @@
+"""Serial kinematic chains in numpy, so controllers and perception run without a simulator.
+
+The world layer builds a chain from the URDF (joint origins and axes); tests can build one by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
+    """Rodrigues' formula: 3x3 rotation of `angle_rad` about the unit vector `axis`."""
+    x, y, z = axis
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+def homogeneous(rotation: np.ndarray | None = None, translation=None) -> np.ndarray:
+    """4x4 transform from a 3x3 rotation and a translation (either may be omitted)."""
+    t = np.eye(4)
+    if rotation is not None:
+        t[:3, :3] = rotation
+    if translation is not None:
+        t[:3, 3] = translation
+    return t
+
+
+@dataclass(frozen=True)
+class KinematicChain:
+    """Revolute/prismatic joints in series from a base frame to a tip frame.
+
+    `joint_origins[i]` is the fixed transform from the previous joint's frame (the base for i=0)
+    to joint i's frame at q=0; joint i moves about (or along) `joint_axes[i]` in its own frame;
+    `tip_offset` goes from the last joint's frame to the tip.
+    """
+
+    joint_names: tuple[str, ...]
+    joint_origins: np.ndarray  # (n, 4, 4)
+    joint_axes: np.ndarray  # (n, 3) unit vectors in each joint's frame
+    prismatic: tuple[bool, ...]
+    lower: np.ndarray  # (n,) rad or m
+    upper: np.ndarray
+    base_pose: np.ndarray  # 4x4 world <- base
+    tip_offset: np.ndarray  # 4x4 last joint <- tip
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.joint_names)
+
+    def joint_frames(self, q) -> list[np.ndarray]:
+        """World poses of each joint frame after it moved, followed by the tip pose."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n_joints,):
+            raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
+        frames = []
+        pose = self.base_pose
+        for origin, axis, is_prismatic, qi in zip(self.joint_origins, self.joint_axes,
+                                                   self.prismatic, q):
+            pose = pose @ origin
+            if is_prismatic:
+                motion = homogeneous(translation=axis * qi)
+            else:
+                motion = homogeneous(rotation_about_axis(axis, qi))
+            pose = pose @ motion
+            frames.append(pose)
+        frames.append(pose @ self.tip_offset)
+        return frames
+
+    def pose(self, q) -> np.ndarray:
+        """4x4 world <- tip."""
+        return self.joint_frames(q)[-1]
+
+    def position(self, q) -> np.ndarray:
+        """Tip position in the world frame (m)."""
+        return self.pose(q)[:3, 3].copy()
+
+    def jacobian(self, q) -> np.ndarray:
+        """(3, n) position Jacobian d(tip position)/dq in the world frame."""
+        frames = self.joint_frames(q)
+        tip = frames[-1][:3, 3]
+        jac = np.zeros((3, self.n_joints))
+        for i, (frame, is_prismatic) in enumerate(zip(frames[:-1], self.prismatic)):
+            axis_world = frame[:3, :3] @ self.joint_axes[i]
+            if is_prismatic:
+                jac[:, i] = axis_world
+            else:
+                jac[:, i] = np.cross(axis_world, tip - frame[:3, 3])
+        return jac
+
+    def clip(self, q) -> np.ndarray:
+        """q clipped into the joint limits."""
+        return np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
