@@ -1,0 +1,142 @@
+"""What a scene contains, as frozen dataclasses the config loader fills from YAML.
+
+No pybullet here: stages and perception import this module to know object names, shapes and
+colours (e.g. `COLOURS`) without pulling in the simulator.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from devstages.core.stage import param
+
+# Named colours (RGB 0-255). Objects use OBJECT_COLOURS; the robot's hand marker is magenta and
+# the demonstrator's hand is "skin", so neither is confused with an object.
+COLOURS: dict[str, tuple[int, int, int]] = {
+    "red": (220, 30, 30),
+    "green": (30, 180, 50),
+    "blue": (30, 70, 220),
+    "yellow": (235, 215, 30),
+    "orange": (245, 130, 20),
+    "purple": (130, 40, 170),
+    "cyan": (30, 200, 210),
+    "white": (235, 235, 235),
+    "magenta": (255, 0, 255),
+    "skin": (225, 175, 140),
+    "table": (140, 105, 75),
+    "grey": (120, 120, 120),
+}
+OBJECT_COLOURS: tuple[str, ...] = ("red", "green", "blue", "yellow", "orange", "purple", "cyan",
+                                   "white")
+HAND_MARKER_COLOUR = "magenta"
+DEMONSTRATOR_HAND_COLOUR = "skin"
+SHAPES: tuple[str, ...] = ("sphere", "box", "cylinder")
+
+
+@dataclass(frozen=True)
+class ImageConfig:
+    """Overrides of the eye cameras' image size and field of view (0 keeps the robot's value)."""
+
+    width_px: int = param(0, min=0, max=1024, unit="px", help="image width (0: robot default)")
+    height_px: int = param(0, min=0, max=1024, unit="px", help="image height (0: robot default)")
+    fov_y_deg: float = param(0.0, min=0.0, max=170.0, unit="deg",
+                             help="vertical field of view (0: robot default)")
+
+
+@dataclass(frozen=True)
+class ObjectConfig:
+    """One scene object. Shape and colour are what a later imitation stage names."""
+
+    name: str = param("ball", help="unique object name (used by experimenter and truth)")
+    shape: str = param("sphere", choices=SHAPES, help="sphere (a 'fruit'), box or cylinder")
+    colour: str = param("red", choices=tuple(COLOURS), help="named colour from COLOURS")
+    size_m: float = param(0.04, min=0.005, max=0.5, unit="m",
+                          help="sphere/cylinder diameter or box edge")
+    height_m: float = param(0.0, min=0.0, max=0.5, unit="m",
+                            help="box/cylinder height (0: same as size_m)")
+    mass_kg: float = param(0.05, min=0.0, max=5.0, unit="kg", help="mass (ignored if kinematic)")
+    lateral_friction: float = param(1.0, min=0.0, max=5.0, help="friction coefficient")
+    position_m: tuple[float, ...] = param((0.3, 0.0, 0.0), unit="m",
+                                          help="centre (x, y, z); z ignored when on_table")
+    randomize_m: tuple[float, ...] = param((0.0, 0.0, 0.0), unit="m",
+                                           help="uniform half-range per axis (seeded)")
+    on_table: bool = param(True, help="rest on the table top (z from the table)")
+    kinematic: bool = param(False, help="mass 0: floats where placed (e.g. a vergence target)")
+
+
+@dataclass(frozen=True)
+class OverviewCameraConfig:
+    """A third-person camera for `devstages look` and visualisation (not a robot sensor)."""
+
+    eye_m: tuple[float, ...] = param((1.1, -0.9, 1.3), unit="m", help="camera position")
+    target_m: tuple[float, ...] = param((0.3, 0.0, 0.7), unit="m", help="point looked at")
+    width_px: int = param(320, min=16, max=2048, unit="px", help="image width")
+    height_px: int = param(240, min=16, max=2048, unit="px", help="image height")
+    fov_y_deg: float = param(45.0, min=1.0, max=170.0, unit="deg", help="vertical field of view")
+
+
+@dataclass(frozen=True)
+class DemoStepConfig:
+    """One step of a demonstrator script.
+
+    action: `reach` (hand to position_m or above object), `pick` (reach object, close, lift),
+    `carry` (move the held object to position_m), `place` (lower it on the table there and
+    release), `rest` (back to the rest posture), `pause` (stay still duration_s).
+    """
+
+    action: str = param("rest", choices=("reach", "pick", "carry", "place", "rest", "pause"),
+                        help="what the demonstrator does")
+    object: str = param("", help="object name for pick")
+    position_m: tuple[float, ...] = param((), unit="m", help="target point (x, y[, z])")
+    duration_s: float = param(0.0, min=0.0, max=60.0, unit="s",
+                              help="movement time (0: from distance, Fitts-like)")
+
+
+@dataclass(frozen=True)
+class DemonstratorConfig:
+    """A human-like arm seated across the table, moving kinematically along scripted steps."""
+
+    shoulder_m: tuple[float, ...] = param((0.95, 0.12, 0.85), unit="m",
+                                          help="shoulder position (demonstrator faces -x)")
+    rest_hand_m: tuple[float, ...] = param((0.75, 0.12, 0.70), unit="m",
+                                           help="hand position at rest")
+    peak_speed_m_s: float = param(0.5, min=0.01, max=5.0, unit="m/s",
+                                  help="peak hand speed used to time movements")
+    curvature: float = param(0.08, min=0.0, max=0.5,
+                             help="path bulge as a fraction of the movement length")
+    pause_s: float = param(0.3, min=0.0, max=10.0, unit="s", help="pause after each step")
+    script: tuple[DemoStepConfig, ...] = param((), help="steps played at start (empty: none)")
+
+
+def _default_objects() -> tuple[ObjectConfig, ...]:
+    return (
+        ObjectConfig(name="red_ball", shape="sphere", colour="red", size_m=0.05,
+                     position_m=(0.30, -0.12, 0.0)),
+        ObjectConfig(name="green_block", shape="box", colour="green", size_m=0.04,
+                     position_m=(0.38, 0.02, 0.0)),
+        ObjectConfig(name="blue_cylinder", shape="cylinder", colour="blue", size_m=0.04,
+                     height_m=0.06, position_m=(0.34, 0.15, 0.0)),
+    )
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    """The scene around the robot. `SceneConfig()` is a table scene for baltazar."""
+
+    table: bool = param(True, help="put a table in front of the robot")
+    table_top_z_m: float | None = param(None, unit="m", help="table top height (None: robot's)")
+    table_near_edge_x_m: float | None = param(None, unit="m",
+                                              help="x of the edge facing the robot (None: robot's)")
+    table_depth_m: float = param(0.7, min=0.1, max=3.0, unit="m", help="table extent along x")
+    table_width_m: float = param(1.0, min=0.1, max=3.0, unit="m", help="table extent along y")
+    physics_hz: float = param(240.0, min=30.0, max=2000.0, unit="Hz", help="fixed physics rate")
+    gravity_m_s2: float = param(9.81, min=0.0, max=20.0, unit="m/s^2", help="gravity magnitude")
+    encoder_noise_rad: float = param(0.0, min=0.0, max=0.5, unit="rad",
+                                     help="std of Gaussian noise on read joint positions")
+    pixel_noise_std: float = param(0.0, min=0.0, max=100.0, unit="grey levels",
+                                   help="std of Gaussian noise added to eye images")
+    image: ImageConfig | None = param(None, help="eye-camera overrides (None: robot's)")
+    objects: tuple[ObjectConfig, ...] = param(_default_objects(), help="scene objects")
+    demonstrator: DemonstratorConfig | None = param(None, help="demonstrator across the table")
+    overview_camera: OverviewCameraConfig = param(OverviewCameraConfig(),
+                                                  help="third-person camera")
