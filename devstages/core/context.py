@@ -1,0 +1,91 @@
+"""The run context: everything a stage may touch during one attempt (see docs/ARCHITECTURE.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+
+def stage_seed(run_seed: int, stage_index: int, attempt: int = 0) -> int:
+    """A 32-bit seed that depends only on (run seed, stage position, attempt)."""
+    return int(np.random.SeedSequence([run_seed, stage_index, attempt]).generate_state(1)[0])
+
+
+class RunContext:
+    """Handed to `Stage.__init__` and `Stage.run`; the scheduler updates it for each attempt."""
+
+    def __init__(self, *, world_opener: Callable[[], Any], recorder, log_config,
+                 products: dict[str, Any], out_dir: Path, progress, run_seed: int) -> None:
+        self._world_opener = world_opener
+        self._world = None
+        self.recorder = recorder
+        self.log_config = log_config
+        self.products = products
+        self.out_dir = Path(out_dir)
+        self.plots_dir = self.out_dir / "plots"
+        self._progress = progress
+        self.run_seed = run_seed
+        self.label = ""
+        self.stage_name = ""
+        self.stage_index = -1
+        self.attempt = 0
+        self.rng = np.random.default_rng(run_seed)
+        self.provided: dict[str, Any] = {}
+        self._last_image_ns: dict[str, int] = {}
+        self._clock_ns = 0  # used when no world is open
+
+    # -- set by the scheduler ---------------------------------------------------------------------
+    def begin(self, label: str, stage_name: str, stage_index: int, attempt: int) -> None:
+        self.label, self.stage_name = label, stage_name
+        self.stage_index, self.attempt = stage_index, attempt
+        self.rng = np.random.default_rng(stage_seed(self.run_seed, stage_index, attempt))
+
+    @property
+    def world(self):
+        """The simulated world, opened on first use (stages that need none never open it)."""
+        if self._world is None:
+            self._world = self._world_opener()
+        return self._world
+
+    @property
+    def world_is_open(self) -> bool:
+        return self._world is not None
+
+    @property
+    def time_ns(self) -> int:
+        return self._world.time_ns if self._world is not None else self._clock_ns
+
+    # -- for stages -------------------------------------------------------------------------------
+    def provide(self, name: str, product: Any) -> None:
+        """Hand a product to later stages (saved and attached when this stage passes)."""
+        self.provided[name] = product
+
+    def log(self, signal: str, message: dict) -> None:
+        """A JSON message on /<label>/<signal> at the current simulated time."""
+        self.recorder.write(f"/{self.label}/{signal}", message, self.time_ns)
+
+    def log_images(self, signal: str, images: dict[str, np.ndarray]) -> bool:
+        """Eye images as foxglove.RawImage, at most `log.image_hz` per simulated second."""
+        rate = self.log_config.image_hz
+        if rate <= 0:
+            return False
+        key = f"/{self.label}/{signal}"
+        now = self.time_ns
+        last = self._last_image_ns.get(key)
+        if last is not None and now - last < 1e9 / rate:
+            return False
+        self._last_image_ns[key] = now
+        for eye, image in images.items():
+            self.recorder.image(f"{key}/{eye}", image, now, frame_id=f"{eye}_eye")
+        return True
+
+    def progress(self, k: int, n: int, **latest: float) -> None:
+        """Trial k of n and the latest values of the gate metrics, for the terminal."""
+        self._progress.trial(k, n, latest)
+
+    def close(self) -> None:
+        if self._world is not None:
+            self._world.close()
+            self._world = None

@@ -1,0 +1,325 @@
+"""Run a curriculum: stages in order, each gated on its measured metrics before the next starts.
+
+Writes into the run folder: run.mcap (or run-resume-N.mcap), summary.json (rewritten after every
+stage, so a crash leaves one), config.yaml (resolved), products/ and plots/.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from devstages.config.errors import InputError
+from devstages.config.model import RunConfig, StageEntry
+from devstages.core.context import RunContext, stage_seed
+from devstages.core.products import product_class
+from devstages.core.progress import Progress
+from devstages.core.versions import versions
+from devstages.record.writer import Recorder
+from devstages.stages.registry import stage_class
+
+
+class StageDefect(RuntimeError):
+    """A stage broke its contract (missing metric, product not provided): a bug, not bad input."""
+
+
+@dataclass
+class ResumeState:
+    summary: dict
+    passed: list[dict]  # summary entries of the stages already passed, in order
+    products: dict[str, Any] = field(default_factory=dict)
+    logs: list[str] = field(default_factory=list)
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, allow_nan=False, default=str) + "\n")
+    os.replace(tmp, path)
+
+
+def _json_number(value: float) -> float | None:
+    return value if isinstance(value, (int, float)) and math.isfinite(value) else None
+
+
+def evaluate_gate(entry: StageEntry, metrics: dict[str, float]) -> tuple[bool, dict, list[str]]:
+    """(passed, per-metric detail, failure texts)."""
+    detail, failures = {}, []
+    for metric, bound in entry.gate.items():
+        value = metrics.get(metric, float("nan"))
+        ok = bound.holds(value)
+        detail[metric] = {"value": _json_number(value), "min": bound.min, "max": bound.max,
+                          "passed": ok}
+        if not ok:
+            failures.append(f"{metric} = {value:.4g}, needs {bound.describe()}")
+    return not failures, detail, failures
+
+
+def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
+    """What an earlier run in `run_dir` already passed, checked against the config to resume."""
+    summary_path = run_dir / "summary.json"
+    shown = str(summary_path)
+    if not summary_path.is_file():
+        raise InputError(str(run_dir), "--resume", "no summary.json in that folder: nothing to "
+                         "resume")
+    try:
+        summary = json.loads(summary_path.read_text())
+        old_cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+    except (OSError, ValueError, yaml.YAMLError) as exc:
+        raise InputError(shown, "", f"cannot read the earlier run: {exc}") from None
+    new_cfg = cfg.plain()
+    for key in ("seed", "robot", "scene"):
+        if old_cfg.get(key) != new_cfg.get(key):
+            raise InputError(str(cfg.source), key, f"differs from the run being resumed "
+                             f"({run_dir / 'config.yaml'}); resume needs the same {key}")
+    passed = []
+    products: dict[str, Any] = {}
+    for i, old in enumerate(summary.get("stages", [])):
+        if not old.get("passed"):
+            break
+        if i >= len(new_cfg["stages"]) or old_cfg["stages"][i] != new_cfg["stages"][i]:
+            raise InputError(str(cfg.source), f"stages[{i}]", f"stage '{old.get('name')}' "
+                             "passed in the run being resumed but is configured differently "
+                             "now; start a new run instead")
+        types = old.get("product_types", {})
+        for name, rel in old.get("products", {}).items():
+            try:
+                products[name] = product_class(name, {name: types[name]} if name in types
+                                               else None).load(run_dir / rel)
+            except (OSError, ValueError, KeyError) as exc:
+                raise InputError(str(run_dir / rel), "", f"cannot load product '{name}': "
+                                 f"{exc}") from None
+        passed.append(old)
+    return ResumeState(summary=summary, passed=passed, products=products,
+                       logs=list(summary.get("logs", [])))
+
+
+class Scheduler:
+    def __init__(self, cfg: RunConfig, out_dir: Path, *, gui: bool = False,
+                 progress: Progress | None = None, resume: ResumeState | None = None,
+                 world_opener: Callable[[], Any] | None = None,
+                 initial_products: dict[str, Any] | None = None) -> None:
+        self.cfg = cfg
+        self.products: dict[str, Any] = dict(initial_products or {})
+        self.out_dir = Path(out_dir)
+        self.gui = gui
+        self.progress = progress or Progress(quiet=True)
+        self.resume = resume
+        self._world_opener = world_opener
+
+    # -- set-up -----------------------------------------------------------------------------------
+    def _log_name(self) -> str:
+        if self.resume is None:
+            return "run.mcap"
+        n = 1
+        while (self.out_dir / f"run-resume-{n}.mcap").exists():
+            n += 1
+        return f"run-resume-{n}.mcap"
+
+    def _open_world(self, recorder: Recorder):
+        from devstages.sim.world import World
+
+        if self._world_opener is not None:
+            world = self._world_opener()
+        else:
+            world = World.open(self.cfg.scene, self.cfg.robot_dir, seed=self.cfg.seed,
+                               gui=self.gui)
+        log = self.cfg.log
+        if log.state_hz > 0:
+            def log_state(t_ns: int) -> None:
+                state = world.joint_state()
+                recorder.write("/robot/joint_state", {
+                    "timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
+                    "groups": {g: [float(x) for x in q] for g, q in state.items()},
+                    "names": {g: list(world.groups[g].joint_names) for g in state},
+                }, t_ns, schema_name="devstages.JointState",
+                    schema=_schema("JOINT_STATE_SCHEMA"))
+            world.on_state(log_state, every_s=1.0 / log.state_hz)
+        if log.tf_hz > 0:
+            world.on_state(lambda t_ns: recorder.transforms("/robot/tf", world.link_poses(),
+                                                            t_ns), every_s=1.0 / log.tf_hz)
+        return world
+
+    # -- the run ------------------------------------------------------------------------------------
+    def run(self) -> dict:
+        cfg = self.cfg
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        (self.out_dir / "products").mkdir(exist_ok=True)
+        (self.out_dir / "plots").mkdir(exist_ok=True)
+        resolved_text = yaml.safe_dump(cfg.plain(), sort_keys=False)
+        if self.resume is None:
+            (self.out_dir / "config.yaml").write_text(resolved_text)
+        log_name = self._log_name()
+        recorder = Recorder(self.out_dir / log_name, compression=cfg.log.compression,
+                            chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s)
+        vers = versions()
+        recorder.metadata("devstages.run", {
+            "config_name": cfg.name, "seed": str(cfg.seed), "config_yaml": resolved_text,
+            "versions": json.dumps(vers), "resumed": str(self.resume is not None).lower(),
+            "log": log_name})
+        try:
+            recorder.attach(cfg.source.name, cfg.source.read_bytes(), "application/yaml", 0)
+        except OSError:
+            pass
+        recorder.attach("config.resolved.yaml", resolved_text.encode(), "application/yaml", 0)
+
+        started = time.monotonic()
+        previous_wall = float(self.resume.summary.get("wall_s", 0.0)) if self.resume else 0.0
+        summary: dict = {
+            "config": cfg.name, "config_file": str(cfg.source), "seed": cfg.seed,
+            "robot": cfg.robot, "passed": False, "status": "running", "wall_s": previous_wall,
+            "failed": None, "stages": [], "logs": (self.resume.logs if self.resume else [])
+            + [log_name], "versions": vers}
+        if self.resume:
+            self.products.update(self.resume.products)
+        ctx = RunContext(world_opener=lambda: self._open_world(recorder), recorder=recorder,
+                         log_config=cfg.log, products=self.products, out_dir=self.out_dir,
+                         progress=self.progress, run_seed=cfg.seed)
+
+        def save_summary() -> None:
+            summary["wall_s"] = round(previous_wall + time.monotonic() - started, 3)
+            write_json_atomic(self.out_dir / "summary.json", summary)
+
+        def event(name: str, **fields) -> None:
+            recorder.write("/run/events", {"event": name, **fields}, ctx.time_ns,
+                           schema_name="devstages.Event", schema=_schema("EVENT_SCHEMA"))
+
+        event("run_start", detail={"config": cfg.name, "seed": cfg.seed, "log": log_name,
+                                   "resumed": self.resume is not None})
+        save_summary()
+        try:
+            for index, entry in enumerate(cfg.stages):
+                if self.resume is not None and index < len(self.resume.passed):
+                    old = dict(self.resume.passed[index], resumed=True)
+                    summary["stages"].append(old)
+                    event("stage_resumed", stage=entry.label, stage_name=entry.stage,
+                          passed=True, metrics=old.get("metrics", {}),
+                          detail={"products": old.get("products", {})})
+                    self.progress.message(f"[{index + 1}/{len(cfg.stages)}] {entry.label}: "
+                                          "passed earlier, products loaded")
+                    continue
+                record = self._run_stage(index, entry, ctx, event, save_summary, summary)
+                if not record["passed"]:
+                    summary["status"] = "failed"
+                    break
+            else:
+                summary["passed"] = True
+                summary["status"] = "passed"
+        except KeyboardInterrupt:
+            summary["status"] = "interrupted"
+            raise
+        except BaseException as exc:
+            summary["status"] = "error"
+            summary["error"] = f"{type(exc).__name__}: {exc}"
+            recorder.log_line("error", traceback.format_exc(), ctx.time_ns)
+            raise
+        finally:
+            event("run_end", passed=bool(summary["passed"]),
+                  detail={"status": summary["status"], "failed": summary["failed"]})
+            save_summary()
+            ctx.close()
+            recorder.close()
+        return summary
+
+    def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
+                   summary: dict) -> dict:
+        cls = stage_class(entry.stage, self.cfg.stage_table)
+        record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
+                  "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {}}
+        summary["stages"].append(record)
+        stage_started = time.monotonic()
+        ctx.begin(entry.label, entry.stage, index, 1)
+        ctx.provided = {}
+        if cls.needs_world:
+            ctx.world.reset(stage_seed(self.cfg.seed, index))
+        event("stage_start", stage=entry.label, stage_name=entry.stage,
+              detail={"index": index, "max_attempts": entry.max_attempts})
+        stage = cls(entry.params, ctx)
+        for attempt in range(1, entry.max_attempts + 1):
+            ctx.begin(entry.label, entry.stage, index, attempt)
+            self.progress.stage_start(index, len(self.cfg.stages), entry.label, attempt,
+                                      entry.max_attempts)
+            event("attempt_start", stage=entry.label, attempt=attempt)
+            attempt_started = time.monotonic()
+            metrics = self._checked_metrics(cls, entry, stage.run(ctx, attempt))
+            passed, gate_detail, failures = evaluate_gate(entry, metrics)
+            record.update(attempts=attempt, metrics={k: _json_number(v)
+                                                     for k, v in metrics.items()},
+                          gate=gate_detail, passed=passed,
+                          wall_s=round(time.monotonic() - stage_started, 3))
+            ctx.recorder.write(f"/{entry.label}/metrics",
+                               {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
+            event("gate", stage=entry.label, attempt=attempt, passed=passed,
+                  metrics=record["metrics"], gate=gate_detail,
+                  wall_s=round(time.monotonic() - attempt_started, 3))
+            self.progress.stage_end(entry.label, passed, time.monotonic() - attempt_started,
+                                    "; ".join(failures) if failures else _gate_text(gate_detail))
+            if passed:
+                break
+            save_summary()
+        if record["passed"]:
+            record["products"] = self._save_products(cls, entry, ctx, event)
+            record["product_types"] = {
+                name: f"{type(ctx.provided[name]).__module__}:{type(ctx.provided[name]).__name__}"
+                for name in record["products"]}
+        else:
+            metric, info = next((m, d) for m, d in gate_detail.items() if not d["passed"])
+            threshold = info["min"] if info["min"] is not None and (
+                info["value"] is None or info["value"] < info["min"]) else info["max"]
+            summary["failed"] = {"stage": entry.label, "metric": metric, "value": info["value"],
+                                 "threshold": threshold, "attempts": record["attempts"],
+                                 "reason": "; ".join(failures)}
+        event("stage_end", stage=entry.label, stage_name=entry.stage, passed=record["passed"],
+              metrics=record["metrics"], wall_s=record["wall_s"])
+        save_summary()
+        return record
+
+    def _checked_metrics(self, cls, entry: StageEntry, metrics: Any) -> dict[str, float]:
+        if not isinstance(metrics, dict):
+            raise StageDefect(f"stage '{entry.stage}' returned {type(metrics).__name__}, "
+                              "not a dict of metrics")
+        missing = [m for m in cls.metric_names(entry.params) if m not in metrics]
+        if missing:
+            raise StageDefect(f"stage '{entry.stage}' did not return metrics: "
+                              f"{', '.join(missing)}")
+        out = {}
+        for name, value in metrics.items():
+            try:
+                out[name] = float(value)
+            except (TypeError, ValueError):
+                raise StageDefect(f"stage '{entry.stage}' metric '{name}' is not a number: "
+                                  f"{value!r}") from None
+        return out
+
+    def _save_products(self, cls, entry: StageEntry, ctx: RunContext, event) -> dict[str, str]:
+        saved = {}
+        for name in cls.provides:
+            if name not in ctx.provided:
+                raise StageDefect(f"stage '{entry.stage}' passed but did not provide '{name}'")
+            product = ctx.provided[name]
+            path = Path(product.save(self.out_dir / "products" / name))
+            rel = str(path.relative_to(self.out_dir))
+            saved[name] = rel
+            ctx.products[name] = product
+            ctx.recorder.attach(f"products/{path.name}", path.read_bytes(),
+                                "application/octet-stream", ctx.time_ns)
+            event("product", stage=entry.label, detail={"name": name, "file": rel})
+        return saved
+
+
+def _gate_text(detail: dict) -> str:
+    return "  ".join(f"{m}={d['value']:.4g}" if d["value"] is not None else f"{m}=nan"
+                     for m, d in detail.items())
+
+
+def _schema(name: str) -> dict:
+    from devstages.record import schemas
+
+    return getattr(schemas, name)

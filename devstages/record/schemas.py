@@ -1,0 +1,76 @@
+"""JSON Schemas for the log: Foxglove's (vendored from @foxglove/schemas 2.1.0, MIT) and ours."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+SCHEMA_DIR = Path(__file__).with_name("schemas")
+
+
+@lru_cache(maxsize=None)
+def foxglove_schema(name: str) -> bytes:
+    """The JSON Schema text of a Foxglove message type, e.g. 'foxglove.RawImage'."""
+    return (SCHEMA_DIR / f"{name}.json").read_bytes()
+
+
+def infer_schema(title: str, message: Any) -> dict:
+    """A JSON Schema describing `message` (the first one on a channel) so viewers know its fields.
+
+    Numbers are typed "number" (an int today may be a float tomorrow); nulls allow anything.
+    """
+    schema = _infer(message)
+    schema["title"] = title
+    return schema
+
+
+def _infer(value: Any) -> dict:
+    if isinstance(value, bool):
+        return {"type": "boolean"}
+    if isinstance(value, (int, float)):
+        return {"type": "number"}
+    if isinstance(value, str):
+        return {"type": "string"}
+    if isinstance(value, dict):
+        return {"type": "object",
+                "properties": {str(k): _infer(v) for k, v in value.items()}}
+    if isinstance(value, (list, tuple)):
+        return {"type": "array", "items": _infer(value[0]) if value else {}}
+    return {}
+
+
+EVENT_SCHEMA = {
+    "title": "devstages.Event",
+    "type": "object",
+    "properties": {
+        "event": {"type": "string", "description": "run_start, stage_start, attempt_start, "
+                  "attempt_end, gate, stage_end, stage_resumed, product, run_end"},
+        "stage": {"type": "string", "description": "stage label"},
+        "stage_name": {"type": "string", "description": "registered stage name"},
+        "attempt": {"type": "number"},
+        "passed": {"type": "boolean"},
+        "metrics": {"type": "object"},
+        "gate": {"type": "object"},
+        "detail": {"type": "object"},
+        "wall_s": {"type": "number"},
+    },
+    "required": ["event"],
+}
+
+JOINT_STATE_SCHEMA = {
+    "title": "devstages.JointState",
+    "type": "object",
+    "properties": {
+        "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"},
+                                                       "nsec": {"type": "integer"}}},
+        "groups": {"type": "object", "description": "group name -> joint positions (rad or m)"},
+        "names": {"type": "object", "description": "group name -> joint names"},
+    },
+    "required": ["timestamp", "groups"],
+}
+
+
+def schema_bytes(schema: dict) -> bytes:
+    return json.dumps(schema, sort_keys=True).encode()

@@ -1,0 +1,169 @@
+"""The run log writer: JSON messages with JSON Schemas in a chunked, regularly flushed MCAP file.
+
+This module and reader.py are the only places that import mcap.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+
+from devstages.record import schemas
+
+COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
+               "none": CompressionType.NONE}
+
+
+def stamp(t_ns: int) -> dict:
+    return {"sec": int(t_ns) // 1_000_000_000, "nsec": int(t_ns) % 1_000_000_000}
+
+
+def _json_default(value: Any):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def _finite_or_none(value: Any) -> Any:
+    """NaN/inf are not JSON: a failed measurement is logged as null."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _finite_or_none(value.tolist())
+    if isinstance(value, np.generic):
+        return _finite_or_none(value.item())
+    return value
+
+
+def encode_json(message: Any) -> bytes:
+    return json.dumps(_finite_or_none(message), default=_json_default,
+                      separators=(",", ":"), allow_nan=False).encode()
+
+
+class Recorder:
+    """Writes one MCAP log. Timestamps are simulated time in nanoseconds."""
+
+    def __init__(self, path: Path, *, compression: str = "zstd", chunk_kib: int = 1024,
+                 flush_s: float = 2.0, library: str = "devstages") -> None:
+        self.path = Path(path)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, chunk_size=chunk_kib * 1024,
+                              compression=COMPRESSION[compression])
+        self._writer.start(profile="", library=library)
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._sequence: dict[str, int] = {}
+        self._flush_s = flush_s
+        self._last_flush = time.monotonic()
+        self.last_t_ns = 0
+        self.message_count = 0
+        self.closed = False
+
+    # -- registration -------------------------------------------------------------------------
+    def _schema_id(self, name: str, text: bytes) -> int:
+        key = name + "\0" + text.decode()
+        if key not in self._schemas:
+            self._schemas[key] = self._writer.register_schema(name, SchemaEncoding.JSONSchema,
+                                                              text)
+        return self._schemas[key]
+
+    def _channel(self, topic: str, schema_name: str, schema_text: bytes) -> int:
+        if topic not in self._channels:
+            sid = self._schema_id(schema_name, schema_text)
+            self._channels[topic] = self._writer.register_channel(topic, MessageEncoding.JSON,
+                                                                  sid)
+        return self._channels[topic]
+
+    # -- messages -----------------------------------------------------------------------------
+    def write(self, topic: str, message: dict, t_ns: int, *, schema_name: str | None = None,
+              schema: dict | bytes | None = None) -> None:
+        """One JSON message; the channel's schema is given or inferred from the first message."""
+        if topic not in self._channels:
+            if schema is None:
+                schema_name = schema_name or "devstages" + topic.replace("/", ".")
+                schema = schemas.infer_schema(schema_name, message)
+            text = schema if isinstance(schema, bytes) else schemas.schema_bytes(schema)
+            self._channel(topic, schema_name or schema.get("title", topic), text)
+        seq = self._sequence.get(topic, 0)
+        self._sequence[topic] = seq + 1
+        t_ns = int(t_ns)
+        self._writer.add_message(self._channels[topic], log_time=t_ns, publish_time=t_ns,
+                                 sequence=seq, data=encode_json(message))
+        self.last_t_ns = max(self.last_t_ns, t_ns)
+        self.message_count += 1
+        self._maybe_flush()
+
+    def write_foxglove(self, topic: str, type_name: str, message: dict, t_ns: int) -> None:
+        self.write(topic, message, t_ns, schema_name=type_name,
+                   schema=schemas.foxglove_schema(type_name))
+
+    def image(self, topic: str, rgb: np.ndarray, t_ns: int, frame_id: str) -> None:
+        """An (H, W, 3) uint8 image as foxglove.RawImage (rgb8)."""
+        rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+        h, w = rgb.shape[:2]
+        self.write_foxglove(topic, "foxglove.RawImage", {
+            "timestamp": stamp(t_ns), "frame_id": frame_id, "width": int(w), "height": int(h),
+            "encoding": "rgb8", "step": int(w * 3),
+            "data": base64.b64encode(rgb.tobytes()).decode("ascii")}, t_ns)
+
+    def log_line(self, level: str, text: str, t_ns: int, name: str = "devstages") -> None:
+        levels = {"debug": 1, "info": 2, "warning": 3, "error": 4, "fatal": 5}
+        self.write_foxglove("/run/log", "foxglove.Log", {
+            "timestamp": stamp(t_ns), "level": levels.get(level, 2), "message": text,
+            "name": name, "file": "", "line": 0}, t_ns)
+
+    def transforms(self, topic: str, poses: dict, t_ns: int, parent: str = "world") -> None:
+        """Link poses {name: (position (3,), quaternion xyzw (4,))} as foxglove.FrameTransforms."""
+        items = []
+        for child, (pos, quat) in poses.items():
+            items.append({"timestamp": stamp(t_ns), "parent_frame_id": parent,
+                          "child_frame_id": child,
+                          "translation": {"x": float(pos[0]), "y": float(pos[1]),
+                                          "z": float(pos[2])},
+                          "rotation": {"x": float(quat[0]), "y": float(quat[1]),
+                                       "z": float(quat[2]), "w": float(quat[3])}})
+        self.write_foxglove(topic, "foxglove.FrameTransforms", {"transforms": items}, t_ns)
+
+    # -- records outside channels ---------------------------------------------------------------
+    def metadata(self, name: str, values: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {k: str(v) for k, v in values.items()})
+        self.flush()
+
+    def attach(self, name: str, data: bytes, media_type: str, t_ns: int) -> None:
+        self._writer.add_attachment(create_time=int(t_ns), log_time=int(t_ns), name=name,
+                                    media_type=media_type, data=data)
+        self.flush()
+
+    # -- durability -----------------------------------------------------------------------------
+    def _maybe_flush(self) -> None:
+        if time.monotonic() - self._last_flush >= self._flush_s:
+            self.flush()
+
+    def flush(self) -> None:
+        """Close the open chunk and push it to disk, so a killed run keeps what it logged."""
+        self._writer.flush()
+        self._file.flush()
+        self._last_flush = time.monotonic()
+
+    def close(self) -> None:
+        if self.closed:
+            return
+        self._writer.finish()
+        self._file.close()
+        self.closed = True
