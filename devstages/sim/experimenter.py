@@ -1,0 +1,64 @@
+"""The experimenter: places and hides scene objects between trials (kinematic set-up)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from devstages.sim.scene_config import ObjectConfig
+
+HIDDEN_Z_M = -5.0  # below the floor plane, outside every camera's view
+
+
+class Experimenter:
+    def __init__(self, world) -> None:
+        self._world = world
+
+    def object_names(self) -> tuple[str, ...]:
+        return tuple(self._world._objects)
+
+    def object_spec(self, name: str) -> ObjectConfig:
+        return self._world._object_specs[self._check(name)]
+
+    def _check(self, name: str) -> str:
+        if name not in self._world._objects:
+            raise KeyError(f"no object {name!r}; objects: {sorted(self._world._objects)}")
+        return name
+
+    def place(self, name: str, position_m, yaw_rad: float = 0.0) -> None:
+        """Put an object's centre at position_m (at rest). Kinematic objects stay there."""
+        w = self._world
+        body = w._objects[self._check(name)]
+        pos = np.asarray(position_m, dtype=float).reshape(3)
+        orn = w._client.getQuaternionFromEuler([0.0, 0.0, float(yaw_rad)])
+        w._client.resetBasePositionAndOrientation(body, pos.tolist(), orn)
+        w._client.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        if name in w._hidden:
+            spec = w._object_specs[name]
+            w._client.changeDynamics(body, -1, mass=0.0 if spec.kinematic else spec.mass_kg)
+            w._hidden.discard(name)
+
+    def hide(self, name: str) -> None:
+        """Take an object out of the scene (parked below the floor, physics off for it)."""
+        w = self._world
+        body = w._objects[self._check(name)]
+        index = list(w._objects).index(name)
+        w._client.resetBasePositionAndOrientation(body, [50.0 + index, 0.0, HIDDEN_Z_M],
+                                                  [0, 0, 0, 1])
+        w._client.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0])
+        # a dynamic object under the floor would fall forever: pin it until placed again
+        w._client.changeDynamics(body, -1, mass=0.0)
+        w._hidden.add(name)
+
+    def show(self, name: str, position_m) -> None:
+        self.place(name, position_m)
+
+    def table_top_z_m(self) -> float | None:
+        t = self._world.table
+        return None if t is None else t.top_z_m
+
+    def resting_position_m(self, name: str, x_m: float, y_m: float) -> np.ndarray:
+        """Centre position for the object resting on the table at (x, y)."""
+        from devstages.sim.scene_builder import object_half_height_m
+        spec = self.object_spec(name)
+        top = self.table_top_z_m() or 0.0
+        return np.array([x_m, y_m, top + object_half_height_m(spec) + 1e-4])

@@ -1,0 +1,48 @@
+"""Camera images from pybullet's TinyRenderer, with the OpenCV pinhole model of
+devstages.perception.camera (a test checks that rendered and projected pixels agree)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from devstages.perception.camera import Intrinsics
+
+NEAR_M = 0.02
+FAR_M = 4.0
+# OpenCV camera (+z forward, +y down) -> OpenGL camera (-z forward, +y up)
+_CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+
+
+def pose_matrix(position, quaternion_xyzw, client) -> np.ndarray:
+    """4x4 from pybullet's position and (x, y, z, w) quaternion."""
+    t = np.eye(4)
+    t[:3, :3] = np.array(client.getMatrixFromQuaternion(quaternion_xyzw)).reshape(3, 3)
+    t[:3, 3] = position
+    return t
+
+
+def view_matrix(world_from_camera: np.ndarray) -> list[float]:
+    """OpenGL view matrix (column-major list) for an OpenCV-convention camera pose."""
+    gl_from_world = np.linalg.inv(world_from_camera @ _CV_TO_GL)
+    return gl_from_world.T.reshape(-1).tolist()
+
+
+def projection_matrix(intr: Intrinsics, client) -> list[float]:
+    return client.computeProjectionMatrixFOV(np.degrees(intr.fov_y_rad),
+                                             intr.width_px / intr.height_px, NEAR_M, FAR_M)
+
+
+def render(client, view: list[float], projection: list[float], width_px: int,
+           height_px: int) -> np.ndarray:
+    """(H, W, 3) uint8 RGB; no shadows, no segmentation mask (both cost time)."""
+    _, _, rgba, _, _ = client.getCameraImage(
+        width_px, height_px, viewMatrix=view, projectionMatrix=projection, shadow=0,
+        renderer=client.ER_TINY_RENDERER, flags=client.ER_NO_SEGMENTATION_MASK)
+    return np.asarray(rgba, dtype=np.uint8).reshape(height_px, width_px, 4)[:, :, :3].copy()
+
+
+def add_pixel_noise(image: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:
+    if std <= 0:
+        return image
+    noisy = image.astype(np.float32) + rng.normal(0.0, std, image.shape).astype(np.float32)
+    return np.clip(np.rint(noisy), 0, 255).astype(np.uint8)

@@ -1,0 +1,110 @@
+"""Static scenery and objects as pybullet bodies, from a SceneConfig (seeded placement)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.sim.scene_config import COLOURS, ObjectConfig, SceneConfig
+
+
+def rgba(colour: str) -> list[float]:
+    r, g, b = COLOURS[colour]
+    return [r / 255.0, g / 255.0, b / 255.0, 1.0]
+
+
+@dataclass(frozen=True)
+class Table:
+    top_z_m: float
+    near_edge_x_m: float
+    depth_m: float
+    width_m: float
+
+    @property
+    def centre_xy_m(self) -> tuple[float, float]:
+        return (self.near_edge_x_m + self.depth_m / 2.0, 0.0)
+
+    def contains_xy(self, x: float, y: float) -> bool:
+        return (self.near_edge_x_m <= x <= self.near_edge_x_m + self.depth_m
+                and abs(y) <= self.width_m / 2.0)
+
+
+def add_floor(client) -> int:
+    shape = client.createCollisionShape(client.GEOM_PLANE)
+    visual = client.createVisualShape(client.GEOM_BOX, halfExtents=[3, 3, 0.001],
+                                      rgbaColor=[0.85, 0.85, 0.82, 1])
+    body = client.createMultiBody(0, shape, visual, [0, 0, 0])
+    client.changeDynamics(body, -1, lateralFriction=1.0)
+    return body
+
+
+def add_table(client, table: Table) -> int:
+    thickness = 0.04
+    half = [table.depth_m / 2, table.width_m / 2, thickness / 2]
+    shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
+    visual = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=rgba("table"))
+    cx, cy = table.centre_xy_m
+    body = client.createMultiBody(0, shape, visual, [cx, cy, table.top_z_m - thickness / 2])
+    # one central leg: enough to read as a table, cheap to render
+    leg_h = max(table.top_z_m - thickness, 0.01)
+    leg_shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=[0.04, 0.04, leg_h / 2])
+    leg_vis = client.createVisualShape(client.GEOM_BOX, halfExtents=[0.04, 0.04, leg_h / 2],
+                                       rgbaColor=[0.35, 0.27, 0.2, 1])
+    client.createMultiBody(0, leg_shape, leg_vis, [cx, cy, leg_h / 2])
+    client.changeDynamics(body, -1, lateralFriction=1.0)
+    return body
+
+
+def object_half_height_m(spec: ObjectConfig) -> float:
+    if spec.shape == "sphere":
+        return spec.size_m / 2.0
+    return (spec.height_m or spec.size_m) / 2.0
+
+
+def add_object(client, spec: ObjectConfig, position_m) -> int:
+    h = spec.height_m or spec.size_m
+    if spec.shape == "sphere":
+        kw = dict(shapeType=client.GEOM_SPHERE, radius=spec.size_m / 2)
+        shape = client.createCollisionShape(**kw)
+        visual = client.createVisualShape(**kw, rgbaColor=rgba(spec.colour))
+    elif spec.shape == "box":
+        half = [spec.size_m / 2, spec.size_m / 2, h / 2]
+        shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
+        visual = client.createVisualShape(client.GEOM_BOX, halfExtents=half,
+                                          rgbaColor=rgba(spec.colour))
+    elif spec.shape == "cylinder":
+        shape = client.createCollisionShape(client.GEOM_CYLINDER, radius=spec.size_m / 2, height=h)
+        visual = client.createVisualShape(client.GEOM_CYLINDER, radius=spec.size_m / 2, length=h,
+                                          rgbaColor=rgba(spec.colour))
+    else:
+        raise ValueError(f"object {spec.name!r}: unknown shape {spec.shape!r}")
+    mass = 0.0 if spec.kinematic else spec.mass_kg
+    body = client.createMultiBody(mass, shape, visual, list(position_m))
+    client.changeDynamics(body, -1, lateralFriction=spec.lateral_friction,
+                          rollingFriction=0.0005 if spec.shape == "sphere" else 0.0,
+                          spinningFriction=0.001)
+    return body
+
+
+def object_placement_m(spec: ObjectConfig, table: Table | None,
+                       rng: np.random.Generator) -> np.ndarray:
+    """Configured centre plus seeded uniform jitter; on_table objects rest on the table top."""
+    pos = np.array(spec.position_m, dtype=float)
+    if pos.shape != (3,):
+        pos = np.resize(np.concatenate([pos, np.zeros(3)]), 3)
+    jitter = np.resize(np.array(spec.randomize_m, dtype=float), 3)
+    pos = pos + rng.uniform(-1.0, 1.0, 3) * jitter
+    if spec.on_table:
+        top = table.top_z_m if table is not None else 0.0
+        pos[2] = top + object_half_height_m(spec) + 1e-4
+    return pos
+
+
+def resolve_table(scene: SceneConfig, robot_top_z_m: float, robot_edge_x_m: float) -> Table | None:
+    if not scene.table:
+        return None
+    return Table(top_z_m=robot_top_z_m if scene.table_top_z_m is None else scene.table_top_z_m,
+                 near_edge_x_m=(robot_edge_x_m if scene.table_near_edge_x_m is None
+                                else scene.table_near_edge_x_m),
+                 depth_m=scene.table_depth_m, width_m=scene.table_width_m)

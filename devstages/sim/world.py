@@ -1,0 +1,363 @@
+"""The simulated world: the only door to pybullet (contract: docs/ARCHITECTURE.md).
+
+Stages see numpy arrays and names; body ids stay in here. Each World owns its own
+BulletClient, so several worlds can coexist in one process.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from devstages.kinematics import KinematicChain
+from devstages.perception.camera import Intrinsics
+from devstages.sim import rendering
+from devstages.sim.robot_spec import RobotSpec, load_robot_spec
+from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table,
+                                         object_placement_m, resolve_table)
+from devstages.sim.scene_config import SceneConfig
+from devstages.sim.urdf_chain import build_chain, parse_joints
+
+
+@dataclass(frozen=True)
+class JointGroup:
+    name: str
+    joint_names: tuple[str, ...]
+    lower_rad: np.ndarray
+    upper_rad: np.ndarray
+    max_velocity_rad_s: np.ndarray
+
+
+@dataclass
+class _Motor:
+    """Speed-limited position servo: the setpoint walks to the target at max velocity."""
+
+    indices: list[int]
+    target: np.ndarray
+    setpoint: np.ndarray
+    max_velocity: np.ndarray
+    max_force: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+@dataclass
+class _StateCallback:
+    callback: Callable[[int], None]
+    period_ns: int
+    next_ns: int
+
+
+class World:
+    """One scene: robot, table, objects, optional demonstrator, fixed-step physics."""
+
+    def __init__(self, scene: SceneConfig, robot: RobotSpec, seed: int, gui: bool) -> None:
+        self.scene = scene
+        self.robot = robot
+        self._gui = gui
+        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        c = self._client
+        self._hz = float(scene.physics_hz)
+        self.dt_s = 1.0 / self._hz
+        self._steps = 0
+        c.resetSimulation()
+        c.setTimeStep(self.dt_s)
+        c.setGravity(0, 0, -scene.gravity_m_s2)
+        c.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=50)
+        if gui:
+            c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
+        self._floor = add_floor(c)
+        self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
+                                                 robot.table_near_edge_x_m)
+        self._table = add_table(c, self.table) if self.table is not None else None
+        self._body = c.loadURDF(str(robot.urdf_path), basePosition=list(robot.base_position_m),
+                                useFixedBase=True, flags=c.URDF_USE_INERTIA_FROM_FILE)
+        self._joint_index: dict[str, int] = {}
+        self._link_index: dict[str, int] = {}
+        base_name = c.getBodyInfo(self._body)[0].decode()
+        self._link_index[base_name] = -1
+        for i in range(c.getNumJoints(self._body)):
+            info = c.getJointInfo(self._body, i)
+            self._joint_index[info[1].decode()] = i
+            self._link_index[info[12].decode()] = i
+            # friction for grasping (FACTS.md recipe); disable pybullet's default velocity motors
+            c.changeDynamics(self._body, i, lateralFriction=1.0)
+            if info[2] != c.JOINT_FIXED:
+                c.setJointMotorControl2(self._body, i, c.VELOCITY_CONTROL, force=0)
+        self._urdf_joints = parse_joints(robot.urdf_path)
+        base_pose = np.eye(4)
+        base_pose[:3, 3] = robot.base_position_m
+        self._base_pose = base_pose
+        self._chains: dict[str, KinematicChain] = {}
+        self.groups: dict[str, JointGroup] = {}
+        self._motors: dict[str, _Motor] = {}
+        for name, g in robot.groups.items():
+            missing = [j for j in g.joints if j not in self._joint_index]
+            if missing:
+                raise ValueError(f"{robot.name}: group {name!r} names unknown joints {missing}")
+            idx = [self._joint_index[j] for j in g.joints]
+            lower = np.array([c.getJointInfo(self._body, i)[8] for i in idx])
+            upper = np.array([c.getJointInfo(self._body, i)[9] for i in idx])
+            vmax = np.array(g.max_velocity_rad_s)
+            self.groups[name] = JointGroup(name, g.joints, lower, upper, vmax)
+            home = np.array(robot.home[name], dtype=float)
+            self._motors[name] = _Motor(idx, home.copy(), home.copy(), vmax,
+                                        np.array(g.max_force), lower, upper)
+        self._intrinsics: dict[str, Intrinsics] = {}
+        for eye, cam in robot.cameras.items():
+            o = scene.image
+            w = (o.width_px if o and o.width_px else cam.width_px)
+            h = (o.height_px if o and o.height_px else cam.height_px)
+            fov = (o.fov_y_deg if o and o.fov_y_deg else cam.fov_y_deg)
+            self._intrinsics[eye] = Intrinsics.from_vertical_fov(int(w), int(h), float(fov))
+        self._projection = {eye: rendering.projection_matrix(i, c)
+                            for eye, i in self._intrinsics.items()}
+        self._objects: dict[str, int] = {}
+        self._object_specs = {o.name: o for o in scene.objects}
+        if len(self._object_specs) != len(scene.objects):
+            raise ValueError("scene objects need unique names")
+        for spec in scene.objects:
+            self._objects[spec.name] = add_object(c, spec, (0.0, 0.0, -10.0))
+        self._hidden: set[str] = set()
+        self._callbacks: list[_StateCallback] = []
+        from devstages.sim.experimenter import Experimenter
+        from devstages.sim.truth import Truth
+        self.experimenter = Experimenter(self)
+        self.truth = Truth(self)
+        self.demonstrator = None
+        if scene.demonstrator is not None:
+            from devstages.sim.demonstrator import Demonstrator
+            self.demonstrator = Demonstrator(self, scene.demonstrator)
+        self._seed_rngs(seed)
+        self._place_all()
+
+    # ---- lifecycle ---------------------------------------------------------------------------
+    @classmethod
+    def open(cls, scene: SceneConfig, robot_dir: Path, seed: int, gui: bool = False) -> "World":
+        return cls(scene, load_robot_spec(Path(robot_dir)), int(seed), gui)
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.disconnect()
+            self._client = None
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _seed_rngs(self, seed: int) -> None:
+        self._placement_rng = np.random.default_rng([seed, 0])
+        self._encoder_rng = np.random.default_rng([seed, 1])
+        self._pixel_rng = np.random.default_rng([seed, 2])
+
+    def _place_all(self) -> None:
+        for name, motor in self._motors.items():
+            self.set_joints(name, np.array(self.robot.home[name]))
+        for spec in self.scene.objects:
+            self.experimenter.place(spec.name, object_placement_m(spec, self.table,
+                                                                  self._placement_rng))
+        if self.demonstrator is not None:
+            self.demonstrator.reset()
+
+    def reset(self, seed: int) -> None:
+        """Robot to home, objects re-placed (seeded jitter); the clock keeps running."""
+        self._seed_rngs(int(seed))
+        self._place_all()
+
+    # ---- time --------------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self._steps / self._hz
+
+    @property
+    def time_ns(self) -> int:
+        return int(self._steps * 1_000_000_000 // self._hz)
+
+    def step(self, n: int = 1) -> None:
+        """n fixed physics steps; the speed-limited servos and the demonstrator advance too."""
+        c = self._client
+        for _ in range(int(n)):
+            for motor in self._motors.values():
+                delta = np.clip(motor.target - motor.setpoint, -motor.max_velocity * self.dt_s,
+                                motor.max_velocity * self.dt_s)
+                motor.setpoint = motor.setpoint + delta
+                c.setJointMotorControlArray(
+                    self._body, motor.indices, c.POSITION_CONTROL,
+                    targetPositions=motor.setpoint.tolist(),
+                    targetVelocities=(delta / self.dt_s).tolist(),
+                    forces=motor.max_force.tolist(),
+                    positionGains=[0.3] * len(motor.indices),
+                    velocityGains=[1.0] * len(motor.indices))
+            if self.demonstrator is not None:
+                self.demonstrator.advance(self.dt_s)
+            c.stepSimulation()
+            self._steps += 1
+            if self._callbacks:
+                now = self.time_ns
+                for cb in self._callbacks:
+                    if now >= cb.next_ns:
+                        cb.next_ns = now + cb.period_ns
+                        cb.callback(now)
+
+    def on_state(self, callback: Callable[[int], None], every_s: float) -> None:
+        """Call `callback(time_ns)` from inside step() at most every `every_s` of sim time."""
+        period = max(int(round(every_s * 1e9)), 1)
+        self._callbacks.append(_StateCallback(callback, period, self.time_ns))
+
+    # ---- joints ------------------------------------------------------------------------------
+    def _group(self, group: str) -> _Motor:
+        try:
+            return self._motors[group]
+        except KeyError:
+            raise KeyError(f"robot {self.robot.name!r} has no joint group {group!r}; "
+                           f"groups: {sorted(self._motors)}") from None
+
+    def _true_joints(self, group: str) -> tuple[np.ndarray, np.ndarray]:
+        states = self._client.getJointStates(self._body, self._group(group).indices)
+        return (np.array([s[0] for s in states], dtype=float),
+                np.array([s[1] for s in states], dtype=float))
+
+    def read_joints(self, group: str) -> np.ndarray:
+        q, _ = self._true_joints(group)
+        if self.scene.encoder_noise_rad > 0:
+            q = q + self._encoder_rng.normal(0.0, self.scene.encoder_noise_rad, q.shape)
+        return q
+
+    def read_joint_velocities(self, group: str) -> np.ndarray:
+        return self._true_joints(group)[1]
+
+    def command_joints(self, group: str, target) -> None:
+        """Position target (clipped to the limits), reached at the group's speed limit."""
+        motor = self._group(group)
+        target = np.asarray(target, dtype=float).reshape(-1)
+        if target.shape != motor.target.shape:
+            raise ValueError(f"group {group!r} has {motor.target.size} joints, got {target.size}")
+        motor.target = np.clip(target, motor.lower, motor.upper)
+
+    def commanded_joints(self, group: str) -> np.ndarray:
+        return self._group(group).target.copy()
+
+    def set_joints(self, group: str, q) -> None:
+        """Teleport (experimenter only: trial set-up, never a learning shortcut)."""
+        motor = self._group(group)
+        q = np.clip(np.asarray(q, dtype=float).reshape(-1), motor.lower, motor.upper)
+        if q.shape != motor.target.shape:
+            raise ValueError(f"group {group!r} has {motor.target.size} joints, got {q.size}")
+        for i, qi in zip(motor.indices, q):
+            self._client.resetJointState(self._body, i, float(qi), 0.0)
+        motor.target = q.copy()
+        motor.setpoint = q.copy()
+
+    def joint_state(self) -> dict[str, np.ndarray]:
+        """True joint positions by group (for the log; no encoder noise)."""
+        return {name: self._true_joints(name)[0] for name in self._motors}
+
+    def home(self) -> dict[str, np.ndarray]:
+        return {name: np.array(q) for name, q in self.robot.home.items()}
+
+    # ---- touch -------------------------------------------------------------------------------
+    def touch(self) -> dict[str, float]:
+        """Normal force (N) on each touch link from anything but the robot itself."""
+        out = {}
+        for name, link in self.robot.touch.items():
+            idx = self._link_index[link]
+            contacts = self._client.getContactPoints(bodyA=self._body, linkIndexA=idx)
+            out[name] = float(sum(cp[9] for cp in contacts if cp[2] != self._body))
+        return out
+
+    # ---- cameras and kinematics --------------------------------------------------------------
+    def camera_intrinsics(self, eye: str) -> Intrinsics:
+        return self._intrinsics[eye]
+
+    @property
+    def eyes(self) -> tuple[str, ...]:
+        return tuple(self._intrinsics)
+
+    def _link_pose(self, link: str) -> np.ndarray:
+        idx = self._link_index[link]
+        c = self._client
+        if idx < 0:
+            pos, orn = c.getBasePositionAndOrientation(self._body)
+        else:
+            state = c.getLinkState(self._body, idx, computeForwardKinematics=True)
+            pos, orn = state[4], state[5]
+        return rendering.pose_matrix(pos, orn, c)
+
+    def _true_eye_pose(self, eye: str) -> np.ndarray:
+        return self._link_pose(self.robot.cameras[eye].link)
+
+    def render_eyes(self) -> dict[str, np.ndarray]:
+        """{eye: (H, W, 3) uint8} from each eye's true link pose (pixel noise if configured)."""
+        return {eye: self._render_eye(eye) for eye in self._intrinsics}
+
+    def _render_eye(self, eye: str) -> np.ndarray:
+        intr = self._intrinsics[eye]
+        image = rendering.render(self._client, rendering.view_matrix(self._true_eye_pose(eye)),
+                                 self._projection[eye], intr.width_px, intr.height_px)
+        return rendering.add_pixel_noise(image, self.scene.pixel_noise_std, self._pixel_rng)
+
+    def render_overview(self) -> np.ndarray:
+        cam = self.scene.overview_camera
+        c = self._client
+        view = c.computeViewMatrix(list(cam.eye_m), list(cam.target_m), [0, 0, 1])
+        proj = c.computeProjectionMatrixFOV(cam.fov_y_deg, cam.width_px / cam.height_px, 0.02, 10)
+        return rendering.render(c, list(view), list(proj), cam.width_px, cam.height_px)
+
+    def chain(self, tip: str) -> KinematicChain:
+        """Numpy chain from the torso to a named tip (robot.yaml `tips`) or any URDF link."""
+        if tip not in self._chains:
+            link = self.robot.tips.get(tip, tip)
+            if link not in self._link_index:
+                raise KeyError(f"robot {self.robot.name!r} has no tip or link {tip!r}; "
+                               f"tips: {sorted(self.robot.tips)}")
+            self._chains[tip] = build_chain(self._urdf_joints, link, self._base_pose)
+        return self._chains[tip]
+
+    def _joint_value_map(self, joint_state: dict[str, np.ndarray] | None) -> dict[str, float]:
+        state = joint_state if joint_state is not None else {
+            g: self.read_joints(g) for g in self._motors}
+        values = {}
+        for group, q in state.items():
+            for name, qi in zip(self.groups[group].joint_names, np.asarray(q, dtype=float)):
+                values[name] = float(qi)
+        return values
+
+    def chain_q(self, tip: str, joint_state: dict[str, np.ndarray] | None = None) -> np.ndarray:
+        """The chain's joint values picked from a joint state by group (default: read now)."""
+        values = self._joint_value_map(joint_state)
+        return np.array([values[j] for j in self.chain(tip).joint_names])
+
+    def eye_poses(self, joint_state: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+        """4x4 world <- camera (OpenCV) per eye, from the chains and the given or read joints."""
+        values = self._joint_value_map(joint_state)
+        out = {}
+        for eye in self._intrinsics:
+            chain = self.chain(f"{eye}_eye")
+            out[eye] = chain.pose(np.array([values[j] for j in chain.joint_names]))
+        return out
+
+    # ---- visualisation -----------------------------------------------------------------------
+    def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        """Robot links and scene objects: name -> (position (3,), quaternion xyzw (4,))."""
+        c = self._client
+        out = {}
+        for link, idx in self._link_index.items():
+            if idx < 0:
+                pos, orn = c.getBasePositionAndOrientation(self._body)
+            else:
+                s = c.getLinkState(self._body, idx, computeForwardKinematics=True)
+                pos, orn = s[4], s[5]
+            out[link] = (np.array(pos), np.array(orn))
+        for name, body in self._objects.items():
+            pos, orn = c.getBasePositionAndOrientation(body)
+            out[name] = (np.array(pos), np.array(orn))
+        if self.demonstrator is not None:
+            out.update(self.demonstrator.link_poses())
+        return out
