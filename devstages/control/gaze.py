@@ -1,0 +1,225 @@
+"""Gaze control: eyes (version, vergence, tilt) centre a target in both images, the neck follows.
+
+The target's 3-D point is triangulated from the two blob centroids through the head's own
+kinematics (`HeadModel`), so one control step solves for the eye angles that put that point on
+both optical axes (fast, saccade-like), while the neck moves a fraction `neck_gain` of the way
+towards pointing the head at it (slow). The eyes are solved against where the neck will be after
+this step, so the neck's motion does not pull the target off the foveas. A constant-velocity
+tracker supplies the target's velocity for smooth pursuit and coasts through short losses; when
+the target is lost for longer the head runs a search spiral.
+
+Angles here are errors of the point's direction in each camera, atan2(x, z) and atan2(y, z): for
+small errors they are pixel errors divided by the focal length, and they stay defined far off axis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from devstages.perception.camera import Intrinsics, pixel_ray
+from devstages.perception.stereo import RayPoint, fixation_point, point_on_ray_near, triangulate
+from devstages.perception.tracker import PointTracker
+
+PosesFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+@dataclass
+class HeadModel:
+    """What gaze control knows of the head: eye poses as a function of (neck, eyes) joints."""
+
+    eye_poses: PosesFn  # (q_neck_rad, q_eyes_rad) -> (world<-left camera, world<-right camera)
+    intr_left: Intrinsics
+    intr_right: Intrinsics
+    neck_lower_rad: np.ndarray
+    neck_upper_rad: np.ndarray
+    eyes_lower_rad: np.ndarray
+    eyes_upper_rad: np.ndarray
+    neck_rest_rad: np.ndarray
+    eyes_rest_rad: np.ndarray
+    neck_max_velocity_rad_s: np.ndarray | None = None
+
+    @property
+    def n_neck(self) -> int:
+        return len(self.neck_rest_rad)
+
+    @property
+    def n_eyes(self) -> int:
+        return len(self.eyes_rest_rad)
+
+    def direction_errors_rad(self, point_m, q_neck, q_eyes) -> np.ndarray:
+        """(4,) [left x, left y, right x, right y] angle of the point off each optical axis."""
+        out = np.empty(4)
+        for k, pose in enumerate(self.eye_poses(q_neck, q_eyes)):
+            pc = pose[:3, :3].T @ (np.asarray(point_m, float) - pose[:3, 3])
+            out[2 * k] = math.atan2(pc[0], pc[2])
+            out[2 * k + 1] = math.atan2(pc[1], pc[2])
+        return out
+
+    def fixation(self, q_neck, q_eyes) -> RayPoint:
+        left, right = self.eye_poses(q_neck, q_eyes)
+        return fixation_point(left, right)
+
+    def triangulate(self, uv_left, uv_right, q_neck, q_eyes) -> RayPoint:
+        left, right = self.eye_poses(q_neck, q_eyes)
+        return triangulate(uv_left, uv_right, left, right, self.intr_left, self.intr_right)
+
+    def ray(self, eye: str, uv, q_neck, q_eyes):
+        left, right = self.eye_poses(q_neck, q_eyes)
+        pose, intr = (left, self.intr_left) if eye == "left" else (right, self.intr_right)
+        return pixel_ray(uv, pose, intr)
+
+
+def _dls_step(jac: np.ndarray, err: np.ndarray, damping: float) -> np.ndarray:
+    """Damped least squares: dq minimising |J dq + err|^2 + damping |dq|^2."""
+    n = jac.shape[1]
+    return -np.linalg.solve(jac.T @ jac + damping * np.eye(n), jac.T @ err)
+
+
+def solve_eyes(head: HeadModel, point_m, q_neck, q_eyes_start, *, iterations: int = 4,
+               damping: float = 1e-6, fd_rad: float = 1e-5) -> np.ndarray:
+    """Eye angles that put `point_m` on both optical axes with the neck at `q_neck` (clipped)."""
+    q = np.clip(np.asarray(q_eyes_start, float), head.eyes_lower_rad, head.eyes_upper_rad)
+    for _ in range(iterations):
+        err = head.direction_errors_rad(point_m, q_neck, q)
+        if np.max(np.abs(err)) < 1e-7:
+            break
+        jac = np.empty((4, head.n_eyes))
+        for j in range(head.n_eyes):
+            dq = q.copy()
+            dq[j] += fd_rad
+            jac[:, j] = (head.direction_errors_rad(point_m, q_neck, dq) - err) / fd_rad
+        q = np.clip(q + _dls_step(jac, err, damping), head.eyes_lower_rad, head.eyes_upper_rad)
+    return q
+
+
+def solve_neck(head: HeadModel, point_m, q_neck_start, *, iterations: int = 4,
+               damping: float = 1e-6, fd_rad: float = 1e-5) -> np.ndarray:
+    """Neck angles that point the head (eyes at rest) at `point_m`: the cyclopean error, mean of
+    the two eyes, is zeroed, so the eyes end up near their rest posture."""
+    q = np.clip(np.asarray(q_neck_start, float), head.neck_lower_rad, head.neck_upper_rad)
+    eyes = head.eyes_rest_rad
+
+    def cyclopean(qn):
+        e = head.direction_errors_rad(point_m, qn, eyes)
+        return 0.5 * (e[0:2] + e[2:4])
+
+    for _ in range(iterations):
+        err = cyclopean(q)
+        if np.max(np.abs(err)) < 1e-7:
+            break
+        jac = np.empty((2, head.n_neck))
+        for j in range(head.n_neck):
+            dq = q.copy()
+            dq[j] += fd_rad
+            jac[:, j] = (cyclopean(dq) - err) / fd_rad
+        q = np.clip(q + _dls_step(jac, err, damping), head.neck_lower_rad, head.neck_upper_rad)
+    return q
+
+
+def search_postures(head: HeadModel, n: int = 24, *, reach: float = 0.7) -> np.ndarray:
+    """(n, n_neck) neck postures on a golden-angle spiral around the rest posture, covering
+    `reach` of the way to the limits of the first two neck joints (the others stay at rest)."""
+    rest = head.neck_rest_rad
+    out = np.tile(rest, (n, 1))
+    k = min(2, head.n_neck)
+    for i in range(n):
+        r = reach * math.sqrt((i + 1) / n)
+        a = i * math.pi * (3.0 - math.sqrt(5.0))
+        unit = np.array([math.cos(a), math.sin(a)])[:k]
+        lo, hi = head.neck_lower_rad[:k], head.neck_upper_rad[:k]
+        half = np.where(unit >= 0, hi - rest[:k], rest[:k] - lo)
+        out[i, :k] = rest[:k] + r * unit * half
+    return out
+
+
+@dataclass(frozen=True)
+class GazeGains:
+    neck_gain: float = 0.2  # fraction of the neck's remaining pointing error removed per step
+    lead_s: float | None = None  # pursuit feedforward (None: one control period)
+    coast_steps: int = 4  # steps to trust the tracker's prediction after losing the target
+    search_hold_steps: int = 2  # control steps spent looking at each search posture
+    default_depth_m: float = 0.5  # depth assumed for a target seen first by one eye only
+    iterations: int = 4
+
+
+@dataclass
+class GazeCommand:
+    q_neck_rad: np.ndarray
+    q_eyes_rad: np.ndarray
+    mode: str  # "track" (both eyes see it), "mono" (one eye), "coast", "search"
+    target_m: np.ndarray | None = None
+
+
+@dataclass
+class GazeController:
+    """One `step` per control period: centroids in, joint targets out."""
+
+    head: HeadModel
+    control_period_s: float
+    gains: GazeGains = field(default_factory=GazeGains)
+
+    def __post_init__(self) -> None:
+        self.tracker = PointTracker(self.control_period_s)
+        self._search = search_postures(self.head)
+        self.reset()
+
+    def reset(self) -> None:
+        self.tracker.reset()
+        self._search_index = 0
+        self._search_hold = 0
+        self._last_point: np.ndarray | None = None
+
+    def measure(self, q_neck, q_eyes, uv_left, uv_right) -> tuple[np.ndarray | None, str]:
+        """The target's 3-D point from the centroids it is seen at (None if in neither image)."""
+        if uv_left is not None and uv_right is not None:
+            rp = self.head.triangulate(uv_left, uv_right, q_neck, q_eyes)
+            return rp.point_m, "track"
+        for eye, uv in (("left", uv_left), ("right", uv_right)):
+            if uv is not None:
+                origin, direction = self.head.ray(eye, uv, q_neck, q_eyes)
+                guess = self._last_point if self._last_point is not None else (
+                    origin + self.gains.default_depth_m * direction)
+                return point_on_ray_near(origin, direction, guess), "mono"
+        return None, "lost"
+
+    def step(self, q_neck, q_eyes, uv_left, uv_right) -> GazeCommand:
+        q_neck = np.asarray(q_neck, float)
+        q_eyes = np.asarray(q_eyes, float)
+        point, mode = self.measure(q_neck, q_eyes, uv_left, uv_right)
+        self.tracker.step(point)
+        lead = self.control_period_s if self.gains.lead_s is None else self.gains.lead_s
+        if point is not None:
+            self._last_point = point
+            self._search_hold = 0
+            aim = point + lead * self.tracker.velocity_m_s if mode == "track" else point
+        elif self.tracker.active and self.tracker.misses <= self.gains.coast_steps:
+            mode = "coast"
+            aim = self.tracker.predict_m(lead)
+        else:
+            return self._search_step(q_neck)
+        neck_goal = solve_neck(self.head, aim, q_neck, iterations=self.gains.iterations)
+        neck_cmd = q_neck + self.gains.neck_gain * (neck_goal - q_neck)
+        neck_next = self._reachable(q_neck, neck_cmd)
+        eyes_cmd = solve_eyes(self.head, aim, neck_next, q_eyes, iterations=self.gains.iterations)
+        return GazeCommand(neck_cmd, eyes_cmd, mode, aim)
+
+    def _reachable(self, q_neck, neck_cmd) -> np.ndarray:
+        vmax = self.head.neck_max_velocity_rad_s
+        if vmax is None:
+            return neck_cmd
+        limit = np.asarray(vmax, float) * self.control_period_s
+        return q_neck + np.clip(neck_cmd - q_neck, -limit, limit)
+
+    def _search_step(self, q_neck: np.ndarray) -> GazeCommand:
+        self.tracker.reset()
+        posture = self._search[self._search_index % len(self._search)]
+        if np.max(np.abs(q_neck - posture)) < 0.02:  # count the hold only once arrived
+            self._search_hold += 1
+        if self._search_hold >= self.gains.search_hold_steps:
+            self._search_hold = 0
+            self._search_index += 1
+        return GazeCommand(posture.copy(), self.head.eyes_rest_rad.copy(), "search", None)
