@@ -109,7 +109,7 @@ def eye_links(u: Urdf, parent: str, side: str, xyz, pan=True, pan_limit=0.8):
                  ("sphere", 0.006, (0.013, 0, 0), (0, 0, 0), "pupil")],
            mass=0.02, collide=False)
     u.joint(f"{side}_eye_optical_joint", "fixed", eye, f"{side}_eye_optical",
-            xyz=(0.0165, 0, 0), rpy=OPTICAL_RPY)
+            xyz=(0.02, 0, 0), rpy=OPTICAL_RPY)
     u.link(f"{side}_eye_optical")
 
 
@@ -160,8 +160,98 @@ def hoap2_arm() -> Urdf:
     return u
 
 
+# ---------------------------------------------------------------------------------------------
+# Baltazar (IST, seed section 4): a 14-dof humanoid torso; here at infant scale. 4-dof binocular
+# head (neck pan, neck tilt, common eye tilt, two eye pans), 6-dof right arm, a two-jaw hand
+# (fingers against thumb) standing in for the 11-dof under-actuated hand.
+BALTAZAR = dict(
+    shoulder=(0.0, -0.16, 0.80),   # right shoulder; table top 17 cm below it
+    neck=(0.0, 0.0, 0.84), neck_to_tilt_m=0.06, tilt_to_eyes=(0.05, 0.0, 0.05),
+    eye_baseline_m=0.068,          # iCub/human-like baseline (FACTS.md)
+    upper_m=0.16, fore_m=0.14,     # infant-scale upper arm and forearm (wrist at 0.14)
+    wrist_rot_m=0.10,              # forearm rotation joint along the forearm
+    palm_m=0.05, jaw_len_m=0.065, jaw_open_half_gap_m=0.04, jaw_travel_m=0.035,
+)
+
+
+def baltazar() -> Urdf:
+    d = BALTAZAR
+    u = Urdf("baltazar")
+    sx, sy, sz = d["shoulder"]
+    u.link("torso", [("box", (0.14, 0.26, 0.30), (0, 0, 0.69), (0, 0, 0), "body"),
+                     ("cylinder", (0.05, 0.54), (0, 0, 0.27), (0, 0, 0), "dark")])
+    nx, ny, nz = d["neck"]
+    u.joint("neck_pan", "revolute", "torso", "neck", xyz=(nx, ny, nz), axis=(0, 0, 1),
+            lower=-1.2, upper=1.2, effort=10.0, velocity=3.0)
+    u.link("neck", [("cylinder", (0.025, 0.06), (0, 0, 0.03), (0, 0, 0), "dark")], mass=0.2,
+           collide=False)
+    # neck tilt: positive looks down (about +y)
+    u.joint("neck_tilt", "revolute", "neck", "head", xyz=(0, 0, d["neck_to_tilt_m"]),
+            axis=(0, 1, 0), lower=-0.5, upper=1.1, effort=10.0, velocity=3.0)
+    u.link("head", [("box", (0.10, 0.15, 0.10), (-0.01, 0, 0.05), (0, 0, 0), "body")], mass=0.6,
+           collide=False, com=(-0.01, 0, 0.05))
+    # common eye tilt (positive down), then two independent pans (positive to the left, +z)
+    u.joint("eye_tilt", "revolute", "head", "eye_platform", xyz=d["tilt_to_eyes"],
+            axis=(0, 1, 0), lower=-0.6, upper=0.6, effort=2.0, velocity=8.0)
+    u.link("eye_platform", mass=0.02)
+    b = d["eye_baseline_m"] / 2
+    eye_links(u, "eye_platform", "left", (0.0, b, 0.0), pan=True, pan_limit=0.8)
+    eye_links(u, "eye_platform", "right", (0.0, -b, 0.0), pan=True, pan_limit=0.8)
+
+    l1, l2 = d["upper_m"], d["fore_m"]
+    u.joint("shoulder_flexion", "revolute", "torso", "shoulder", xyz=(sx, sy, sz),
+            axis=(0, -1, 0), lower=-0.6, upper=2.8, effort=30.0, velocity=3.0)
+    u.link("shoulder", [("sphere", 0.035, (0, 0, 0), (0, 0, 0), "joint")], mass=0.2,
+           collide=False)
+    u.joint("shoulder_abduction", "revolute", "shoulder", "shoulder_abd", axis=(-1, 0, 0),
+            lower=-0.6, upper=1.6, effort=30.0, velocity=3.0)
+    u.link("shoulder_abd", mass=0.05)
+    u.joint("shoulder_rotation", "revolute", "shoulder_abd", "upper_arm", axis=(0, 0, -1),
+            lower=-1.3, upper=1.3, effort=20.0, velocity=3.0)
+    u.link("upper_arm", [("cylinder", (0.028, l1 - 0.05), (0, 0, -l1 / 2), (0, 0, 0), "body")],
+           mass=0.5, com=(0, 0, -l1 / 2))
+    u.joint("elbow", "revolute", "upper_arm", "forearm", xyz=(0, 0, -l1), axis=(0, -1, 0),
+            lower=0.0, upper=2.4, effort=20.0, velocity=3.0)
+    r = d["wrist_rot_m"]
+    u.link("forearm", [("cylinder", (0.024, r), (0, 0, -r / 2), (0, 0, 0), "body"),
+                       ("sphere", 0.03, (0, 0, 0), (0, 0, 0), "joint", False)],
+           mass=0.35, com=(0, 0, -r / 2))
+    u.joint("wrist_rotation", "revolute", "forearm", "wrist", xyz=(0, 0, -r), axis=(0, 0, -1),
+            lower=-1.6, upper=1.6, effort=5.0, velocity=4.0)
+    u.link("wrist", [("cylinder", (0.021, l2 - r), (0, 0, -(l2 - r) / 2), (0, 0, 0), "body")],
+           mass=0.1, com=(0, 0, -(l2 - r) / 2))
+    # wrist flexion about local y: with the arm forward the hand pitches down / up
+    u.joint("wrist_flexion", "revolute", "wrist", "palm", xyz=(0, 0, -(l2 - r)), axis=(0, -1, 0),
+            lower=-1.2, upper=1.6, effort=5.0, velocity=4.0)
+    p = d["palm_m"]
+    half_gap, jaw_len, travel = d["jaw_open_half_gap_m"], d["jaw_len_m"], d["jaw_travel_m"]
+    palm_width = 2 * half_gap + 0.03
+    u.link("palm", [("box", (0.035, palm_width, p), (0, 0, -p / 2), (0, 0, 0), "hand")],
+           mass=0.12, com=(0, 0, -p / 2))
+    # touch pad: the palm face the object presses on
+    u.joint("palm_pad_joint", "fixed", "palm", "palm_pad", xyz=(0, 0, -p))
+    u.link("palm_pad", [("box", (0.03, 2 * half_gap - 0.004, 0.004), (0, 0, -0.002), (0, 0, 0),
+                         "pad")], mass=0.01)
+    jaw = ("box", (0.035, 0.014, jaw_len), (0, 0, -jaw_len / 2), (0, 0, 0), "hand")
+    # fingers on the -y side close towards +y; the thumb on +y closes towards -y
+    u.joint("fingers", "prismatic", "palm", "fingers_link", xyz=(0, -(half_gap + 0.007), -p),
+            axis=(0, 1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
+    u.link("fingers_link", [jaw, ("box", (0.006, 0.003, jaw_len - 0.01), (0.012, 0.0075, -jaw_len / 2),
+                                  (0, 0, 0), "dark", False)], mass=0.03, com=(0, 0, -jaw_len / 2))
+    u.joint("thumb", "prismatic", "palm", "thumb_link", xyz=(0, half_gap + 0.007, -p),
+            axis=(0, -1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
+    u.link("thumb_link", [("box", (0.03, 0.014, jaw_len * 0.85), (0, 0, -jaw_len * 0.85 / 2),
+                           (0, 0, 0), "hand")], mass=0.03, com=(0, 0, -jaw_len * 0.85 / 2))
+    # where a grasped object sits: between the jaws, a ball radius below the palm face
+    u.joint("hand_centre_joint", "fixed", "palm", "hand_centre", xyz=(0, 0, -p - 0.025))
+    u.link("hand_centre")
+    u.joint("hand_marker_joint", "fixed", "palm", "hand_marker", xyz=(0.022, 0, -p / 2))
+    u.link("hand_marker", [("sphere", 0.016, (0, 0, 0), (0, 0, 0), "magenta")], collide=False)
+    return u
+
+
 if __name__ == "__main__":
-    for build in (hoap2_arm,):
+    for build in (hoap2_arm, baltazar):
         urdf = build()
         urdf.write(HERE / urdf.name / "robot.urdf")
         print("wrote", HERE / urdf.name / "robot.urdf")

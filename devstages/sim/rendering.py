@@ -28,8 +28,16 @@ def view_matrix(world_from_camera: np.ndarray) -> list[float]:
 
 
 def projection_matrix(intr: Intrinsics, client) -> list[float]:
-    return client.computeProjectionMatrixFOV(np.degrees(intr.fov_y_rad),
-                                             intr.width_px / intr.height_px, NEAR_M, FAR_M)
+    """OpenGL projection for the intrinsics, shifted half a pixel so that TinyRenderer (which
+    samples pixel corners) puts a point where `camera.project` says (pixel centres at +0.5)."""
+    proj = list(client.computeProjectionMatrixFOV(np.degrees(intr.fov_y_rad),
+                                                  intr.width_px / intr.height_px, NEAR_M, FAR_M))
+    proj[8] += PIXEL_SHIFT[0] * 2.0 / intr.width_px
+    proj[9] += PIXEL_SHIFT[1] * 2.0 / intr.height_px
+    return proj
+
+
+PIXEL_SHIFT = (0.5, 0.5)
 
 
 def render(client, view: list[float], projection: list[float], width_px: int,

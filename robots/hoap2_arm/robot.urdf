@@ -31,7 +31,7 @@
   <joint name="left_eye_optical_joint" type="fixed">
     <parent link="left_eye"/>
     <child link="left_eye_optical"/>
-    <origin xyz="0.0165 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
   </joint>
   <link name="left_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -49,7 +49,7 @@
   <joint name="right_eye_optical_joint" type="fixed">
     <parent link="right_eye"/>
     <child link="right_eye_optical"/>
-    <origin xyz="0.0165 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
   </joint>
   <link name="right_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
