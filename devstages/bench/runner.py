@@ -1,0 +1,80 @@
+"""`devstages bench`: figures that matter, measured, printed as a table (never asserted in tests).
+
+It times a whole run of configs/quick.yaml (and each stage of it), the log size, and asks each
+area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness")
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def curriculum_figures(config: Path) -> dict[str, float]:
+    from devstages.config.loader import load_config
+    from devstages.core.progress import Progress
+    from devstages.core.scheduler import Scheduler
+
+    cfg = load_config(config)
+    with tempfile.TemporaryDirectory(prefix="devstages-bench-") as tmp:
+        out = Path(tmp) / "run"
+        started = time.perf_counter()
+        summary = Scheduler(cfg, out, progress=Progress(quiet=False)).run()
+        wall = time.perf_counter() - started
+        log_bytes = sum((out / name).stat().st_size for name in summary["logs"])
+        sim_s = _sim_seconds(out / "run.mcap")
+    figures = {f"{cfg.name}_run_wall_s": wall, f"{cfg.name}_passed": float(summary["passed"]),
+               f"{cfg.name}_log_MB": log_bytes / 1e6}
+    if sim_s > 0:
+        figures[f"{cfg.name}_simulated_s"] = sim_s
+        figures[f"{cfg.name}_log_MB_per_sim_min"] = log_bytes / 1e6 / (sim_s / 60.0)
+    for s in summary["stages"]:
+        figures[f"stage_{s['name']}_wall_s"] = s["wall_s"]
+    return figures
+
+
+def _sim_seconds(log: Path) -> float:
+    from devstages.record.reader import read_log
+
+    contents = read_log(log, keep=lambda topic: topic == "/run/events")
+    events = contents.on("/run/events")
+    return events[-1].log_time_ns / 1e9 if events else 0.0
+
+
+def collect(config: Path | None) -> dict[str, float]:
+    figures: dict[str, float] = {}
+    config = config or REPO_ROOT / "configs" / "quick.yaml"
+    figures.update(curriculum_figures(config))
+    for module_name in AREAS:
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError:
+            continue
+        started = time.perf_counter()
+        figures.update(module.figures())
+        figures[f"bench_{module_name.rsplit('.', 1)[1]}_wall_s"] = time.perf_counter() - started
+    return figures
+
+
+def main(args) -> int:
+    figures = collect(args.config)
+    machine = {"python": platform.python_version(), "cpus": os.cpu_count(),
+               "machine": platform.machine()}
+    width = max(len(k) for k in figures)
+    print(f"devstages bench on {machine['cpus']} CPU(s), Python {machine['python']}")
+    for name, value in figures.items():
+        print(f"  {name.ljust(width)}  {value:.4g}")
+    if args.out:
+        Path(args.out).write_text(json.dumps({"machine": machine, "figures": figures},
+                                             indent=2) + "\n")
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,166 @@
+"""The command line: parse, call the library, print. `main(argv) -> exit code` for tests."""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from devstages.config.errors import InputError
+
+EXIT_OK, EXIT_GATE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a usage problem as one line with exit code 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's API
+        raise InputError(self.prog, "", message)
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="devstages", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    run = sub.add_parser("run", help="run a curriculum")
+    run.add_argument("config", type=Path)
+    run.add_argument("--out", type=Path, help="run folder (default runs/<name>-<UTC time>)")
+    run.add_argument("--seed", type=int, help="override the config's seed")
+    run.add_argument("--set", dest="overrides", action="append", default=[],
+                     metavar="KEY.PATH=VALUE", help="override one config value (YAML typed)")
+    run.add_argument("--resume", type=Path, metavar="DIR",
+                     help="continue the run in DIR; stages that passed are not re-run")
+    run.add_argument("--gui", action="store_true", help="open pybullet's GUI")
+    run.add_argument("--quiet", action="store_true", help="print only the final table")
+
+    validate = sub.add_parser("validate", help="check a curriculum without simulating")
+    validate.add_argument("config", type=Path)
+    validate.add_argument("--set", dest="overrides", action="append", default=[],
+                          metavar="KEY.PATH=VALUE")
+
+    stages = sub.add_parser("stages", help="list the registered stages")
+    stages.add_argument("--json", action="store_true")
+
+    replay = sub.add_parser("replay", help="read, verify and re-watch a run log")
+    replay.add_argument("log", type=Path, help="run.mcap, or a run folder")
+    replay.add_argument("--json", action="store_true", help="the timeline as JSON")
+    replay.add_argument("--topic", metavar="PATTERN", help="dump messages of matching topics "
+                        "(glob, e.g. '/vergence/*')")
+    replay.add_argument("--gui", action="store_true", help="re-drive the robot in the GUI")
+    replay.add_argument("--verify", action="store_true",
+                        help="re-run from the logged config and seed and compare")
+
+    look = sub.add_parser("look", help="render a scene's eye and overview images")
+    look.add_argument("config", type=Path)
+    look.add_argument("--out", type=Path, default=Path("runs/look"))
+
+    bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
+    bench.add_argument("--out", type=Path, help="also write the figures as JSON")
+    bench.add_argument("--config", type=Path, default=None,
+                       help="curriculum to time (default configs/quick.yaml)")
+    return parser
+
+
+def _default_run_dir(name: str) -> Path:
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("runs") / f"{name}-{stamp}"
+
+
+def cmd_run(args) -> int:
+    from devstages.config.loader import load_config
+    from devstages.core.progress import Progress
+    from devstages.core.scheduler import Scheduler, load_resume
+    from devstages.report import final_table
+
+    overrides = list(args.overrides)
+    if args.seed is not None:
+        overrides.append(f"seed={args.seed}")
+    cfg = load_config(args.config, overrides)
+    resume = None
+    if args.resume is not None:
+        if args.out is not None and args.out.resolve() != args.resume.resolve():
+            raise InputError("--out", "", "--resume continues in its own folder; drop --out")
+        out_dir = args.resume
+        resume = load_resume(out_dir, cfg)
+    else:
+        out_dir = args.out or _default_run_dir(cfg.name)
+        if out_dir.exists() and any(out_dir.iterdir()):
+            raise InputError(str(out_dir), "--out", "folder exists and is not empty; choose "
+                             "another --out or continue it with --resume")
+    progress = Progress(quiet=args.quiet)
+    summary = Scheduler(cfg, out_dir, gui=args.gui, progress=progress, resume=resume).run()
+    print(final_table(summary))
+    print(f"run folder: {out_dir}")
+    if summary["passed"]:
+        return EXIT_OK
+    failed = summary["failed"] or {}
+    print(f"stopped: stage '{failed.get('stage')}' failed its gate after "
+          f"{failed.get('attempts')} attempt(s): {failed.get('reason')}", file=sys.stderr)
+    return EXIT_GATE_FAILED
+
+
+def cmd_validate(args) -> int:
+    from devstages.config.loader import load_config
+
+    cfg = load_config(args.config, args.overrides)
+    labels = ", ".join(f"{s.label} ({s.stage})" for s in cfg.stages)
+    print(f"{args.config}: ok: {cfg.name}, seed {cfg.seed}, robot {cfg.robot}, "
+          f"{len(cfg.stages)} stage(s): {labels}")
+    return EXIT_OK
+
+
+def cmd_stages(args) -> int:
+    from devstages.report import stages_listing
+
+    print(stages_listing(as_json=args.json))
+    return EXIT_OK
+
+
+def cmd_replay(args) -> int:
+    from devstages import replay
+
+    return replay.main(args)
+
+
+def cmd_look(args) -> int:
+    from devstages.config.loader import load_config
+    from devstages.sim.look import look
+
+    cfg = load_config(args.config)
+    figures = look(cfg.scene, cfg.robot_dir, cfg.seed, args.out)
+    for key, value in figures.items():
+        print(f"{key}: {value}")
+    return EXIT_OK
+
+
+def cmd_bench(args) -> int:
+    from devstages.bench.runner import main as bench_main
+
+    return bench_main(args)
+
+
+COMMANDS = {"run": cmd_run, "validate": cmd_validate, "stages": cmd_stages,
+            "replay": cmd_replay, "look": cmd_look, "bench": cmd_bench}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    try:
+        args = _build_parser().parse_args(argv)
+        return COMMANDS[args.command](args)
+    except InputError as exc:
+        print(f"devstages: {exc.line()}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("devstages: interrupted; the run folder keeps what was written (use --resume)",
+              file=sys.stderr)
+        return 130
+
+
+def entry_point() -> None:
+    sys.exit(main())
+
+
+if __name__ == "__main__":
+    entry_point()

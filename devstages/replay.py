@@ -1,0 +1,210 @@
+"""`devstages replay`: read a run's log(s), print the timeline, dump topics, verify, re-watch."""
+
+from __future__ import annotations
+
+import fnmatch
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from devstages.config.errors import InputError
+from devstages.record.reader import LogContents, LogReadError, read_log
+
+
+def log_files(path: Path) -> list[Path]:
+    """The log and, for a run folder or its run.mcap, the resume logs beside it, in order."""
+    if path.is_dir():
+        folder = path
+    elif path.name == "run.mcap":
+        folder = path.parent
+    else:
+        return [path]
+    files = [folder / "run.mcap"] if (folder / "run.mcap").exists() else []
+    resumes = sorted(folder.glob("run-resume-*.mcap"),
+                     key=lambda p: int(p.stem.rsplit("-", 1)[1]))
+    files += resumes
+    if not files:
+        raise InputError(str(path), "", "no run.mcap in that folder")
+    return files
+
+
+def read_logs(path: Path, keep=lambda topic: True) -> list[LogContents]:
+    if not path.exists():
+        raise InputError(str(path), "", "no such file")
+    out = []
+    for file in log_files(path):
+        try:
+            out.append(read_log(file, keep))
+        except LogReadError as exc:
+            raise InputError(str(file), "", str(exc)) from None
+    return out
+
+
+def timeline(logs: list[LogContents]) -> dict:
+    """Config, seed, versions, then per stage its attempts, gate decisions and metrics."""
+    first = logs[0]
+    meta = first.metadata.get("devstages.run", {})
+    result = {"config": meta.get("config_name"), "seed": _int(meta.get("seed")),
+              "versions": json.loads(meta.get("versions", "{}")), "logs": [], "stages": [],
+              "complete": all(log.complete for log in logs), "passed": None}
+    stages: dict[str, dict] = {}
+    for log in logs:
+        result["logs"].append({"file": str(log.path), "complete": log.complete,
+                               "problem": log.problem, "messages": sum(log.counts.values()),
+                               "topics": log.counts})
+        for msg in log.on("/run/events"):
+            ev = msg.data
+            kind = ev.get("event")
+            label = ev.get("stage")
+            if kind in ("stage_start", "stage_resumed"):
+                stages[label] = {"name": label, "stage": ev.get("stage_name"), "attempts": [],
+                                 "passed": True if kind == "stage_resumed" else None,
+                                 "resumed": kind == "stage_resumed",
+                                 "metrics": ev.get("metrics", {}) if kind == "stage_resumed"
+                                 else {}, "start_s": msg.log_time_ns / 1e9}
+                if not any(s["name"] == label for s in result["stages"]) or \
+                        kind == "stage_start":
+                    result["stages"] = [s for s in result["stages"] if s["name"] != label]
+                    result["stages"].append(stages[label])
+            elif kind == "gate" and label in stages:
+                stages[label]["attempts"].append({
+                    "attempt": ev.get("attempt"), "passed": ev.get("passed"),
+                    "metrics": ev.get("metrics", {}), "gate": ev.get("gate", {}),
+                    "sim_time_s": msg.log_time_ns / 1e9, "wall_s": ev.get("wall_s")})
+                stages[label]["metrics"] = ev.get("metrics", {})
+                stages[label]["passed"] = ev.get("passed")
+            elif kind == "run_end":
+                result["passed"] = ev.get("passed")
+    return result
+
+
+def _int(text):
+    try:
+        return int(text)
+    except (TypeError, ValueError):
+        return None
+
+
+def format_timeline(t: dict) -> str:
+    v = t["versions"]
+    lines = [f"config: {t['config']}  seed: {t['seed']}",
+             "versions: " + ", ".join(f"{k} {val}" for k, val in v.items())]
+    for log in t["logs"]:
+        state = "complete" if log["complete"] else f"INCOMPLETE ({log['problem']}); read up " \
+                                                     "to its last complete chunk"
+        lines.append(f"log: {log['file']}: {log['messages']} messages, {state}")
+    for s in t["stages"]:
+        tag = " (passed in an earlier log, resumed)" if s["resumed"] else ""
+        lines.append(f"stage {s['name']} [{s['stage']}] at t={s['start_s']:.2f} s{tag}")
+        for a in s["attempts"]:
+            verdict = "pass" if a["passed"] else "fail"
+            gate = ", ".join(f"{m}={_fmt(d.get('value'))}" for m, d in a["gate"].items())
+            lines.append(f"  attempt {a['attempt']}: gate {verdict} ({gate}) at "
+                         f"t={a['sim_time_s']:.2f} s")
+        if s["metrics"]:
+            lines.append("  metrics: " + ", ".join(f"{k}={_fmt(val)}"
+                                                   for k, val in s["metrics"].items()))
+        if s["passed"] is None:
+            lines.append("  (no gate decision in the log: the run stopped inside this stage)")
+    verdict = {True: "PASSED", False: "FAILED", None: "unfinished"}[t["passed"]]
+    lines.append(f"run: {verdict}")
+    return "\n".join(lines)
+
+
+def _fmt(v) -> str:
+    return "nan" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
+
+
+def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
+    """Re-run from the logged config and seed; compare metrics and the recorded robot state."""
+    from devstages.config.loader import load_config
+    from devstages.core.scheduler import Scheduler
+
+    meta = logs[0].metadata.get("devstages.run")
+    if not meta or "config_yaml" not in meta:
+        raise InputError(str(logs[0].path), "", "the log has no devstages.run metadata to "
+                         "re-run from")
+    if meta.get("resumed") == "true":
+        raise InputError(str(logs[0].path), "", "verify re-runs a whole run: give the first "
+                         "log of the run (run.mcap)")
+    with tempfile.TemporaryDirectory(prefix="devstages-verify-") as tmp:
+        config_path = Path(tmp) / f"{meta.get('config_name', 'run')}.yaml"
+        config_path.write_text(meta["config_yaml"])
+        cfg = load_config(config_path)
+        Scheduler(cfg, Path(tmp) / "run").run()
+        again = read_logs(Path(tmp) / "run" / "run.mcap")
+    problems = []
+    original, rerun = timeline(logs), timeline(again)
+    old = {s["name"]: s["metrics"] for s in original["stages"]}
+    new = {s["name"]: s["metrics"] for s in rerun["stages"]}
+    for name, metrics in old.items():
+        if name not in new:
+            problems.append(f"stage {name}: not reached in the re-run")
+        elif metrics != new[name]:
+            diff = [k for k in metrics if metrics.get(k) != new[name].get(k)]
+            problems.append(f"stage {name}: metrics differ: {', '.join(diff)}")
+    states_old = [m.data["groups"] for log in logs for m in log.on("/robot/joint_state")]
+    states_new = [m.data["groups"] for log in again for m in log.on("/robot/joint_state")]
+    n = min(len(states_old), len(states_new))
+    if not logs[0].complete:
+        states_new = states_new[:len(states_old)]
+    if states_old != states_new:
+        first = next((i for i in range(n) if states_old[i] != states_new[i]), n)
+        problems.append(f"robot state differs from sample {first} on "
+                        f"({len(states_old)} recorded, {len(states_new)} re-run)")
+    return not problems, problems
+
+
+def watch_in_gui(logs: list[LogContents], speed: float = 1.0) -> None:
+    """Re-drive the robot in pybullet's GUI from the recorded joint states."""
+    from devstages.config.loader import load_config
+    from devstages.sim.world import World
+
+    meta = logs[0].metadata.get("devstages.run", {})
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "run.yaml"
+        path.write_text(meta["config_yaml"])
+        cfg = load_config(path)
+    world = World.open(cfg.scene, cfg.robot_dir, seed=cfg.seed, gui=True)
+    try:
+        previous = None
+        for log in logs:
+            for msg in log.on("/robot/joint_state"):
+                if previous is not None:
+                    time.sleep(max(0.0, (msg.log_time_ns - previous) / 1e9 / speed))
+                previous = msg.log_time_ns
+                for group, q in msg.data["groups"].items():
+                    world.set_joints(group, q)
+    finally:
+        world.close()
+
+
+def main(args) -> int:
+    pattern = args.topic
+    keep = (lambda topic: topic == "/run/events" or topic == "/robot/joint_state"
+            or (pattern is not None and fnmatch.fnmatch(topic, pattern)))
+    logs = read_logs(args.log, keep)
+    t = timeline(logs)
+    if pattern is not None:
+        for log in logs:
+            for msg in log.messages:
+                if fnmatch.fnmatch(msg.topic, pattern):
+                    print(json.dumps({"topic": msg.topic, "log_time_ns": msg.log_time_ns,
+                                      "data": msg.data}))
+        if not any(fnmatch.fnmatch(topic, pattern) for log in logs for topic in log.topics):
+            print(f"devstages: no topic matches '{pattern}'", file=sys.stderr)
+    elif args.json:
+        print(json.dumps(t, indent=2))
+    else:
+        print(format_timeline(t))
+    if args.gui:
+        watch_in_gui(logs)
+    if args.verify:
+        ok, problems = verify(logs)
+        for p in problems:
+            print(f"verify: {p}")
+        print("verify: MATCH" if ok else "verify: MISMATCH")
+        return 0 if ok else 1
+    return 0

@@ -1,0 +1,129 @@
+"""Each class of bad input gives one line naming the file and key path (and exit code 2)."""
+
+import pytest
+
+from devstages.cli import main
+from devstages.config.errors import InputError
+from devstages.config.loader import load_config
+
+GOOD = """
+name: t
+seed: 1
+robot: hoap2_arm
+scene: {table: false, objects: []}
+stages:
+  - stage: learner
+    params: {rate: 0.3}
+    max_attempts: 2
+  - stage: consumer
+    gate: {seen: {min: 0.1}}
+"""
+
+
+def error_of(path, fake_registry, overrides=()):
+    with pytest.raises(InputError) as info:
+        load_config(path, overrides)
+    return info.value.line()
+
+
+def test_good_config_loads_with_defaults_filled(write_config, fake_registry):
+    cfg = load_config(write_config(GOOD))
+    assert [s.label for s in cfg.stages] == ["learner", "consumer"]
+    assert cfg.stages[0].params.rate == 0.3 and cfg.stages[0].params.noise == 0.0
+    assert cfg.stages[0].gate["score"].min == 0.5  # the stage's default gate
+    assert cfg.log.image_hz == 2.0
+    plain = cfg.plain()
+    assert plain["stages"][0]["params"] == {"rate": 0.3, "noise": 0.0, "label_list": ["a"]}
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("name: t\nstages: [\n  - stage: learner\n", "YAML syntax error"),
+    (GOOD + "seeds: 3\n", "seeds: unknown key; did you mean 'seed'?"),
+    (GOOD.replace("stage: consumer", "stage: consumr"),
+     "stages[1].stage: unknown stage 'consumr'; did you mean 'consumer'?"),
+    (GOOD.replace("rate: 0.3", "rat: 0.3"),
+     "stages[0].params.rat: unknown key; did you mean 'rate'?"),
+    (GOOD.replace("rate: 0.3", "rate: fast"),
+     "stages[0].params.rate: expected number, got string 'fast'"),
+    (GOOD.replace("rate: 0.3", "rate: -1"), "stages[0].params.rate: -1 is below the minimum 0"),
+    (GOOD.replace("seen: {min: 0.1}", "sen: {min: 0.1}"),
+     "stages[1].gate.sen: stage 'consumer' produces no metric 'sen'; did you mean 'seen'?"),
+    (GOOD.replace("seen: {min: 0.1}", "seen: {minimum: 0.1}"),
+     "stages[1].gate.seen.minimum: unknown key; did you mean 'min'?"),
+    (GOOD.replace("max_attempts: 2", "max_attempts: 0"),
+     "stages[0].max_attempts: expected an int >= 1, got 0"),
+    (GOOD.replace("robot: hoap2_arm", "robot: hoap3_arm"),
+     "robot: no robot folder with a robot.yaml for 'hoap3_arm'; did you mean 'hoap2_arm'?"),
+    (GOOD.replace("seed: 1", "seed: one"), "seed: expected a non-negative int"),
+    (GOOD.replace("scene: {table: false", "scene: {table: 3"),
+     "scene.table: expected bool (true/false), got int 3"),
+    (GOOD.replace("seed: 1", "seed: 1\nseed: 2"), "duplicate key 'seed'"),
+    (GOOD.replace("  - stage: consumer", "  - stage: learner\n  - stage: consumer"),
+     "stages[1].name: label 'learner' is used twice"),
+    ("name: t\nrobot: hoap2_arm\nstages:\n  - stage: consumer\n",
+     "stages[0].stage: stage 'consumer' requires product 'counter_product', which no earlier "
+     "stage (or --resume folder) provides"),
+    ("- just\n- a list\n", "the top level must be a mapping"),
+    ("extends: nowhere.yaml\n", "extends: no such file"),
+])
+def test_each_bad_input_names_file_and_key(write_config, fake_registry, text, expected):
+    path = write_config(text)
+    line = error_of(path, fake_registry)
+    assert line.startswith(str(path) + ": ")
+    assert expected in line
+    assert "\n" not in line
+
+
+def test_missing_file_is_one_line(tmp_path, fake_registry):
+    line = error_of(tmp_path / "absent.yaml", fake_registry)
+    assert line == f"{tmp_path / 'absent.yaml'}: no such file"
+
+
+def test_extends_merges_stage_lists_by_label(write_config, fake_registry):
+    write_config(GOOD, "base.yaml")
+    child = write_config("extends: base.yaml\nname: child\nstages:\n"
+                         "  - stage: learner\n    params: {noise: 0.5}\n")
+    cfg = load_config(child)
+    assert cfg.name == "child" and cfg.seed == 1
+    assert [s.label for s in cfg.stages] == ["learner", "consumer"]
+    assert cfg.stages[0].params.rate == 0.3 and cfg.stages[0].params.noise == 0.5
+    assert cfg.stages[0].max_attempts == 2
+
+
+def test_error_in_extended_file_names_that_file(write_config, fake_registry):
+    base = write_config(GOOD.replace("rate: 0.3", "rate: high"), "base.yaml")
+    child = write_config("extends: base.yaml\nname: child\n")
+    line = error_of(child, fake_registry)
+    assert line.startswith(f"{base}: stages[0].params.rate: expected number")
+
+
+def test_set_overrides_by_label_and_index(write_config, fake_registry):
+    path = write_config(GOOD)
+    cfg = load_config(path, ["stages.learner.params.rate=0.9", "stages.1.max_attempts=4",
+                             "seed=7"])
+    assert cfg.stages[0].params.rate == 0.9 and cfg.stages[1].max_attempts == 4
+    assert cfg.seed == 7
+
+
+def test_set_errors_name_the_override(write_config, fake_registry):
+    path = write_config(GOOD)
+    assert "--set: stages.learnr: no such stage (by label or index); did you mean 'learner'?" \
+        in error_of(path, fake_registry, ["stages.learnr.params.rate=1"])
+    assert error_of(path, fake_registry, ["stages.learner.params.rate=x"]).startswith(
+        "--set: stages[0].params.rate: expected number")
+    assert "expected KEY.PATH=VALUE" in error_of(path, fake_registry, ["seed"])
+
+
+def test_cli_bad_input_exit_2_one_line_no_traceback(write_config, fake_registry, capsys):
+    path = write_config(GOOD.replace("rate: 0.3", "rate: [1, 2]"))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert f"{path}: stages[0].params.rate: expected number, got a list" in err
+    assert main(["run", str(path), "--quiet"]) == 2
+    assert main(["frobnicate"]) == 2
+
+
+def test_validate_ok(write_config, fake_registry, capsys):
+    assert main(["validate", str(write_config(GOOD))]) == 0
+    assert "ok" in capsys.readouterr().out

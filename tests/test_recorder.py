@@ -1,0 +1,73 @@
+"""The recorder writes what the reader reads back, and a killed run's log is still readable."""
+
+import numpy as np
+
+from devstages.record.reader import read_log
+from devstages.record.writer import Recorder
+
+
+def write_sample(path, n=50, flush_every=None):
+    rec = Recorder(path, chunk_kib=16, flush_s=3600)
+    rec.metadata("devstages.run", {"config_name": "x", "seed": "1"})
+    rec.attach("config.yaml", b"name: x\n", "application/yaml", 0)
+    for i in range(n):
+        rec.write("/s/trial", {"i": i, "error_px": 0.5 * i, "bad": float("nan")}, i * 10**7)
+        if i % 10 == 0:
+            rec.image("/s/images/left", np.full((6, 8, 3), i, np.uint8), i * 10**7, "left_eye")
+        if flush_every and i % flush_every == flush_every - 1:
+            rec.flush()
+    return rec
+
+
+def test_round_trip(tmp_path):
+    path = tmp_path / "a.mcap"
+    write_sample(path).close()
+    log = read_log(path)
+    assert log.complete and log.problem is None
+    trials = log.on("/s/trial")
+    assert [m.data["i"] for m in trials] == list(range(50))
+    assert trials[3].data["bad"] is None  # NaN is logged as null
+    assert trials[3].log_time_ns == 3 * 10**7
+    assert log.metadata["devstages.run"]["seed"] == "1"
+    assert log.attachments["config.yaml"][1] == b"name: x\n"
+    assert log.topics["/s/images/left"] == "foxglove.RawImage"
+    img = log.on("/s/images/left")[1].data
+    assert (img["width"], img["height"], img["encoding"]) == (8, 6, "rgb8")
+
+
+def test_truncated_log_reads_to_last_complete_chunk(tmp_path):
+    path = tmp_path / "a.mcap"
+    rec = write_sample(path, n=60, flush_every=20)
+    size_after_flushes = path.stat().st_size
+    rec.close()
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: size_after_flushes + 40])  # a half-written record after the flush
+    log = read_log(cut)
+    assert not log.complete and log.problem
+    indices = [m.data["i"] for m in log.on("/s/trial")]
+    assert indices == list(range(60))[: len(indices)] and len(indices) == 60
+
+
+def test_killed_writer_without_close_keeps_flushed_messages(tmp_path):
+    path = tmp_path / "a.mcap"
+    rec = write_sample(path, n=30, flush_every=10)
+    # simulate a kill: the file is left as flushed, never finished
+    rec._file.flush()
+    copy = tmp_path / "killed.mcap"
+    copy.write_bytes(path.read_bytes())
+    log = read_log(copy)
+    assert not log.complete
+    assert len(log.on("/s/trial")) == 30
+
+
+def test_log_cut_mid_chunk_keeps_a_prefix(tmp_path):
+    path = tmp_path / "a.mcap"
+    write_sample(path, n=200, flush_every=20).close()
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.3)])
+    log = read_log(cut)
+    indices = [m.data["i"] for m in log.on("/s/trial")]
+    assert not log.complete
+    assert 0 < len(indices) < 200 and indices == list(range(len(indices)))

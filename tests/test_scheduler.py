@@ -1,0 +1,121 @@
+"""Gating, retries, stopping, resuming and products, with small stages defined in the tests."""
+
+import json
+
+from devstages.cli import main
+from devstages.record.reader import read_log
+
+CONFIG = """
+name: sched
+seed: 5
+robot: hoap2_arm
+scene: {table: false, objects: []}
+stages:
+  - stage: learner
+    params: {rate: RATE, noise: 0.1}
+    max_attempts: ATTEMPTS
+  - stage: consumer
+    gate: {seen: {min: 0.1}}
+"""
+
+
+def config(write_config, rate=0.3, attempts=3, name="c.yaml"):
+    return write_config(CONFIG.replace("RATE", str(rate)).replace("ATTEMPTS", str(attempts)),
+                        name)
+
+
+def summary_of(out):
+    return json.loads((out / "summary.json").read_text())
+
+
+def test_retry_continues_learning_then_passes(write_config, fake_registry, tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", str(config(write_config)), "--out", str(out), "--quiet"]) == 0
+    s = summary_of(out)
+    assert s["passed"] and [st["attempts"] for st in s["stages"]] == [2, 1]
+    learner = s["stages"][0]
+    assert learner["metrics"]["samples"] == 6.0  # the second attempt kept the first's samples
+    assert learner["gate"]["score"]["passed"] and learner["metrics"]["score"] >= 0.5
+    assert (out / learner["products"]["counter_product"]).is_file()
+    assert (out / "config.yaml").is_file() and (out / "run.mcap").is_file()
+    for key in ("config", "seed", "passed", "wall_s", "stages"):
+        assert key in s
+
+
+def test_gate_failure_stops_before_next_stage(write_config, fake_registry, tmp_path, capsys):
+    out = tmp_path / "run"
+    code = main(["run", str(config(write_config, rate=0.1, attempts=2)), "--out", str(out),
+                 "--quiet"])
+    assert code == 1
+    s = summary_of(out)
+    assert not s["passed"] and len(s["stages"]) == 1
+    assert s["failed"]["stage"] == "learner" and s["failed"]["metric"] == "score"
+    assert s["failed"]["threshold"] == 0.5 and s["failed"]["value"] < 0.5
+    err = capsys.readouterr().err
+    assert "stage 'learner' failed its gate after 2 attempt(s): score =" in err
+
+
+def test_resume_skips_passed_stages_and_covers_whole_run(write_config, fake_registry, tmp_path):
+    out = tmp_path / "run"
+    path = config(write_config)
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    first = summary_of(out)
+    assert not first["passed"] and first["stages"][0]["passed"]
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 0
+    s = summary_of(out)
+    assert s["passed"] and s["stages"][0]["resumed"] and not s["stages"][1].get("resumed")
+    assert s["stages"][1]["metrics"]["seen"] == first["stages"][0]["metrics"]["score"]
+    assert s["logs"] == ["run.mcap", "run-resume-1.mcap"]
+    resumed_log = read_log(out / "run-resume-1.mcap")
+    events = [m.data["event"] for m in resumed_log.on("/run/events")]
+    assert events[:2] == ["run_start", "stage_resumed"]
+
+
+def test_resume_refuses_changed_passed_stage(write_config, fake_registry, tmp_path, capsys):
+    out = tmp_path / "run"
+    path = config(write_config)
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    before = (out / "summary.json").read_text()
+    code = main(["run", str(path), "--resume", str(out), "--quiet",
+                 "--set", "stages.learner.params.rate=0.4"])
+    assert code == 2
+    assert "stages[0]: stage 'learner' passed in the run being resumed but is configured " \
+           "differently" in capsys.readouterr().err
+    assert (out / "summary.json").read_text() == before
+
+
+def test_existing_output_folder_is_never_overwritten(write_config, fake_registry, tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "precious.txt").write_text("keep")
+    assert main(["run", str(config(write_config)), "--out", str(out), "--quiet"]) == 2
+    assert (out / "precious.txt").read_text() == "keep"
+    assert not (out / "summary.json").exists()
+
+
+def test_same_seed_same_metrics_other_seed_differs(write_config, fake_registry, tmp_path):
+    path = config(write_config)
+    runs = []
+    for i, seed in enumerate((5, 5, 6)):
+        out = tmp_path / f"run{i}"
+        main(["run", str(path), "--out", str(out), "--quiet", "--seed", str(seed)])
+        runs.append([st["metrics"] for st in summary_of(out)["stages"]])
+    assert runs[0] == runs[1]
+    assert runs[0] != runs[2]
+
+
+def test_stage_crash_leaves_summary_and_readable_log(write_config, fake_registry, tmp_path):
+    import pytest
+
+    out = tmp_path / "run"
+    path = config(write_config)
+    with pytest.raises(RuntimeError, match="crashed on purpose"):
+        main(["run", str(path), "--out", str(out), "--quiet",
+              "--set", "stages.consumer.params.fail=true"])
+    s = summary_of(out)
+    assert s["status"] == "error" and "crashed on purpose" in s["error"]
+    assert s["stages"][0]["passed"]
+    log = read_log(out / "run.mcap")
+    assert log.complete and log.on("/run/log")
