@@ -127,3 +127,21 @@ def test_cli_bad_input_exit_2_one_line_no_traceback(write_config, fake_registry,
 def test_validate_ok(write_config, fake_registry, capsys):
     assert main(["validate", str(write_config(GOOD))]) == 0
     assert "ok" in capsys.readouterr().out
+
+
+def test_missing_robot_urdf_is_one_line(write_config, fake_registry, tmp_path):
+    import shutil
+
+    from devstages.config.loader import REPO_ROOT
+
+    robot = tmp_path / "robots" / "broken_arm"
+    shutil.copytree(REPO_ROOT / "robots" / "hoap2_arm", robot)
+    (robot / "robot.urdf").unlink()
+    line = error_of(write_config(GOOD.replace("robot: hoap2_arm", "robot: broken_arm")),
+                    fake_registry)
+    assert line == f"{robot.resolve() / 'robot.yaml'}: urdf: no such file: " \
+                   f"{robot.resolve() / 'robot.urdf'}"
+    (robot / "robot.yaml").write_text("groups: [\n")
+    line = error_of(write_config(GOOD.replace("robot: hoap2_arm", "robot: broken_arm")),
+                    fake_registry)
+    assert line.startswith(f"{robot.resolve() / 'robot.yaml'}: line 2, column 1: YAML syntax")

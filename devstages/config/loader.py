@@ -248,6 +248,20 @@ def resolve_robot(name: Any, config_path: Path, where: tuple[str, str]) -> Path:
                      + did_you_mean(name, known))
 
 
+def check_robot_folder(robot_dir: Path) -> None:
+    """The robot's YAML parses and names a URDF that exists (before any simulator opens)."""
+    from devstages.sim.robot_spec import load_robot_spec
+
+    shown = str(robot_dir / "robot.yaml")
+    read_yaml(robot_dir / "robot.yaml", shown)  # syntax errors with line numbers
+    try:
+        spec = load_robot_spec(robot_dir)
+    except (KeyError, ValueError, TypeError, AttributeError) as exc:
+        raise InputError(shown, "", f"invalid robot description: {exc}") from None
+    if not spec.urdf_path.is_file():
+        raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+
+
 def load_config(path: str | Path, overrides: Iterable[str] = (),
                 stage_table: Mapping[str, Any] | None = None,
                 available_products: Iterable[str] = ()) -> RunConfig:
@@ -276,6 +290,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
         raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
     robot_name = data.get("robot", "baltazar")
     robot_dir = resolve_robot(robot_name, path, (src(("robot",)), "robot"))
+    check_robot_folder(robot_dir)
     scene = dataclass_io.build(SceneConfig, data.get("scene"), ("scene",), src)
     log = dataclass_io.build(LogConfig, data.get("log"), ("log",), src)
 
