@@ -168,9 +168,9 @@ BALTAZAR = dict(
     shoulder=(0.0, -0.16, 0.80),   # right shoulder; table top 17 cm below it
     neck=(0.0, 0.0, 0.84), neck_to_tilt_m=0.06, tilt_to_eyes=(0.05, 0.0, 0.05),
     eye_baseline_m=0.068,          # iCub/human-like baseline (FACTS.md)
-    upper_m=0.16, fore_m=0.14,     # infant-scale upper arm and forearm (wrist at 0.14)
-    wrist_rot_m=0.10,              # forearm rotation joint along the forearm
-    palm_m=0.05, jaw_len_m=0.065, jaw_open_half_gap_m=0.04, jaw_travel_m=0.035,
+    upper_m=0.18, fore_m=0.16,     # upper arm and forearm: reach 0.34 m to the wrist
+    wrist_rot_m=0.11,              # forearm rotation joint along the forearm
+    palm_m=0.05, jaw_len_m=0.045, jaw_open_half_gap_m=0.04, jaw_travel_m=0.035,
 )
 
 
@@ -222,7 +222,7 @@ def baltazar() -> Urdf:
            mass=0.1, com=(0, 0, -(l2 - r) / 2))
     # wrist flexion about local y: with the arm forward the hand pitches down / up
     u.joint("wrist_flexion", "revolute", "wrist", "palm", xyz=(0, 0, -(l2 - r)), axis=(0, -1, 0),
-            lower=-1.2, upper=1.6, effort=5.0, velocity=4.0)
+            lower=-1.6, upper=1.2, effort=5.0, velocity=4.0)
     p = d["palm_m"]
     half_gap, jaw_len, travel = d["jaw_open_half_gap_m"], d["jaw_len_m"], d["jaw_travel_m"]
     palm_width = 2 * half_gap + 0.03

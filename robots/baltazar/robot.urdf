@@ -117,43 +117,43 @@
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="upper_arm">
-    <inertial><origin xyz="0 0 -0.08"/><mass value="0.5"/><inertia ixx="0.000602167" iyy="0.000602167" izz="0.000196" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.08" rpy="0 0 0"/><geometry><cylinder radius="0.028" length="0.11"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.08" rpy="0 0 0"/><geometry><cylinder radius="0.028" length="0.11"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.09"/><mass value="0.5"/><inertia ixx="0.000802167" iyy="0.000802167" izz="0.000196" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><cylinder radius="0.028" length="0.13"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
+    <collision><origin xyz="0 0 -0.09" rpy="0 0 0"/><geometry><cylinder radius="0.028" length="0.13"/></geometry></collision>
   </link>
   <joint name="elbow" type="revolute">
     <parent link="upper_arm"/>
     <child link="forearm"/>
-    <origin xyz="0 0 -0.16" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.18" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0" upper="2.4" effort="20" velocity="3"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="forearm">
-    <inertial><origin xyz="0 0 -0.05"/><mass value="0.35"/><inertia ixx="0.000342067" iyy="0.000342067" izz="0.0001008" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.05" rpy="0 0 0"/><geometry><cylinder radius="0.024" length="0.1"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.05" rpy="0 0 0"/><geometry><cylinder radius="0.024" length="0.1"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.055"/><mass value="0.35"/><inertia ixx="0.000403317" iyy="0.000403317" izz="0.0001008" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.055" rpy="0 0 0"/><geometry><cylinder radius="0.024" length="0.11"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
+    <collision><origin xyz="0 0 -0.055" rpy="0 0 0"/><geometry><cylinder radius="0.024" length="0.11"/></geometry></collision>
     <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><sphere radius="0.03"/></geometry><material name="joint"><color rgba="0.45 0.45 0.5 1"/></material></visual>
   </link>
   <joint name="wrist_rotation" type="revolute">
     <parent link="forearm"/>
     <child link="wrist"/>
-    <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.11" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
     <limit lower="-1.6" upper="1.6" effort="5" velocity="4"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="wrist">
-    <inertial><origin xyz="0 0 -0.02"/><mass value="0.1"/><inertia ixx="2.43583e-05" iyy="2.43583e-05" izz="2.205e-05" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><cylinder radius="0.021" length="0.04"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.02" rpy="0 0 0"/><geometry><cylinder radius="0.021" length="0.04"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.025"/><mass value="0.1"/><inertia ixx="3.18583e-05" iyy="3.18583e-05" izz="2.205e-05" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.025" rpy="0 0 0"/><geometry><cylinder radius="0.021" length="0.05"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
+    <collision><origin xyz="0 0 -0.025" rpy="0 0 0"/><geometry><cylinder radius="0.021" length="0.05"/></geometry></collision>
   </link>
   <joint name="wrist_flexion" type="revolute">
     <parent link="wrist"/>
     <child link="palm"/>
-    <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+    <origin xyz="0 0 -0.05" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="-1.2" upper="1.6" effort="5" velocity="4"/>
+    <limit lower="-1.6" upper="1.2" effort="5" velocity="4"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="palm">
@@ -180,10 +180,10 @@
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="fingers_link">
-    <inertial><origin xyz="0 0 -0.0325"/><mass value="0.03"/><inertia ixx="1.10525e-05" iyy="1.3625e-05" izz="3.5525e-06" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.0325" rpy="0 0 0"/><geometry><box size="0.035 0.014 0.065"/></geometry><material name="hand"><color rgba="0.55 0.58 0.62 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.0325" rpy="0 0 0"/><geometry><box size="0.035 0.014 0.065"/></geometry></collision>
-    <visual><origin xyz="0.012 0.0075 -0.0325" rpy="0 0 0"/><geometry><box size="0.006 0.003 0.055"/></geometry><material name="dark"><color rgba="0.25 0.25 0.28 1"/></material></visual>
+    <inertial><origin xyz="0 0 -0.0225"/><mass value="0.03"/><inertia ixx="5.5525e-06" iyy="8.125e-06" izz="3.5525e-06" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.0225" rpy="0 0 0"/><geometry><box size="0.035 0.014 0.045"/></geometry><material name="hand"><color rgba="0.55 0.58 0.62 1"/></material></visual>
+    <collision><origin xyz="0 0 -0.0225" rpy="0 0 0"/><geometry><box size="0.035 0.014 0.045"/></geometry></collision>
+    <visual><origin xyz="0.012 0.0075 -0.0225" rpy="0 0 0"/><geometry><box size="0.006 0.003 0.035"/></geometry><material name="dark"><color rgba="0.25 0.25 0.28 1"/></material></visual>
   </link>
   <joint name="thumb" type="prismatic">
     <parent link="palm"/>
@@ -194,9 +194,9 @@
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="thumb_link">
-    <inertial><origin xyz="0 0 -0.027625"/><mass value="0.03"/><inertia ixx="8.12141e-06" iyy="9.88141e-06" izz="2.74e-06" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.027625" rpy="0 0 0"/><geometry><box size="0.03 0.014 0.05525"/></geometry><material name="hand"><color rgba="0.55 0.58 0.62 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.027625" rpy="0 0 0"/><geometry><box size="0.03 0.014 0.05525"/></geometry></collision>
+    <inertial><origin xyz="0 0 -0.019125"/><mass value="0.03"/><inertia ixx="4.14766e-06" iyy="5.90766e-06" izz="2.74e-06" ixy="0" ixz="0" iyz="0"/></inertial>
+    <visual><origin xyz="0 0 -0.019125" rpy="0 0 0"/><geometry><box size="0.03 0.014 0.03825"/></geometry><material name="hand"><color rgba="0.55 0.58 0.62 1"/></material></visual>
+    <collision><origin xyz="0 0 -0.019125" rpy="0 0 0"/><geometry><box size="0.03 0.014 0.03825"/></geometry></collision>
   </link>
   <joint name="hand_centre_joint" type="fixed">
     <parent link="palm"/>
