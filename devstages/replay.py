@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from devstages.config.errors import InputError
+from devstages.core.scheduler import decode_event
 from devstages.record.reader import LogContents, LogReadError, read_log
 
 
@@ -55,7 +56,7 @@ def timeline(logs: list[LogContents]) -> dict:
                                "problem": log.problem, "messages": sum(log.counts.values()),
                                "topics": log.counts})
         for msg in log.on("/run/events"):
-            ev = msg.data
+            ev = decode_event(msg.data)
             kind = ev.get("event")
             label = ev.get("stage")
             if kind in ("stage_start", "stage_resumed"):
@@ -175,8 +176,8 @@ def watch_in_gui(logs: list[LogContents], speed: float = 1.0) -> None:
                 if previous is not None:
                     time.sleep(max(0.0, (msg.log_time_ns - previous) / 1e9 / speed))
                 previous = msg.log_time_ns
-                for group, q in msg.data["groups"].items():
-                    world.set_joints(group, q)
+                for group in msg.data["groups"]:
+                    world.set_joints(group["name"], group["position"])
     finally:
         world.close()
 

@@ -6,6 +6,8 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from devstages.core.stage import Stage, param
 
 
@@ -81,3 +83,43 @@ class ConsumerStage(Stage):
 
 
 TABLE = {"learner": LearnerStage, "consumer": ConsumerStage}
+
+
+@dataclass(frozen=True)
+class WiggleParams:
+    steps: int = param(60, min=1, help="control steps")
+    amplitude_rad: float = param(0.3, unit="rad", help="random joint target spread")
+
+
+class WiggleStage(Stage):
+    """Moves the arm to random targets and looks: exercises the world and the image log."""
+
+    name = "wiggle"
+    Params = WiggleParams
+
+    @classmethod
+    def metric_names(cls, params):
+        return ("mean_abs_joint_rad", "mean_pixel")
+
+    def run(self, ctx, attempt):
+        world = ctx.world
+        group = world.groups["arm"]
+        home = world.read_joints("arm")
+        total, pixels = 0.0, []
+        for k in range(self.params.steps):
+            if k % 20 == 0:
+                target = np.clip(home + ctx.rng.uniform(-1, 1, home.shape)
+                                 * self.params.amplitude_rad, group.lower_rad, group.upper_rad)
+                world.command_joints("arm", target)
+            world.step(4)
+            total += float(np.abs(world.read_joints("arm")).mean())
+            if k % 10 == 0:
+                images = world.render_eyes()
+                ctx.log_images("eyes", images)
+                pixels.append(float(np.mean([im.mean() for im in images.values()])))
+            ctx.log("step", {"k": k})
+        return {"mean_abs_joint_rad": total / self.params.steps,
+                "mean_pixel": float(np.mean(pixels))}
+
+
+TABLE["wiggle"] = WiggleStage

@@ -26,7 +26,7 @@ def test_round_trip(tmp_path):
     assert log.complete and log.problem is None
     trials = log.on("/s/trial")
     assert [m.data["i"] for m in trials] == list(range(50))
-    assert trials[3].data["bad"] is None  # NaN is logged as null
+    assert "bad" not in trials[3].data  # a NaN field is left out
     assert trials[3].log_time_ns == 3 * 10**7
     assert log.metadata["devstages.run"]["seed"] == "1"
     assert log.attachments["config.yaml"][1] == b"name: x\n"

@@ -137,8 +137,8 @@ class Scheduler:
                 state = world.joint_state()
                 recorder.write("/robot/joint_state", {
                     "timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
-                    "groups": {g: [float(x) for x in q] for g, q in state.items()},
-                    "names": {g: list(world.groups[g].joint_names) for g in state},
+                    "groups": [{"name": g, "joints": list(world.groups[g].joint_names),
+                                "position": [float(x) for x in q]} for g, q in state.items()],
                 }, t_ns, schema_name="devstages.JointState",
                     schema=_schema("JOINT_STATE_SCHEMA"))
             world.on_state(log_state, every_s=1.0 / log.state_hz)
@@ -188,7 +188,7 @@ class Scheduler:
             write_json_atomic(self.out_dir / "summary.json", summary)
 
         def event(name: str, **fields) -> None:
-            recorder.write("/run/events", {"event": name, **fields}, ctx.time_ns,
+            recorder.write("/run/events", encode_event(name, **fields), ctx.time_ns,
                            schema_name="devstages.Event", schema=_schema("EVENT_SCHEMA"))
 
         event("run_start", detail={"config": cfg.name, "seed": cfg.seed, "log": log_name,
@@ -312,6 +312,30 @@ class Scheduler:
                                 "application/octet-stream", ctx.time_ns)
             event("product", stage=entry.label, detail={"name": name, "file": rel})
         return saved
+
+
+def encode_event(name: str, *, metrics: dict | None = None, gate: dict | None = None,
+                 detail: dict | None = None, **fields) -> dict:
+    """An event message whose every object has fixed properties (Foxglove's JSON-schema parser
+    rejects free-form objects): metrics and gate as lists, details as JSON text."""
+    message = {"event": name, **fields}
+    if metrics is not None:
+        message["metrics"] = [{"name": k, "value": v} for k, v in metrics.items()]
+    if gate is not None:
+        message["gate"] = [{"metric": k, **d} for k, d in gate.items()]
+    if detail is not None:
+        message["detail_json"] = json.dumps(detail, sort_keys=True, default=str)
+    return message
+
+
+def decode_event(message: dict) -> dict:
+    """The inverse of encode_event, for readers."""
+    out = dict(message)
+    out["metrics"] = {m["name"]: m["value"] for m in message.get("metrics", [])}
+    out["gate"] = {g["metric"]: {k: v for k, v in g.items() if k != "metric"}
+                   for g in message.get("gate", [])}
+    out["detail"] = json.loads(message.get("detail_json", "{}"))
+    return out
 
 
 def _gate_text(detail: dict) -> str:

@@ -35,26 +35,33 @@ def _infer(value: Any) -> dict:
         return {"type": "string"}
     if isinstance(value, dict):
         return {"type": "object",
-                "properties": {str(k): _infer(v) for k, v in value.items()}}
+                "properties": {str(k): _infer(v) for k, v in value.items() if v is not None}}
     if isinstance(value, (list, tuple)):
         return {"type": "array", "items": _infer(value[0]) if value else {}}
     return {}
 
+
+_NUMBER_OR_NULL = {"type": "number", "description": "absent when not a finite number"}
 
 EVENT_SCHEMA = {
     "title": "devstages.Event",
     "type": "object",
     "properties": {
         "event": {"type": "string", "description": "run_start, stage_start, attempt_start, "
-                  "attempt_end, gate, stage_end, stage_resumed, product, run_end"},
+                  "gate, product, stage_end, stage_resumed, run_end"},
         "stage": {"type": "string", "description": "stage label"},
         "stage_name": {"type": "string", "description": "registered stage name"},
-        "attempt": {"type": "number"},
+        "attempt": {"type": "integer"},
         "passed": {"type": "boolean"},
-        "metrics": {"type": "object"},
-        "gate": {"type": "object"},
-        "detail": {"type": "object"},
         "wall_s": {"type": "number"},
+        "metrics": {"type": "array", "items": {
+            "type": "object", "properties": {"name": {"type": "string"},
+                                             "value": _NUMBER_OR_NULL}}},
+        "gate": {"type": "array", "items": {
+            "type": "object", "properties": {
+                "metric": {"type": "string"}, "value": _NUMBER_OR_NULL, "min": _NUMBER_OR_NULL,
+                "max": _NUMBER_OR_NULL, "passed": {"type": "boolean"}}}},
+        "detail_json": {"type": "string", "description": "event-specific details as JSON text"},
     },
     "required": ["event"],
 }
@@ -65,8 +72,12 @@ JOINT_STATE_SCHEMA = {
     "properties": {
         "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"},
                                                        "nsec": {"type": "integer"}}},
-        "groups": {"type": "object", "description": "group name -> joint positions (rad or m)"},
-        "names": {"type": "object", "description": "group name -> joint names"},
+        "groups": {"type": "array", "items": {
+            "type": "object", "properties": {
+                "name": {"type": "string"},
+                "joints": {"type": "array", "items": {"type": "string"}},
+                "position": {"type": "array", "items": {"type": "number"},
+                             "description": "rad (revolute) or m (prismatic)"}}}},
     },
     "required": ["timestamp", "groups"],
 }

@@ -37,11 +37,13 @@ def _json_default(value: Any):
 
 
 def _finite_or_none(value: Any) -> Any:
-    """NaN/inf are not JSON: a failed measurement is logged as null."""
+    """NaN/inf are not JSON. In a mapping such a value (or None) is left out, so every field
+    keeps one JSON type for Foxglove's schema parser; inside a list it becomes null."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
-        return {k: _finite_or_none(v) for k, v in value.items()}
+        cleaned = {k: _finite_or_none(v) for k, v in value.items()}
+        return {k: v for k, v in cleaned.items() if v is not None}
     if isinstance(value, (list, tuple)):
         return [_finite_or_none(v) for v in value]
     if isinstance(value, np.ndarray):
