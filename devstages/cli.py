@@ -90,6 +90,7 @@ def cmd_run(args) -> int:
             raise InputError(str(out_dir), "--out", "folder exists and is not empty; choose "
                              "another --out or continue it with --resume")
     progress = Progress(quiet=args.quiet)
+    _stop_gracefully_on_sigterm()
     summary = Scheduler(cfg, out_dir, gui=args.gui, progress=progress, resume=resume).run()
     print(final_table(summary))
     print(f"run folder: {out_dir}")
@@ -99,6 +100,20 @@ def cmd_run(args) -> int:
     print(f"stopped: stage '{failed.get('stage')}' failed its gate after "
           f"{failed.get('attempts')} attempt(s): {failed.get('reason')}", file=sys.stderr)
     return EXIT_GATE_FAILED
+
+
+def _stop_gracefully_on_sigterm() -> None:
+    """A cluster that pre-empts a job sends SIGTERM: stop like Ctrl-C, so the summary and the log
+    are closed properly and the run can be continued with --resume."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (e.g. called from a test runner thread)
+        pass
 
 
 def cmd_validate(args) -> int:

@@ -123,3 +123,32 @@ class WiggleStage(Stage):
 
 
 TABLE["wiggle"] = WiggleStage
+
+
+@dataclass(frozen=True)
+class SleeperParams:
+    messages: int = param(1000, min=1, help="messages to log")
+    pause_s: float = param(0.01, min=0.0, unit="s", help="wall time between messages")
+
+
+class SleeperStage(Stage):
+    """Logs slowly, so a test can kill the run while it is writing."""
+
+    name = "sleeper"
+    Params = SleeperParams
+    needs_world = False
+
+    @classmethod
+    def metric_names(cls, params):
+        return ("done",)
+
+    def run(self, ctx, attempt):
+        import time
+
+        for i in range(self.params.messages):
+            ctx.log("tick", {"i": i})
+            time.sleep(self.params.pause_s)
+        return {"done": 1.0}
+
+
+TABLE["sleeper"] = SleeperStage
