@@ -120,20 +120,32 @@ def solve_neck(head: HeadModel, point_m, q_neck_start, *, iterations: int = 4,
     return q
 
 
-def search_postures(head: HeadModel, n: int = 24, *, reach: float = 0.7) -> np.ndarray:
-    """(n, n_neck) neck postures on a golden-angle spiral around the rest posture, covering
-    `reach` of the way to the limits of the first two neck joints (the others stay at rest)."""
+def search_postures(head: HeadModel, *, overlap: float = 0.8) -> np.ndarray:
+    """Neck postures (eyes at rest) whose views tile the first two neck joints' range, with the
+    image's angular size times `overlap` between neighbours, visited in a nearest-first tour
+    from the rest posture (so a target near the current view is found first)."""
     rest = head.neck_rest_rad
-    out = np.tile(rest, (n, 1))
+    fov_y = head.intr_left.fov_y_rad
+    fov_x = 2.0 * math.atan(head.intr_left.width_px / 2.0 / head.intr_left.fx_px)
+    spacing = overlap * np.array([fov_x, fov_y])  # pan first, tilt second (neck convention)
     k = min(2, head.n_neck)
-    for i in range(n):
-        r = reach * math.sqrt((i + 1) / n)
-        a = i * math.pi * (3.0 - math.sqrt(5.0))
-        unit = np.array([math.cos(a), math.sin(a)])[:k]
-        lo, hi = head.neck_lower_rad[:k], head.neck_upper_rad[:k]
-        half = np.where(unit >= 0, hi - rest[:k], rest[:k] - lo)
-        out[i, :k] = rest[:k] + r * unit * half
-    return out
+    axes = []
+    for j in range(k):
+        lo, hi = head.neck_lower_rad[j], head.neck_upper_rad[j]
+        below = np.arange(rest[j], lo - 1e-9, -spacing[j])
+        above = np.arange(rest[j] + spacing[j], hi + 1e-9, spacing[j])
+        axes.append(np.concatenate([below[::-1], above]))
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(k, -1).T
+    points = np.tile(rest, (len(grid), 1))
+    points[:, :k] = grid
+    order, current = [], rest.copy()
+    left = list(range(len(points)))
+    while left:
+        nearest = min(left, key=lambda i: float(np.sum((points[i] - current) ** 2)))
+        order.append(nearest)
+        left.remove(nearest)
+        current = points[nearest]
+    return points[order]
 
 
 @dataclass(frozen=True)
@@ -141,7 +153,7 @@ class GazeGains:
     neck_gain: float = 0.2  # fraction of the neck's remaining pointing error removed per step
     lead_s: float | None = None  # pursuit feedforward (None: one control period)
     coast_steps: int = 4  # steps to trust the tracker's prediction after losing the target
-    search_hold_steps: int = 2  # control steps spent looking at each search posture
+    search_hold_steps: int = 1  # control steps spent looking at each search posture
     default_depth_m: float = 0.5  # depth assumed for a target seen first by one eye only
     iterations: int = 4
 

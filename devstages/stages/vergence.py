@@ -1,0 +1,260 @@
+"""Stage `vergence`: find a coloured target in both eye images, fixate it, pursue it when it moves.
+
+Table 1's first capability (seed section 4.1). The robot works from the rendered images only
+(colour blob centroids) and its own head kinematics; ground truth is read only to score.
+Each trial: the experimenter places the target at random in the near space, the robot searches
+and fixates until its own centroids sit within tolerance for a few steps, then (for a fraction of
+the trials) the target moves on a circle and the robot pursues it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.control.gaze import GazeGains
+from devstages.control.gaze_loop import Fixator
+from devstages.core.stage import Stage, param
+from devstages.perception.camera import project
+
+
+@dataclass(frozen=True)
+class VergenceParams:
+    trials: int = param(20, min=1, help="number of target placements")
+    target: str = param("target", help="scene object fixated (a kinematic, coloured sphere)")
+    distance_range_m: tuple[float, ...] = param(
+        (0.2, 0.8), unit="m", help="target distance from the eyes' midpoint (min, max)")
+    azimuth_range_rad: tuple[float, ...] = param(
+        (-0.7, 0.7), unit="rad", help="target direction left/right of straight ahead (min, max)")
+    elevation_range_rad: tuple[float, ...] = param(
+        (-0.9, 0.1), unit="rad", help="target direction above the eyes' horizontal (min, max)")
+    table_clearance_m: float = param(0.05, min=0.0, unit="m",
+                                     help="least height of the target's centre above the table")
+    moving_fraction: float = param(0.5, min=0.0, max=1.0,
+                                   help="fraction of trials whose target then moves (pursuit)")
+    pursuit_speed_m_s: float = param(0.1, min=0.0, max=1.0, unit="m/s",
+                                     help="speed of a moving target along its circle")
+    pursuit_radius_m: float = param(0.05, min=0.005, max=0.3, unit="m",
+                                    help="radius of the moving target's circle")
+    pursuit_steps: int = param(40, min=1, help="control steps of pursuit per moving trial")
+    control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
+                                    help="time between two eye images / gaze commands")
+    max_settle_steps: int = param(40, min=2, help="control steps allowed to find and fixate")
+    hold_steps: int = param(4, min=1,
+                            help="consecutive steps within tolerance that end a fixation")
+    settle_tolerance_px: float = param(1.0, min=0.0, unit="px",
+                                       help="centroid distance from the image centre counted "
+                                            "as fixated")
+    neck_gain: float = param(0.2, min=0.0, max=1.0,
+                             help="fraction of the neck's pointing error removed per step")
+    arm_rest_rad: tuple[float, ...] = param(
+        (0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
+        help="arm posture during the trials (hanging down, out of the near space)")
+
+
+def _true_errors(world, point_m) -> tuple[float, float]:
+    """Mean over both eyes of the true target's image distance from the centre (px) and of its
+    angle off the optical axis (deg); capped at the image diagonal / 90 deg when behind."""
+    px, deg = [], []
+    for eye in ("left", "right"):
+        intr = world.camera_intrinsics(eye)
+        pose = world.truth.eye_pose(eye)
+        uv, depth = project(point_m, pose, intr)
+        diagonal = math.hypot(intr.width_px, intr.height_px)
+        px.append(min(float(np.linalg.norm(uv[0] - intr.centre_px)), diagonal)
+                  if depth[0] > 0 else diagonal)
+        d = np.asarray(point_m) - pose[:3, 3]
+        cosang = float(d @ pose[:3, 2]) / float(np.linalg.norm(d))
+        deg.append(math.degrees(math.acos(max(-1.0, min(1.0, cosang)))))
+    return float(np.mean(px)), float(np.mean(deg))
+
+
+class VergenceStage(Stage):
+    name = "vergence"
+    Params = VergenceParams
+    requires = ()
+    provides = ()
+    default_gate = {"fixation_error_px": {"max": 1.0}, "pursuit_error_px": {"max": 3.0}}
+    summary = "fixate and pursue a coloured target with eyes (version, vergence) and neck"
+
+    @classmethod
+    def metric_names(cls, params) -> tuple[str, ...]:
+        return ("fixation_error_px", "fixation_error_deg", "settle_steps", "pursuit_error_px",
+                "depth_error_cm", "fixated_rate", "search_rate", "trials", "images_rendered")
+
+    @classmethod
+    def metric_help(cls):
+        return {
+            "fixation_error_px": "true target's image distance from the centre after settling, "
+                                 "mean over trials and eyes",
+            "fixation_error_deg": "the same as an angle off the optical axis",
+            "settle_steps": "median control steps until the true error stays under tolerance",
+            "pursuit_error_px": "mean true image error while the target moves",
+            "depth_error_cm": "distance of the vergence fixation point from the true target",
+            "fixated_rate": "fraction of trials where the robot reported a stable fixation",
+            "search_rate": "fraction of trials that needed a search",
+        }
+
+    def __init__(self, params: VergenceParams, ctx) -> None:
+        super().__init__(params, ctx)
+        self.fixator: Fixator | None = None
+
+    # ---- set-up ---------------------------------------------------------------------------------
+    def _prepare(self, ctx) -> Fixator:
+        world, p = ctx.world, self.params
+        names = world.experimenter.object_names()
+        if p.target not in names:
+            raise ValueError(f"vergence: the scene has no object {p.target!r} (objects: "
+                             f"{list(names)}); add a kinematic sphere to scene.objects")
+        spec = world.experimenter.object_spec(p.target)
+        from devstages.sim.scene_config import COLOURS  # palette only; no simulator import
+        for other in names:  # the experimenter clears same-coloured distractors
+            if other != p.target and world.experimenter.object_spec(other).colour == spec.colour:
+                world.experimenter.hide(other)
+        if len(p.arm_rest_rad) == len(world.groups["arm"].joint_names):
+            world.set_joints("arm", np.array(p.arm_rest_rad))
+        self._radius_m = spec.size_m / 2.0
+        return Fixator(world, COLOURS[spec.colour], p.control_period_s,
+                       GazeGains(neck_gain=p.neck_gain))
+
+    def _random_target(self, rng, fixator: Fixator, table_top_z: float | None) -> np.ndarray:
+        p = self.params
+        head = fixator.head
+        left, right = head.eye_poses(head.neck_rest_rad, head.eyes_rest_rad)
+        origin = 0.5 * (left[:3, 3] + right[:3, 3])
+        floor = (table_top_z if table_top_z is not None else 0.0) + p.table_clearance_m + \
+            self._radius_m
+        for _ in range(1000):
+            d = rng.uniform(*p.distance_range_m)
+            az = rng.uniform(*p.azimuth_range_rad)
+            el = rng.uniform(*p.elevation_range_rad)
+            point = origin + d * np.array([math.cos(el) * math.cos(az),
+                                           math.cos(el) * math.sin(az), math.sin(el)])
+            if point[2] >= floor + p.pursuit_radius_m and point[0] > 0.12:
+                return point
+        raise ValueError("vergence: no target position satisfies the ranges above the table")
+
+    # ---- one attempt ------------------------------------------------------------------------------
+    def run(self, ctx, attempt: int) -> dict[str, float]:
+        p, world, rng = self.params, ctx.world, ctx.rng
+        if self.fixator is None:
+            self.fixator = self._prepare(ctx)
+        fx = self.fixator
+        images_before = fx.images_rendered
+        table_z = world.experimenter.table_top_z_m()
+        moving = np.zeros(p.trials, dtype=bool)
+        if p.moving_fraction > 0:
+            n_moving = max(1, int(round(p.moving_fraction * p.trials)))
+            moving[rng.choice(p.trials, size=min(n_moving, p.trials), replace=False)] = True
+        fix_px, fix_deg, settle, pursuit, depth, fixated, searched = [], [], [], [], [], [], []
+        for trial in range(p.trials):
+            target = self._random_target(rng, fx, table_z)
+            world.experimenter.place(p.target, target)
+            result = self._fixate(ctx, fx, target, trial)
+            fix_px.append(result["fixation_error_px"])
+            fix_deg.append(result["fixation_error_deg"])
+            settle.append(result["settle_steps"])
+            depth.append(result["depth_error_cm"])
+            fixated.append(result["fixated"])
+            searched.append(result["searched"])
+            if moving[trial]:
+                result["pursuit_error_px"] = self._pursue(ctx, fx, target, rng, trial)
+                pursuit.append(result["pursuit_error_px"])
+            ctx.log("trial", {"trial": trial, "attempt": attempt, "target_m": target.tolist(),
+                              "moving": bool(moving[trial]), **result})
+            ctx.progress(trial + 1, p.trials, fixation_error_px=float(np.mean(fix_px)),
+                         pursuit_error_px=float(np.mean(pursuit)) if pursuit else float("nan"))
+        self._plot(ctx, fix_px, settle, pursuit)
+        return {
+            "fixation_error_px": float(np.mean(fix_px)),
+            "fixation_error_deg": float(np.mean(fix_deg)),
+            "settle_steps": float(np.median(settle)),
+            "pursuit_error_px": float(np.mean(pursuit)) if pursuit else float("nan"),
+            "depth_error_cm": float(np.mean(depth)),
+            "fixated_rate": float(np.mean(fixated)),
+            "search_rate": float(np.mean(searched)),
+            "trials": float(p.trials),
+            "images_rendered": float(fx.images_rendered - images_before),
+        }
+
+    def _fixate(self, ctx, fx: Fixator, target: np.ndarray, trial: int) -> dict:
+        """Control until the robot's own centroids stay within tolerance for `hold_steps`."""
+        p, world = self.params, ctx.world
+        fx.reset()
+        true_px, true_deg, ok_run, searched = [], [], 0, False
+        for step in range(p.max_settle_steps):
+            err_px, err_deg = _true_errors(world, target)  # what the images about to be seen show
+            obs = fx.step()
+            true_px.append(err_px)
+            true_deg.append(err_deg)
+            searched |= obs.command.mode == "search"
+            ok_run = ok_run + 1 if obs.detected_error_px(fx.head) <= p.settle_tolerance_px else 0
+            ctx.log_images("eyes", obs.images)
+            ctx.log("gaze", {"trial": trial, "phase": "fixate", "step": step,
+                             "true_error_px": err_px, **obs.message()})
+            if ok_run >= p.hold_steps:
+                break
+        tail = max(1, min(p.hold_steps, len(true_px)))
+        above = [i for i, e in enumerate(true_px) if e >= p.settle_tolerance_px]
+        settle_steps = (above[-1] + 1) if above else 0
+        if above and above[-1] == len(true_px) - 1:
+            settle_steps = p.max_settle_steps + 1  # never settled
+        fixation = fx.fixation_point()
+        depth_cm = 100.0 * float(np.linalg.norm(fixation.point_m - target))
+        return {"fixation_error_px": float(np.mean(true_px[-tail:])),
+                "fixation_error_deg": float(np.mean(true_deg[-tail:])),
+                "settle_steps": float(settle_steps), "depth_error_cm": depth_cm,
+                "fixated": bool(ok_run >= p.hold_steps), "searched": bool(searched),
+                "steps": len(true_px)}
+
+    def _pursue(self, ctx, fx: Fixator, start: np.ndarray, rng, trial: int) -> float:
+        """Move the target on a circle through `start` (partly in depth) and track it."""
+        p, world = self.params, ctx.world
+        sight = start - 0.5 * sum(pose[:3, 3] for pose in fx.head.eye_poses(
+            world.read_joints("head"), world.read_joints("eyes")))
+        sight /= np.linalg.norm(sight)
+        across = np.cross([0.0, 0.0, 1.0], sight)
+        across /= np.linalg.norm(across)
+        up = np.cross(sight, across)
+        tilt = rng.uniform(0.0, math.pi / 4)  # some of the motion is in depth: vergence pursuit
+        second = math.cos(tilt) * up + math.sin(tilt) * sight
+        phase0 = rng.uniform(0.0, 2.0 * math.pi)
+        direction = 1.0 if rng.random() < 0.5 else -1.0
+        radius = p.pursuit_radius_m
+        centre = start - radius * (math.cos(phase0) * across + math.sin(phase0) * second)
+        omega = direction * p.pursuit_speed_m_s / radius
+        dt = fx.steps_per_control * world.dt_s
+        errors = []
+        for step in range(p.pursuit_steps):
+            a = phase0 + omega * dt * (step + 1)
+            point = centre + radius * (math.cos(a) * across + math.sin(a) * second)
+            world.experimenter.place(p.target, point)
+            err_px, _ = _true_errors(world, point)
+            obs = fx.step()
+            errors.append(err_px)
+            ctx.log_images("eyes", obs.images)
+            ctx.log("gaze", {"trial": trial, "phase": "pursuit", "step": step,
+                             "true_error_px": err_px, "target_true_m": point.tolist(),
+                             **obs.message()})
+        return float(np.mean(errors))
+
+    def _plot(self, ctx, fix_px, settle, pursuit) -> None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        ctx.plots_dir.mkdir(parents=True, exist_ok=True)
+        fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+        axes[0].bar(range(len(fix_px)), fix_px)
+        axes[0].axhline(self.params.settle_tolerance_px, color="k", ls="--", lw=0.8)
+        axes[0].set_xlabel("trial")
+        axes[0].set_ylabel("fixation error (px)")
+        axes[1].hist(settle, bins=20)
+        axes[1].set_xlabel("control steps to settle")
+        title = f"pursuit error {np.mean(pursuit):.2f} px" if pursuit else "no pursuit trials"
+        fig.suptitle(f"{ctx.label}: {title}")
+        fig.tight_layout()
+        fig.savefig(ctx.plots_dir / f"{ctx.label}_fixation.png", dpi=90)
+        plt.close(fig)
