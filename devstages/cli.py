@@ -65,7 +65,12 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _default_run_dir(name: str) -> Path:
     stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
-    return Path("runs") / f"{name}-{stamp}"
+    folder = Path("runs") / f"{name}-{stamp}"
+    n = 2
+    while folder.exists():  # two runs started in the same second
+        folder = Path("runs") / f"{name}-{stamp}-{n}"
+        n += 1
+    return folder
 
 
 def cmd_run(args) -> int:
