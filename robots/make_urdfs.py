@@ -250,8 +250,47 @@ def baltazar() -> Urdf:
     return u
 
 
+# ---------------------------------------------------------------------------------------------
+# Demonstrator: an adult-like right arm and skin-coloured hand, seated across the table. The base
+# frame is the shoulder; the scene turns it to face the robot. It is moved kinematically.
+DEMO = dict(upper_m=0.28, fore_m=0.25, hand_m=0.08)
+
+
+def demonstrator() -> Urdf:
+    d = DEMO
+    u = Urdf("demonstrator")
+    # torso and head towards the demonstrator's left (+y) of the right shoulder
+    u.link("demo_shoulder_base", [
+        ("box", (0.16, 0.36, 0.50), (-0.04, 0.17, -0.22), (0, 0, 0), "shirt"),
+        ("sphere", 0.09, (-0.02, 0.17, 0.17), (0, 0, 0), "skin"),
+        ("cylinder", (0.04, 0.08), (-0.03, 0.17, 0.05), (0, 0, 0), "skin")])
+    l1, l2, lh = d["upper_m"], d["fore_m"], d["hand_m"]
+    u.joint("demo_shoulder_yaw", "revolute", "demo_shoulder_base", "demo_shoulder_yaw_link",
+            axis=(0, 0, 1), lower=-1.6, upper=1.6, effort=50, velocity=4)
+    u.link("demo_shoulder_yaw_link", [("sphere", 0.05, (0, 0, 0), (0, 0, 0), "shirt")], mass=0.3)
+    u.joint("demo_shoulder_pitch", "revolute", "demo_shoulder_yaw_link", "demo_upper_arm",
+            axis=(0, -1, 0), lower=-0.5, upper=3.0, effort=50, velocity=4)
+    u.link("demo_upper_arm", [("cylinder", (0.04, l1), (0, 0, -l1 / 2), (0, 0, 0), "shirt")],
+           mass=1.5, com=(0, 0, -l1 / 2))
+    u.joint("demo_elbow", "revolute", "demo_upper_arm", "demo_forearm", xyz=(0, 0, -l1),
+            axis=(0, -1, 0), lower=0.0, upper=2.6, effort=30, velocity=4)
+    u.link("demo_forearm", [("cylinder", (0.03, l2), (0, 0, -l2 / 2), (0, 0, 0), "skin")],
+           mass=1.0, com=(0, 0, -l2 / 2))
+    u.joint("demo_wrist", "revolute", "demo_forearm", "demo_hand", xyz=(0, 0, -l2),
+            axis=(0, -1, 0), lower=-1.6, upper=1.6, effort=10, velocity=4)
+    u.link("demo_hand", [
+        ("box", (0.03, 0.08, 0.08), (0, 0, -0.04), (0, 0, 0), "skin"),
+        ("box", (0.02, 0.07, 0.04), (0.008, 0, -0.095), (0, 0, 0), "skin"),
+        ("box", (0.02, 0.02, 0.05), (0.02, 0.05, -0.03), (0, 0, 0), "skin")], mass=0.4,
+        com=(0, 0, -0.04))
+    u.joint("demo_hand_centre_joint", "fixed", "demo_hand", "demo_hand_centre",
+            xyz=(0.03, 0, -lh))
+    u.link("demo_hand_centre")
+    return u
+
+
 if __name__ == "__main__":
-    for build in (hoap2_arm, baltazar):
+    for build in (hoap2_arm, baltazar, demonstrator):
         urdf = build()
         urdf.write(HERE / urdf.name / "robot.urdf")
         print("wrote", HERE / urdf.name / "robot.urdf")

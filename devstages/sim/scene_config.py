@@ -96,9 +96,9 @@ class DemoStepConfig:
 class DemonstratorConfig:
     """A human-like arm seated across the table, moving kinematically along scripted steps."""
 
-    shoulder_m: tuple[float, ...] = param((0.95, 0.12, 0.85), unit="m",
+    shoulder_m: tuple[float, ...] = param((0.85, 0.12, 0.85), unit="m",
                                           help="shoulder position (demonstrator faces -x)")
-    rest_hand_m: tuple[float, ...] = param((0.75, 0.12, 0.70), unit="m",
+    rest_hand_m: tuple[float, ...] = param((0.65, 0.12, 0.72), unit="m",
                                            help="hand position at rest")
     peak_speed_m_s: float = param(0.5, min=0.01, max=5.0, unit="m/s",
                                   help="peak hand speed used to time movements")
