@@ -16,7 +16,8 @@ Controllers (the five of the seed's Figures 2 and 3):
 - cartesian:  W^theta = 0, the classical pseudo-inverse dtheta = J^+ dx_d (minimum norm);
 - multimodal: eq. 3 with kappa;
 - rest:       eq. 4, with W^r = rho * (d / d_ref)^2 * diag(L^2), d the hand-target distance, so
-              the pull towards the rest posture theta_r vanishes at the target;
+              the pull towards the rest posture theta_r vanishes at the target (d_ref defaults to
+              the movement's start distance, so W^r = rho * L^2 at onset whatever the distance);
 - adaptive:   eq. 5, w^x / w^theta_i = kappa * 1/2 (1 - cos(2 pi u_i)), u_i the joint's position in
               its range: joint i is controlled purely angularly at its limit (Hersch's UpdateWeights
               scales each joint's inverse weight by that factor).
@@ -131,7 +132,7 @@ class ReachingGains:
     beta: float = 0.01
     cartesian_influence: float = 1.0  # kappa (multimodal, rest; max ratio A for adaptive)
     rest_influence: float = 0.001  # rho (rest controller); >~0.005 can trap the hand short of the target
-    rest_distance_scale_m: float = 0.1  # d_ref in W^r = rho (d/d_ref)^2 L^2
+    rest_distance_scale_m: float = 0.0  # d_ref in W^r = rho (d/d_ref)^2 L^2; 0: the start distance
     go_ramp_steps: int = 0  # 0: no GO signal (a step of acceleration at onset)
 
     def __post_init__(self) -> None:
@@ -169,6 +170,7 @@ class MultimodalReacher:
         self.theta_target = self.theta.copy()
         self.target_reachable = True
         self.steps = 0
+        self.start_distance_m = 0.0
 
     # movement set-up
     def start(self, q_now, target_m) -> None:
@@ -179,6 +181,7 @@ class MultimodalReacher:
         self.v_x = np.zeros(3)
         self.steps = 0
         self._retarget(np.asarray(target_m, dtype=float), switch=True)
+        self.start_distance_m = float(np.linalg.norm(self.target - self.x))
 
     def set_target(self, target_m, *, switch_tolerance_m: float = 0.01) -> None:
         """Change the target mid-movement: a small move tracks the joint target, a switch re-solves
@@ -211,7 +214,9 @@ class MultimodalReacher:
             w["w_theta"] = np.zeros_like(lever_sq)
         elif g.controller == "rest":
             d = np.linalg.norm(self.target - self.x)
-            w["w_rest"] = g.rest_influence * (d / g.rest_distance_scale_m) ** 2 * lever_sq
+            scale = g.rest_distance_scale_m if g.rest_distance_scale_m > 0 else self.start_distance_m
+            go = go_signal(self.steps, g.go_ramp_steps)  # the GO signal gates the rest pull too
+            w["w_rest"] = go * g.rest_influence * (d / max(scale, 1e-6)) ** 2 * lever_sq
         return w
 
     def step(self) -> np.ndarray:
