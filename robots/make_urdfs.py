@@ -22,7 +22,7 @@ COL = {
 
 
 def _f(v) -> str:
-    return " ".join(f"{x:.6g}" for x in v)
+    return " ".join(f"{x:.12g}" for x in v)
 
 
 class Urdf:
@@ -82,7 +82,7 @@ class Urdf:
                f'    <child link="{child}"/>', f'    <origin xyz="{_f(xyz)}" rpy="{_f(rpy)}"/>']
         if kind != "fixed":
             out.append(f'    <axis xyz="{_f(axis)}"/>')
-            out.append(f'    <limit lower="{lower:.6g}" upper="{upper:.6g}" effort="{effort:.6g}"'
+            out.append(f'    <limit lower="{lower:.12g}" upper="{upper:.12g}" effort="{effort:.6g}"'
                        f' velocity="{velocity:.6g}"/>')
             out.append('    <dynamics damping="0.05" friction="0.0"/>')
         out.append("  </joint>")

@@ -59,7 +59,7 @@
   <joint name="left_eye_optical_joint" type="fixed">
     <parent link="left_eye"/>
     <child link="left_eye_optical"/>
-    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.57079632679 0 -1.57079632679"/>
   </joint>
   <link name="left_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -80,7 +80,7 @@
   <joint name="right_eye_optical_joint" type="fixed">
     <parent link="right_eye"/>
     <child link="right_eye_optical"/>
-    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.57079632679 0 -1.57079632679"/>
   </joint>
   <link name="right_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>

@@ -5,9 +5,9 @@
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="-0.04 0.17 -0.22" rpy="0 0 0"/><geometry><box size="0.16 0.36 0.5"/></geometry><material name="shirt"><color rgba="0.2 0.3 0.45 1"/></material></visual>
     <collision><origin xyz="-0.04 0.17 -0.22" rpy="0 0 0"/><geometry><box size="0.16 0.36 0.5"/></geometry></collision>
-    <visual><origin xyz="-0.02 0.17 0.17" rpy="0 0 0"/><geometry><sphere radius="0.09"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="-0.02 0.17 0.17" rpy="0 0 0"/><geometry><sphere radius="0.09"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="-0.02 0.17 0.17" rpy="0 0 0"/><geometry><sphere radius="0.09"/></geometry></collision>
-    <visual><origin xyz="-0.03 0.17 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.08"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="-0.03 0.17 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.08"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="-0.03 0.17 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.04" length="0.08"/></geometry></collision>
   </link>
   <joint name="demo_shoulder_yaw" type="revolute">
@@ -46,7 +46,7 @@
   </joint>
   <link name="demo_forearm">
     <inertial><origin xyz="0 0 -0.125"/><mass value="1"/><inertia ixx="0.00543333" iyy="0.00543333" izz="0.00045" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.125" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.25"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="0 0 -0.125" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.25"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="0 0 -0.125" rpy="0 0 0"/><geometry><cylinder radius="0.03" length="0.25"/></geometry></collision>
   </link>
   <joint name="demo_wrist" type="revolute">
@@ -59,11 +59,11 @@
   </joint>
   <link name="demo_hand">
     <inertial><origin xyz="0 0 -0.04"/><mass value="0.4"/><inertia ixx="0.000426667" iyy="0.000243333" izz="0.000243333" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.03 0.08 0.08"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.03 0.08 0.08"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="0 0 -0.04" rpy="0 0 0"/><geometry><box size="0.03 0.08 0.08"/></geometry></collision>
-    <visual><origin xyz="0.008 0 -0.095" rpy="0 0 0"/><geometry><box size="0.02 0.07 0.04"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="0.008 0 -0.095" rpy="0 0 0"/><geometry><box size="0.02 0.07 0.04"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="0.008 0 -0.095" rpy="0 0 0"/><geometry><box size="0.02 0.07 0.04"/></geometry></collision>
-    <visual><origin xyz="0.02 0.05 -0.03" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.05"/></geometry><material name="skin"><color rgba="0.882353 0.686275 0.54902 1"/></material></visual>
+    <visual><origin xyz="0.02 0.05 -0.03" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.05"/></geometry><material name="skin"><color rgba="0.882352941176 0.686274509804 0.549019607843 1"/></material></visual>
     <collision><origin xyz="0.02 0.05 -0.03" rpy="0 0 0"/><geometry><box size="0.02 0.02 0.05"/></geometry></collision>
   </link>
   <joint name="demo_hand_centre_joint" type="fixed">

@@ -11,7 +11,7 @@
   <joint name="neck_fixed" type="fixed">
     <parent link="torso"/>
     <child link="head"/>
-    <origin xyz="0 0 0.87" rpy="0 0.698132 0"/>
+    <origin xyz="0 0 0.87" rpy="0 0.698131700798 0"/>
   </joint>
   <link name="head">
     <inertial><origin xyz="0 0 0"/><mass value="0.3"/><inertia ixx="0.0004625" iyy="0.00032" izz="0.0004625" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -31,7 +31,7 @@
   <joint name="left_eye_optical_joint" type="fixed">
     <parent link="left_eye"/>
     <child link="left_eye_optical"/>
-    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.57079632679 0 -1.57079632679"/>
   </joint>
   <link name="left_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -49,7 +49,7 @@
   <joint name="right_eye_optical_joint" type="fixed">
     <parent link="right_eye"/>
     <child link="right_eye_optical"/>
-    <origin xyz="0.02 0 0" rpy="-1.5708 0 -1.5708"/>
+    <origin xyz="0.02 0 0" rpy="-1.57079632679 0 -1.57079632679"/>
   </joint>
   <link name="right_eye_optical">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
@@ -59,7 +59,7 @@
     <child link="shoulder_link"/>
     <origin xyz="0 -0.1 0.75" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="3.14159" effort="8" velocity="3"/>
+    <limit lower="0" upper="3.14159265359" effort="8" velocity="3"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="shoulder_link">
@@ -71,7 +71,7 @@
     <child link="abduction_link"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="-1 0 0"/>
-    <limit lower="-1.5708" upper="1.5708" effort="8" velocity="3"/>
+    <limit lower="-1.57079632679" upper="1.57079632679" effort="8" velocity="3"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="abduction_link">
@@ -82,7 +82,7 @@
     <child link="upper_arm"/>
     <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 -1"/>
-    <limit lower="-1.5708" upper="0.523599" effort="5" velocity="3"/>
+    <limit lower="-1.57079632679" upper="0.523598775598" effort="5" velocity="3"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="upper_arm">
@@ -95,7 +95,7 @@
     <child link="forearm"/>
     <origin xyz="0 0 -0.116" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit lower="0" upper="2.00713" effort="5" velocity="3"/>
+    <limit lower="0" upper="2.00712863979" effort="5" velocity="3"/>
     <dynamics damping="0.05" friction="0.0"/>
   </joint>
   <link name="forearm">
