@@ -178,7 +178,8 @@ class ReachingStudyStage(Stage):
             names += ["fig4_isj_min", "fig4_best_cartesian_influence", "fig4_best_rest_influence",
                       "fig4_adaptive_best_over_multimodal_best"]
         if params.switch_trials > 0:
-            names += ["switch_velocity_jump", "switch_final_error_mm", "switch_path_ratio"]
+            names += ["switch_velocity_jump", "switch_velocity_jump_vs_median",
+                      "switch_final_error_mm", "switch_path_ratio"]
         names += ["study_wall_s", "controller_steps_per_s"]
         return tuple(names)
 
@@ -201,7 +202,9 @@ class ReachingStudyStage(Stage):
             "<controller>_isj_rank_<set>": "0 = smoothest of the five controllers, 4 = jerkiest",
             "<controller>_path_rank_<set>": "0 = shortest hand paths, 4 = longest",
             "switch_velocity_jump": "largest one-step joint-velocity change at a target switch "
-                                    "over the median change while moving",
+                                    "over the largest change elsewhere in the same movement",
+            "switch_velocity_jump_vs_median": "the same change over the median change while moving",
+            "switch_path_ratio": "hand path / (start->first target + first->second target)",
         }
 
     def __init__(self, params: ReachingStudyParams, ctx) -> None:
@@ -434,22 +437,29 @@ class ReachingStudyStage(Stage):
         centre = next(s for s in p.movement_sets if s.name == p.centre_set)
         moves = self._draw_movements(chain, dataclasses.replace(centre, movements=2 * p.switch_trials),
                                      rng)
-        jumps, errors, ratios, first = [], [], [], None
+        jumps, jumps_median, errors, ratios, first = [], [], [], [], None
         for k in range(p.switch_trials):
             (q0, t1), (_, t2) = moves[2 * k], moves[2 * k + 1]
             reacher = self._reacher(chain, self._gains(p.switch_controller), np.random.default_rng(1))
             tr = self._execute(ctx, reacher, q0, t1, switch_to=t2)
-            dv = np.linalg.norm(np.diff(tr.qd_meas, axis=0), axis=1)  # per control step
-            speed = np.linalg.norm(tr.qd_meas, axis=1)
-            moving = speed[1:] > 0.1 * speed.max()
-            typical = float(np.median(dv[moving])) if moving.any() else float(np.median(dv))
+            # one-step change of the simulated joint velocity; dv[i] is between samples i and i+1
+            dv = np.linalg.norm(np.diff(tr.qd_meas, axis=0), axis=1)
             s = p.switch_step
-            at_switch = float(dv[s - 1:s + 3].max())
-            jumps.append(at_switch / max(typical, 1e-12))
+            window = np.zeros(dv.size, dtype=bool)
+            window[max(s - 1, 0):s + 3] = True
+            at_switch = float(dv[window].max())
+            # reference 1: the largest one-step change of the same movement away from the switch
+            # (a velocity step would exceed it by ~1/alpha; an acceleration kink stays near it)
+            jumps.append(at_switch / max(float(dv[~window].max()), 1e-12))
+            # reference 2 (reported, not gated): the median change while the arm moves
+            speed = np.linalg.norm(tr.qd_meas, axis=1)
+            moving = (speed[1:] > 0.1 * speed.max()) & ~window
+            jumps_median.append(at_switch / max(float(np.median(dv[moving])), 1e-12))
             errors.append(1000.0 * float(np.linalg.norm(tr.hand_m[-1] - t2)))
             ratios.append(path_length_m(tr.hand_m) / (np.linalg.norm(t1 - tr.hand_m[0])
                                                       + np.linalg.norm(t2 - t1)))
             first = first or (tr, t1, t2)
+        metrics["switch_velocity_jump_vs_median"] = float(max(jumps_median))
         metrics["switch_velocity_jump"] = float(max(jumps))
         metrics["switch_final_error_mm"] = float(max(errors))
         metrics["switch_path_ratio"] = float(np.mean(ratios))

@@ -1,0 +1,67 @@
+"""Bench figures for the reaching controller: controller speed and the study's wall time."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _hoap2_chain():
+    from devstages.sim.scene_config import SceneConfig
+    from devstages.sim.world import World
+
+    world = World.open(SceneConfig(table=False, objects=()), REPO_ROOT / "robots" / "hoap2_arm", 0)
+    try:
+        return world.chain("hand")
+    finally:
+        world.close()
+
+
+def controller_steps_per_s(controller: str, steps: int = 2000) -> float:
+    """Pure-numpy controller steps per second on the HOAP-2 chain (no physics)."""
+    from devstages.control.multimodal import MultimodalReacher, ReachingGains
+
+    chain = _hoap2_chain()
+    lower, upper = np.asarray(chain.lower), np.asarray(chain.upper)
+    q0 = lower + 0.35 * (upper - lower)
+    target = chain.position(lower + 0.6 * (upper - lower))
+    reacher = MultimodalReacher(chain, ReachingGains(controller),
+                                levers_m=(0.217, 0.217, 0.101, 0.101))
+    reacher.start(q0, target)
+    started = time.perf_counter()
+    for _ in range(steps):
+        reacher.step()
+    return steps / (time.perf_counter() - started)
+
+
+def study_wall_s(config: Path) -> float:
+    from devstages.config.loader import load_config
+    from devstages.core.progress import Progress
+    from devstages.core.scheduler import Scheduler
+
+    cfg = load_config(config)
+    with tempfile.TemporaryDirectory(prefix="devstages-bench-reaching-") as tmp:
+        started = time.perf_counter()
+        Scheduler(cfg, Path(tmp) / "run", progress=Progress(quiet=True)).run()
+        return time.perf_counter() - started
+
+
+def figures() -> dict[str, float]:
+    """Controller steps/s (multimodal, adaptive) and the study's wall time.
+
+    The full study (configs/reaching_study.yaml) takes a few minutes on 2 cores; set
+    DEVSTAGES_BENCH_QUICK=1 to time configs/reaching_study_quick.yaml instead.
+    """
+    out = {"controller_steps_per_s": controller_steps_per_s("multimodal"),
+           "adaptive_controller_steps_per_s": controller_steps_per_s("adaptive")}
+    if os.environ.get("DEVSTAGES_BENCH_QUICK"):
+        out["reaching_study_quick_wall_s"] = study_wall_s(REPO_ROOT / "configs" / "reaching_study_quick.yaml")
+    else:
+        out["reaching_study_wall_s"] = study_wall_s(REPO_ROOT / "configs" / "reaching_study.yaml")
+    return out
