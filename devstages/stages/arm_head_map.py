@@ -1,0 +1,350 @@
+"""Stage `arm_head_map`: motor (or goal) babbling with the hand foveated, into the bidirectional
+arm-head map (seed section 4.1).
+
+Each babbling sample: the arm moves to a posture on its 3-D synergy manifold (redundancy: see
+`devstages.learning.arm_head_map`), the head is pre-pointed where the current map expects the
+hand, the robot finds its magenta hand marker in both images and foveates it with the vergence
+controller, and the pair (fixation coordinates from the head joints, arm posture) is added to
+the map. Evaluation uses held-out arm postures and held-out targets fixated by the robot;
+ground truth only scores. A retry continues babbling from every sample so far.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.control.gaze import GazeGains, solve_eyes, solve_neck
+from devstages.control.gaze_loop import EYES, NECK, Fixator
+from devstages.core.stage import Stage, param
+from devstages.learning.arm_head_map import (ArmHeadMap, ArmSynergy, FixationFrame, goal_babble,
+                                             motor_babble)
+from devstages.perception.camera import project
+
+
+@dataclass(frozen=True)
+class ArmHeadMapParams:
+    babbling: str = param("motor", choices=("motor", "goal"),
+                          help="random motor babbling, or goal babbling with the current map")
+    samples: int = param(300, min=1, help="babbling samples per attempt (a retry adds more)")
+    curve_samples: tuple[float, ...] = param(
+        (25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
+        help="sample counts at which the learning curve is evaluated")
+    test_targets: int = param(25, min=1, help="held-out targets for reach_error_cm")
+    test_postures: int = param(25, min=1, help="held-out arm postures for look_error_px")
+    target: str = param("target", help="scene object the experimenter shows as a reach target")
+    synergy_joints: tuple[str, ...] = param(
+        ("shoulder_flexion", "shoulder_rotation", "elbow"),
+        help="the three arm joints babbling drives (the others follow or stay fixed)")
+    synergy_lower_rad: tuple[float, ...] = param((0.62, -0.6, 1.1), unit="rad",
+                                                 help="lower end of each babbled joint's range")
+    synergy_upper_rad: tuple[float, ...] = param((1.25, 0.3, 1.9), unit="rad",
+                                                 help="upper end of each babbled joint's range")
+    fixed_posture_rad: tuple[float, ...] = param(
+        (0.0, 0.1, 0.0, 0.0, 0.0, 0.0), unit="rad",
+        help="arm posture of the joints babbling does not drive")
+    wrist_joint: str = param("wrist_flexion",
+                             help="joint that keeps the palm pitch constant (the marker faces "
+                                  "the eyes); empty: fixed")
+    pitch_joints: tuple[str, ...] = param(("shoulder_flexion", "elbow"),
+                                          help="joints about the same axis as the wrist joint")
+    palm_pitch_rad: float = param(1.9, unit="rad",
+                                  help="sum of pitch joints + wrist joint held by the synergy")
+    neighbours: int = param(12, min=2, help="k of the locally weighted regression")
+    goal_exploration: float = param(0.15, min=0.0, max=1.0,
+                                    help="std of the exploration noise of goal babbling "
+                                         "(synergy units, range [-1, 1])")
+    goal_bootstrap: int = param(20, min=1, help="motor-babbling samples before goal babbling")
+    control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
+                                    help="time between two eye images / gaze commands")
+    neck_gain: float = param(0.3, min=0.0, max=1.0,
+                             help="fraction of the neck's pointing error removed per step")
+    fixation_tolerance_px: float = param(0.5, min=0.0, unit="px",
+                                         help="centroid error that ends a foveation")
+    max_fixation_steps: int = param(40, min=2, help="control steps to find and foveate")
+    move_timeout_s: float = param(3.0, min=0.1, unit="s", help="time allowed for a movement")
+    arm_rest_rad: tuple[float, ...] = param(
+        (0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
+        help="arm posture while a reach target is shown (out of the way)")
+
+
+class ArmHeadMapStage(Stage):
+    name = "arm_head_map"
+    Params = ArmHeadMapParams
+    requires = ()
+    provides = ("arm_head_map",)
+    default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0}}
+    summary = "babble the arm, foveate the hand, learn the bidirectional arm-head map"
+
+    @classmethod
+    def metric_names(cls, params) -> tuple[str, ...]:
+        return ("reach_error_cm", "look_error_px", "hand_in_image_rate", "samples",
+                "hand_found_rate", "images_per_sample", "reach_error_constant_cm")
+
+    @classmethod
+    def metric_help(cls):
+        return {
+            "reach_error_cm": "head -> arm on held-out fixated targets: hand marker to target",
+            "look_error_px": "arm -> head on held-out postures: hand marker to image centres",
+            "hand_in_image_rate": "fraction of look tests with the hand inside both images",
+            "samples": "babbling pairs in the map",
+            "hand_found_rate": "fraction of babbling movements after which the hand was foveated",
+            "images_per_sample": "stereo pairs rendered per babbling sample",
+            "reach_error_constant_cm": "reach error of a constant (mean posture) predictor",
+        }
+
+    def __init__(self, params: ArmHeadMapParams, ctx) -> None:
+        super().__init__(params, ctx)
+        self.map: ArmHeadMap | None = None
+        self.curve: list[tuple[int, float]] = []
+        self.attempts_babbled = 0
+        self.found = 0
+        self.tried = 0
+        self.babble_images = 0
+
+    # ---- set-up ---------------------------------------------------------------------------------
+    def _synergy(self, world) -> ArmSynergy:
+        p = self.params
+        group = world.groups["arm"]
+        names = tuple(group.joint_names)
+        if len(p.fixed_posture_rad) != len(names):
+            raise ValueError(f"arm_head_map: fixed_posture_rad needs {len(names)} values")
+        if not (len(p.synergy_joints) == len(p.synergy_lower_rad) == len(p.synergy_upper_rad)
+                == 3):
+            raise ValueError("arm_head_map: the synergy needs exactly three joints and ranges")
+        lower = np.array(p.synergy_lower_rad)
+        upper = np.array(p.synergy_upper_rad)
+        centre = np.array(p.fixed_posture_rad, dtype=float)
+        matrix = np.zeros((len(names), 3))
+        for k, joint in enumerate(p.synergy_joints):
+            i = names.index(joint)
+            centre[i] = 0.5 * (lower[k] + upper[k])
+            matrix[i, k] = 0.5 * (upper[k] - lower[k])
+        if p.wrist_joint:
+            w = names.index(p.wrist_joint)
+            centre[w] = p.palm_pitch_rad - sum(centre[names.index(j)] for j in p.pitch_joints)
+            matrix[w] = -sum(matrix[names.index(j)] for j in p.pitch_joints)
+        return ArmSynergy(names, centre, matrix, np.asarray(group.lower_rad, float),
+                          np.asarray(group.upper_rad, float))
+
+    def _setup(self, ctx) -> None:
+        p, world = self.params, ctx.world
+        from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR  # palette only
+        self.fixator = Fixator(world, COLOURS[HAND_MARKER_COLOUR], p.control_period_s,
+                               GazeGains(neck_gain=p.neck_gain))
+        head = self.fixator.head
+        left, right = head.eye_poses(head.neck_rest_rad, head.eyes_rest_rad)
+        origin = 0.5 * (left[:3, 3] + right[:3, 3])
+        frame = FixationFrame(tuple(float(v) for v in origin),
+                              float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
+        self.synergy = self._synergy(world)
+        self.map = ArmHeadMap(self.synergy, frame, k=p.neighbours)
+        self.marker_chain = world.chain("hand_marker")
+        names = world.experimenter.object_names()
+        if p.target not in names:
+            raise ValueError(f"arm_head_map: the scene has no object {p.target!r} (objects: "
+                             f"{list(names)}); add a kinematic sphere for reach tests")
+        self.target_colour = COLOURS[world.experimenter.object_spec(p.target).colour]
+        for other in names:  # only the reach target is shown, when it is shown
+            world.experimenter.hide(other)
+        self._make_tests(ctx)
+
+    def _make_tests(self, ctx) -> None:
+        """Held-out test cases, drawn from their own random stream, fixated once by the robot."""
+        p, world = self.params, ctx.world
+        rng = np.random.default_rng([ctx.run_seed, 4242])
+        z_targets = rng.uniform(-1.0, 1.0, (p.test_targets, 3))
+        # the experimenter puts each target where the hand can be (its own knowledge of the arm)
+        self.test_points = np.array([self.marker_chain.position(self.synergy.posture(z))
+                                     for z in z_targets])
+        self.test_looks = self.synergy.posture(rng.uniform(-1.0, 1.0, (p.test_postures, 3)))
+        self._move_arm(world, np.array(p.arm_rest_rad))
+        target_fixator = Fixator(world, self.target_colour, p.control_period_s,
+                                 GazeGains(neck_gain=p.neck_gain))
+        self.test_heads = np.full((p.test_targets, 3), np.nan)
+        for i, point in enumerate(self.test_points):
+            world.experimenter.place(p.target, point)
+            if self._foveate(ctx, target_fixator, f"test_target {i}"):
+                self.test_heads[i] = self.map.frame.coords(target_fixator.fixation_point().point_m)
+            world.experimenter.hide(p.target)
+        self.test_images = target_fixator.images_rendered
+
+    # ---- movements ----------------------------------------------------------------------------
+    def _move(self, world, group: str, target: np.ndarray, tol_rad: float = 0.005) -> bool:
+        world.command_joints(group, target)
+        chunk = max(1, int(round(0.02 / world.dt_s)))
+        for _ in range(int(math.ceil(self.params.move_timeout_s / (chunk * world.dt_s)))):
+            world.step(chunk)
+            if np.max(np.abs(world.read_joints(group) - world.commanded_joints(group))) < tol_rad:
+                return True
+        return False
+
+    def _move_arm(self, world, q: np.ndarray) -> bool:
+        return self._move(world, "arm", q, tol_rad=0.01)
+
+    def _point_head(self, world, point_m: np.ndarray) -> None:
+        """Move neck and eyes to the posture that fixates a point (the map's arm -> head use)."""
+        head = self.fixator.head
+        neck = solve_neck(head, point_m, world.read_joints(NECK), iterations=6)
+        eyes = solve_eyes(head, point_m, neck, world.read_joints(EYES), iterations=6)
+        world.command_joints(NECK, neck)
+        world.command_joints(EYES, eyes)
+        self._move(world, NECK, neck)
+        self._move(world, EYES, eyes)
+
+    def _foveate(self, ctx, fixator: Fixator, what: str) -> bool:
+        p = self.params
+        fixator.reset()
+        for step in range(p.max_fixation_steps):
+            obs = fixator.step()
+            ctx.log_images("eyes", obs.images)
+            ctx.log("gaze", {"what": what, "step": step, **obs.message()})
+            if obs.detected_error_px(fixator.head) <= p.fixation_tolerance_px:
+                return True
+        return False
+
+    # ---- babbling -----------------------------------------------------------------------------
+    def _babble_one(self, ctx, rng, index: int) -> None:
+        p, world, m = self.params, ctx.world, self.map
+        if p.babbling == "goal":
+            z = goal_babble(m, rng, exploration=p.goal_exploration, bootstrap=p.goal_bootstrap)
+        else:
+            z = motor_babble(rng)
+        q = self.synergy.posture(z)
+        arrived = self._move_arm(world, q)
+        if m.samples >= 10:
+            self._point_head(world, m.point_for_arm(q))
+        before = self.fixator.images_rendered
+        found = arrived and self._foveate(ctx, self.fixator, f"sample {index}")
+        self.babble_images += self.fixator.images_rendered - before
+        self.tried += 1
+        record = {"index": index, "z": z.tolist(), "arm_rad": world.read_joints("arm").tolist(),
+                  "arrived": bool(arrived), "found": bool(found)}
+        if found:
+            self.found += 1
+            fixation = self.fixator.fixation_point()
+            h = m.frame.coords(fixation.point_m)
+            m.add(h[None], q[None])
+            record.update(head_coords=h.tolist(), fixation_point_m=fixation.point_m.tolist(),
+                          neck_rad=world.read_joints(NECK).tolist(),
+                          eyes_rad=world.read_joints(EYES).tolist())
+        ctx.log("sample", record)
+
+    def _curve_error_cm(self) -> float:
+        """Reach error on the held-out targets by the arm's kinematics (a metric, no motion)."""
+        errors = []
+        for h, point in zip(self.test_heads, self.test_points):
+            if not np.all(np.isfinite(h)):
+                continue
+            q = self.map.arm_for_head(h)
+            errors.append(np.linalg.norm(self.marker_chain.position(q) - point))
+        return 100.0 * float(np.mean(errors)) if errors else float("nan")
+
+    # ---- evaluation in the world ----------------------------------------------------------------
+    def _reach_tests(self, ctx) -> tuple[float, float]:
+        world = ctx.world
+        errors, constant = [], []
+        q_mean = self.synergy.posture(self.map.arm_latents.mean(axis=0))
+        p_mean = self.marker_chain.position(q_mean)
+        for i, (h, point) in enumerate(zip(self.test_heads, self.test_points)):
+            if not np.all(np.isfinite(h)):
+                errors.append(float("nan"))
+                continue
+            q = self.map.arm_for_head(h)
+            self._move_arm(world, q)
+            err = float(np.linalg.norm(world.truth.hand_marker_position() - point))
+            errors.append(err)
+            constant.append(float(np.linalg.norm(p_mean - point)))
+            ctx.log("reach_test", {"test": i, "head_coords": h.tolist(), "arm_rad": q.tolist(),
+                                   "target_m": point.tolist(), "error_cm": 100.0 * err})
+        return 100.0 * float(np.mean(errors)), 100.0 * float(np.mean(constant))
+
+    def _look_tests(self, ctx) -> tuple[float, float]:
+        world = ctx.world
+        errors, inside = [], []
+        for i, q in enumerate(self.test_looks):
+            self._move_arm(world, q)
+            self._point_head(world, self.map.point_for_arm(q))
+            marker = world.truth.hand_marker_position()
+            eye_err, eye_in = [], []
+            for eye in ("left", "right"):
+                intr = world.camera_intrinsics(eye)
+                uv, depth = project(marker, world.truth.eye_pose(eye), intr)
+                diagonal = math.hypot(intr.width_px, intr.height_px)
+                eye_err.append(min(float(np.linalg.norm(uv[0] - intr.centre_px)), diagonal)
+                               if depth[0] > 0 else diagonal)
+                eye_in.append(world.truth.project(eye, marker) is not None)
+            errors.append(float(np.mean(eye_err)))
+            inside.append(all(eye_in))
+            ctx.log("look_test", {"test": i, "arm_rad": q.tolist(), "error_px": errors[-1],
+                                  "in_image": inside[-1]})
+        return float(np.mean(errors)), float(np.mean(inside))
+
+    # ---- one attempt ------------------------------------------------------------------------------
+    def run(self, ctx, attempt: int) -> dict[str, float]:
+        p = self.params
+        if self.map is None:
+            self._setup(ctx)
+        marks = sorted(int(c) for c in p.curve_samples)
+        for k in range(p.samples):
+            self._babble_one(ctx, ctx.rng, self.tried)
+            n = self.map.samples
+            if marks and (not self.curve or self.curve[-1][0] < n) and n in marks:
+                self.curve.append((n, self._curve_error_cm()))
+                ctx.log("learning_curve", {"samples": n, "reach_error_cm": self.curve[-1][1],
+                                           "babbling": p.babbling})
+            ctx.progress(k + 1, p.samples, samples=float(n))
+        if not self.curve or self.curve[-1][0] != self.map.samples:
+            self.curve.append((self.map.samples, self._curve_error_cm()))
+            ctx.log("learning_curve", {"samples": self.map.samples,
+                                       "reach_error_cm": self.curve[-1][1],
+                                       "babbling": p.babbling})
+        reach_cm, constant_cm = self._reach_tests(ctx)
+        look_px, in_image = self._look_tests(ctx)
+        ctx.provide("arm_head_map", self.map)
+        self._plot(ctx)
+        return {
+            "reach_error_cm": reach_cm,
+            "look_error_px": look_px,
+            "hand_in_image_rate": in_image,
+            "samples": float(self.map.samples),
+            "hand_found_rate": self.found / max(self.tried, 1),
+            "images_per_sample": self.babble_images / max(self.tried, 1),
+            "reach_error_constant_cm": constant_cm,
+        }
+
+    def _plot(self, ctx) -> None:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        ctx.plots_dir.mkdir(parents=True, exist_ok=True)
+        counts, errs = zip(*self.curve)
+        fig, ax = plt.subplots(figsize=(5, 3.5))
+        ax.plot(counts, errs, "o-", label=f"{self.params.babbling} babbling")
+        ax.axhline(2.5, color="k", ls="--", lw=0.8, label="gate")
+        ax.set_xscale("log")
+        ax.set_xlabel("babbling samples")
+        ax.set_ylabel("reach error (cm, held-out targets)")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(ctx.plots_dir / f"{ctx.label}_learning_curve.png", dpi=90)
+        plt.close(fig)
+
+        points = self.map.frame.point(self.map.head_coords)
+        fig, axes = plt.subplots(1, 2, figsize=(9, 4))
+        for ax, (i, j, a, b) in zip(axes, ((0, 1, "x (m)", "y (m)"), (0, 2, "x (m)", "z (m)"))):
+            ax.scatter(points[:, i], points[:, j], c=np.arange(len(points)), s=6, cmap="viridis",
+                       label="babbled hand (fixation point)")
+            ax.scatter(self.test_points[:, i], self.test_points[:, j], marker="x", c="r", s=20,
+                       label="held-out targets")
+            ax.set_xlabel(a)
+            ax.set_ylabel(b)
+            ax.set_aspect("equal", adjustable="datalim")
+        axes[0].legend(fontsize=7)
+        fig.suptitle(f"{ctx.label}: {len(points)} babbled hand positions (colour: order)")
+        fig.tight_layout()
+        fig.savefig(ctx.plots_dir / f"{ctx.label}_workspace.png", dpi=90)
+        plt.close(fig)
