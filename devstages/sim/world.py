@@ -44,6 +44,7 @@ class _Motor:
     max_force: np.ndarray
     lower: np.ndarray
     upper: np.ndarray
+    settled: bool = False  # setpoint at target and already sent: nothing to resend
 
 
 @dataclass
@@ -68,7 +69,7 @@ class World:
         c.resetSimulation()
         c.setTimeStep(self.dt_s)
         c.setGravity(0, 0, -scene.gravity_m_s2)
-        c.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=50)
+        c.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=20)
         if gui:
             c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
         self._floor = add_floor(c)
@@ -185,6 +186,8 @@ class World:
         c = self._client
         for _ in range(int(n)):
             for motor in self._motors.values():
+                if motor.settled:
+                    continue  # pybullet keeps the last motor command
                 delta = np.clip(motor.target - motor.setpoint, -motor.max_velocity * self.dt_s,
                                 motor.max_velocity * self.dt_s)
                 motor.setpoint = motor.setpoint + delta
@@ -195,6 +198,7 @@ class World:
                     forces=motor.max_force.tolist(),
                     positionGains=[0.3] * len(motor.indices),
                     velocityGains=[1.0] * len(motor.indices))
+                motor.settled = not delta.any()
             if self.demonstrator is not None:
                 self.demonstrator.advance(self.dt_s)
             c.stepSimulation()
@@ -240,6 +244,7 @@ class World:
         if target.shape != motor.target.shape:
             raise ValueError(f"group {group!r} has {motor.target.size} joints, got {target.size}")
         motor.target = np.clip(target, motor.lower, motor.upper)
+        motor.settled = False
 
     def commanded_joints(self, group: str) -> np.ndarray:
         return self._group(group).target.copy()
@@ -254,6 +259,7 @@ class World:
             self._client.resetJointState(self._body, i, float(qi), 0.0)
         motor.target = q.copy()
         motor.setpoint = q.copy()
+        motor.settled = False
 
     def joint_state(self) -> dict[str, np.ndarray]:
         """True joint positions by group (for the log; no encoder noise)."""
