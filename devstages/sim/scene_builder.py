@@ -62,6 +62,18 @@ def object_half_height_m(spec: ObjectConfig) -> float:
     return (spec.height_m or spec.size_m) / 2.0
 
 
+def check_object(spec: ObjectConfig) -> None:
+    """Errors that name the object, before any body is made."""
+    if spec.colour not in COLOURS:
+        raise ValueError(f"object {spec.name!r}: unknown colour {spec.colour!r}; "
+                         f"known: {sorted(COLOURS)}")
+    if spec.shape not in ("sphere", "box", "cylinder"):
+        raise ValueError(f"object {spec.name!r}: unknown shape {spec.shape!r}")
+    if len(spec.position_m) not in (2, 3) or len(spec.randomize_m) not in (1, 2, 3):
+        raise ValueError(f"object {spec.name!r}: position_m needs (x, y[, z]), randomize_m "
+                         f"1-3 values")
+
+
 def add_object(client, spec: ObjectConfig, position_m) -> int:
     h = spec.height_m or spec.size_m
     if spec.shape == "sphere":
@@ -90,9 +102,8 @@ def add_object(client, spec: ObjectConfig, position_m) -> int:
 def object_placement_m(spec: ObjectConfig, table: Table | None,
                        rng: np.random.Generator) -> np.ndarray:
     """Configured centre plus seeded uniform jitter; on_table objects rest on the table top."""
-    pos = np.array(spec.position_m, dtype=float)
-    if pos.shape != (3,):
-        pos = np.resize(np.concatenate([pos, np.zeros(3)]), 3)
+    pos = np.zeros(3)
+    pos[:len(spec.position_m)] = spec.position_m
     jitter = np.resize(np.array(spec.randomize_m, dtype=float), 3)
     pos = pos + rng.uniform(-1.0, 1.0, 3) * jitter
     if spec.on_table:

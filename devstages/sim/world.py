@@ -18,7 +18,7 @@ from devstages.kinematics import KinematicChain
 from devstages.perception.camera import Intrinsics
 from devstages.sim import rendering
 from devstages.sim.robot_spec import RobotSpec, load_robot_spec
-from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table,
+from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table, check_object,
                                          object_placement_m, resolve_table)
 from devstages.sim.scene_config import SceneConfig
 from devstages.sim.urdf_chain import build_chain, parse_joints
@@ -62,6 +62,13 @@ class World:
         self.robot = robot
         self._gui = gui
         self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        try:
+            self._build(scene, robot, seed, gui)
+        except BaseException:
+            self.close()
+            raise
+
+    def _build(self, scene: SceneConfig, robot: RobotSpec, seed: int, gui: bool) -> None:
         c = self._client
         self._hz = float(scene.physics_hz)
         self.dt_s = 1.0 / self._hz
@@ -123,6 +130,7 @@ class World:
         if len(self._object_specs) != len(scene.objects):
             raise ValueError("scene objects need unique names")
         for spec in scene.objects:
+            check_object(spec)
             self._objects[spec.name] = add_object(c, spec, (0.0, 0.0, -10.0))
         self._hidden: set[str] = set()
         self._callbacks: list[_StateCallback] = []

@@ -163,3 +163,23 @@ def test_several_worlds_coexist():
         b.step(60)
         assert np.allclose(b.read_joints("arm"), b.robot.home["arm"], atol=1e-3)
         assert not np.allclose(a.read_joints("arm"), a.robot.home["arm"], atol=1e-2)
+
+
+def test_noise_options():
+    noisy = SceneConfig(objects=(), image=ImageConfig(width_px=64, height_px=48),
+                        encoder_noise_rad=0.01, pixel_noise_std=3.0)
+    with World.open(noisy, ROBOTS / "baltazar", seed=0) as world:
+        reads = np.array([world.read_joints("arm") for _ in range(200)])
+        assert np.std(reads - world.joint_state()["arm"]) == pytest.approx(0.01, rel=0.15)
+        a, b = world.render_eyes()["left"], world.render_eyes()["left"]
+        assert np.std(a.astype(float) - b.astype(float)) == pytest.approx(3.0 * 2**0.5, rel=0.2)
+    with World.open(SMALL, ROBOTS / "baltazar", seed=0) as world:
+        a, b = world.render_eyes()["left"], world.render_eyes()["left"]
+        assert np.array_equal(a, b)
+        assert np.array_equal(world.read_joints("arm"), world.joint_state()["arm"])
+
+
+def test_bad_object_is_named():
+    scene = SceneConfig(objects=(ObjectConfig(name="odd", colour="chartreuse"),))
+    with pytest.raises(ValueError, match="odd.*chartreuse"):
+        World.open(scene, ROBOTS / "hoap2_arm", seed=0)
