@@ -68,8 +68,8 @@ class ObjectConfig:
 class OverviewCameraConfig:
     """A third-person camera for `devstages look` and visualisation (not a robot sensor)."""
 
-    eye_m: tuple[float, ...] = param((0.95, -0.75, 1.15), unit="m", help="camera position")
-    target_m: tuple[float, ...] = param((0.25, 0.0, 0.72), unit="m", help="point looked at")
+    eye_m: tuple[float, ...] = param((0.55, -1.25, 1.30), unit="m", help="camera position")
+    target_m: tuple[float, ...] = param((0.42, 0.0, 0.75), unit="m", help="point looked at")
     width_px: int = param(320, min=16, max=2048, unit="px", help="image width")
     height_px: int = param(240, min=16, max=2048, unit="px", help="image height")
     fov_y_deg: float = param(45.0, min=1.0, max=170.0, unit="deg", help="vertical field of view")
