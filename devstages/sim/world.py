@@ -187,7 +187,10 @@ class World:
 
     @property
     def time_ns(self) -> int:
-        return int(self._steps * 1_000_000_000 // self._hz)
+        """Exact integer nanoseconds (floor) for an integral physics rate."""
+        if float(self._hz).is_integer():
+            return self._steps * 1_000_000_000 // int(self._hz)
+        return int(self._steps * 1e9 / self._hz)
 
     def step(self, n: int = 1) -> None:
         """n fixed physics steps; the speed-limited servos and the demonstrator advance too."""
