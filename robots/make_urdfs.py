@@ -49,8 +49,9 @@ class Urdf:
                 kind, size = shapes[0][0], shapes[0][1]
                 if kind == "box":
                     sx, sy, sz = size
-                    ixx, iyy, izz = (mass / 12 * (sy * sy + sz * sz), mass / 12 * (sx * sx + sz * sz),
-                                     mass / 12 * (sx * sx + sy * sy))
+                    ixx = mass / 12 * (sy * sy + sz * sz)
+                    iyy = mass / 12 * (sx * sx + sz * sz)
+                    izz = mass / 12 * (sx * sx + sy * sy)
                 elif kind == "cylinder":
                     r, h = size
                     ixx = iyy = mass / 12 * (3 * r * r + h * h)
@@ -150,7 +151,8 @@ def hoap2_arm() -> Urdf:
     # EB: elbow flexion (forearm forward/up)
     u.joint("EB", "revolute", "upper_arm", "forearm", xyz=(0, 0, -l1), axis=(0, -1, 0),
             lower=0.0, upper=math.radians(115), effort=5.0, velocity=3.0)
-    u.link("forearm", [("cylinder", (0.016, l2 - 0.02), (0, 0, -(l2 - 0.02) / 2), (0, 0, 0), "body"),
+    u.link("forearm", [("cylinder", (0.016, l2 - 0.02), (0, 0, -(l2 - 0.02) / 2), (0, 0, 0),
+                        "body"),
                        ("sphere", 0.02, (0, 0, 0), (0, 0, 0), "joint", False)],
            mass=0.2, com=(0, 0, -l2 / 2))
     u.joint("hand_joint", "fixed", "forearm", "hand", xyz=(0, 0, -l2))
@@ -236,8 +238,9 @@ def baltazar() -> Urdf:
     # fingers on the -y side close towards +y; the thumb on +y closes towards -y
     u.joint("fingers", "prismatic", "palm", "fingers_link", xyz=(0, -(half_gap + 0.007), -p),
             axis=(0, 1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
-    u.link("fingers_link", [jaw, ("box", (0.006, 0.003, jaw_len - 0.01), (0.012, 0.0075, -jaw_len / 2),
-                                  (0, 0, 0), "dark", False)], mass=0.03, com=(0, 0, -jaw_len / 2))
+    finger_gap = ("box", (0.006, 0.003, jaw_len - 0.01), (0.012, 0.0075, -jaw_len / 2),
+                  (0, 0, 0), "dark", False)  # a dark line: reads as two fingers
+    u.link("fingers_link", [jaw, finger_gap], mass=0.03, com=(0, 0, -jaw_len / 2))
     u.joint("thumb", "prismatic", "palm", "thumb_link", xyz=(0, half_gap + 0.007, -p),
             axis=(0, -1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
     u.link("thumb_link", [("box", (0.03, 0.014, jaw_len * 0.85), (0, 0, -jaw_len * 0.85 / 2),

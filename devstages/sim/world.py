@@ -17,10 +17,13 @@ from pybullet_utils.bullet_client import BulletClient
 from devstages.kinematics import KinematicChain
 from devstages.perception.camera import Intrinsics
 from devstages.sim import rendering
+from devstages.sim.demonstrator import Demonstrator
+from devstages.sim.experimenter import Experimenter
 from devstages.sim.robot_spec import RobotSpec, load_robot_spec
 from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table, check_object,
                                          object_placement_m, resolve_table)
 from devstages.sim.scene_config import SceneConfig
+from devstages.sim.truth import Truth
 from devstages.sim.urdf_chain import build_chain, parse_joints
 
 
@@ -134,13 +137,10 @@ class World:
             self._objects[spec.name] = add_object(c, spec, (0.0, 0.0, -10.0))
         self._hidden: set[str] = set()
         self._callbacks: list[_StateCallback] = []
-        from devstages.sim.experimenter import Experimenter
-        from devstages.sim.truth import Truth
         self.experimenter = Experimenter(self)
         self.truth = Truth(self)
         self.demonstrator = None
         if scene.demonstrator is not None:
-            from devstages.sim.demonstrator import Demonstrator
             self.demonstrator = Demonstrator(self, scene.demonstrator)
         self._seed_rngs(seed)
         self._place_all()
