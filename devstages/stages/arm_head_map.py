@@ -12,7 +12,7 @@ ground truth only scores. A retry continues babbling from every sample so far.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,6 +29,9 @@ class ArmHeadMapParams:
     babbling: str = param("motor", choices=("motor", "goal"),
                           help="random motor babbling, or goal babbling with the current map")
     samples: int = param(300, min=1, help="babbling samples per attempt (a retry adds more)")
+    compare_babbling: bool = param(False, help="also babble a second map in the other mode, "
+                                               "for the learning-curve comparison (doubles "
+                                               "the babbling time; the product is unaffected)")
     curve_samples: tuple[float, ...] = param(
         (25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
         help="sample counts at which the learning curve is evaluated")
@@ -70,6 +73,19 @@ class ArmHeadMapParams:
         help="arm posture while a reach target is shown (out of the way)")
 
 
+@dataclass
+class _Learner:
+    """One babbling mode's map and its bookkeeping (a retry continues from it)."""
+
+    mode: str
+    map: ArmHeadMap
+    rng: np.random.Generator | None = None  # None: the attempt's ctx.rng
+    curve: list = field(default_factory=list)  # (samples, reach error cm by kinematics)
+    tried: int = 0
+    found: int = 0
+    images: int = 0
+
+
 class ArmHeadMapStage(Stage):
     name = "arm_head_map"
     Params = ArmHeadMapParams
@@ -98,11 +114,7 @@ class ArmHeadMapStage(Stage):
     def __init__(self, params: ArmHeadMapParams, ctx) -> None:
         super().__init__(params, ctx)
         self.map: ArmHeadMap | None = None
-        self.curve: list[tuple[int, float]] = []
-        self.attempts_babbled = 0
-        self.found = 0
-        self.tried = 0
-        self.babble_images = 0
+        self.learners: list[_Learner] = []
 
     # ---- set-up ---------------------------------------------------------------------------------
     def _synergy(self, world) -> ArmSynergy:
@@ -141,6 +153,11 @@ class ArmHeadMapStage(Stage):
                               float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
         self.synergy = self._synergy(world)
         self.map = ArmHeadMap(self.synergy, frame, k=p.neighbours)
+        self.learners = [_Learner(p.babbling, self.map)]
+        if p.compare_babbling:
+            other = "goal" if p.babbling == "motor" else "motor"
+            self.learners.append(_Learner(other, ArmHeadMap(self.synergy, frame, k=p.neighbours),
+                                          np.random.default_rng([ctx.run_seed, 777])))
         self.marker_chain = world.chain("hand_marker")
         names = world.experimenter.object_names()
         if p.target not in names:
@@ -206,9 +223,10 @@ class ArmHeadMapStage(Stage):
         return False
 
     # ---- babbling -----------------------------------------------------------------------------
-    def _babble_one(self, ctx, rng, index: int) -> None:
-        p, world, m = self.params, ctx.world, self.map
-        if p.babbling == "goal":
+    def _babble_one(self, ctx, learner: _Learner) -> None:
+        p, world, m = self.params, ctx.world, learner.map
+        rng = learner.rng if learner.rng is not None else ctx.rng
+        if learner.mode == "goal":
             z = goal_babble(m, rng, exploration=p.goal_exploration, bootstrap=p.goal_bootstrap)
         else:
             z = motor_babble(rng)
@@ -217,13 +235,15 @@ class ArmHeadMapStage(Stage):
         if m.samples >= 10:
             self._point_head(world, m.point_for_arm(q))
         before = self.fixator.images_rendered
-        found = arrived and self._foveate(ctx, self.fixator, f"sample {index}")
-        self.babble_images += self.fixator.images_rendered - before
-        self.tried += 1
-        record = {"index": index, "z": z.tolist(), "arm_rad": world.read_joints("arm").tolist(),
-                  "arrived": bool(arrived), "found": bool(found)}
+        index = learner.tried
+        found = arrived and self._foveate(ctx, self.fixator, f"{learner.mode} sample {index}")
+        learner.images += self.fixator.images_rendered - before
+        learner.tried += 1
+        record = {"babbling": learner.mode, "index": index, "z": z.tolist(),
+                  "arm_rad": world.read_joints("arm").tolist(), "arrived": bool(arrived),
+                  "found": bool(found)}
         if found:
-            self.found += 1
+            learner.found += 1
             fixation = self.fixator.fixation_point()
             h = m.frame.coords(fixation.point_m)
             m.add(h[None], q[None])
@@ -232,13 +252,30 @@ class ArmHeadMapStage(Stage):
                           eyes_rad=world.read_joints(EYES).tolist())
         ctx.log("sample", record)
 
-    def _curve_error_cm(self) -> float:
+    def _babble(self, ctx, learner: _Learner, n_samples: int, report: bool) -> None:
+        marks = sorted(int(c) for c in self.params.curve_samples)
+        for k in range(n_samples):
+            self._babble_one(ctx, learner)
+            n = learner.map.samples
+            if n in marks and (not learner.curve or learner.curve[-1][0] < n):
+                self._curve_point(ctx, learner)
+            if report:
+                ctx.progress(k + 1, n_samples, samples=float(n))
+        if not learner.curve or learner.curve[-1][0] != learner.map.samples:
+            self._curve_point(ctx, learner)
+
+    def _curve_point(self, ctx, learner: _Learner) -> None:
+        learner.curve.append((learner.map.samples, self._curve_error_cm(learner.map)))
+        ctx.log("learning_curve", {"babbling": learner.mode, "samples": learner.curve[-1][0],
+                                   "reach_error_cm": learner.curve[-1][1]})
+
+    def _curve_error_cm(self, arm_head_map: ArmHeadMap) -> float:
         """Reach error on the held-out targets by the arm's kinematics (a metric, no motion)."""
         errors = []
         for h, point in zip(self.test_heads, self.test_points):
             if not np.all(np.isfinite(h)):
                 continue
-            q = self.map.arm_for_head(h)
+            q = arm_head_map.arm_for_head(h)
             errors.append(np.linalg.norm(self.marker_chain.position(q) - point))
         return 100.0 * float(np.mean(errors)) if errors else float("nan")
 
@@ -287,31 +324,20 @@ class ArmHeadMapStage(Stage):
         p = self.params
         if self.map is None:
             self._setup(ctx)
-        marks = sorted(int(c) for c in p.curve_samples)
-        for k in range(p.samples):
-            self._babble_one(ctx, ctx.rng, self.tried)
-            n = self.map.samples
-            if marks and (not self.curve or self.curve[-1][0] < n) and n in marks:
-                self.curve.append((n, self._curve_error_cm()))
-                ctx.log("learning_curve", {"samples": n, "reach_error_cm": self.curve[-1][1],
-                                           "babbling": p.babbling})
-            ctx.progress(k + 1, p.samples, samples=float(n))
-        if not self.curve or self.curve[-1][0] != self.map.samples:
-            self.curve.append((self.map.samples, self._curve_error_cm()))
-            ctx.log("learning_curve", {"samples": self.map.samples,
-                                       "reach_error_cm": self.curve[-1][1],
-                                       "babbling": p.babbling})
+        for i, learner in enumerate(self.learners):
+            self._babble(ctx, learner, p.samples, report=i == 0)
         reach_cm, constant_cm = self._reach_tests(ctx)
         look_px, in_image = self._look_tests(ctx)
         ctx.provide("arm_head_map", self.map)
         self._plot(ctx)
+        main = self.learners[0]
         return {
             "reach_error_cm": reach_cm,
             "look_error_px": look_px,
             "hand_in_image_rate": in_image,
             "samples": float(self.map.samples),
-            "hand_found_rate": self.found / max(self.tried, 1),
-            "images_per_sample": self.babble_images / max(self.tried, 1),
+            "hand_found_rate": main.found / max(main.tried, 1),
+            "images_per_sample": main.images / max(main.tried, 1),
             "reach_error_constant_cm": constant_cm,
         }
 
@@ -319,13 +345,22 @@ class ArmHeadMapStage(Stage):
         import matplotlib
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
 
         ctx.plots_dir.mkdir(parents=True, exist_ok=True)
-        counts, errs = zip(*self.curve)
+        rows = ["babbling,samples,reach_error_cm"] + [
+            f"{lr.mode},{n},{e:.4f}" for lr in self.learners for n, e in lr.curve]
+        (ctx.plots_dir / f"{ctx.label}_learning_curve.csv").write_text("\n".join(rows) + "\n")
         fig, ax = plt.subplots(figsize=(5, 3.5))
-        ax.plot(counts, errs, "o-", label=f"{self.params.babbling} babbling")
-        ax.axhline(2.5, color="k", ls="--", lw=0.8, label="gate")
+        for learner in self.learners:
+            counts, errs = zip(*learner.curve)
+            ax.plot(counts, errs, "o-", label=f"{learner.mode} babbling")
+        ax.axhline(2.5, color="k", ls="--", lw=0.8, label="default gate")
         ax.set_xscale("log")
+        ticks = sorted({n for lr in self.learners for n, _ in lr.curve})
+        ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%d"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("babbling samples")
         ax.set_ylabel("reach error (cm, held-out targets)")
         ax.legend()
