@@ -126,9 +126,9 @@ def hoap2_arm() -> Urdf:
     sx, sy, sz = HOAP["shoulder"]
     u.link("torso", [("box", (0.10, 0.16, 0.16), (0, 0, sz - 0.06), (0, 0, 0), "body"),
                      ("cylinder", (0.03, sz - 0.14), (0, 0, (sz - 0.14) / 2), (0, 0, 0), "dark")])
-    # fixed head: cameras 14 cm above the shoulder line, tilted down 40 degrees
+    # fixed head: 12 cm above the shoulder line, looking 45 degrees down and 28 to the arm side
     u.joint("neck_fixed", "fixed", "torso", "head", xyz=(0.0, 0.0, sz + 0.12),
-            rpy=(0, math.radians(40), 0))
+            rpy=(0, math.radians(45), math.radians(-28)))
     u.link("head", [("box", (0.08, 0.11, 0.08), (0, 0, 0), (0, 0, 0), "body")], mass=0.3)
     b = HOAP["eye_baseline_m"] / 2
     eye_links(u, "head", "left", (0.04, b, 0.0), pan=False)

@@ -11,7 +11,7 @@
   <joint name="neck_fixed" type="fixed">
     <parent link="torso"/>
     <child link="head"/>
-    <origin xyz="0 0 0.87" rpy="0 0.698131700798 0"/>
+    <origin xyz="0 0 0.87" rpy="0 0.785398163397 -0.488692190558"/>
   </joint>
   <link name="head">
     <inertial><origin xyz="0 0 0"/><mass value="0.3"/><inertia ixx="0.0004625" iyy="0.00032" izz="0.0004625" ixy="0" ixz="0" iyz="0"/></inertial>
