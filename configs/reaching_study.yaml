@@ -46,7 +46,8 @@ stages:
     gate:
       cartesian_isj_rank_boundary: {min: 4}       # the Cartesian controller is the jerkiest
       angular_isj_rank_boundary: {max: 0}         # the angular one the smoothest ...
-      angular_path_rank_centre: {min: 4}          # ... with the longest hand paths
+      angular_path_rank_centre: {min: 4}          # ... with the longest hand paths (both sets)
+      angular_path_rank_boundary: {min: 4}
       adaptive_isj_rank_boundary: {max: 1}        # adaptive: lowest ISJ after the angular one
       adaptive_path_vs_angular_boundary: {max: 1.0}   # ... with shorter paths than angular
       switch_velocity_jump: {max: 3.0}

@@ -35,6 +35,7 @@ stages:
       cartesian_isj_rank_boundary: {min: 4}
       angular_isj_rank_boundary: {max: 0}
       angular_path_rank_centre: {min: 4}
+      angular_path_rank_boundary: {min: 4}
       adaptive_isj_rank_boundary: {max: 1}
       adaptive_path_vs_angular_boundary: {max: 1.0}
       switch_velocity_jump: {max: 3.0}

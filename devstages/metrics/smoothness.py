@@ -71,3 +71,24 @@ def minimum_jerk_trajectory(start, end, duration_s: float, dt_s: float) -> np.nd
     s = np.arange(n + 1) / n
     shape = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
     return start[None, :] + shape[:, None] * (end - start)[None, :]
+
+
+def velocity_jump(velocities, switch_step: int, window_steps: int = 4) -> tuple[float, float]:
+    """How much a target switch at `switch_step` changes a velocity trace in one step.
+
+    `velocities` is (N, n), one row per control step. The change dv[i] = |v[i+1] - v[i]| is taken
+    over `window_steps` steps from switch_step - 1; returns (its largest value over the largest
+    change elsewhere in the trace, the same over the median change while moving, i.e. while the
+    speed exceeds 10 % of its peak). A continuous velocity with an acceleration kink gives about 1
+    against the first reference; a velocity step gives many times more.
+    """
+    v = np.asarray(velocities, dtype=float)
+    dv = np.linalg.norm(np.diff(v, axis=0), axis=1)
+    window = np.zeros(dv.size, dtype=bool)
+    window[max(switch_step - 1, 0):switch_step - 1 + window_steps] = True
+    at_switch = float(dv[window].max())
+    outside = dv[~window]
+    speed = np.linalg.norm(v, axis=1)[1:]
+    moving = (speed > 0.1 * speed.max()) & ~window
+    typical = float(np.median(dv[moving])) if moving.any() else float(np.median(outside))
+    return at_switch / max(float(outside.max()), 1e-12), at_switch / max(typical, 1e-12)

@@ -28,7 +28,7 @@ import numpy as np
 from devstages.control.multimodal import CONTROLLERS, MultimodalReacher, ReachingGains
 from devstages.core.stage import Stage, param
 from devstages.metrics.smoothness import (integral_squared_jerk, minimum_jerk_isj, path_length_m,
-                                          path_ratio)
+                                          path_ratio, velocity_jump)
 
 MULTIMODAL_VARIANTS = ("multimodal", "rest", "adaptive")
 STYLE = {  # the seed's Figure 2 line styles and Figure 3 colours
@@ -152,6 +152,7 @@ class ReachingStudyStage(Stage):
         "cartesian_isj_rank_boundary": {"min": 4},
         "angular_isj_rank_boundary": {"max": 0},
         "angular_path_rank_centre": {"min": 4},
+        "angular_path_rank_boundary": {"min": 4},
         "adaptive_isj_rank_boundary": {"max": 1},
         "adaptive_path_vs_angular_boundary": {"max": 1.0},
         "switch_velocity_jump": {"max": 3.0},
@@ -267,14 +268,14 @@ class ReachingStudyStage(Stage):
         world.command_joints("arm", q0)
         world.step(max(1, int(round(p.settle_s / world.dt_s))))
         reacher.start(q0, target)
-        hand, model, q_cmd, q_meas, qd, tgt = [], [], [], [], [], []
+        hand, model, q_cmd, q_meas, tgt = [], [], [], [], []
 
         def sample(cmd):
             hand.append(world.truth.link_position("hand"))
             model.append(chain.position(cmd))
             q_cmd.append(np.array(cmd, dtype=float))
             q_meas.append(world.truth.joint_state()["arm"])
-            qd.append(world.read_joint_velocities("arm"))
+
             tgt.append(reacher.target.copy())
 
         sample(np.asarray(q0, dtype=float))
@@ -288,8 +289,13 @@ class ReachingStudyStage(Stage):
             world.command_joints("arm", cmd)
             world.step(n_phys)
             sample(cmd)
-        return Trace(np.array(hand), np.array(model), np.array(q_cmd), np.array(q_meas),
-                     np.array(qd), np.array(tgt), dt)
+        q_meas = np.array(q_meas)
+        # joint velocity by backward differences of the true joint angles, sampled each control
+        # step (pybullet's own joint velocities come out with the opposite sign for the negative
+        # URDF axes of this arm; the angles are unambiguous)
+        qd = np.vstack([np.zeros((1, q_meas.shape[1])), np.diff(q_meas, axis=0) / dt])
+        return Trace(np.array(hand), np.array(model), np.array(q_cmd), q_meas, qd,
+                     np.array(tgt), dt)
 
     def _score(self, trace: Trace, chain) -> MovementScore:
         p = self.params
@@ -442,19 +448,9 @@ class ReachingStudyStage(Stage):
             (q0, t1), (_, t2) = moves[2 * k], moves[2 * k + 1]
             reacher = self._reacher(chain, self._gains(p.switch_controller), np.random.default_rng(1))
             tr = self._execute(ctx, reacher, q0, t1, switch_to=t2)
-            # one-step change of the simulated joint velocity; dv[i] is between samples i and i+1
-            dv = np.linalg.norm(np.diff(tr.qd_meas, axis=0), axis=1)
-            s = p.switch_step
-            window = np.zeros(dv.size, dtype=bool)
-            window[max(s - 1, 0):s + 3] = True
-            at_switch = float(dv[window].max())
-            # reference 1: the largest one-step change of the same movement away from the switch
-            # (a velocity step would exceed it by ~1/alpha; an acceleration kink stays near it)
-            jumps.append(at_switch / max(float(dv[~window].max()), 1e-12))
-            # reference 2 (reported, not gated): the median change while the arm moves
-            speed = np.linalg.norm(tr.qd_meas, axis=1)
-            moving = (speed[1:] > 0.1 * speed.max()) & ~window
-            jumps_median.append(at_switch / max(float(np.median(dv[moving])), 1e-12))
+            jump, jump_median = velocity_jump(tr.qd_meas, p.switch_step)
+            jumps.append(jump)
+            jumps_median.append(jump_median)
             errors.append(1000.0 * float(np.linalg.norm(tr.hand_m[-1] - t2)))
             ratios.append(path_length_m(tr.hand_m) / (np.linalg.norm(t1 - tr.hand_m[0])
                                                       + np.linalg.norm(t2 - t1)))

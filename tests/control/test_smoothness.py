@@ -31,3 +31,29 @@ def test_a_step_of_acceleration_costs_more_at_a_finer_step():
         rest_then_accelerate = np.concatenate([np.zeros(3), 0.5 * t ** 2])[:, None]
         return integral_squared_jerk(rest_then_accelerate, dt, pad_at_rest=False)
     assert isj(0.001) / isj(0.01) == pytest.approx(10.0, rel=0.05)
+
+
+def test_velocity_jump_separates_a_velocity_step_from_an_acceleration_kink():
+    from devstages.control.vite import Vite, go_signal
+    from devstages.metrics.smoothness import velocity_jump
+
+    def trace(second_order: bool):
+        v = Vite(position=np.zeros(2), target=np.array([0.1, 0.0]), alpha=0.04, beta=0.01,
+                 go_ramp_steps=40)
+        pos, out = np.zeros(2), [np.zeros(2)]
+        for k in range(400):
+            if k == 60:
+                v.target = np.array([0.0, 0.1])
+            if second_order:
+                v.step()
+                out.append(v.velocity.copy())
+            else:  # first order, GO-gated: velocity proportional to the error, steps at the switch
+                vel = go_signal(k, 40) * 0.02 * (v.target - pos)
+                pos = pos + vel
+                out.append(vel)
+        return np.array(out)
+
+    smooth, _ = velocity_jump(trace(True), 60)
+    stepped, _ = velocity_jump(trace(False), 60)
+    assert smooth < 1.5
+    assert stepped > 10.0
