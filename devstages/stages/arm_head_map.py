@@ -33,7 +33,7 @@ class ArmHeadMapParams:
                                                "for the learning-curve comparison (doubles "
                                                "the babbling time; the product is unaffected)")
     curve_samples: tuple[float, ...] = param(
-        (25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
+        (10, 25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
         help="sample counts at which the learning curve is evaluated")
     test_targets: int = param(25, min=1, help="held-out targets for reach_error_cm")
     test_postures: int = param(25, min=1, help="held-out arm postures for look_error_px")
@@ -190,11 +190,14 @@ class ArmHeadMapStage(Stage):
 
     # ---- movements ----------------------------------------------------------------------------
     def _move(self, world, group: str, target: np.ndarray, tol_rad: float = 0.005) -> bool:
+        """Command a posture and run the world until the joints read it (or time runs out)."""
+        limits = world.groups[group]
+        target = np.clip(np.asarray(target, float), limits.lower_rad, limits.upper_rad)
         world.command_joints(group, target)
         chunk = max(1, int(round(0.02 / world.dt_s)))
         for _ in range(int(math.ceil(self.params.move_timeout_s / (chunk * world.dt_s)))):
             world.step(chunk)
-            if np.max(np.abs(world.read_joints(group) - world.commanded_joints(group))) < tol_rad:
+            if np.max(np.abs(world.read_joints(group) - target)) < tol_rad:
                 return True
         return False
 
