@@ -169,7 +169,8 @@ class ReachingStudyStage(Stage):
                                                     "minjerk_ratio", "movement_time_s")]
             names += [f"{c}_isj_rank_{s}" for c in CONTROLLERS]
             names += [f"{c}_path_rank_{s}" for c in CONTROLLERS]
-            names += [f"adaptive_path_vs_angular_{s}", f"cartesian_isj_over_next_{s}"]
+            names += [f"adaptive_path_vs_angular_{s}", f"cartesian_isj_over_next_{s}",
+                      f"adaptive_beats_multimodal_fraction_{s}"]
         if cls._go_ramp(params):
             for s in sets:
                 names += [f"go_isj_ratio_{c}_{s}" for c in CONTROLLERS]
@@ -202,6 +203,10 @@ class ReachingStudyStage(Stage):
             "minjerk_ratio_<controller>_<set>": "ISJ / (720 D^2 / T^5)",
             "<controller>_isj_rank_<set>": "0 = smoothest of the five controllers, 4 = jerkiest",
             "<controller>_path_rank_<set>": "0 = shortest hand paths, 4 = longest",
+            "adaptive_beats_multimodal_fraction_<set>": "share of movements where the adaptive "
+                                                        "ISJ is below the multimodal one (paired)",
+            "go_isj_ratio_<controller>_<set>": "ISJ with the GO ramp / ISJ without it",
+            "go_alt_<controller>_isj_rank_<set>": "ISJ rank with the GO setting toggled",
             "switch_velocity_jump": "largest one-step joint-velocity change at a target switch "
                                     "over the largest change elsewhere in the same movement",
             "switch_velocity_jump_vs_median": "the same change over the median change while moving",
@@ -369,6 +374,8 @@ class ReachingStudyStage(Stage):
             metrics[f"{c}_path_rank_{s}"] = float(r)
         metrics[f"adaptive_path_vs_angular_{s}"] = (metrics[f"path_ratio_adaptive_{s}"]
                                                    / metrics[f"path_ratio_angular_{s}"])
+        paired = [a.isj < m.isj for a, m in zip(scores[("adaptive", s)], scores[("multimodal", s)])]
+        metrics[f"adaptive_beats_multimodal_fraction_{s}"] = float(np.mean(paired))
         others = [metrics[f"isj_{c}_{s}"] for c in CONTROLLERS if c != "cartesian"]
         metrics[f"cartesian_isj_over_next_{s}"] = metrics[f"isj_cartesian_{s}"] / max(others)
 
@@ -509,8 +516,8 @@ class ReachingStudyStage(Stage):
         for k, title in enumerate(("angle (rad)", "velocity (rad/s)", "acceleration (rad/s^2)")):
             axes[0, k].set_title(title); axes[-1, k].set_xlabel("time (s)")
         axes[0, 0].legend(fontsize=7)
-        fig.suptitle("Figure 3: joints during the boundary movement of Figure 2 (simulated arm; "
-                     "blue angular, red Cartesian, green multimodal, black rest, brown adaptive)")
+        fig.suptitle("Figure 3: joints during the boundary movement of Figure 2 (simulated arm)\n"
+                     "blue angular, red Cartesian, green multimodal, black rest, brown adaptive")
         fig.tight_layout(); fig.savefig(out / f"{label}_fig3_joints.png", dpi=90); plt.close(fig)
 
         # ISJ and path ratio summary per set

@@ -86,3 +86,24 @@ def test_every_controller_reaches_a_central_target(controller, make_chain, lever
         q = reacher.step()
         assert np.all(q >= chain.lower - 1e-12) and np.all(q <= chain.upper + 1e-12)
     assert np.linalg.norm(chain.position(q) - target) < 2e-3
+
+
+def test_moving_and_switching_targets_keep_joint_velocity_continuous():
+    chain = hoap2_chain()
+    q0 = 0.5 * (chain.lower + chain.upper)
+    a = chain.position(q0 + np.array([0.4, -0.3, 0.2, 0.3]))
+    b = chain.position(q0 + np.array([-0.3, 0.3, -0.2, 0.1]))
+    reacher = MultimodalReacher(chain, ReachingGains("adaptive", go_ramp_steps=30),
+                                levers_m=HOAP2_LEVERS_M)
+    reacher.start(q0, a)
+    qs = [q0]
+    for k in range(600):
+        if 50 <= k < 150:  # the target drifts a little every step ...
+            reacher.set_target(a + (k - 50) * np.array([0.0, 0.0002, 0.0]))
+        if k == 150:  # ... then switches to another place
+            reacher.set_target(b)
+        qs.append(reacher.step())
+    v = np.diff(np.array(qs), axis=0)
+    dv = np.linalg.norm(np.diff(v, axis=0), axis=1)
+    assert dv[148:153].max() <= 1.5 * dv[np.r_[0:148, 153:dv.size]].max()
+    assert np.linalg.norm(chain.position(qs[-1]) - b) < 2e-3
