@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from devstages.cli import main
-from devstages.record.reader import read_log
+from devstages.record.reader import LogReadError, read_log
 
 CONFIG = """
 name: slow
@@ -39,8 +39,11 @@ def wait_for_ticks(out: Path, proc: subprocess.Popen, timeout_s: float = 60) -> 
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         log = out / "run.mcap"
-        if log.exists() and len(read_log(log).on("/sleeper/tick")) > 50:
-            return
+        try:
+            if log.exists() and len(read_log(log).on("/sleeper/tick")) > 50:
+                return
+        except LogReadError:  # the writer has not written its magic bytes yet
+            pass
         assert proc.poll() is None, proc.stderr.read().decode()
         time.sleep(0.2)
     raise AssertionError("the run logged nothing in time")
