@@ -11,8 +11,12 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-import pybullet
-from pybullet_utils.bullet_client import BulletClient
+
+from devstages.sim.quiet import c_output_silenced
+
+with c_output_silenced():
+    import pybullet
+    from pybullet_utils.bullet_client import BulletClient
 
 from devstages.kinematics import KinematicChain
 from devstages.perception.camera import Intrinsics
@@ -64,7 +68,8 @@ class World:
         self.scene = scene
         self.robot = robot
         self._gui = gui
-        self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        with c_output_silenced():
+            self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         try:
             self._build(scene, robot, seed, gui)
         except BaseException:
