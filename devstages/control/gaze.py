@@ -120,32 +120,63 @@ def solve_neck(head: HeadModel, point_m, q_neck_start, *, iterations: int = 4,
     return q
 
 
-def search_postures(head: HeadModel, *, overlap: float = 0.8) -> np.ndarray:
-    """Neck postures (eyes at rest) whose views tile the first two neck joints' range, with the
-    image's angular size times `overlap` between neighbours, visited in a nearest-first tour
-    from the rest posture (so a target near the current view is found first)."""
+def _grid_axis(rest: float, lo: float, hi: float, spacing: float) -> np.ndarray:
+    """Values from `rest` outwards every `spacing`, plus each limit side not yet covered."""
+    below = list(np.arange(rest, lo - 1e-9, -spacing))
+    above = list(np.arange(rest + spacing, hi + 1e-9, spacing))
+    if rest - below[-1] >= 0 and below[-1] - lo > 0.5 * spacing:
+        below.append(lo)
+    if (above[-1] if above else rest) < hi - 0.5 * spacing:
+        above.append(hi)
+    return np.array(sorted(below + above))
+
+
+def search_plan(head: HeadModel, *, overlap: float = 0.8, eye_offset_rad: float = 0.6,
+                ) -> list[tuple[np.ndarray, float]]:
+    """Where to look while searching: (neck posture, horizontal eye offset in rad) pairs.
+
+    At each neck posture the eyes, which are fast, also look `eye_offset_rad` to either side,
+    so the slow neck needs few postures: its grid spacing is the image's angular width (times
+    `overlap`) plus both eye offsets. Neck postures are visited nearest-first from rest, the eye
+    offsets in a snake order, so consecutive looks are close.
+    """
     rest = head.neck_rest_rad
     fov_y = head.intr_left.fov_y_rad
     fov_x = 2.0 * math.atan(head.intr_left.width_px / 2.0 / head.intr_left.fx_px)
-    spacing = overlap * np.array([fov_x, fov_y])  # pan first, tilt second (neck convention)
+    spacing = (overlap * fov_x + 2.0 * eye_offset_rad, overlap * fov_y)  # pan, tilt
     k = min(2, head.n_neck)
-    axes = []
-    for j in range(k):
-        lo, hi = head.neck_lower_rad[j], head.neck_upper_rad[j]
-        below = np.arange(rest[j], lo - 1e-9, -spacing[j])
-        above = np.arange(rest[j] + spacing[j], hi + 1e-9, spacing[j])
-        axes.append(np.concatenate([below[::-1], above]))
+    axes = [_grid_axis(rest[j], head.neck_lower_rad[j], head.neck_upper_rad[j], spacing[j])
+            for j in range(k)]
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(k, -1).T
     points = np.tile(rest, (len(grid), 1))
     points[:, :k] = grid
     order, current = [], rest.copy()
-    left = list(range(len(points)))
-    while left:
-        nearest = min(left, key=lambda i: float(np.sum((points[i] - current) ** 2)))
+    remaining = list(range(len(points)))
+    while remaining:
+        nearest = min(remaining, key=lambda i: float(np.sum((points[i] - current) ** 2)))
         order.append(nearest)
-        left.remove(nearest)
+        remaining.remove(nearest)
         current = points[nearest]
-    return points[order]
+    plan = []
+    for n, i in enumerate(order):
+        offsets = (0.0, -eye_offset_rad, eye_offset_rad)
+        for off in (offsets if n % 2 == 0 else offsets[::-1]):
+            plan.append((points[i].copy(), off))
+    return plan
+
+
+def eyes_looking(head: HeadModel, q_neck, offset_rad: float, depth_m: float) -> np.ndarray:
+    """Eye angles that fixate a point `depth_m` away, `offset_rad` right of the head's forward
+    direction (the eyes' rest posture defines forward)."""
+    left, right = head.eye_poses(q_neck, head.eyes_rest_rad)
+    origin = 0.5 * (left[:3, 3] + right[:3, 3])
+    forward = left[:3, 2] + right[:3, 2]
+    forward /= np.linalg.norm(forward)
+    rightward = left[:3, 0] + right[:3, 0]
+    rightward -= forward * float(rightward @ forward)
+    rightward /= np.linalg.norm(rightward)
+    direction = math.cos(offset_rad) * forward + math.sin(offset_rad) * rightward
+    return solve_eyes(head, origin + depth_m * direction, q_neck, head.eyes_rest_rad)
 
 
 @dataclass(frozen=True)
@@ -176,7 +207,7 @@ class GazeController:
 
     def __post_init__(self) -> None:
         self.tracker = PointTracker(self.control_period_s)
-        self._search = search_postures(self.head)
+        self._search = search_plan(self.head)
         self.reset()
 
     def reset(self) -> None:
@@ -212,7 +243,7 @@ class GazeController:
             mode = "coast"
             aim = self.tracker.predict_m(lead)
         else:
-            return self._search_step(q_neck)
+            return self._search_step(q_neck, q_eyes)
         neck_goal = solve_neck(self.head, aim, q_neck, iterations=self.gains.iterations)
         neck_cmd = q_neck + self.gains.neck_gain * (neck_goal - q_neck)
         neck_next = self._reachable(q_neck, neck_cmd)
@@ -226,12 +257,14 @@ class GazeController:
         limit = np.asarray(vmax, float) * self.control_period_s
         return q_neck + np.clip(neck_cmd - q_neck, -limit, limit)
 
-    def _search_step(self, q_neck: np.ndarray) -> GazeCommand:
+    def _search_step(self, q_neck: np.ndarray, q_eyes: np.ndarray) -> GazeCommand:
         self.tracker.reset()
-        posture = self._search[self._search_index % len(self._search)]
-        if np.max(np.abs(q_neck - posture)) < 0.02:  # count the hold only once arrived
+        neck, offset = self._search[self._search_index % len(self._search)]
+        eyes = eyes_looking(self.head, neck, offset, self.gains.default_depth_m)
+        arrived = max(np.max(np.abs(q_neck - neck)), np.max(np.abs(q_eyes - eyes))) < 0.02
+        if arrived:  # count the hold only once the look is reached
             self._search_hold += 1
         if self._search_hold >= self.gains.search_hold_steps:
             self._search_hold = 0
             self._search_index += 1
-        return GazeCommand(posture.copy(), self.head.eyes_rest_rad.copy(), "search", None)
+        return GazeCommand(neck.copy(), eyes, "search", None)

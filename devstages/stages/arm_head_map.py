@@ -97,7 +97,8 @@ class ArmHeadMapStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("reach_error_cm", "look_error_px", "hand_in_image_rate", "samples",
-                "hand_found_rate", "images_per_sample", "reach_error_constant_cm")
+                "hand_found_rate", "target_found_rate", "images_per_sample",
+                "reach_error_constant_cm")
 
     @classmethod
     def metric_help(cls):
@@ -107,6 +108,8 @@ class ArmHeadMapStage(Stage):
             "hand_in_image_rate": "fraction of look tests with the hand inside both images",
             "samples": "babbling pairs in the map",
             "hand_found_rate": "fraction of babbling movements after which the hand was foveated",
+            "target_found_rate": "fraction of held-out reach targets the robot found and "
+                                 "fixated (reach_error_cm averages over these)",
             "images_per_sample": "stereo pairs rendered per babbling sample",
             "reach_error_constant_cm": "reach error of a constant (mean posture) predictor",
         }
@@ -183,7 +186,7 @@ class ArmHeadMapStage(Stage):
         self.test_heads = np.full((p.test_targets, 3), np.nan)
         for i, point in enumerate(self.test_points):
             world.experimenter.place(p.target, point)
-            if self._foveate(ctx, target_fixator, f"test_target {i}"):
+            if self._foveate(ctx, target_fixator, f"test_target {i}", budget=3):
                 self.test_heads[i] = self.map.frame.coords(target_fixator.fixation_point().point_m)
             world.experimenter.hide(p.target)
         self.test_images = target_fixator.images_rendered
@@ -214,10 +217,10 @@ class ArmHeadMapStage(Stage):
         self._move(world, NECK, neck)
         self._move(world, EYES, eyes)
 
-    def _foveate(self, ctx, fixator: Fixator, what: str) -> bool:
+    def _foveate(self, ctx, fixator: Fixator, what: str, budget: int = 1) -> bool:
         p = self.params
         fixator.reset()
-        for step in range(p.max_fixation_steps):
+        for step in range(budget * p.max_fixation_steps):
             obs = fixator.step()
             ctx.log_images("eyes", obs.images)
             ctx.log("gaze", {"what": what, "step": step, **obs.message()})
@@ -299,7 +302,10 @@ class ArmHeadMapStage(Stage):
             constant.append(float(np.linalg.norm(p_mean - point)))
             ctx.log("reach_test", {"test": i, "head_coords": h.tolist(), "arm_rad": q.tolist(),
                                    "target_m": point.tolist(), "error_cm": 100.0 * err})
-        return 100.0 * float(np.mean(errors)), 100.0 * float(np.mean(constant))
+        found = [e for e in errors if np.isfinite(e)]
+        if not found:
+            return float("nan"), float("nan")
+        return 100.0 * float(np.mean(found)), 100.0 * float(np.mean(constant))
 
     def _look_tests(self, ctx) -> tuple[float, float]:
         world = ctx.world
@@ -340,6 +346,7 @@ class ArmHeadMapStage(Stage):
             "hand_in_image_rate": in_image,
             "samples": float(self.map.samples),
             "hand_found_rate": main.found / max(main.tried, 1),
+            "target_found_rate": float(np.mean(np.all(np.isfinite(self.test_heads), axis=1))),
             "images_per_sample": main.images / max(main.tried, 1),
             "reach_error_constant_cm": constant_cm,
         }
