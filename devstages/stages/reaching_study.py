@@ -295,9 +295,10 @@ class ReachingStudyStage(Stage):
             world.step(n_phys)
             sample(cmd)
         q_meas = np.array(q_meas)
-        # joint velocity by backward differences of the true joint angles, sampled each control
-        # step (pybullet's own joint velocities come out with the opposite sign for the negative
-        # URDF axes of this arm; the angles are unambiguous)
+        # joint velocity by backward differences of the true joint angles sampled each control
+        # step: the mean velocity over the step, at the hand's sampling instants. The simulator's
+        # instantaneous joint velocity rings inside a control step (the position servo settles
+        # over the physics sub-steps; at slow speeds it can even have the opposite sign).
         qd = np.vstack([np.zeros((1, q_meas.shape[1])), np.diff(q_meas, axis=0) / dt])
         return Trace(np.array(hand), np.array(model), np.array(q_cmd), q_meas, qd,
                      np.array(tgt), dt)
