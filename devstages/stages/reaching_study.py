@@ -418,15 +418,16 @@ class ReachingStudyStage(Stage):
         moves = moves[:p.grid_movements]
         kappas, rhos = p.grid_cartesian_influence, p.grid_rest_influence
         table = np.full((len(rhos) + 1, len(kappas)), np.nan)  # last row: adaptive
+        paths = np.full_like(table, np.nan)
         for j, kappa in enumerate(kappas):
             rows = [("rest" if rho > 0 else "multimodal", rho) for rho in rhos] + [("adaptive", 0.0)]
             for i, (c, rho) in enumerate(rows):
                 reacher = self._reacher(chain, self._gains(c, cartesian_influence=kappa,
                                                            rest_influence=rho),
                                         np.random.default_rng(1))
-                values = [self._score(self._execute(ctx, reacher, q0, t), chain).isj
-                          for q0, t in moves]
-                table[i, j] = float(np.mean(values))
+                cell = [self._score(self._execute(ctx, reacher, q0, t), chain) for q0, t in moves]
+                table[i, j] = float(np.mean([sc.isj for sc in cell]))
+                paths[i, j] = float(np.mean([sc.path_ratio for sc in cell]))
         mm = table[:-1]
         i, j = np.unravel_index(np.nanargmin(mm), mm.shape)
         metrics["fig4_isj_min"] = float(np.nanmin(table))
@@ -440,9 +441,13 @@ class ReachingStudyStage(Stage):
             w.writerow(["row"] + [f"kappa={k:g}" for k in kappas])
             for lab, row in zip(labels, table):
                 w.writerow([lab] + [f"{v:.6g}" for v in row])
+            w.writerow([])
+            w.writerow(["path ratio"] + [f"kappa={k:g}" for k in kappas])
+            for lab, row in zip(labels, paths):
+                w.writerow([lab] + [f"{v:.4f}" for v in row])
         ctx.log("fig4", {"kappa": list(kappas), "rho": list(rhos), "rows": labels,
-                         "isj_m2_s5": table.tolist()})
-        return {"kappas": kappas, "labels": labels, "table": table}
+                         "isj_m2_s5": table.tolist(), "path_ratio": paths.tolist()})
+        return {"kappas": kappas, "labels": labels, "table": table, "paths": paths}
 
     def _figure5(self, ctx, chain, metrics):
         """Target switch mid-reach: velocity continuity and a smooth path."""
@@ -537,15 +542,20 @@ class ReachingStudyStage(Stage):
 
         # Figure 4: ISJ over Cartesian influence, one line per rest influence, adaptive diamonds
         if grid is not None:
-            fig, ax = plt.subplots(figsize=(7, 5))
-            for lab, row in zip(grid["labels"], grid["table"]):
+            fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+            for lab, row, prow in zip(grid["labels"], grid["table"], grid["paths"]):
                 style = dict(marker="D", color="saddlebrown") if lab == "adaptive" else dict(marker="o")
-                ax.plot(grid["kappas"], row, label=lab, **style)
-            ax.set_xscale("log"); ax.set_yscale("log")
-            ax.set_xlabel("Cartesian influence kappa (W^x relative to lever^2 W^theta)")
-            ax.set_ylabel("mean ISJ of the boundary movements (m^2/s^5)")
-            ax.set_title("Figure 4: ISJ over Cartesian and rest influence")
-            ax.grid(alpha=0.3, which="both"); ax.legend(fontsize=8)
+                axes[0].plot(grid["kappas"], row, label=lab, **style)
+                axes[1].plot(grid["kappas"], prow, label=lab, **style)
+            axes[0].set_yscale("log")
+            axes[0].set_ylabel("mean ISJ of the boundary movements (m^2/s^5)")
+            axes[0].set_title("Figure 4: ISJ over Cartesian and rest influence")
+            axes[1].set_ylabel("mean hand path / straight distance")
+            axes[1].set_title("the other side of the trade-off: hand path length")
+            for ax in axes:
+                ax.set_xscale("log")
+                ax.set_xlabel("Cartesian influence kappa (W^x relative to lever^2 W^theta)")
+                ax.grid(alpha=0.3, which="both"); ax.legend(fontsize=8)
             fig.tight_layout(); fig.savefig(out / f"{label}_fig4_isj_grid.png", dpi=90); plt.close(fig)
 
         # Figure 5: target switch
