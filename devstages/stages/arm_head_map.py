@@ -328,7 +328,7 @@ class ArmHeadMapStage(Stage):
                                   "in_image": inside[-1]})
         return float(np.mean(errors)), float(np.mean(inside))
 
-    # ---- one attempt ------------------------------------------------------------------------------
+    # ---- one attempt --------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p = self.params
         if self.map is None:

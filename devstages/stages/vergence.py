@@ -82,7 +82,8 @@ class VergenceStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("fixation_error_px", "fixation_error_deg", "settle_steps", "pursuit_error_px",
-                "depth_error_cm", "fixated_rate", "search_rate", "trials", "images_rendered")
+                "pursuit_max_error_px", "depth_error_cm", "fixated_rate", "search_rate", "trials",
+                "images_rendered")
 
     @classmethod
     def metric_help(cls):
@@ -92,6 +93,7 @@ class VergenceStage(Stage):
             "fixation_error_deg": "the same as an angle off the optical axis",
             "settle_steps": "median control steps until the true error stays under tolerance",
             "pursuit_error_px": "mean true image error while the target moves",
+            "pursuit_max_error_px": "largest true image error while a target moves",
             "depth_error_cm": "distance of the vergence fixation point from the true target",
             "fixated_rate": "fraction of trials where the robot reported a stable fixation",
             "search_rate": "fraction of trials that needed a search",
@@ -136,7 +138,7 @@ class VergenceStage(Stage):
                 return point
         raise ValueError("vergence: no target position satisfies the ranges above the table")
 
-    # ---- one attempt ------------------------------------------------------------------------------
+    # ---- one attempt --------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p, world, rng = self.params, ctx.world, ctx.rng
         if self.fixator is None:
@@ -148,7 +150,8 @@ class VergenceStage(Stage):
         if p.moving_fraction > 0:
             n_moving = max(1, int(round(p.moving_fraction * p.trials)))
             moving[rng.choice(p.trials, size=min(n_moving, p.trials), replace=False)] = True
-        fix_px, fix_deg, settle, pursuit, depth, fixated, searched = [], [], [], [], [], [], []
+        fix_px, fix_deg, settle, depth, fixated, searched = [], [], [], [], [], []
+        pursuit, pursuit_max = [], []
         for trial in range(p.trials):
             target = self._random_target(rng, fx, table_z)
             world.experimenter.place(p.target, target)
@@ -160,8 +163,10 @@ class VergenceStage(Stage):
             fixated.append(result["fixated"])
             searched.append(result["searched"])
             if moving[trial]:
-                result["pursuit_error_px"] = self._pursue(ctx, fx, target, rng, trial)
+                errors = self._pursue(ctx, fx, target, rng, trial)
+                result["pursuit_error_px"] = float(np.mean(errors))
                 pursuit.append(result["pursuit_error_px"])
+                pursuit_max.append(float(np.max(errors)))
             ctx.log("trial", {"trial": trial, "attempt": attempt, "target_m": target.tolist(),
                               "moving": bool(moving[trial]), **result})
             ctx.progress(trial + 1, p.trials, fixation_error_px=float(np.mean(fix_px)),
@@ -172,6 +177,7 @@ class VergenceStage(Stage):
             "fixation_error_deg": float(np.mean(fix_deg)),
             "settle_steps": float(np.median(settle)),
             "pursuit_error_px": float(np.mean(pursuit)) if pursuit else float("nan"),
+            "pursuit_max_error_px": float(np.max(pursuit_max)) if pursuit else float("nan"),
             "depth_error_cm": float(np.mean(depth)),
             "fixated_rate": float(np.mean(fixated)),
             "search_rate": float(np.mean(searched)),
@@ -209,7 +215,7 @@ class VergenceStage(Stage):
                 "fixated": bool(ok_run >= p.hold_steps), "searched": bool(searched),
                 "steps": len(true_px)}
 
-    def _pursue(self, ctx, fx: Fixator, start: np.ndarray, rng, trial: int) -> float:
+    def _pursue(self, ctx, fx: Fixator, start: np.ndarray, rng, trial: int) -> list[float]:
         """Move the target on a circle through `start` (partly in depth) and track it."""
         p, world = self.params, ctx.world
         sight = start - 0.5 * sum(pose[:3, 3] for pose in fx.head.eye_poses(
@@ -238,7 +244,7 @@ class VergenceStage(Stage):
             ctx.log("gaze", {"trial": trial, "phase": "pursuit", "step": step,
                              "true_error_px": err_px, "target_true_m": point.tolist(),
                              **obs.message()})
-        return float(np.mean(errors))
+        return errors
 
     def _plot(self, ctx, fix_px, settle, pursuit) -> None:
         import matplotlib
