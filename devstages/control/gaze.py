@@ -131,14 +131,15 @@ def _grid_axis(rest: float, lo: float, hi: float, spacing: float) -> np.ndarray:
     return np.array(sorted(below + above))
 
 
-def search_plan(head: HeadModel, *, overlap: float = 0.8, eye_offset_rad: float = 0.6,
-                ) -> list[tuple[np.ndarray, float]]:
+def search_plan(head: HeadModel, start_rad=None, *, overlap: float = 0.8,
+                eye_offset_rad: float = 0.6) -> list[tuple[np.ndarray, float]]:
     """Where to look while searching: (neck posture, horizontal eye offset in rad) pairs.
 
     At each neck posture the eyes, which are fast, also look `eye_offset_rad` to either side,
     so the slow neck needs few postures: its grid spacing is the image's angular width (times
     `overlap`) plus both eye offsets. Neck postures are visited nearest-first from rest, the eye
-    offsets in a snake order, so consecutive looks are close.
+    offsets in a snake order, so consecutive looks are close. The tour starts at the posture
+    nearest `start_rad` (default: rest), so a search begins where the head already is.
     """
     rest = head.neck_rest_rad
     fov_y = head.intr_left.fov_y_rad
@@ -150,7 +151,8 @@ def search_plan(head: HeadModel, *, overlap: float = 0.8, eye_offset_rad: float 
     grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(k, -1).T
     points = np.tile(rest, (len(grid), 1))
     points[:, :k] = grid
-    order, current = [], rest.copy()
+    order = []
+    current = rest.copy() if start_rad is None else np.asarray(start_rad, float).copy()
     remaining = list(range(len(points)))
     while remaining:
         nearest = min(remaining, key=lambda i: float(np.sum((points[i] - current) ** 2)))
@@ -208,12 +210,14 @@ class GazeController:
     def __post_init__(self) -> None:
         self.tracker = PointTracker(self.control_period_s)
         self._search = search_plan(self.head)
+        self._searching = False
         self.reset()
 
     def reset(self) -> None:
         self.tracker.reset()
         self._search_index = 0
         self._search_hold = 0
+        self._searching = False
         self._last_point: np.ndarray | None = None
 
     def measure(self, q_neck, q_eyes, uv_left, uv_right) -> tuple[np.ndarray | None, str]:
@@ -237,7 +241,7 @@ class GazeController:
         lead = self.control_period_s if self.gains.lead_s is None else self.gains.lead_s
         if point is not None:
             self._last_point = point
-            self._search_hold = 0
+            self._searching = False
             aim = point + lead * self.tracker.velocity_m_s if mode == "track" else point
         elif self.tracker.active and self.tracker.misses <= self.gains.coast_steps:
             mode = "coast"
@@ -259,6 +263,10 @@ class GazeController:
 
     def _search_step(self, q_neck: np.ndarray, q_eyes: np.ndarray) -> GazeCommand:
         self.tracker.reset()
+        if not self._searching:  # a new search starts its tour at rest: the table is below
+            self._searching = True
+            self._search_index = 0
+            self._search_hold = 0
         neck, offset = self._search[self._search_index % len(self._search)]
         eyes = eyes_looking(self.head, neck, offset, self.gains.default_depth_m)
         arrived = max(np.max(np.abs(q_neck - neck)), np.max(np.abs(q_eyes - eyes))) < 0.02

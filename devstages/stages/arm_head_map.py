@@ -7,6 +7,11 @@ hand, the robot finds its magenta hand marker in both images and foveates it wit
 controller, and the pair (fixation coordinates from the head joints, arm posture) is added to
 the map. Evaluation uses held-out arm postures and held-out targets fixated by the robot;
 ground truth only scores. A retry continues babbling from every sample so far.
+
+Logged (topics under /<label>/): `eyes/left`, `eyes/right` (images at log.image_hz); `gaze` (every
+foveation step: centroids, neck and eye angles); `sample` (each babbling movement: synergy z, arm
+angles, found, fixation coordinates and point, neck and eye angles); `learning_curve`;
+`reach_test` and `look_test` (per held-out case). The map (.npz) is attached when the stage passes.
 """
 
 from __future__ import annotations
@@ -146,6 +151,8 @@ class ArmHeadMapStage(Stage):
 
     def _setup(self, ctx) -> None:
         p, world = self.params, ctx.world
+        # own streams, drawn in a fixed order: the test set does not depend on compare_babbling
+        test_seed, compare_seed = (int(v) for v in ctx.rng.integers(2 ** 32, size=2))
         from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR  # palette only
         self.fixator = Fixator(world, COLOURS[HAND_MARKER_COLOUR], p.control_period_s,
                                GazeGains(neck_gain=p.neck_gain))
@@ -160,7 +167,7 @@ class ArmHeadMapStage(Stage):
         if p.compare_babbling:
             other = "goal" if p.babbling == "motor" else "motor"
             self.learners.append(_Learner(other, ArmHeadMap(self.synergy, frame, k=p.neighbours),
-                                          np.random.default_rng([ctx.run_seed, 777])))
+                                          np.random.default_rng(compare_seed)))
         self.marker_chain = world.chain("hand_marker")
         names = world.experimenter.object_names()
         if p.target not in names:
@@ -169,12 +176,12 @@ class ArmHeadMapStage(Stage):
         self.target_colour = COLOURS[world.experimenter.object_spec(p.target).colour]
         for other in names:  # only the reach target is shown, when it is shown
             world.experimenter.hide(other)
-        self._make_tests(ctx)
+        self._make_tests(ctx, np.random.default_rng(test_seed))
 
-    def _make_tests(self, ctx) -> None:
-        """Held-out test cases, drawn from their own random stream, fixated once by the robot."""
+    def _make_tests(self, ctx, rng: np.random.Generator) -> None:
+        """Held-out test cases from their own random stream (the same for every attempt), fixated
+        once by the robot."""
         p, world = self.params, ctx.world
-        rng = np.random.default_rng([ctx.run_seed, 4242])
         z_targets = rng.uniform(-1.0, 1.0, (p.test_targets, 3))
         # the experimenter puts each target where the hand can be (its own knowledge of the arm)
         self.test_points = np.array([self.marker_chain.position(self.synergy.posture(z))

@@ -5,6 +5,10 @@ Table 1's first capability (seed section 4.1). The robot works from the rendered
 Each trial: the experimenter places the target at random in the near space, the robot searches
 and fixates until its own centroids sit within tolerance for a few steps, then (for a fraction of
 the trials) the target moves on a circle and the robot pursues it.
+
+Logged (topics under /<label>/): `eyes/left`, `eyes/right` (images at log.image_hz); `gaze` (every
+control step: phase, mode track/mono/coast/search, centroids and blob areas, neck and eye angles,
+the robot's 3-D target estimate, the true image error); `trial` (target, errors, settle steps).
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ class VergenceParams:
     pursuit_steps: int = param(40, min=1, help="control steps of pursuit per moving trial")
     control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
                                     help="time between two eye images / gaze commands")
-    max_settle_steps: int = param(40, min=2, help="control steps allowed to find and fixate")
+    max_settle_steps: int = param(60, min=2, help="control steps allowed to find and fixate")
     hold_steps: int = param(4, min=1,
                             help="consecutive steps within tolerance that end a fixation")
     settle_tolerance_px: float = param(1.0, min=0.0, unit="px",

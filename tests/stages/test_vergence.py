@@ -7,7 +7,7 @@ from devstages.core.testing import run_single_stage
 SCENE = {"image": {"width_px": 64, "height_px": 48},
          "objects": [{"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.04,
                       "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}]}
-TINY = {"trials": 4, "pursuit_steps": 15, "max_settle_steps": 30}
+TINY = {"trials": 4, "pursuit_steps": 15}
 
 
 def test_fixation_and_pursuit_meet_the_gate(tmp_path):
@@ -34,3 +34,9 @@ def test_a_loose_tolerance_fails_the_gate(tmp_path):
 def test_missing_target_object_is_reported(tmp_path):
     with pytest.raises(Exception, match="target"):
         run_single_stage("vergence", TINY, scene={"image": SCENE["image"]}, out_dir=tmp_path)
+
+
+def test_noisy_pixels_and_encoders_still_fixate(tmp_path):
+    scene = {**SCENE, "pixel_noise_std": 8.0, "encoder_noise_rad": 0.002}
+    r = run_single_stage("vergence", {**TINY, "trials": 3}, scene=scene, out_dir=tmp_path, seed=1)
+    assert r.metrics["fixation_error_px"] < 1.0 and r.metrics["pursuit_error_px"] < 3.0
