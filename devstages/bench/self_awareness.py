@@ -41,6 +41,7 @@ def figures() -> dict[str, float]:
         out["arm_head_map_wall_s"] = wall
         out["arm_head_map_samples"] = m["samples"]
         out["images_per_sample"] = m["images_per_sample"]
+        out["arm_head_map_stereo_pairs"] = m["images_rendered"]
         out["arm_head_map_ms_per_sample"] = 1000.0 * wall / max(m["samples"], 1.0)
         out["arm_head_map_reach_error_cm"] = m["reach_error_cm"]
         out["arm_head_map_look_error_px"] = m["look_error_px"]

@@ -102,7 +102,7 @@ class ArmHeadMapStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("reach_error_cm", "look_error_px", "hand_in_image_rate", "samples",
-                "hand_found_rate", "target_found_rate", "images_per_sample",
+                "hand_found_rate", "target_found_rate", "images_per_sample", "images_rendered",
                 "reach_error_constant_cm")
 
     @classmethod
@@ -116,6 +116,7 @@ class ArmHeadMapStage(Stage):
             "target_found_rate": "fraction of held-out reach targets the robot found and "
                                  "fixated (reach_error_cm averages over these)",
             "images_per_sample": "stereo pairs rendered per babbling sample",
+            "images_rendered": "stereo pairs rendered in this attempt (babbling and tests)",
             "reach_error_constant_cm": "reach error of a constant (mean posture) predictor",
         }
 
@@ -338,8 +339,11 @@ class ArmHeadMapStage(Stage):
     # ---- one attempt --------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p = self.params
+        test_images = 0
         if self.map is None:
             self._setup(ctx)
+            test_images = self.test_images
+        babble_before = self.fixator.images_rendered
         for i, learner in enumerate(self.learners):
             self._babble(ctx, learner, p.samples, report=i == 0)
         reach_cm, constant_cm = self._reach_tests(ctx)
@@ -355,6 +359,7 @@ class ArmHeadMapStage(Stage):
             "hand_found_rate": main.found / max(main.tried, 1),
             "target_found_rate": float(np.mean(np.all(np.isfinite(self.test_heads), axis=1))),
             "images_per_sample": main.images / max(main.tried, 1),
+            "images_rendered": float(test_images + self.fixator.images_rendered - babble_before),
             "reach_error_constant_cm": constant_cm,
         }
 
