@@ -59,6 +59,12 @@ class HeadModel:
             out[2 * k + 1] = math.atan2(pc[1], pc[2])
         return out
 
+    def eye_eccentricity_rad(self, point_m, q_neck) -> float:
+        """How far the eyes must turn from rest to fixate `point_m` with the neck at `q_neck`
+        (the cyclopean angle): small when the neck has re-centred the eyes."""
+        e = self.direction_errors_rad(point_m, q_neck, self.eyes_rest_rad)
+        return float(np.hypot(0.5 * (e[0] + e[2]), 0.5 * (e[1] + e[3])))
+
     def fixation(self, q_neck, q_eyes) -> RayPoint:
         left, right = self.eye_poses(q_neck, q_eyes)
         return fixation_point(left, right)

@@ -86,8 +86,8 @@ class VergenceStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("fixation_error_px", "fixation_error_deg", "settle_steps", "pursuit_error_px",
-                "pursuit_max_error_px", "depth_error_cm", "fixated_rate", "search_rate", "trials",
-                "images_rendered")
+                "pursuit_max_error_px", "depth_error_cm", "gaze_shift_deg", "eye_eccentricity_deg", "fixated_rate",
+                "search_rate", "trials", "images_rendered")
 
     @classmethod
     def metric_help(cls):
@@ -99,6 +99,9 @@ class VergenceStage(Stage):
             "pursuit_error_px": "mean true image error while the target moves",
             "pursuit_max_error_px": "largest true image error while a target moves",
             "depth_error_cm": "distance of the vergence fixation point from the true target",
+            "gaze_shift_deg": "at a trial's start, how far the eyes would have to turn from rest",
+            "eye_eccentricity_deg": "after fixating, how far the eyes are turned from their rest "
+                                    "in the head (the neck has re-centred them from the shift)",
             "fixated_rate": "fraction of trials where the robot reported a stable fixation",
             "search_rate": "fraction of trials that needed a search",
         }
@@ -154,7 +157,7 @@ class VergenceStage(Stage):
         if p.moving_fraction > 0:
             n_moving = max(1, int(round(p.moving_fraction * p.trials)))
             moving[rng.choice(p.trials, size=min(n_moving, p.trials), replace=False)] = True
-        fix_px, fix_deg, settle, depth, fixated, searched = [], [], [], [], [], []
+        fix_px, fix_deg, settle, depth, fixated, searched, ecc, shift = ([] for _ in range(8))
         pursuit, pursuit_max = [], []
         for trial in range(p.trials):
             target = self._random_target(rng, fx, table_z)
@@ -164,6 +167,8 @@ class VergenceStage(Stage):
             fix_deg.append(result["fixation_error_deg"])
             settle.append(result["settle_steps"])
             depth.append(result["depth_error_cm"])
+            ecc.append(result["eye_eccentricity_deg"])
+            shift.append(result["gaze_shift_deg"])
             fixated.append(result["fixated"])
             searched.append(result["searched"])
             if moving[trial]:
@@ -183,6 +188,8 @@ class VergenceStage(Stage):
             "pursuit_error_px": float(np.mean(pursuit)) if pursuit else float("nan"),
             "pursuit_max_error_px": float(np.max(pursuit_max)) if pursuit else float("nan"),
             "depth_error_cm": float(np.mean(depth)),
+            "gaze_shift_deg": float(np.mean(shift)),
+            "eye_eccentricity_deg": float(np.mean(ecc)),
             "fixated_rate": float(np.mean(fixated)),
             "search_rate": float(np.mean(searched)),
             "trials": float(p.trials),
@@ -193,6 +200,7 @@ class VergenceStage(Stage):
         """Control until the robot's own centroids stay within tolerance for `hold_steps`."""
         p, world = self.params, ctx.world
         fx.reset()
+        shift_deg = math.degrees(fx.head.eye_eccentricity_rad(target, world.read_joints("head")))
         true_px, true_deg, ok_run, searched = [], [], 0, False
         for step in range(p.max_settle_steps):
             err_px, err_deg = _true_errors(world, target)  # what the images about to be seen show
@@ -213,9 +221,12 @@ class VergenceStage(Stage):
             settle_steps = p.max_settle_steps + 1  # never settled
         fixation = fx.fixation_point()
         depth_cm = 100.0 * float(np.linalg.norm(fixation.point_m - target))
+        ecc_deg = math.degrees(fx.head.eye_eccentricity_rad(fixation.point_m,
+                                                            world.read_joints("head")))
         return {"fixation_error_px": float(np.mean(true_px[-tail:])),
                 "fixation_error_deg": float(np.mean(true_deg[-tail:])),
                 "settle_steps": float(settle_steps), "depth_error_cm": depth_cm,
+                "gaze_shift_deg": shift_deg, "eye_eccentricity_deg": ecc_deg,
                 "fixated": bool(ok_run >= p.hold_steps), "searched": bool(searched),
                 "steps": len(true_px)}
 

@@ -106,3 +106,16 @@ def test_search_finds_a_target_outside_the_view():
     _, _, errors, modes = run_loop(head, ctrl, np.zeros(2), np.zeros(3), lambda k: point, 200)
     assert "search" in modes and modes[-1] == "track"
     assert errors[-1] < 1.0
+
+
+def test_search_plan_covers_the_neck_range_and_eyes_look_aside():
+    from devstages.control.gaze import eyes_looking, search_plan
+    head = make_head()
+    plan = search_plan(head)
+    necks = np.array([n for n, _ in plan])
+    assert np.allclose(necks[0], head.neck_rest_rad)
+    assert necks[:, 0].min() <= head.neck_lower_rad[0] + 1e-9
+    assert necks[:, 0].max() >= head.neck_upper_rad[0] - 1e-9
+    right = eyes_looking(head, np.zeros(2), 0.4, 0.5)
+    left = eyes_looking(head, np.zeros(2), -0.4, 0.5)
+    assert right[1] < 0 and right[2] < 0 and left[1] > 0 and left[2] > 0  # pan about +z
