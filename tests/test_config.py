@@ -145,3 +145,12 @@ def test_missing_robot_urdf_is_one_line(write_config, fake_registry, tmp_path):
     line = error_of(write_config(GOOD.replace("robot: hoap2_arm", "robot: broken_arm")),
                     fake_registry)
     assert line.startswith(f"{robot.resolve() / 'robot.yaml'}: line 2, column 1: YAML syntax")
+
+
+def test_cross_field_checks_of_a_stage_are_bad_input(write_config):
+    path = write_config("name: r\nrobot: hoap2_arm\nstages:\n  - stage: reaching_study\n"
+                        "    params: {centre_set: middle}\n")
+    with pytest.raises(InputError) as info:
+        load_config(path)
+    assert info.value.line() == f"{path}: stages[0].params.centre_set: no movement set named " \
+                                "'middle' (sets: centre, boundary)"

@@ -353,6 +353,9 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any]) -> StageEntry
                          "expected a label without spaces or '/'")
     cls = _stage_cls(table, stage)
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
+    for key, message in cls.check_params(params):
+        where = base + ("params", key)
+        raise InputError(src(where), format_path(where), message)
     metrics = set(cls.metric_names(params))
     raw_gate = item.get("gate")
     if raw_gate is None:

@@ -35,6 +35,12 @@ class Stage:
         raise NotImplementedError
 
     @classmethod
+    def check_params(cls, params: Any) -> list[tuple[str, str]]:
+        """Problems across fields that types and ranges cannot express, as (field, message);
+        the loader reports each as bad input before anything runs."""
+        return []
+
+    @classmethod
     def metric_help(cls) -> Mapping[str, str]:
         """Optional one-line descriptions of metrics (pattern names allowed)."""
         return {}

@@ -159,6 +159,16 @@ class ReachingStudyStage(Stage):
     }
 
     @classmethod
+    def check_params(cls, params: ReachingStudyParams) -> list[tuple[str, str]]:
+        names = [s.name for s in params.movement_sets]
+        problems = [(key, f"no movement set named '{getattr(params, key)}' (sets: "
+                     f"{', '.join(names)})") for key in ("centre_set", "boundary_set")
+                    if getattr(params, key) not in names]
+        if len(set(names)) != len(names):
+            problems.append(("movement_sets", "set names must be unique"))
+        return problems
+
+    @classmethod
     def metric_names(cls, params: ReachingStudyParams) -> tuple[str, ...]:
         names = ["control_dt_ms"]
         sets = [s.name for s in params.movement_sets]

@@ -1,0 +1,24 @@
+# The smoke run of every stage: configs/pathway.yaml with few trials (about a minute on 2 cores).
+extends: pathway.yaml
+name: quick
+stages:
+  - stage: vergence
+    params: {trials: 6, pursuit_steps: 25}
+  - stage: arm_head_map
+    params: {samples: 80, compare_babbling: false, test_targets: 10, test_postures: 10,
+             curve_samples: [10, 25, 50, 80]}
+  # the EPFL reaching primitive on baltazar's 6-dof arm (configs/reaching_study.yaml is the full
+  # study on HOAP-2): the adaptive controller reaches centre targets and a switched target
+  - stage: reaching_study
+    name: reaching
+    params:
+      go_compare_ramp_steps: 0
+      movement_sets:
+        - {name: centre, movements: 2}
+        - {name: boundary, movements: 1, near_limit_joints: 2}
+      grid_movements: 0
+      switch_trials: 1
+    gate:
+      final_error_mm_adaptive_centre: {max: 10.0}
+      switch_velocity_jump: {max: 3.0}
+    max_attempts: 1
