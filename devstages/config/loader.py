@@ -301,7 +301,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     provided = set(available_products)
     provider: dict[str, str] = {}
     for i, item in enumerate(raw_stages):
-        entry = _stage_entry(item, i, src, table)
+        entry = _stage_entry(item, i, src, table, scene)
         if entry.label in {e.label for e in entries}:
             raise InputError(src(("stages", i, "name")), format_path(("stages", i, "name")),
                              f"label '{entry.label}' is used twice; give each stage a unique "
@@ -330,7 +330,7 @@ def _stage_cls(table, name):
     return stage_class(name, table)
 
 
-def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any]) -> StageEntry:
+def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene) -> StageEntry:
     base = ("stages", i)
     if not isinstance(item, Mapping):
         raise InputError(src(base), format_path(base),
@@ -353,7 +353,7 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any]) -> StageEntry
                          "expected a label without spaces or '/'")
     cls = _stage_cls(table, stage)
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
-    for key, message in cls.check_params(params):
+    for key, message in cls.check_params(params, scene):
         where = base + ("params", key)
         raise InputError(src(where), format_path(where), message)
     metrics = set(cls.metric_names(params))

@@ -35,9 +35,10 @@ class Stage:
         raise NotImplementedError
 
     @classmethod
-    def check_params(cls, params: Any) -> list[tuple[str, str]]:
-        """Problems across fields that types and ranges cannot express, as (field, message);
-        the loader reports each as bad input before anything runs."""
+    def check_params(cls, params: Any, scene: Any) -> list[tuple[str, str]]:
+        """Problems that types and ranges cannot express (across fields, or against the scene
+        config), as (param field, message); the loader reports each as bad input before
+        anything runs."""
         return []
 
     @classmethod

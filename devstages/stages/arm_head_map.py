@@ -24,6 +24,7 @@ import numpy as np
 from devstages.control.gaze import GazeGains, solve_eyes, solve_neck
 from devstages.control.gaze_loop import EYES, NECK, Fixator
 from devstages.core.stage import Stage, param
+from devstages.stages.scene_checks import held_target_problems
 from devstages.learning.arm_head_map import (ArmHeadMap, ArmSynergy, FixationFrame, goal_babble,
                                              motor_babble)
 from devstages.perception.camera import project
@@ -98,6 +99,10 @@ class ArmHeadMapStage(Stage):
     provides = ("arm_head_map",)
     default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0}}
     summary = "babble the arm, foveate the hand, learn the bidirectional arm-head map"
+
+    @classmethod
+    def check_params(cls, params, scene) -> list[tuple[str, str]]:
+        return held_target_problems(scene, params.target)
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -159,7 +158,7 @@ class ReachingStudyStage(Stage):
     }
 
     @classmethod
-    def check_params(cls, params: ReachingStudyParams) -> list[tuple[str, str]]:
+    def check_params(cls, params: ReachingStudyParams, scene) -> list[tuple[str, str]]:
         names = [s.name for s in params.movement_sets]
         problems = [(key, f"no movement set named '{getattr(params, key)}' (sets: "
                      f"{', '.join(names)})") for key in ("centre_set", "boundary_set")
@@ -192,7 +191,6 @@ class ReachingStudyStage(Stage):
         if params.switch_trials > 0:
             names += ["switch_velocity_jump", "switch_velocity_jump_vs_median",
                       "switch_final_error_mm", "switch_path_ratio"]
-        names += ["study_wall_s", "controller_steps_per_s"]
         return tuple(names)
 
     @staticmethod
@@ -225,8 +223,6 @@ class ReachingStudyStage(Stage):
 
     def __init__(self, params: ReachingStudyParams, ctx) -> None:
         super().__init__(params, ctx)
-        self.controller_steps = 0
-        self.controller_time_s = 0.0
 
     # ------------------------------------------------------------------ set-up helpers
     def _setup(self, ctx):
@@ -297,10 +293,7 @@ class ReachingStudyStage(Stage):
         for k in range(p.max_steps):
             if switch_to is not None and k == p.switch_step:
                 reacher.set_target(switch_to)
-            t0 = time.perf_counter()
             cmd = reacher.step()
-            self.controller_time_s += time.perf_counter() - t0
-            self.controller_steps += 1
             world.command_joints("arm", cmd)
             world.step(n_phys)
             sample(cmd)
@@ -336,7 +329,6 @@ class ReachingStudyStage(Stage):
     # ------------------------------------------------------------------ the study
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p = self.params
-        wall0 = time.perf_counter()
         world, group, chain, n_phys, dt = self._setup(ctx)
         metrics: dict[str, float] = {"control_dt_ms": 1000.0 * dt}
         sets = {s.name: self._draw_movements(chain, s, ctx.rng) for s in p.movement_sets}
@@ -367,8 +359,6 @@ class ReachingStudyStage(Stage):
         switch = self._figure5(ctx, chain, metrics) if p.switch_trials else None
 
         self._plots(ctx, traces, metrics, grid, switch)
-        metrics["study_wall_s"] = time.perf_counter() - wall0
-        metrics["controller_steps_per_s"] = self.controller_steps / max(self.controller_time_s, 1e-9)
         return {k: float(v) for k, v in metrics.items()}
 
     def _set_metrics(self, metrics, scores, s: str) -> None:

@@ -21,6 +21,7 @@ import numpy as np
 from devstages.control.gaze import GazeGains
 from devstages.control.gaze_loop import Fixator
 from devstages.core.stage import Stage, param
+from devstages.stages.scene_checks import held_target_problems
 from devstages.perception.camera import project
 
 
@@ -82,6 +83,10 @@ class VergenceStage(Stage):
     provides = ()
     default_gate = {"fixation_error_px": {"max": 1.0}, "pursuit_error_px": {"max": 3.0}}
     summary = "fixate and pursue a coloured target with eyes (version, vergence) and neck"
+
+    @classmethod
+    def check_params(cls, params, scene) -> list[tuple[str, str]]:
+        return held_target_problems(scene, params.target)
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:

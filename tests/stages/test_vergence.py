@@ -31,9 +31,13 @@ def test_a_loose_tolerance_fails_the_gate(tmp_path):
     assert not r.passed
 
 
-def test_missing_target_object_is_reported(tmp_path):
-    with pytest.raises(Exception, match="target"):
+def test_missing_target_object_is_bad_input_before_the_run(tmp_path):
+    from devstages.config.errors import InputError
+
+    with pytest.raises(InputError, match=r"stages\[0\]\.params\.target: the scene has no object "
+                                         "'target'"):
         run_single_stage("vergence", TINY, scene={"image": SCENE["image"]}, out_dir=tmp_path)
+    assert not (tmp_path / "run").exists()
 
 
 def test_noisy_pixels_and_encoders_still_fixate(tmp_path):
