@@ -279,7 +279,10 @@ class ArmHeadMapStage(Stage):
             if n in marks and (not learner.curve or learner.curve[-1][0] < n):
                 self._curve_point(ctx, learner)
             if report:
-                ctx.progress(k + 1, n_samples, samples=float(n))
+                latest = {"samples": float(n)}
+                if learner.curve:  # the latest learning-curve point: the gate metric's estimate
+                    latest["reach_error_cm"] = learner.curve[-1][1]
+                ctx.progress(k + 1, n_samples, **latest)
         if not learner.curve or learner.curve[-1][0] != learner.map.samples:
             self._curve_point(ctx, learner)
 
