@@ -176,6 +176,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("devstages: interrupted; the run folder keeps what was written (use --resume)",
               file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `devstages replay --topic ... | head`: the reader has had enough
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def entry_point() -> None:
