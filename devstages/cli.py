@@ -59,7 +59,8 @@ def _build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
     bench.add_argument("--config", type=Path, default=None,
-                       help="curriculum to time (default configs/quick.yaml)")
+                       help="curriculum to time (default: configs/quick.yaml and "
+                       "configs/pathway.yaml)")
     return parser
 
 

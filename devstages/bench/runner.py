@@ -1,6 +1,7 @@
 """`devstages bench`: figures that matter, measured, printed as a table (never asserted in tests).
 
-It times a whole run of configs/quick.yaml (and each stage of it), the log size, and asks each
+It times whole runs of configs/quick.yaml and configs/pathway.yaml (and each of their stages),
+their log sizes, and asks each
 area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
 """
 
@@ -38,7 +39,7 @@ def curriculum_figures(config: Path) -> dict[str, float]:
         figures[f"{cfg.name}_simulated_s"] = sim_s
         figures[f"{cfg.name}_log_MB_per_sim_min"] = log_bytes / 1e6 / (sim_s / 60.0)
     for s in summary["stages"]:
-        figures[f"stage_{s['name']}_wall_s"] = s["wall_s"]
+        figures[f"{cfg.name}_stage_{s['name']}_wall_s"] = s["wall_s"]
     return figures
 
 
@@ -50,10 +51,14 @@ def _sim_seconds(log: Path) -> float:
     return events[-1].log_time_ns / 1e9 if events else 0.0
 
 
+DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml")
+
+
 def collect(config: Path | None) -> dict[str, float]:
     figures: dict[str, float] = {}
-    config = config or REPO_ROOT / "configs" / "quick.yaml"
-    figures.update(curriculum_figures(config))
+    configs = [config] if config else [REPO_ROOT / "configs" / name for name in DEFAULT_CURRICULA]
+    for path in configs:
+        figures.update(curriculum_figures(path))
     for module_name in AREAS:
         try:
             module = importlib.import_module(module_name)
