@@ -85,45 +85,43 @@ def _dls_step(jac: np.ndarray, err: np.ndarray, damping: float) -> np.ndarray:
     return -np.linalg.solve(jac.T @ jac + damping * np.eye(n), jac.T @ err)
 
 
+def _zero_error(error_of, q_start, lower, upper, *, iterations: int, damping: float,
+                fd_rad: float) -> np.ndarray:
+    """Gauss-Newton with a finite-difference Jacobian and damping, kept inside [lower, upper]."""
+    q = np.clip(np.asarray(q_start, float), lower, upper)
+    for _ in range(iterations):
+        err = error_of(q)
+        if np.max(np.abs(err)) < 1e-7:
+            break
+        jac = np.empty((err.size, q.size))
+        for j in range(q.size):
+            dq = q.copy()
+            dq[j] += fd_rad
+            jac[:, j] = (error_of(dq) - err) / fd_rad
+        q = np.clip(q + _dls_step(jac, err, damping), lower, upper)
+    return q
+
+
 def solve_eyes(head: HeadModel, point_m, q_neck, q_eyes_start, *, iterations: int = 4,
                damping: float = 1e-6, fd_rad: float = 1e-5) -> np.ndarray:
     """Eye angles that put `point_m` on both optical axes with the neck at `q_neck` (clipped)."""
-    q = np.clip(np.asarray(q_eyes_start, float), head.eyes_lower_rad, head.eyes_upper_rad)
-    for _ in range(iterations):
-        err = head.direction_errors_rad(point_m, q_neck, q)
-        if np.max(np.abs(err)) < 1e-7:
-            break
-        jac = np.empty((4, head.n_eyes))
-        for j in range(head.n_eyes):
-            dq = q.copy()
-            dq[j] += fd_rad
-            jac[:, j] = (head.direction_errors_rad(point_m, q_neck, dq) - err) / fd_rad
-        q = np.clip(q + _dls_step(jac, err, damping), head.eyes_lower_rad, head.eyes_upper_rad)
-    return q
+    return _zero_error(lambda q: head.direction_errors_rad(point_m, q_neck, q), q_eyes_start,
+                       head.eyes_lower_rad, head.eyes_upper_rad, iterations=iterations,
+                       damping=damping, fd_rad=fd_rad)
 
 
 def solve_neck(head: HeadModel, point_m, q_neck_start, *, iterations: int = 4,
                damping: float = 1e-6, fd_rad: float = 1e-5) -> np.ndarray:
     """Neck angles that point the head (eyes at rest) at `point_m`: the cyclopean error, mean of
     the two eyes, is zeroed, so the eyes end up near their rest posture."""
-    q = np.clip(np.asarray(q_neck_start, float), head.neck_lower_rad, head.neck_upper_rad)
     eyes = head.eyes_rest_rad
 
     def cyclopean(qn):
         e = head.direction_errors_rad(point_m, qn, eyes)
         return 0.5 * (e[0:2] + e[2:4])
 
-    for _ in range(iterations):
-        err = cyclopean(q)
-        if np.max(np.abs(err)) < 1e-7:
-            break
-        jac = np.empty((2, head.n_neck))
-        for j in range(head.n_neck):
-            dq = q.copy()
-            dq[j] += fd_rad
-            jac[:, j] = (cyclopean(dq) - err) / fd_rad
-        q = np.clip(q + _dls_step(jac, err, damping), head.neck_lower_rad, head.neck_upper_rad)
-    return q
+    return _zero_error(cyclopean, q_neck_start, head.neck_lower_rad, head.neck_upper_rad,
+                       iterations=iterations, damping=damping, fd_rad=fd_rad)
 
 
 def _grid_axis(rest: float, lo: float, hi: float, spacing: float) -> np.ndarray:
