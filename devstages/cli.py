@@ -49,6 +49,8 @@ def _build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--topic", metavar="PATTERN", help="dump messages of matching topics "
                         "(glob, e.g. '/vergence/*')")
     replay.add_argument("--gui", action="store_true", help="re-drive the robot in the GUI")
+    replay.add_argument("--speed", type=float, default=1.0,
+                        help="with --gui: simulated seconds shown per wall second (default 1)")
     replay.add_argument("--verify", action="store_true",
                         help="re-run from the logged config and seed and compare")
 

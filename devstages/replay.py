@@ -201,7 +201,9 @@ def main(args) -> int:
     else:
         print(format_timeline(t))
     if args.gui:
-        watch_in_gui(logs)
+        if not args.speed > 0:
+            raise InputError("--speed", "", f"expected a positive number, got {args.speed}")
+        watch_in_gui(logs, speed=args.speed)
     if args.verify:
         ok, problems = verify(logs)
         for p in problems:
