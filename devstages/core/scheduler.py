@@ -247,6 +247,8 @@ class Scheduler:
             self.progress.stage_start(index, len(self.cfg.stages), entry.label, attempt,
                                       entry.max_attempts)
             event("attempt_start", stage=entry.label, attempt=attempt)
+            ctx.recorder.log_line("info", f"{entry.label}: attempt {attempt} of "
+                                  f"{entry.max_attempts} starts", ctx.time_ns, name=entry.label)
             attempt_started = time.monotonic()
             metrics = self._checked_metrics(cls, entry, stage.run(ctx, attempt))
             passed, gate_detail, failures = evaluate_gate(entry, metrics)
@@ -259,8 +261,13 @@ class Scheduler:
             event("gate", stage=entry.label, attempt=attempt, passed=passed,
                   metrics=record["metrics"], gate=gate_detail,
                   wall_s=round(time.monotonic() - attempt_started, 3))
+            verdict = "; ".join(failures) if failures else _gate_text(gate_detail)
             self.progress.stage_end(entry.label, passed, time.monotonic() - attempt_started,
-                                    "; ".join(failures) if failures else _gate_text(gate_detail))
+                                    verdict)
+            ctx.recorder.log_line("info" if passed else "warning",
+                                  f"{entry.label}: attempt {attempt} "
+                                  f"{'passed' if passed else 'failed'} its gate: {verdict}",
+                                  ctx.time_ns, name=entry.label)
             if passed:
                 break
             save_summary()
