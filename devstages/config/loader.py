@@ -248,7 +248,7 @@ def resolve_robot(name: Any, config_path: Path, where: tuple[str, str]) -> Path:
                      + did_you_mean(name, known))
 
 
-def check_robot_folder(robot_dir: Path) -> None:
+def check_robot_folder(robot_dir: Path):
     """The robot's YAML parses and names a URDF that exists (before any simulator opens)."""
     from devstages.sim.robot_spec import load_robot_spec
 
@@ -260,6 +260,7 @@ def check_robot_folder(robot_dir: Path) -> None:
         raise InputError(shown, "", f"invalid robot description: {exc}") from None
     if not spec.urdf_path.is_file():
         raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+    return spec
 
 
 def load_config(path: str | Path, overrides: Iterable[str] = (),
@@ -290,7 +291,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
         raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
     robot_name = data.get("robot", "baltazar")
     robot_dir = resolve_robot(robot_name, path, (src(("robot",)), "robot"))
-    check_robot_folder(robot_dir)
+    robot_spec = check_robot_folder(robot_dir)
     scene = dataclass_io.build(SceneConfig, data.get("scene"), ("scene",), src)
     log = dataclass_io.build(LogConfig, data.get("log"), ("log",), src)
 
@@ -301,7 +302,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     provided = set(available_products)
     provider: dict[str, str] = {}
     for i, item in enumerate(raw_stages):
-        entry = _stage_entry(item, i, src, table, scene)
+        entry = _stage_entry(item, i, src, table, scene, robot_spec)
         if entry.label in {e.label for e in entries}:
             raise InputError(src(("stages", i, "name")), format_path(("stages", i, "name")),
                              f"label '{entry.label}' is used twice; give each stage a unique "
@@ -330,7 +331,8 @@ def _stage_cls(table, name):
     return stage_class(name, table)
 
 
-def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene) -> StageEntry:
+def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
+                 robot) -> StageEntry:
     base = ("stages", i)
     if not isinstance(item, Mapping):
         raise InputError(src(base), format_path(base),
@@ -353,7 +355,7 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene) -> Sta
                          "expected a label without spaces or '/'")
     cls = _stage_cls(table, stage)
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
-    for key, message in cls.check_params(params, scene):
+    for key, message in cls.check_params(params, scene, robot):
         where = base + ("params", key)
         raise InputError(src(where), format_path(where), message)
     metrics = set(cls.metric_names(params))

@@ -35,9 +35,10 @@ class Stage:
         raise NotImplementedError
 
     @classmethod
-    def check_params(cls, params: Any, scene: Any) -> list[tuple[str, str]]:
-        """Problems that types and ranges cannot express (across fields, or against the scene
-        config), as (param field, message); the loader reports each as bad input before
+    def check_params(cls, params: Any, scene: Any, robot: Any) -> list[tuple[str, str]]:
+        """Problems that types and ranges cannot express (across fields, against the scene
+        config or the robot's description `devstages.sim.robot_spec.RobotSpec`: joint names,
+        group sizes), as (param field, message); the loader reports each as bad input before
         anything runs."""
         return []
 

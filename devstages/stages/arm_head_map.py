@@ -101,7 +101,7 @@ class ArmHeadMapStage(Stage):
     summary = "babble the arm, foveate the hand, learn the bidirectional arm-head map"
 
     @classmethod
-    def check_params(cls, params, scene) -> list[tuple[str, str]]:
+    def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
         return held_target_problems(scene, params.target)
 
     @classmethod

@@ -158,7 +158,7 @@ class ReachingStudyStage(Stage):
     }
 
     @classmethod
-    def check_params(cls, params: ReachingStudyParams, scene) -> list[tuple[str, str]]:
+    def check_params(cls, params: ReachingStudyParams, scene, robot) -> list[tuple[str, str]]:
         names = [s.name for s in params.movement_sets]
         problems = [(key, f"no movement set named '{getattr(params, key)}' (sets: "
                      f"{', '.join(names)})") for key in ("centre_set", "boundary_set")

@@ -85,7 +85,7 @@ class VergenceStage(Stage):
     summary = "fixate and pursue a coloured target with eyes (version, vergence) and neck"
 
     @classmethod
-    def check_params(cls, params, scene) -> list[tuple[str, str]]:
+    def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
         return held_target_problems(scene, params.target)
 
     @classmethod
