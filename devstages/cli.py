@@ -10,7 +10,7 @@ from typing import Sequence
 
 from devstages.config.errors import InputError
 
-EXIT_OK, EXIT_GATE_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_GATE_FAILED, EXIT_BAD_INPUT, EXIT_CRASH = 0, 1, 2, 3
 
 
 class _Parser(argparse.ArgumentParser):
@@ -94,12 +94,24 @@ def cmd_run(args) -> int:
         resume = load_resume(out_dir, cfg)
     else:
         out_dir = args.out or _default_run_dir(cfg.name)
+        if out_dir.exists() and not out_dir.is_dir():
+            raise InputError(str(out_dir), "--out", "is a file, not a folder")
         if out_dir.exists() and any(out_dir.iterdir()):
             raise InputError(str(out_dir), "--out", "folder exists and is not empty; choose "
                              "another --out or continue it with --resume")
     progress = Progress(quiet=args.quiet)
     _stop_gracefully_on_sigterm()
-    summary = Scheduler(cfg, out_dir, gui=args.gui, progress=progress, resume=resume).run()
+    try:
+        summary = Scheduler(cfg, out_dir, gui=args.gui, progress=progress, resume=resume).run()
+    except InputError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a bug in a stage: show it, keep exit codes distinct
+        import traceback
+
+        traceback.print_exc()
+        print(f"devstages: the run crashed ({type(exc).__name__}: {exc}); {out_dir} keeps its "
+              "log and summary (continue with --resume once fixed)", file=sys.stderr)
+        return EXIT_CRASH
     print(final_table(summary))
     print(f"run folder: {out_dir}")
     if summary["passed"]:

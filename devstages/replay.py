@@ -118,9 +118,24 @@ def _fmt(v) -> str:
     return "nan" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
 
 
+def config_from_log(meta: dict, folder: Path):
+    """The run's resolved config, loaded against the very robot folder the run used (when it
+    still exists), so verify does not depend on where it writes its temporary copy."""
+    import yaml
+
+    from devstages.config.loader import load_config
+
+    data = yaml.safe_load(meta["config_yaml"])
+    robot_dir = meta.get("robot_dir")
+    if robot_dir and (Path(robot_dir) / "robot.yaml").is_file():
+        data["robot"] = robot_dir
+    path = folder / f"{meta.get('config_name', 'run')}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return load_config(path)
+
+
 def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
     """Re-run from the logged config and seed; compare metrics and the recorded robot state."""
-    from devstages.config.loader import load_config
     from devstages.core.scheduler import Scheduler
 
     meta = logs[0].metadata.get("devstages.run")
@@ -130,13 +145,13 @@ def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
     if meta.get("resumed") == "true":
         raise InputError(str(logs[0].path), "", "verify re-runs a whole run: give the first "
                          "log of the run (run.mcap)")
+    problems = []
     with tempfile.TemporaryDirectory(prefix="devstages-verify-") as tmp:
-        config_path = Path(tmp) / f"{meta.get('config_name', 'run')}.yaml"
-        config_path.write_text(meta["config_yaml"])
-        cfg = load_config(config_path)
+        cfg = config_from_log(meta, Path(tmp))
+        if meta.get("robot_sha256") and meta["robot_sha256"] != cfg.robot_sha256:
+            problems.append(f"the robot's files ({cfg.robot_dir}) changed since the run")
         Scheduler(cfg, Path(tmp) / "run").run()
         again = read_logs(Path(tmp) / "run" / "run.mcap")
-    problems = []
     original, rerun = timeline(logs), timeline(again)
     old = {s["name"]: s["metrics"] for s in original["stages"]}
     new = {s["name"]: s["metrics"] for s in rerun["stages"]}
@@ -160,14 +175,13 @@ def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
 
 def watch_in_gui(logs: list[LogContents], speed: float = 1.0) -> None:
     """Re-drive the robot in pybullet's GUI from the recorded joint states."""
-    from devstages.config.loader import load_config
     from devstages.sim.world import World
 
     meta = logs[0].metadata.get("devstages.run", {})
+    if "config_yaml" not in meta:
+        raise InputError(str(logs[0].path), "", "the log has no devstages.run metadata")
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "run.yaml"
-        path.write_text(meta["config_yaml"])
-        cfg = load_config(path)
+        cfg = config_from_log(meta, Path(tmp))
     world = World.open(cfg.scene, cfg.robot_dir, seed=cfg.seed, gui=True)
     try:
         previous = None

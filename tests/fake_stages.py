@@ -71,6 +71,7 @@ class ConsumerStage(Stage):
     Params = ConsumerParams
     requires = ("counter_product",)
     needs_world = False
+    default_gate = {"seen": {"min": 0.0}}
 
     @classmethod
     def metric_names(cls, params):
@@ -96,6 +97,7 @@ class WiggleStage(Stage):
 
     name = "wiggle"
     Params = WiggleParams
+    default_gate = {"mean_pixel": {"min": 1.0}}  # the eyes saw something
 
     @classmethod
     def metric_names(cls, params):
@@ -137,6 +139,7 @@ class SleeperStage(Stage):
     name = "sleeper"
     Params = SleeperParams
     needs_world = False
+    default_gate = {"done": {"min": 1.0}}
 
     @classmethod
     def metric_names(cls, params):

@@ -65,6 +65,9 @@ def test_good_config_loads_with_defaults_filled(write_config, fake_registry):
      "stage (or --resume folder) provides"),
     ("- just\n- a list\n", "the top level must be a mapping"),
     ("extends: nowhere.yaml\n", "extends: no such file"),
+    (GOOD.replace("gate: {seen: {min: 0.1}}", "gate: {}"),
+     "stages[1].gate: stage 'consumer' needs a gate: at least one metric with min or max"),
+    ("a: &x [*x]\n", "YAML is nested too deeply"),
 ])
 def test_each_bad_input_names_file_and_key(write_config, fake_registry, text, expected):
     path = write_config(text)

@@ -91,3 +91,20 @@ def test_verify_matches_and_detects_tampering(write_config, fake_registry, tmp_p
     rec.close()
     assert main(["replay", str(mixed / "run.mcap"), "--verify"]) == 1
     assert "verify: MISMATCH" in capsys.readouterr().out
+
+
+def test_verify_uses_the_recorded_robot_and_notices_changes(write_config, fake_registry,
+                                                            tmp_path, capsys):
+    import shutil
+
+    from devstages.config.loader import REPO_ROOT
+
+    robot = tmp_path / "robots" / "hoap2_arm"  # found beside configs/ for this run
+    shutil.copytree(REPO_ROOT / "robots" / "hoap2_arm", robot)
+    out = make_run(write_config, tmp_path)
+    assert main(["replay", str(out / "run.mcap"), "--verify"]) == 0
+    with open(robot / "robot.yaml", "a") as f:
+        f.write("# edited\n")
+    capsys.readouterr()
+    assert main(["replay", str(out / "run.mcap"), "--verify"]) == 1
+    assert "the robot's files" in capsys.readouterr().out

@@ -106,16 +106,81 @@ def test_same_seed_same_metrics_other_seed_differs(write_config, fake_registry, 
     assert runs[0] != runs[2]
 
 
-def test_stage_crash_leaves_summary_and_readable_log(write_config, fake_registry, tmp_path):
-    import pytest
-
+def test_stage_crash_leaves_summary_and_readable_log(write_config, fake_registry, tmp_path,
+                                                     capsys):
     out = tmp_path / "run"
     path = config(write_config)
-    with pytest.raises(RuntimeError, match="crashed on purpose"):
-        main(["run", str(path), "--out", str(out), "--quiet",
-              "--set", "stages.consumer.params.fail=true"])
+    code = main(["run", str(path), "--out", str(out), "--quiet",
+                 "--set", "stages.consumer.params.fail=true"])
+    assert code == 3  # distinct from a failed gate (1) and bad input (2)
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "the run crashed (RuntimeError: consumer crashed on purpose)" \
+        in err
     s = summary_of(out)
     assert s["status"] == "error" and "crashed on purpose" in s["error"]
     assert s["stages"][0]["passed"]
     log = read_log(out / "run.mcap")
     assert log.complete and log.on("/run/log")
+
+
+def test_resume_checks_stages_against_the_config_they_passed_under(write_config, fake_registry,
+                                                                    tmp_path, capsys):
+    out = tmp_path / "run"
+    path = config(write_config)
+    # the consumer fails its gate, is resumed with a gate it passes, then the run is resumed
+    # again: the consumer must be compared with the config it passed under, not config.yaml
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 0
+    assert (out / "config-resume-1.yaml").is_file()
+    assert "min: 100" in (out / "config.yaml").read_text()  # run.mcap's config is kept
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 0
+    code = main(["run", str(path), "--resume", str(out), "--quiet",
+                 "--set", "stages.consumer.gate.seen.min=100"])
+    assert code == 2
+    assert "stages[1]: stage 'consumer' passed in the run being resumed but is configured " \
+           "differently" in capsys.readouterr().err
+
+
+def test_resume_refuses_changed_robot_files(write_config, fake_registry, tmp_path, capsys):
+    import shutil
+
+    from devstages.config.loader import REPO_ROOT
+
+    robot = tmp_path / "robots" / "hoap2_arm"
+    shutil.copytree(REPO_ROOT / "robots" / "hoap2_arm", robot)
+    out = tmp_path / "run"
+    path = config(write_config)  # tmp_path/configs/c.yaml: robots/ beside configs/ is found
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    with open(robot / "robot.yaml", "a") as f:
+        f.write("# edited\n")
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 2
+    assert "the robot's files changed since the run being resumed" in capsys.readouterr().err
+
+
+def test_resume_of_damaged_run_folders_is_bad_input(write_config, fake_registry, tmp_path,
+                                                    capsys):
+    path = config(write_config)
+    out = tmp_path / "run"
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    product = out / "products" / "counter_product.json"
+    product.write_text("{trunc")
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 2
+    assert f"{product}: cannot load product 'counter_product': JSONDecodeError" in \
+        capsys.readouterr().err
+    (out / "summary.json").write_text("[1, 2]")
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 2
+    assert "not a devstages run summary" in capsys.readouterr().err
+    (out / "config.yaml").write_text("")
+    (out / "summary.json").write_text('{"stages": []}')
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 2
+    assert "not a resolved devstages config" in capsys.readouterr().err
+
+
+def test_out_that_is_a_file_is_bad_input(write_config, fake_registry, tmp_path, capsys):
+    target = tmp_path / "file"
+    target.write_text("x")
+    assert main(["run", str(config(write_config)), "--out", str(target), "--quiet"]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err

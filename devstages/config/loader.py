@@ -50,12 +50,26 @@ def read_yaml(path: Path, shown: str) -> Any:
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(shown, "", f"cannot read: {exc}") from None
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)
+        _check_acyclic(data, shown)
+        return data
+    except RecursionError:
+        raise InputError(shown, "", "YAML is nested too deeply (a recursive anchor?)") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(shown, where, f"YAML syntax error: {problem}") from None
+
+
+def _check_acyclic(data: Any, shown: str, parents: tuple = ()) -> None:
+    """An anchor that contains its own alias makes a cycle no config can mean."""
+    if isinstance(data, (dict, list)):
+        if any(data is p for p in parents):
+            raise InputError(shown, "", "YAML is nested too deeply (a recursive anchor?)")
+        children = data.values() if isinstance(data, dict) else data
+        for child in children:
+            _check_acyclic(child, shown, parents + (data,))
 
 
 class _Tree:
@@ -263,6 +277,18 @@ def check_robot_folder(robot_dir: Path):
     return spec
 
 
+def robot_fingerprint(robot_dir: Path) -> str:
+    """sha256 over robot.yaml and the URDF it names, so a changed robot is noticed."""
+    import hashlib
+
+    from devstages.sim.robot_spec import load_robot_spec
+
+    digest = hashlib.sha256()
+    for path in (robot_dir / "robot.yaml", load_robot_spec(robot_dir).urdf_path):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
+
+
 def load_config(path: str | Path, overrides: Iterable[str] = (),
                 stage_table: Mapping[str, Any] | None = None,
                 available_products: Iterable[str] = ()) -> RunConfig:
@@ -322,7 +348,8 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
             provided.add(product)
         entries.append(entry)
     return RunConfig(name=name, seed=seed, robot=robot_name, robot_dir=robot_dir, scene=scene,
-                     log=log, stages=tuple(entries), source=path, stage_table=table)
+                     log=log, stages=tuple(entries), source=path,
+                     robot_sha256=robot_fingerprint(robot_dir), stage_table=table)
 
 
 def _stage_cls(table, name):
@@ -365,6 +392,10 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
     if not isinstance(raw_gate, Mapping):
         raise InputError(src(base + ("gate",)), format_path(base + ("gate",)),
                          "expected a mapping of metric: {min: x} or {max: x}")
+    if not raw_gate:
+        raise InputError(src(base + ("gate",)), format_path(base + ("gate",)),
+                         f"stage '{stage}' needs a gate: at least one metric with min or max "
+                         f"(metrics: {', '.join(sorted(metrics))})")
     gate = {}
     for metric, bound in raw_gate.items():
         gpath = base + ("gate", metric)

@@ -70,6 +70,7 @@ class RunConfig:
     log: LogConfig
     stages: tuple[StageEntry, ...]
     source: Path
+    robot_sha256: str = ""  # of robot.yaml and the URDF: what "the same robot" means for resume
     stage_table: dict = field(default_factory=dict, compare=False, repr=False)
 
     def plain(self) -> dict:

@@ -62,43 +62,74 @@ def evaluate_gate(entry: StageEntry, metrics: dict[str, float]) -> tuple[bool, d
     return not failures, detail, failures
 
 
-def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
-    """What an earlier run in `run_dir` already passed, checked against the config to resume."""
-    summary_path = run_dir / "summary.json"
-    shown = str(summary_path)
+def _read_earlier_run(run_dir: Path) -> tuple[dict, dict]:
+    summary_path, config_path = run_dir / "summary.json", run_dir / "config.yaml"
     if not summary_path.is_file():
         raise InputError(str(run_dir), "--resume", "no summary.json in that folder: nothing to "
                          "resume")
     try:
         summary = json.loads(summary_path.read_text())
-        old_cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
-    except (OSError, ValueError, yaml.YAMLError) as exc:
-        raise InputError(shown, "", f"cannot read the earlier run: {exc}") from None
+    except (OSError, ValueError) as exc:
+        raise InputError(str(summary_path), "", f"cannot read the earlier run: {exc}") from None
+    try:
+        old_cfg = yaml.safe_load(config_path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(str(config_path), "", f"cannot read the earlier run: {exc}") from None
+    if not isinstance(summary, dict) or not isinstance(summary.get("stages"), list):
+        raise InputError(str(summary_path), "stages", "not a devstages run summary")
+    if not isinstance(old_cfg, dict) or not isinstance(old_cfg.get("stages"), list):
+        raise InputError(str(config_path), "", "not a resolved devstages config")
+    return summary, old_cfg
+
+
+def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
+    """What an earlier run in `run_dir` already passed, checked against the config to resume:
+    the same seed, robot (by content) and scene, and every passed stage configured exactly as it
+    was when it passed."""
+    summary, old_cfg = _read_earlier_run(run_dir)
     new_cfg = cfg.plain()
     for key in ("seed", "robot", "scene"):
         if old_cfg.get(key) != new_cfg.get(key):
             raise InputError(str(cfg.source), key, f"differs from the run being resumed "
                              f"({run_dir / 'config.yaml'}); resume needs the same {key}")
+    old_sha = summary.get("robot_sha256")
+    if old_sha and old_sha != cfg.robot_sha256:
+        raise InputError(str(cfg.robot_dir / "robot.yaml"), "", "the robot's files changed "
+                         "since the run being resumed; start a new run instead")
     passed = []
     products: dict[str, Any] = {}
-    for i, old in enumerate(summary.get("stages", [])):
-        if not old.get("passed"):
+    for i, old in enumerate(summary["stages"]):
+        if not isinstance(old, dict) or not old.get("passed"):
             break
-        if i >= len(new_cfg["stages"]) or old_cfg["stages"][i] != new_cfg["stages"][i]:
+        passed_under = old.get("config")
+        if passed_under is None and i < len(old_cfg["stages"]):
+            passed_under = old_cfg["stages"][i]
+        if i >= len(new_cfg["stages"]) or passed_under != new_cfg["stages"][i]:
             raise InputError(str(cfg.source), f"stages[{i}]", f"stage '{old.get('name')}' "
                              "passed in the run being resumed but is configured differently "
                              "now; start a new run instead")
-        types = old.get("product_types", {})
-        for name, rel in old.get("products", {}).items():
-            try:
-                products[name] = product_class(name, {name: types[name]} if name in types
-                                               else None).load(run_dir / rel)
-            except (OSError, ValueError, KeyError) as exc:
-                raise InputError(str(run_dir / rel), "", f"cannot load product '{name}': "
-                                 f"{exc}") from None
+        products.update(_load_products(run_dir, old))
         passed.append(old)
     return ResumeState(summary=summary, passed=passed, products=products,
                        logs=list(summary.get("logs", [])))
+
+
+def _load_products(run_dir: Path, record: dict) -> dict[str, Any]:
+    loaded = {}
+    types = record.get("product_types", {})
+    for name, rel in record.get("products", {}).items():
+        path = run_dir / rel
+        try:
+            cls = product_class(name, {name: types[name]} if name in types else None)
+        except (ImportError, AttributeError, KeyError, ValueError):
+            raise InputError(str(run_dir / "summary.json"), f"product_types.{name}",
+                             f"unknown product type {types.get(name)!r}") from None
+        try:
+            loaded[name] = cls.load(path)
+        except Exception as exc:  # noqa: BLE001 - a damaged product file is bad input
+            raise InputError(str(path), "", f"cannot load product '{name}': "
+                             f"{type(exc).__name__}: {exc}") from None
+    return loaded
 
 
 class Scheduler:
@@ -154,16 +185,19 @@ class Scheduler:
         (self.out_dir / "products").mkdir(exist_ok=True)
         (self.out_dir / "plots").mkdir(exist_ok=True)
         resolved_text = yaml.safe_dump(cfg.plain(), sort_keys=False)
-        if self.resume is None:
-            (self.out_dir / "config.yaml").write_text(resolved_text)
         log_name = self._log_name()
+        # config.yaml is the config of run.mcap; a resumed part keeps its own beside its log
+        config_name = ("config.yaml" if self.resume is None
+                       else log_name.replace("run-", "config-").replace(".mcap", ".yaml"))
+        (self.out_dir / config_name).write_text(resolved_text)
         recorder = Recorder(self.out_dir / log_name, compression=cfg.log.compression,
                             chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s)
         vers = versions()
         recorder.metadata("devstages.run", {
             "config_name": cfg.name, "seed": str(cfg.seed), "config_yaml": resolved_text,
             "versions": json.dumps(vers), "resumed": str(self.resume is not None).lower(),
-            "log": log_name})
+            "log": log_name, "robot_dir": str(cfg.robot_dir),
+            "robot_sha256": cfg.robot_sha256})
         try:
             recorder.attach(cfg.source.name, cfg.source.read_bytes(), "application/yaml", 0)
         except OSError:
@@ -174,7 +208,8 @@ class Scheduler:
         previous_wall = float(self.resume.summary.get("wall_s", 0.0)) if self.resume else 0.0
         summary: dict = {
             "config": cfg.name, "config_file": str(cfg.source), "seed": cfg.seed,
-            "robot": cfg.robot, "passed": False, "status": "running", "wall_s": previous_wall,
+            "robot": cfg.robot, "robot_sha256": cfg.robot_sha256, "passed": False,
+            "status": "running", "wall_s": previous_wall,
             "failed": None, "stages": [], "logs": (self.resume.logs if self.resume else [])
             + [log_name], "versions": vers}
         if self.resume:
@@ -232,7 +267,8 @@ class Scheduler:
                    summary: dict) -> dict:
         cls = stage_class(entry.stage, self.cfg.stage_table)
         record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
-                  "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {}}
+                  "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {},
+                  "config": self.cfg.plain()["stages"][index]}
         summary["stages"].append(record)
         stage_started = time.monotonic()
         ctx.begin(entry.label, entry.stage, index, 1)

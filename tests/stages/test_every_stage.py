@@ -6,7 +6,6 @@ A new stage must add a tiny configuration here (the test fails until it does).""
 import json
 import math
 
-import numpy as np
 import pytest
 
 from devstages.config.dataclass_io import to_plain
@@ -17,16 +16,20 @@ HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m"
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
 SMALL_IMAGES = {"width_px": 64, "height_px": 48}
 TINY = {
+    # each with a gate that always passes: this test checks the contract, not performance
     "vergence": dict(params={"trials": 2, "pursuit_steps": 8},
-                     scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]}),
+                     scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]},
+                     gate={"trials": {"min": 0}}),
     "arm_head_map": dict(params={"samples": 25, "test_targets": 4, "test_postures": 4,
                                  "curve_samples": [10, 25]},
-                         scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]}),
+                         scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]},
+                         gate={"samples": {"min": 0}}),
     "reaching_study": dict(robot="hoap2_arm", scene={"table": False, "objects": []},
                            params={"max_steps": 60, "go_compare_ramp_steps": 0,
                                    "movement_sets": [{"name": "centre", "movements": 1},
                                                      {"name": "boundary", "movements": 1}],
-                                   "grid_movements": 0, "switch_trials": 0}),
+                                   "grid_movements": 0, "switch_trials": 0},
+                           gate={"control_dt_ms": {"min": 0}}),
 }
 
 
@@ -53,15 +56,14 @@ def test_stage_contract_and_same_seed_twice(name, tmp_path):
     tiny = TINY[name]
     runs = [run_single_stage(name, tiny["params"], robot=tiny.get("robot", "baltazar"),
                              scene=tiny["scene"], seed=11, out_dir=tmp_path / f"r{i}",
-                             gate={}) for i in range(2)]
+                             gate=tiny["gate"]) for i in range(2)]
     first, second = runs
     declared = cls.metric_names(_params(cls, tiny["params"]))
     for metric in declared:
         value = first.metrics[metric]
-        assert isinstance(value, float), metric
-        assert math.isfinite(value) or math.isnan(value)
+        assert isinstance(value, float) and math.isfinite(value), (metric, value)
     assert set(first.products) == set(cls.provides)
-    assert first.metrics == second.metrics or _nan_equal(first.metrics, second.metrics)
+    assert first.metrics == second.metrics
     for product in cls.provides:
         assert _product_bytes(first, product) == _product_bytes(second, product)
 
@@ -70,8 +72,3 @@ def _params(cls, overrides):
     from devstages.config.dataclass_io import build
 
     return build(cls.Params, overrides, ("params",), lambda path: "test")
-
-
-def _nan_equal(a, b):
-    return a.keys() == b.keys() and all(np.isclose(a[k], b[k], rtol=0, atol=0, equal_nan=True)
-                                        for k in a)
