@@ -68,6 +68,10 @@ def test_good_config_loads_with_defaults_filled(write_config, fake_registry):
     (GOOD.replace("gate: {seen: {min: 0.1}}", "gate: {}"),
      "stages[1].gate: stage 'consumer' needs a gate: at least one metric with min or max"),
     ("a: &x [*x]\n", "YAML is nested too deeply"),
+    (GOOD.replace("objects: []", "objects: [{name: b, position_m: [0.1, 0.2, 0.3, 0.4]}]"),
+     "scene.objects[0].position_m: needs (x, y) or (x, y, z), got 4 values"),
+    (GOOD.replace("objects: []", "objects: [{name: b}, {name: b}]"),
+     "scene.objects[1].name: object name 'b' is used twice"),
 ])
 def test_each_bad_input_names_file_and_key(write_config, fake_registry, text, expected):
     path = write_config(text)

@@ -293,7 +293,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
                 stage_table: Mapping[str, Any] | None = None,
                 available_products: Iterable[str] = ()) -> RunConfig:
     """Load, merge, override and validate a curriculum completely (no simulation)."""
-    from devstages.sim.scene_config import SceneConfig
+    from devstages.sim.scene_config import SceneConfig, scene_problems
     from devstages.stages.registry import STAGES
 
     path = Path(path)
@@ -319,6 +319,8 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     robot_dir = resolve_robot(robot_name, path, (src(("robot",)), "robot"))
     robot_spec = check_robot_folder(robot_dir)
     scene = dataclass_io.build(SceneConfig, data.get("scene"), ("scene",), src)
+    for key, message in scene_problems(scene):
+        raise InputError(src(("scene",) + key), format_path(("scene",) + key), message)
     log = dataclass_io.build(LogConfig, data.get("log"), ("log",), src)
 
     raw_stages = data.get("stages")

@@ -140,3 +140,27 @@ class SceneConfig:
     demonstrator: DemonstratorConfig | None = param(None, help="demonstrator across the table")
     overview_camera: OverviewCameraConfig = param(OverviewCameraConfig(),
                                                   help="third-person camera")
+
+
+def scene_problems(scene: SceneConfig) -> list[tuple[tuple, str]]:
+    """Problems the field types cannot express, as (key path under `scene`, message), so the
+    loader reports them as bad input before a world is built."""
+    problems: list[tuple[tuple, str]] = []
+    seen: set[str] = set()
+    for i, obj in enumerate(scene.objects):
+        where = ("objects", i)
+        if obj.name in seen:
+            problems.append((where + ("name",), f"object name '{obj.name}' is used twice"))
+        seen.add(obj.name)
+        if len(obj.position_m) not in (2, 3):
+            problems.append((where + ("position_m",), f"needs (x, y) or (x, y, z), got "
+                             f"{len(obj.position_m)} values"))
+        if len(obj.randomize_m) not in (1, 2, 3):
+            problems.append((where + ("randomize_m",), f"needs 1 to 3 values, got "
+                             f"{len(obj.randomize_m)}"))
+    if scene.demonstrator is not None:
+        for j, step in enumerate(scene.demonstrator.script):
+            if step.object and step.object not in seen:
+                problems.append((("demonstrator", "script", j, "object"),
+                                 f"no scene object named '{step.object}'"))
+    return problems
