@@ -259,6 +259,9 @@ class World:
         target = np.asarray(target, dtype=float).reshape(-1)
         if target.shape != motor.target.shape:
             raise ValueError(f"group {group!r} has {motor.target.size} joints, got {target.size}")
+        if not np.all(np.isfinite(target)):
+            # a stage bug (e.g. a prediction from an empty map) must not reach the physics
+            raise ValueError(f"group {group!r}: non-finite joint target {target.tolist()}")
         motor.target = np.clip(target, motor.lower, motor.upper)
         motor.settled = False
 

@@ -23,6 +23,7 @@ import numpy as np
 
 from devstages.control.gaze import GazeGains, solve_eyes, solve_neck
 from devstages.control.gaze_loop import EYES, NECK, Fixator
+from devstages.config.errors import did_you_mean
 from devstages.core.stage import Stage, param
 from devstages.stages.scene_checks import held_target_problems
 from devstages.learning.arm_head_map import (ArmHeadMap, ArmSynergy, FixationFrame, goal_babble,
@@ -97,12 +98,52 @@ class ArmHeadMapStage(Stage):
     Params = ArmHeadMapParams
     requires = ()
     provides = ("arm_head_map",)
-    default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0}}
+    # reach_error_cm averages over the held-out targets the robot found: the found rates are
+    # gated too, so a map is not judged on a handful of targets (or of babbled hands)
+    default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0},
+                    "target_found_rate": {"min": 0.9}, "hand_found_rate": {"min": 0.9}}
     summary = "babble the arm, foveate the hand, learn the bidirectional arm-head map"
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
-        return held_target_problems(scene, params.target)
+        problems = held_target_problems(scene, params.target)
+        if "arm" not in robot.groups:
+            return problems + [("synergy_joints", f"robot '{robot.name}' has no joint group "
+                                f"'arm' (groups: {', '.join(sorted(robot.groups))})")]
+        arm = robot.groups["arm"].joints
+        joints = ", ".join(arm)
+        for key in ("synergy_joints", "pitch_joints"):
+            for name in getattr(params, key):
+                if name not in arm:
+                    problems.append((key, f"the arm has no joint '{name}'"
+                                     + did_you_mean(name, arm)))
+        if params.wrist_joint and params.wrist_joint not in arm:
+            problems.append(("wrist_joint", f"the arm has no joint '{params.wrist_joint}'"
+                             + did_you_mean(params.wrist_joint, arm)
+                             + " (or empty: no palm-pitch joint)"))
+        if len(params.synergy_joints) != 3 or len(set(params.synergy_joints)) != 3:
+            problems.append(("synergy_joints", "expected 3 different arm joints (the synergy is "
+                             f"3-D), got {list(params.synergy_joints)}"))
+        for key in ("synergy_lower_rad", "synergy_upper_rad"):
+            values = getattr(params, key)
+            if len(values) != len(params.synergy_joints):
+                problems.append((key, f"expected {len(params.synergy_joints)} values (one per "
+                                 f"synergy_joints entry), got {len(values)}: {list(values)}"))
+        if len(params.synergy_lower_rad) == len(params.synergy_upper_rad):
+            for name, lo, hi in zip(params.synergy_joints, params.synergy_lower_rad,
+                                    params.synergy_upper_rad):
+                if lo > hi:
+                    problems.append(("synergy_lower_rad", f"{name}: lower {lo} is greater "
+                                     f"than upper {hi} (synergy_upper_rad)"))
+        for key in ("fixed_posture_rad", "arm_rest_rad"):
+            values = getattr(params, key)
+            if len(values) != len(arm):
+                problems.append((key, f"expected {len(arm)} values (one per arm joint: "
+                                 f"{joints}), got {len(values)}"))
+        if any(n < 1 for n in params.curve_samples):
+            problems.append(("curve_samples", "sample counts must be >= 1, got "
+                             f"{list(params.curve_samples)}"))
+        return problems
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
@@ -293,6 +334,8 @@ class ArmHeadMapStage(Stage):
 
     def _curve_error_cm(self, arm_head_map: ArmHeadMap) -> float:
         """Reach error on the held-out targets by the arm's kinematics (a metric, no motion)."""
+        if arm_head_map.samples == 0:
+            return float("nan")  # an empty map predicts nothing
         errors = []
         for h, point in zip(self.test_heads, self.test_points):
             if not np.all(np.isfinite(h)):
@@ -354,8 +397,12 @@ class ArmHeadMapStage(Stage):
         babble_before = self.fixator.images_rendered
         for i, learner in enumerate(self.learners):
             self._babble(ctx, learner, p.samples, report=i == 0)
-        reach_cm, constant_cm = self._reach_tests(ctx)
-        look_px, in_image = self._look_tests(ctx)
+        if self.map.samples > 0:
+            reach_cm, constant_cm = self._reach_tests(ctx)
+            look_px, in_image = self._look_tests(ctx)
+        else:  # babbling found no hand: the map predicts nothing, so nothing can be measured
+            ctx.log("reach_test", {"skipped": "the map has no samples"})
+            reach_cm = constant_cm = look_px = in_image = float("nan")
         ctx.provide("arm_head_map", self.map)
         self._plot(ctx)
         main = self.learners[0]
@@ -383,11 +430,13 @@ class ArmHeadMapStage(Stage):
         (ctx.plots_dir / f"{ctx.label}_learning_curve.csv").write_text("\n".join(rows) + "\n")
         fig, ax = plt.subplots(figsize=(5, 3.5))
         for learner in self.learners:
-            counts, errs = zip(*learner.curve)
-            ax.plot(counts, errs, "o-", label=f"{learner.mode} babbling")
+            curve = [(n, e) for n, e in learner.curve if n > 0]  # log axis: no empty map
+            if curve:
+                counts, errs = zip(*curve)
+                ax.plot(counts, errs, "o-", label=f"{learner.mode} babbling")
         ax.axhline(2.5, color="k", ls="--", lw=0.8, label="default gate")
         ax.set_xscale("log")
-        ticks = sorted({n for lr in self.learners for n, _ in lr.curve})
+        ticks = sorted({n for lr in self.learners for n, _ in lr.curve if n > 0})
         ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
         ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%d"))
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())

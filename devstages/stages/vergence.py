@@ -59,6 +59,26 @@ class VergenceParams:
         help="arm posture during the trials (hanging down, out of the near space)")
 
 
+def _range_problems(key: str, values, low: float, high: float, why: str,
+                    above_low: bool = False) -> list[tuple[str, str]]:
+    """A (min, max) parameter: exactly two values, min <= max, both within [low, high] (above
+    `low` when `above_low`)."""
+    if len(values) != 2:
+        return [(key, f"expected 2 values (min, max), got {len(values)}: {list(values)}")]
+    if values[0] > values[1]:
+        return [(key, f"min {values[0]} is greater than max {values[1]}")]
+    if values[0] < low or values[1] > high or (above_low and values[0] == low):
+        return [(key, f"{list(values)} is outside [{low:.4g}, {high:.4g}]: {why}")]
+    return []
+
+
+def _moving_trials(params) -> int:
+    """How many trials move their target (at least one when the fraction is above zero)."""
+    if params.moving_fraction <= 0:
+        return 0
+    return min(params.trials, max(1, int(round(params.moving_fraction * params.trials))))
+
+
 def _true_errors(world, point_m) -> tuple[float, float]:
     """Mean over both eyes of the true target's image distance from the centre (px) and of its
     angle off the optical axis (deg); capped at the image diagonal / 90 deg when behind."""
@@ -86,7 +106,27 @@ class VergenceStage(Stage):
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
-        return held_target_problems(scene, params.target)
+        problems = held_target_problems(scene, params.target)
+        half_turn = math.pi / 2
+        for key, low, high, why in (
+                ("distance_range_m", 0.0, math.inf, "a distance must be above 0"),
+                ("azimuth_range_rad", -half_turn, half_turn,
+                 "beyond +-pi/2 the target is behind the eyes"),
+                ("elevation_range_rad", -half_turn, half_turn,
+                 "beyond +-pi/2 the target is behind the eyes")):
+            problems += _range_problems(key, getattr(params, key), low, high, why,
+                                        above_low=key == "distance_range_m")
+        if "arm" in robot.groups:
+            n_arm = len(robot.groups["arm"].joints)
+            if len(params.arm_rest_rad) != n_arm:
+                problems.append(("arm_rest_rad", f"expected {n_arm} values (one per joint of "
+                                 f"the arm: {', '.join(robot.groups['arm'].joints)}), got "
+                                 f"{len(params.arm_rest_rad)}"))
+        if _moving_trials(params) == 0:
+            problems.append(("moving_fraction", f"{params.moving_fraction} of {params.trials} "
+                             "trials moves no target, so pursuit_error_px cannot be measured "
+                             "(and fails its gate); use a fraction > 0"))
+        return problems
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
@@ -127,7 +167,7 @@ class VergenceStage(Stage):
         for other in names:  # the experimenter clears same-coloured distractors
             if other != p.target and world.experimenter.object_spec(other).colour == spec.colour:
                 world.experimenter.hide(other)
-        if len(p.arm_rest_rad) == len(world.groups["arm"].joint_names):
+        if "arm" in world.groups:  # length checked by check_params
             world.set_joints("arm", np.array(p.arm_rest_rad))
         self._radius_m = spec.size_m / 2.0
         return Fixator(world, COLOURS[spec.colour], p.control_period_s,
@@ -148,7 +188,14 @@ class VergenceStage(Stage):
                                            math.cos(el) * math.sin(az), math.sin(el)])
             if point[2] >= floor + p.pursuit_radius_m and point[0] > 0.12:
                 return point
-        raise ValueError("vergence: no target position satisfies the ranges above the table")
+        raise ValueError(
+            "vergence: no target position satisfies the ranges: 1000 draws from "
+            f"distance_range_m {list(p.distance_range_m)}, azimuth_range_rad "
+            f"{list(p.azimuth_range_rad)}, elevation_range_rad {list(p.elevation_range_rad)} "
+            f"(from the eyes' midpoint at z {origin[2]:.3f} m) never put the target's centre "
+            f"at least {floor + p.pursuit_radius_m:.3f} m high (table top + table_clearance_m + "
+            "radius + pursuit_radius_m) and more than 0.12 m in front of the robot; widen the "
+            "ranges or raise the elevation")
 
     # ---- one attempt --------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
@@ -159,9 +206,9 @@ class VergenceStage(Stage):
         images_before = fx.images_rendered
         table_z = world.experimenter.table_top_z_m()
         moving = np.zeros(p.trials, dtype=bool)
-        if p.moving_fraction > 0:
-            n_moving = max(1, int(round(p.moving_fraction * p.trials)))
-            moving[rng.choice(p.trials, size=min(n_moving, p.trials), replace=False)] = True
+        n_moving = _moving_trials(p)
+        if n_moving > 0:
+            moving[rng.choice(p.trials, size=n_moving, replace=False)] = True
         fix_px, fix_deg, settle, depth, fixated, searched, ecc, shift = ([] for _ in range(8))
         pursuit, pursuit_max = [], []
         for trial in range(p.trials):
