@@ -1,5 +1,5 @@
 """A point projected with the reported intrinsics and head kinematics lands on the pixel where
-the renderer draws it (within a pixel)."""
+the renderer draws it (within a pixel, and without a systematic shift)."""
 
 from pathlib import Path
 
@@ -29,8 +29,8 @@ def test_rendered_point_matches_projection(size):
                                               size_m=0.03, on_table=False, kinematic=True),))
     rng = np.random.default_rng(3)
     with World.open(scene, BALTAZAR, seed=0) as world:
-        errors = []
-        for trial in range(6):
+        errors, offsets = [], []
+        for trial in range(20):
             world.set_joints("head", [rng.uniform(-0.4, 0.4), rng.uniform(-0.3, 0.6)])
             world.set_joints("eyes", [rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.1),
                                       rng.uniform(-0.1, 0.3)])
@@ -48,8 +48,14 @@ def test_rendered_point_matches_projection(size):
                     continue
                 assert np.allclose(truth_uv, uv[0], atol=1e-3)  # noiseless: same kinematics
                 errors.append(np.linalg.norm(seen - uv[0]))
-        assert len(errors) >= 8
+                offsets.append(seen - uv[0])
+        assert len(errors) >= 30
         assert max(errors) < 1.0, errors
+        # a half-pixel convention slip would pass the bound above (the vergence gate's size) but
+        # not this one: the mean signed offset, u and v apart (measured ~0.01-0.04 px; its
+        # standard error over 40 detections is ~0.02 px)
+        bias = np.mean(offsets, axis=0)
+        assert np.all(np.abs(bias) < 0.1), bias
 
 
 def test_intrinsics_follow_the_yaml_and_overrides():
