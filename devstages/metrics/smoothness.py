@@ -64,6 +64,33 @@ def minimum_jerk_isj(distance_m: float, duration_s: float) -> float:
     return 720.0 * distance_m ** 2 / duration_s ** 5
 
 
+def minimum_jerk_ratio(positions, dt_s: float, *, filter_window: int = 1) -> float:
+    """ISJ of the whole sampled window over the Flash & Hogan bound for the same window.
+
+    Both use the same interval: the ISJ integrates every sample (at rest before and after, as
+    `integral_squared_jerk`), D = |x[-1] - x[0]| and T = (N - 1) dt. Any movement that starts and
+    ends at rest and covers D in T has ISJ >= 720 D^2 / T^5, so the ratio is >= 1 (up to sampling),
+    and exactly 1 for a minimum-jerk movement that takes the whole window.
+    """
+    p = np.asarray(positions, dtype=float)
+    isj = integral_squared_jerk(p, dt_s, filter_window=filter_window)
+    distance = float(np.linalg.norm(p[-1] - p[0]))
+    return isj / minimum_jerk_isj(max(distance, 1e-9), (len(p) - 1) * dt_s)
+
+
+def onset_peak_jerk(positions, dt_s: float, samples: int) -> float:
+    """Peak |jerk| (m/s^3) over every third difference that involves the first `samples` samples.
+
+    The jerk is taken over the whole trajectory (at rest before its first sample) and then sliced:
+    jerk row k uses samples k-3..k, so rows 0..samples+2 are the ones touching the onset window.
+    Cutting the positions first and padding the cut "at rest" would invent a sudden stop at the
+    end of the window, and that invented stop would be the peak.
+    """
+    p = np.asarray(positions, dtype=float)
+    j = jerk(p, dt_s)[:min(samples + 3, len(p))]  # row len(p) and later use the end padding
+    return float(np.linalg.norm(j, axis=1).max())
+
+
 def minimum_jerk_trajectory(start, end, duration_s: float, dt_s: float) -> np.ndarray:
     """Samples of x(t) = x0 + (x1 - x0)(10 s^3 - 15 s^4 + 6 s^5), s = t/T, t = 0, dt, ..., T."""
     start, end = np.asarray(start, float), np.asarray(end, float)

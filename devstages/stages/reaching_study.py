@@ -11,9 +11,15 @@ Measurement conventions (stated because the jerk integral depends on them, FACTS
 - each movement lasts `max_steps` control periods for every controller (no early stop), the
   trajectory is taken at rest before and after (padding), and positions may be smoothed by a
   centred moving average of `jerk_filter_samples` samples (1 = none) before third differences;
-- ISJ (m^2/s^5) and the min-jerk ratio ISJ / (720 D^2 / T^5) use D = |target - hand at onset| and
-  T = the time until the hand first comes within `tolerance_m` of the target (the seed's
-  termination rule; `max_steps` if never); metric values are means over the movements of a set.
+- ISJ (m^2/s^5) integrates the whole `max_steps` window; the min-jerk ratio ISJ / (720 D^2 / T^5)
+  uses the same window: T = max_steps control periods and D = |hand at the end - hand at onset|,
+  so it is >= 1 for any rest-to-rest movement and 1 for a minimum-jerk movement that takes the
+  whole window (a bound with T = the movement time below would not bound an ISJ integrated over
+  the whole window: an exact minimum-jerk movement scored 0.35 that way);
+- movement time T_reach = the time until the hand first comes within `tolerance_m` of the target
+  (the seed's termination rule; `max_steps` if never); metric values are means over a set;
+- onset jerk: peak hand jerk over the first 12 samples, taken from the jerk of the whole trace
+  (never from a cut trace padded at rest, which would invent a stop at the cut).
 """
 
 from __future__ import annotations
@@ -26,10 +32,12 @@ import numpy as np
 
 from devstages.control.multimodal import CONTROLLERS, MultimodalReacher, ReachingGains
 from devstages.core.stage import Stage, param
-from devstages.metrics.smoothness import (integral_squared_jerk, minimum_jerk_isj, path_length_m,
-                                          path_ratio, velocity_jump)
+from devstages.metrics.smoothness import (integral_squared_jerk, minimum_jerk_ratio,
+                                          onset_peak_jerk, path_length_m, path_ratio,
+                                          velocity_jump)
 
 MULTIMODAL_VARIANTS = ("multimodal", "rest", "adaptive")
+ONSET_SAMPLES = 12  # control steps of the onset window of go_onset_jerk_ratio
 STYLE = {  # the seed's Figure 2 line styles and Figure 3 colours
     "angular": {"color": "tab:blue", "linestyle": ":"},
     "cartesian": {"color": "tab:red", "linestyle": "-."},
@@ -165,6 +173,58 @@ class ReachingStudyStage(Stage):
                     if getattr(params, key) not in names]
         if len(set(names)) != len(names):
             problems.append(("movement_sets", "set names must be unique"))
+        arm = getattr(robot, "groups", {}).get("arm") if robot is not None else None
+        if arm is None:
+            problems.append(("movement_sets", f"the reaching study needs an 'arm' joint group; "
+                             f"robot {getattr(robot, 'name', '?')!r} has "
+                             f"{sorted(getattr(robot, 'groups', {}))}"))
+            return problems
+        n, joints = len(arm.joints), ", ".join(arm.joints)
+
+        def per_joint(field: str, what: str, values, *, positive: bool = False):
+            """`values` broadcast to the arm's joints, or None after recording the problem."""
+            arr = np.asarray(values, dtype=float).ravel()
+            if arr.size not in (1, n):
+                problems.append((field, f"{what}: give 1 value or {n} (one per arm joint: "
+                                 f"{joints}), got {arr.size}"))
+                return None
+            bad = arr <= 0.0 if positive else (arr < 0.0) | (arr > 1.0)
+            if np.any(bad) or not np.all(np.isfinite(arr)):
+                problems.append((field, f"{what}: every value must be "
+                                 f"{'> 0' if positive else 'a fraction in [0, 1]'}, got "
+                                 f"{[float(v) for v in arr]}"))
+                return None
+            return np.broadcast_to(arr, (n,))
+
+        if params.levers_m is not None:
+            per_joint("levers_m", "levers_m", params.levers_m, positive=True)
+        per_joint("rest_posture_fraction", "rest_posture_fraction", params.rest_posture_fraction)
+        for mset in params.movement_sets:
+            for lo_name, hi_name in (("start_low", "start_high"), ("target_low", "target_high")):
+                lo, hi = (per_joint("movement_sets", f"set '{mset.name}' {name}",
+                                    getattr(mset, name)) for name in (lo_name, hi_name))
+                if lo is not None and hi is not None and np.any(lo > hi):
+                    bad = [arm.joints[j] for j in np.nonzero(lo > hi)[0]]
+                    problems.append(("movement_sets", f"set '{mset.name}': {lo_name} > {hi_name}"
+                                     f" for {', '.join(bad)}"))
+            if mset.min_distance_m > mset.max_distance_m:
+                problems.append(("movement_sets", f"set '{mset.name}': min_distance_m "
+                                 f"{mset.min_distance_m:g} > max_distance_m "
+                                 f"{mset.max_distance_m:g}"))
+        if params.switch_trials > 0 and params.switch_step >= params.max_steps:
+            problems.append(("switch_step", f"the target switch must happen inside the movement:"
+                             f" switch_step {params.switch_step} >= max_steps {params.max_steps}"))
+        if params.jerk_filter_samples % 2 == 0:
+            problems.append(("jerk_filter_samples", "use an odd width (a centred filter without "
+                             f"delay), got {params.jerk_filter_samples}"))
+        if params.grid_movements > 0:
+            kappas, rhos = params.grid_cartesian_influence, params.grid_rest_influence
+            if not kappas or min(kappas) <= 0.0:
+                problems.append(("grid_cartesian_influence", "give at least one influence, "
+                                 "every one > 0"))
+            if not rhos or min(rhos) < 0.0:
+                problems.append(("grid_rest_influence", "give at least one influence, "
+                                 "every one >= 0"))
         return problems
 
     @classmethod
@@ -208,7 +268,13 @@ class ReachingStudyStage(Stage):
             "path_ratio_<controller>_<set>": "hand path length / straight start-end distance",
             "final_error_mm_<controller>_<set>": "hand-target distance at the end (mm)",
             "limit_contacts_<controller>_<set>": "entries into a joint-limit band per movement",
-            "minjerk_ratio_<controller>_<set>": "ISJ / (720 D^2 / T^5)",
+            "minjerk_ratio_<controller>_<set>": "ISJ / (720 D^2 / T^5) over the same window: "
+                                                "T = max_steps periods, D = hand displacement "
+                                                "(>= 1; 1 = minimum jerk over the whole window)",
+            "movement_time_s_<controller>_<set>": "time until the hand is first within "
+                                                  "tolerance_m of the target",
+            "go_onset_jerk_ratio_<set>": "peak hand jerk in the first 12 steps, GO over no GO "
+                                         "(multimodal; jerk of the whole trace, sliced)",
             "<controller>_isj_rank_<set>": "0 = smoothest of the five controllers, 4 = jerkiest",
             "<controller>_path_rank_<set>": "0 = shortest hand paths, 4 = longest",
             "adaptive_beats_multimodal_fraction_<set>": "share of movements where the adaptive "
@@ -315,6 +381,7 @@ class ReachingStudyStage(Stage):
         duration = max(steps, 1) * trace.dt_s
         distance = float(np.linalg.norm(target - trace.hand_m[0]))
         isj = integral_squared_jerk(trace.hand_m, trace.dt_s, filter_window=p.jerk_filter_samples)
+        minjerk = minimum_jerk_ratio(trace.hand_m, trace.dt_s, filter_window=p.jerk_filter_samples)
         isj_model = integral_squared_jerk(trace.model_hand_m, trace.dt_s)
         lower, upper = np.asarray(chain.lower), np.asarray(chain.upper)
         touching = np.any((trace.q_meas <= lower + p.limit_margin_rad)
@@ -323,7 +390,7 @@ class ReachingStudyStage(Stage):
         return MovementScore(isj=isj, isj_model=isj_model, path_ratio=path_ratio(trace.hand_m),
                              final_error_mm=1000.0 * float(err[-1]),
                              limit_contacts=float(contacts),
-                             minjerk_ratio=isj / minimum_jerk_isj(max(distance, 1e-6), duration),
+                             minjerk_ratio=minjerk,
                              movement_time_s=duration, distance_m=distance)
 
     # ------------------------------------------------------------------ the study
@@ -403,12 +470,12 @@ class ReachingStudyStage(Stage):
             ranks = np.argsort(np.argsort([alt_isj[c] for c in CONTROLLERS]))
             for c, r in zip(CONTROLLERS, ranks):
                 metrics[f"go_alt_{c}_isj_rank_{s}"] = float(r)
-        # peak hand jerk in the first 12 control steps, with GO over without (multimodal, centre)
-        from devstages.metrics.smoothness import jerk
+        # peak hand jerk in the first ONSET_SAMPLES control steps, with GO over without
+        # (multimodal, centre); the jerk of the whole trace, sliced (see onset_peak_jerk)
         ratios = []
         for main, alt in zip(traces[("multimodal", p.centre_set)],
                              self.go_traces[("multimodal", p.centre_set)]):
-            peak = [np.linalg.norm(jerk(t.hand_m[:12], t.dt_s), axis=1).max() for t in (main, alt)]
+            peak = [onset_peak_jerk(t.hand_m, t.dt_s, ONSET_SAMPLES) for t in (main, alt)]
             ratios.append(peak[0] / peak[1] if p.go_ramp_steps > 0 else peak[1] / peak[0])
         metrics[f"go_onset_jerk_ratio_{p.centre_set}"] = float(np.mean(ratios))
 
