@@ -37,7 +37,7 @@ stages:
           target_high: [0.97, 0.35, 0.8, 0.97]
           min_distance_m: 0.1
           max_distance_m: 0.4
-      grid_cartesian_influence: [0.1, 0.3, 1.0, 3.0, 10.0]
+      grid_cartesian_influence: [0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0]  # below 0.1, the old edge
       grid_rest_influence: [0.0, 0.0001, 0.0003, 0.001]
       grid_movements: 4
       switch_trials: 3
