@@ -97,6 +97,9 @@ class ReachingStudyParams:
     limit_margin_rad: float = param(0.01, min=0.0, unit="rad",
                                     help="a joint closer than this to a limit is in contact")
     settle_s: float = param(0.3, min=0.0, unit="s", help="hold time at the start posture")
+    table_clearance_m: float = param(
+        0.06, min=0.0, unit="m", help="with a table in the scene: least height of the hand "
+        "above it at the start, the target and along the straight line between them")
     movement_sets: tuple[MovementSet, ...] = param(
         (MovementSet(name="centre"),
          MovementSet(name="boundary", start_low=(0.35,), start_high=(0.65,), near_limit_joints=2,
@@ -289,6 +292,7 @@ class ReachingStudyStage(Stage):
 
     def __init__(self, params: ReachingStudyParams, ctx) -> None:
         super().__init__(params, ctx)
+        self._table_top_z_m: float | None = None
 
     # ------------------------------------------------------------------ set-up helpers
     def _setup(self, ctx):
@@ -317,6 +321,14 @@ class ReachingStudyStage(Stage):
             upper - lower)
         return MultimodalReacher(chain, gains, levers_m=p.levers_m, rest_posture_rad=rest, rng=rng)
 
+    def _clears_table(self, start_m: np.ndarray, target_m: np.ndarray) -> bool:
+        """The experimenter only asks for movements the table does not block (its own knowledge
+        of the scene, as when it places objects); without a table every movement qualifies."""
+        if self._table_top_z_m is None:
+            return True
+        line = start_m + np.linspace(0.0, 1.0, 11)[:, None] * (target_m - start_m)
+        return bool(np.all(line[:, 2] >= self._table_top_z_m + self.params.table_clearance_m))
+
     def _draw_movements(self, chain, mset: MovementSet, rng) -> list[tuple[np.ndarray, np.ndarray]]:
         lower, upper = np.asarray(chain.lower), np.asarray(chain.upper)
         n, span = lower.size, upper - lower
@@ -330,7 +342,8 @@ class ReachingStudyStage(Stage):
                 depth = rng.uniform(0.0, mset.near_limit_fraction) * span[j]
                 qt[j] = lower[j] + depth if rng.random() < 0.5 else upper[j] - depth
             d = np.linalg.norm(chain.position(qt) - chain.position(q0))
-            if mset.min_distance_m <= d <= mset.max_distance_m:
+            if mset.min_distance_m <= d <= mset.max_distance_m and \
+                    self._clears_table(chain.position(q0), chain.position(qt)):
                 out.append((q0, chain.position(qt)))
                 if len(out) == mset.movements:
                     return out
@@ -398,6 +411,7 @@ class ReachingStudyStage(Stage):
         p = self.params
         world, group, chain, n_phys, dt = self._setup(ctx)
         metrics: dict[str, float] = {"control_dt_ms": 1000.0 * dt}
+        self._table_top_z_m = world.experimenter.table_top_z_m()
         sets = {s.name: self._draw_movements(chain, s, ctx.rng) for s in p.movement_sets}
         for needed in (p.centre_set, p.boundary_set):
             if needed not in sets:
