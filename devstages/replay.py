@@ -60,15 +60,17 @@ def timeline(logs: list[LogContents]) -> dict:
             kind = ev.get("event")
             label = ev.get("stage")
             if kind in ("stage_start", "stage_resumed"):
+                earlier = next((s for s in result["stages"] if s["name"] == label), None)
+                if kind == "stage_resumed" and earlier is not None:
+                    stages[label] = earlier  # its own log already told this stage's story
+                    continue
+                resumed = kind == "stage_resumed"
                 stages[label] = {"name": label, "stage": ev.get("stage_name"), "attempts": [],
-                                 "passed": True if kind == "stage_resumed" else None,
-                                 "resumed": kind == "stage_resumed",
-                                 "metrics": ev.get("metrics", {}) if kind == "stage_resumed"
-                                 else {}, "start_s": msg.log_time_ns / 1e9}
-                if not any(s["name"] == label for s in result["stages"]) or \
-                        kind == "stage_start":
-                    result["stages"] = [s for s in result["stages"] if s["name"] != label]
-                    result["stages"].append(stages[label])
+                                 "passed": True if resumed else None, "resumed": resumed,
+                                 "metrics": ev.get("metrics", {}) if resumed else {},
+                                 "start_s": msg.log_time_ns / 1e9}
+                result["stages"] = [s for s in result["stages"] if s["name"] != label]
+                result["stages"].append(stages[label])
             elif kind == "gate" and label in stages:
                 stages[label]["attempts"].append({
                     "attempt": ev.get("attempt"), "passed": ev.get("passed"),

@@ -108,49 +108,40 @@ def _merge(base: _Tree, over: _Tree) -> _Tree:
     data = copy.deepcopy(base.data)
     origin = dict(base.origin)
 
-    def merge_into(dst, src, path):
+    def merge_into(dst, src, path, src_origin):
+        """Merge mapping `src` (whose key paths came from `src_origin`) into `dst` at `path`."""
         for key, value in src.items():
             sub = path + (key,)
             if path == () and key == "stages" and isinstance(value, list) \
                     and isinstance(dst.get("stages"), list):
                 merge_stages(dst["stages"], value)
             elif isinstance(value, Mapping) and isinstance(dst.get(key), Mapping):
-                merge_into(dst[key], value, sub)
+                merge_into(dst[key], value, sub, src_origin)
             else:
                 dst[key] = copy.deepcopy(value)
                 _drop_origins(origin, sub)
-                origin.update({p: s for p, s in over.origin.items() if p[:len(sub)] == sub})
+                origin.update({p: s for p, s in src_origin.items() if p[:len(sub)] == sub})
 
     def merge_stages(dst_list, src_list):
         labels = [_stage_label(item, i) for i, item in enumerate(dst_list)]
         for j, item in enumerate(src_list):
             label = _stage_label(item, j)
             src_prefix = ("stages", j)
-            if label in labels and isinstance(item, Mapping):
-                i = labels.index(label)
-                remapped = _Tree(item, {("stages", i) + p[2:]: s for p, s in over.origin.items()
-                                        if p[:2] == src_prefix})
-                merge_item(dst_list[i], item, ("stages", i), remapped)
+            i = labels.index(label) if label in labels and isinstance(item, Mapping) \
+                else len(dst_list)
+            # the extending file's paths for this item, renumbered to where it lands
+            item_origin = {("stages", i) + p[2:]: s for p, s in over.origin.items()
+                           if p[:2] == src_prefix}
+            if i < len(dst_list):
+                merge_into(dst_list[i], item, ("stages", i), item_origin)
             else:
-                i = len(dst_list)
                 dst_list.append(copy.deepcopy(item))
                 labels.append(label)
-                origin.update({("stages", i) + p[2:]: s for p, s in over.origin.items()
-                               if p[:2] == src_prefix})
-
-    def merge_item(dst, src, path, tree):
-        for key, value in src.items():
-            sub = path + (key,)
-            if isinstance(value, Mapping) and isinstance(dst.get(key), Mapping):
-                merge_item(dst[key], value, sub, tree)
-            else:
-                dst[key] = copy.deepcopy(value)
-                _drop_origins(origin, sub)
-                origin.update({p: s for p, s in tree.origin.items() if p[:len(sub)] == sub})
+                origin.update(item_origin)
 
     if not isinstance(data, dict):
         return over
-    merge_into(data, over.data, ())
+    merge_into(data, over.data, (), over.origin)
     return _Tree(data, origin)
 
 

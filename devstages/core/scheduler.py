@@ -184,7 +184,9 @@ class Scheduler:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         (self.out_dir / "products").mkdir(exist_ok=True)
         (self.out_dir / "plots").mkdir(exist_ok=True)
-        resolved_text = yaml.safe_dump(cfg.plain(), sort_keys=False)
+        resolved = cfg.plain()
+        self._stage_configs = resolved["stages"]
+        resolved_text = yaml.safe_dump(resolved, sort_keys=False)
         log_name = self._log_name()
         # config.yaml is the config of run.mcap; a resumed part keeps its own beside its log
         config_name = ("config.yaml" if self.resume is None
@@ -268,7 +270,7 @@ class Scheduler:
         cls = stage_class(entry.stage, self.cfg.stage_table)
         record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
                   "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {},
-                  "config": self.cfg.plain()["stages"][index]}
+                  "config": self._stage_configs[index]}
         summary["stages"].append(record)
         stage_started = time.monotonic()
         ctx.begin(entry.label, entry.stage, index, 1)

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from mcap.records import Attachment, Channel, DataEnd, Footer, Message, Metadata, Schema
+from mcap.records import Attachment, Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 
@@ -69,9 +69,8 @@ def read_log(path: Path, keep: Callable[[str], bool] = lambda topic: True) -> Lo
                     contents.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Attachment):
                     contents.attachments[record.name] = (record.media_type, record.data)
-                elif isinstance(record, (DataEnd, Footer)):
-                    if isinstance(record, Footer):
-                        contents.complete = True
+                elif isinstance(record, Footer):
+                    contents.complete = True
         except Exception as exc:  # noqa: BLE001 - any decoding failure means "truncated here"
             contents.problem = f"{type(exc).__name__}: {exc}".strip()
     if not contents.complete and contents.problem is None:
