@@ -7,6 +7,7 @@ import importlib
 # name -> "module:Class"; each class has `kind`, `save(path) -> Path`, classmethod `load(path)`.
 PRODUCT_TYPES: dict[str, str] = {
     "arm_head_map": "devstages.learning.arm_head_map:ArmHeadMap",
+    "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
 }
 
 
