@@ -4,6 +4,14 @@ Moves kinematically (it is part of the scene, not a learner): the hand follows m
 (bell-shaped speed) paths with a slight upward bulge and pauses between steps; joint angles come
 from closed-form inverse kinematics of a shoulder-yaw/pitch + elbow arm. A held object is carried
 by resetting its pose to follow the hand; the demonstrator does not collide with anything.
+
+Goal-directed reaching for the imitation games (`reach_for`): a reach can bow sideways, run at its
+own speed, and switch goal mid-way. A switch is modelled as humans do it (Flash & Henis 1991): the
+second movement, from the first goal to the new one, is superimposed on the unfinished first, so
+the hand's velocity stays continuous. `wait_for_robot` makes the demonstrator wait for the robot's
+turn: until the robot's arm has moved and then been still for a while (a person watching it).
+`timeline` records when each movement started and ended and towards which goal: GROUND TRUTH,
+for metrics only.
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ LIFT_M = 0.10  # carrying height of an object's bottom above the table
 GRASP_S = 0.25  # time to "close the hand" (a pause before the object moves)
 HAND_PITCH_RAD = 2.0  # hand direction from hanging: pointing forward and down
 HAND_CENTRE_OFFSET_M = (0.03, -0.08)  # wrist -> hand centre in the hand frame (URDF)
+SLEEVE_RGBA = (0.2, 0.3, 0.45, 1.0)  # the shirt's colour (URDF material "shirt")
 
 
 def min_jerk(tau: float) -> float:
@@ -32,14 +41,53 @@ def min_jerk(tau: float) -> float:
     return t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
 
 
+@dataclass(frozen=True)
+class GoalReach:
+    """A reach for an object: the hand ends APPROACH_M above it (a pre-grasp, no contact).
+
+    `lateral_curvature` bows the path sideways (signed fraction of the movement length, positive
+    to the hand's left as it moves); `switch_to` names a second goal the hand turns to when
+    `switch_at_frac` of the first movement's time has passed (duration 0: from the distance).
+    """
+
+    object: str
+    duration_s: float = 0.0
+    peak_speed_m_s: float = 0.0  # 0: the demonstrator's configured speed
+    lateral_curvature: float = 0.0
+    switch_to: str = ""
+    switch_at_frac: float = 0.5
+    second_duration_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class WaitForRobot:
+    """Wait until the robot's arm has moved and then been still for `still_s` (or `timeout_s`)."""
+
+    still_s: float = 0.4
+    speed_rad_s: float = 0.05
+    timeout_s: float = 15.0
+    reaction_s: float = 0.3
+    groups: tuple[str, ...] = ("arm",)
+
+
 @dataclass
 class _Segment:
-    kind: str  # move | pause | attach | detach
+    kind: str  # move | pause | attach | detach | wait_robot
     duration_s: float = 0.0
     end_m: np.ndarray | None = None
     start_m: np.ndarray | None = None
     object: str = ""
     elapsed_s: float = 0.0
+    lateral: float = 0.0  # sideways bulge, fraction of the movement length
+    first_duration_s: float = 0.0  # of the first movement when a second is superimposed
+    second_end_m: np.ndarray | None = None  # a superimposed second movement (goal switch)
+    switch_s: float = 0.0
+    second_duration_s: float = 0.0
+    goal: str = ""  # object name the movement aims at (timeline)
+    second_goal: str = ""
+    wait: WaitForRobot | None = None
+    seen_moving: bool = False
+    still_s: float = 0.0
 
 
 class Demonstrator:
@@ -66,10 +114,15 @@ class Demonstrator:
         for link in self._links.values():
             c.setCollisionFilterGroupMask(self._body, link, 0, 0)
         self._hand_link = self._links[spec.tips["hand"]]
+        # long sleeves: below the face, the only skin a robot sees is the hand, so "the hand"
+        # is one blob of skin colour (a bare forearm would pull its centroid 5-7 cm back)
+        if "demo_forearm" in self._links:
+            c.changeVisualShape(self._body, self._links["demo_forearm"], rgbaColor=SLEEVE_RGBA)
         self._upper_m = 0.28
         self._fore_m = 0.25  # elbow to wrist (URDF)
         self._queue: list[_Segment] = []
-        self._pending_steps: list[DemoStepConfig] = []
+        self._pending_steps: list = []  # DemoStepConfig | GoalReach | WaitForRobot
+        self.timeline: list[dict] = []  # GROUND TRUTH (metrics only): movement starts and ends
         self._held: str | None = None
         self._held_offset_m = np.zeros(3)
         self._hand_m = np.array(config.rest_hand_m, dtype=float)
@@ -85,12 +138,28 @@ class Demonstrator:
         return self._held
 
     def play(self, script) -> None:
-        """Queue steps (DemoStepConfig or mappings with the same fields) after current ones."""
+        """Queue steps (DemoStepConfig or mappings with the same fields, GoalReach, WaitForRobot)
+        after current ones."""
         for step in script:
+            if isinstance(step, (GoalReach, WaitForRobot)):
+                self._pending_steps.append(step)
+                continue
             if isinstance(step, dict):
                 step = DemoStepConfig(**{k: (tuple(v) if isinstance(v, list) else v)
                                          for k, v in step.items()})
             self._pending_steps.append(step)
+
+    def reach_for(self, obj: str, **options) -> None:
+        """Queue a goal-directed reach (fields of GoalReach), then the usual pause."""
+        self.play([GoalReach(obj, **options)])
+
+    def wait_for_robot(self, **options) -> None:
+        """Queue a wait for the robot's turn (fields of WaitForRobot)."""
+        self.play([WaitForRobot(**options)])
+
+    @property
+    def waiting_for_robot(self) -> bool:
+        return bool(self._queue) and self._queue[0].kind == "wait_robot"
 
     def stop(self) -> None:
         self._queue.clear()
@@ -99,6 +168,7 @@ class Demonstrator:
     def reset(self) -> None:
         """Rest posture, nothing held, then the configured script (if any) queued."""
         self.stop()
+        self.timeline = []
         self._held = None
         self._hand_m = np.array(self.config.rest_hand_m, dtype=float)
         self._apply_hand(self._hand_m)
@@ -134,6 +204,13 @@ class Demonstrator:
         steps.append(DemoStepConfig(action="rest"))
         return tuple(steps)
 
+    def can_reach(self, hand_m, margin_m: float = 0.01) -> bool:
+        """Whether the hand can be put at `hand_m` (the arm's two links reach it with margin)."""
+        r, z = self._planar(np.asarray(hand_m, dtype=float))
+        reach = math.hypot(r, z)
+        return abs(self._upper_m - self._fore_m) + margin_m <= reach <= \
+            self._upper_m + self._fore_m - margin_m
+
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         out = {}
         for name, idx in self._links.items():
@@ -165,18 +242,61 @@ class Demonstrator:
             seg.elapsed_s += dt_s
             if seg.elapsed_s >= seg.duration_s:
                 self._queue.pop(0)
+        elif seg.kind == "wait_robot":
+            if self._robot_turn_over(seg, dt_s):
+                self._queue.pop(0)
         else:  # move
             if seg.start_m is None:
                 seg.start_m = self._hand_m.copy()
+                self._mark("move_start", seg.goal)
             seg.elapsed_s += dt_s
-            s = min_jerk(seg.elapsed_s / seg.duration_s)
-            delta = seg.end_m - seg.start_m
-            bulge = self.config.curvature * np.linalg.norm(delta) * math.sin(math.pi * s)
-            self._hand_m = seg.start_m + s * delta + np.array([0.0, 0.0, bulge])
+            self._hand_m = self._path_point(seg, seg.elapsed_s)
+            if seg.second_end_m is not None and seg.elapsed_s >= seg.switch_s > \
+                    seg.elapsed_s - dt_s:
+                self._mark("switch", seg.second_goal)
             if seg.elapsed_s >= seg.duration_s:
                 self._queue.pop(0)
+                self._mark("move_end", seg.second_goal or seg.goal)
         self._apply_hand(self._hand_m)
         self._follow()
+
+    def _path_point(self, seg: _Segment, t_s: float) -> np.ndarray:
+        """Minimum-jerk from start to end with an upward and a sideways bulge; a goal switch adds
+        a second minimum-jerk movement (first end -> second end) from `switch_s` on."""
+        s = min_jerk(t_s / (seg.first_duration_s or seg.duration_s))
+        delta = seg.end_m - seg.start_m
+        length = float(np.linalg.norm(delta))
+        point = seg.start_m + s * delta
+        point[2] += self.config.curvature * length * math.sin(math.pi * s)
+        if seg.lateral and length > 1e-9:
+            side = np.array([-delta[1], delta[0], 0.0])
+            if np.linalg.norm(side) > 1e-9:
+                point += seg.lateral * length * math.sin(math.pi * s) * side / np.linalg.norm(side)
+        if seg.second_end_m is not None and t_s > seg.switch_s:
+            s2 = min_jerk((t_s - seg.switch_s) / seg.second_duration_s)
+            delta2 = seg.second_end_m - seg.end_m
+            point = point + s2 * delta2
+            point[2] += self.config.curvature * float(np.linalg.norm(delta2)) * \
+                math.sin(math.pi * s2)
+        return point
+
+    def _robot_turn_over(self, seg: _Segment, dt_s: float) -> bool:
+        """A person watching the robot: its arm moved, then stayed still for `still_s`."""
+        wait = seg.wait
+        seg.elapsed_s += dt_s
+        speeds = [np.abs(self._world._true_joints(g)[1]) for g in wait.groups
+                  if g in self._world.groups]
+        moving = any(float(v.max(initial=0.0)) > wait.speed_rad_s for v in speeds)
+        seg.seen_moving |= moving
+        seg.still_s = 0.0 if moving or not seg.seen_moving else seg.still_s + dt_s
+        if seg.elapsed_s >= wait.timeout_s:
+            self._mark("wait_timeout", "")
+            return True
+        return seg.still_s >= wait.still_s
+
+    def _mark(self, event: str, goal: str) -> None:
+        self.timeline.append({"t_s": float(self._world.time_s), "event": event, "goal": goal,
+                              "hand_m": self._hand_m.tolist()})
 
     def _follow(self) -> None:
         if self._held is None:
@@ -202,6 +322,23 @@ class Demonstrator:
         end_m = np.asarray(end_m, dtype=float)
         return _Segment("move", self._duration(start_m, end_m, step), end_m=end_m)
 
+    def _goal_reach(self, here: np.ndarray, step: GoalReach) -> _Segment:
+        w = self._world
+        end = w.truth.object_position(step.object) + [0.0, 0.0, APPROACH_M]
+        speed = step.peak_speed_m_s or self.config.peak_speed_m_s
+        first = step.duration_s or max(0.4, 1.875 * float(np.linalg.norm(end - here)) / speed)
+        seg = _Segment("move", first, end_m=end, lateral=step.lateral_curvature,
+                       goal=step.object, first_duration_s=first)
+        if step.switch_to:
+            second_end = w.truth.object_position(step.switch_to) + [0.0, 0.0, APPROACH_M]
+            second = step.second_duration_s or max(
+                0.4, 1.875 * float(np.linalg.norm(second_end - end)) / speed)
+            seg.second_end_m, seg.second_goal = second_end, step.switch_to
+            seg.switch_s = min(max(step.switch_at_frac, 0.0), 1.0) * first
+            seg.second_duration_s = second
+            seg.duration_s = max(first, seg.switch_s + second)
+        return seg
+
     def _table_z(self) -> float:
         t = self._world.table
         return t.top_z_m if t is not None else 0.0
@@ -211,6 +348,10 @@ class Demonstrator:
         w = self._world
         here = self._hand_m.copy()
         pause = _Segment("pause", self.config.pause_s)
+        if isinstance(step, WaitForRobot):
+            return [_Segment("wait_robot", wait=step), _Segment("pause", step.reaction_s)]
+        if isinstance(step, GoalReach):
+            return [self._goal_reach(here, step), pause]
         if step.action == "pause":
             return [_Segment("pause", step.duration_s or self.config.pause_s)]
         if step.action == "rest":
@@ -269,16 +410,21 @@ class Demonstrator:
             self._c.setJointMotorControl2(self._body, index, self._c.POSITION_CONTROL,
                                           targetPosition=float(q), force=500.0)
 
+    def _planar(self, hand_m: np.ndarray) -> tuple[float, float]:
+        """The wrist's (horizontal, vertical) offset from the shoulder for a hand at `hand_m`."""
+        d_world = np.asarray(hand_m, dtype=float) - self._shoulder_m
+        c, s = math.cos(HAND_PITCH_RAD), math.sin(HAND_PITCH_RAD)
+        hx, hz = HAND_CENTRE_OFFSET_M
+        return (math.hypot(d_world[0], d_world[1]) - (c * hx - s * hz),
+                d_world[2] - (s * hx + c * hz))
+
     def _ik(self, hand_m: np.ndarray) -> tuple[float, float, float, float]:
         """Closed form: yaw towards the target, hand held at a fixed pitch (forward-down), the
         wrist placed behind the hand centre, then a planar two-link pitch/elbow (elbow below)."""
         d_world = np.asarray(hand_m, dtype=float) - self._shoulder_m
         d = np.array([-d_world[0], -d_world[1], d_world[2]])  # into the facing -x frame
         yaw = math.atan2(d[1], d[0]) if abs(d[0]) + abs(d[1]) > 1e-9 else 0.0
-        c, s = math.cos(HAND_PITCH_RAD), math.sin(HAND_PITCH_RAD)
-        hx, hz = HAND_CENTRE_OFFSET_M
-        r = math.hypot(d[0], d[1]) - (c * hx - s * hz)
-        z = d[2] - (s * hx + c * hz)
+        r, z = self._planar(hand_m)
         l1, l2 = self._upper_m, self._fore_m
         reach = min(max(math.hypot(r, z), abs(l1 - l2) + 1e-6), l1 + l2 - 1e-6)
         cos_inner = (l1 * l1 + l2 * l2 - reach * reach) / (2 * l1 * l2)

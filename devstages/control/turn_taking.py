@@ -1,0 +1,125 @@
+"""Turn-taking (seed section 3: imitation as communication): whose turn it is, seen from the eyes.
+
+`PartnerWatcher` follows the partner's tracked hand (position and Kalman velocity, the robot's
+own estimates) through the phases of its turn:
+
+    rest --(hand leaves its rest place)--> acting --(hand still, away from rest)--> arrived
+    acting | arrived --(hand still, back at its rest place)--> rest
+
+and reports each change as an event: `turn_start` (rest -> acting), `arrived` (the demonstration's
+end as the robot sees it: the hand stopped at its goal) and `turn_end` (back at rest). The rest
+place is learnt: wherever the hand stays still at the start, refreshed every time it rests there.
+"Still" is judged from positions (all of the last `still_s` within `still_radius_m` of their
+mean), not from the Kalman velocity, which stereo jitter at 0.6 m makes noisier.
+
+`TurnPolicy` says when the robot may act: `turn` waits for the partner's `turn_end` (the game of
+turns), `anticipate` acts on the first goal decision (the seed's "start his movement before the
+end of the demonstration", overlapping the partner's turn by design).
+A module of its own so every imitation stage (reaching, tasks) plays the same game.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+RESPONSES = ("turn", "anticipate")
+
+
+@dataclass
+class PartnerWatcher:
+    still_s: float = 0.3  # the hand is still when it stayed this long ...
+    still_radius_m: float = 0.02  # ... within this of its mean position (stereo jitter ~1 cm)
+    leave_m: float = 0.07  # hand this far from its rest place: the turn has started
+    rest_radius_m: float = 0.05  # back within this of the rest place: at rest
+    phase: str = "unknown"
+    rest_m: np.ndarray | None = None
+    events: list[tuple[float, str]] = field(default_factory=list)
+    arrived: bool = False  # the hand stopped at a goal since the turn started
+    _window: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    _arrival_m: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self.phase = "unknown"
+        self.rest_m = None
+        self.events = []
+        self.arrived = False
+        self._window = []
+        self._arrival_m = None
+
+    def _still(self, t_s: float, hand: np.ndarray) -> bool:
+        """Stillness from positions, not from the (noisier) velocity estimate."""
+        self._window.append((float(t_s), hand))
+        while len(self._window) > 1 and t_s - self._window[1][0] >= self.still_s:
+            self._window.pop(0)  # keep one sample at least still_s old
+        if not self._window or t_s - self._window[0][0] < self.still_s - 1e-6:
+            return False
+        points = np.array([p for _, p in self._window])
+        return float(np.max(np.linalg.norm(points - points.mean(axis=0), axis=1))) <= \
+            self.still_radius_m
+
+    def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True) -> str | None:
+        """One observation of the hand (the robot's estimate); returns the event it caused."""
+        if hand_m is None:
+            return None
+        hand = np.asarray(hand_m, dtype=float)
+        still = self._still(t_s, hand)
+        away = self.rest_m is not None and \
+            float(np.linalg.norm(hand - self.rest_m)) > self.leave_m
+        at_rest = self.rest_m is not None and \
+            float(np.linalg.norm(hand - self.rest_m)) <= self._rest_radius()
+        event = None
+        if self.phase == "unknown":
+            if still:
+                self.rest_m, self.phase = hand.copy(), "rest"
+        elif self.phase == "rest":
+            if still and at_rest:
+                self.rest_m = 0.9 * self.rest_m + 0.1 * hand
+            if away:
+                self.phase, event = "acting", "turn_start"
+                self.arrived, self._arrival_m = False, None
+        elif self.phase in ("acting", "arrived"):
+            if still and at_rest:
+                self.phase, event = "rest", "turn_end"
+            elif still and self.phase == "acting" and not self.arrived:
+                self.phase, event = "arrived", "arrived"
+                self.arrived = True
+                self._arrival_m = hand.copy()
+            elif self.phase == "arrived" and not still:
+                self.phase = "acting"  # moving on, or on the way back
+        if event is not None:
+            self.events.append((float(t_s), event))
+        return event
+
+    def _rest_radius(self) -> float:
+        """Back at rest: within `rest_radius_m` of the rest place, or (the estimate of a far
+        hand shifts by centimetres with the gaze) much nearer it than the goal it went to."""
+        if self._arrival_m is None or self.rest_m is None:
+            return self.rest_radius_m
+        return max(self.rest_radius_m, 0.35 * float(np.linalg.norm(self._arrival_m - self.rest_m)))
+
+    @property
+    def acting(self) -> bool:
+        return self.phase == "acting"
+
+    @property
+    def at_rest(self) -> bool:
+        return self.phase == "rest"
+
+
+@dataclass(frozen=True)
+class TurnPolicy:
+    response: str = "turn"  # one of RESPONSES
+
+    def __post_init__(self) -> None:
+        if self.response not in RESPONSES:
+            raise ValueError(f"response {self.response!r} not in {RESPONSES}")
+
+    def may_act(self, partner: PartnerWatcher, decided: bool, partner_turn_over: bool) -> bool:
+        """May the robot start its own movement now?"""
+        if not decided:
+            return False
+        if self.response == "anticipate":
+            return True
+        return partner_turn_over and partner.at_rest

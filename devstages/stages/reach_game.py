@@ -1,0 +1,276 @@
+"""The robot's side of the reaching-imitation game (stage `imitate_reach`): eyes, prediction, arm.
+
+Everything here works from the robot's own senses: eye images (blobs -> stereo -> Kalman tracks
+of the partner's hand and the candidate targets), its read joints and its own kinematic model.
+Once per control period `RobotPlayer.step`:
+
+1. tracks every colour of interest (`StereoTracks`);
+2. follows the partner's turn (`PartnerWatcher`): turn start, arrival at a goal, back at rest;
+3. while the partner's hand is on its way to a goal, updates both goal predictors on the same
+   tracks, the acting one and the other (for a paired comparison);
+4. decides when to act (`TurnPolicy`) and reaches for the predicted target with the multimodal
+   VITE controller on its own arm chain, the target's stereo estimate as r_T (retargeted every
+   step, so a changed decision or a moved target is followed smoothly: seed Figure 5);
+5. holds, returns its arm to rest with a joint-space VITE, and ends its turn;
+6. points eyes and neck: at the partner's hand (with the targets in view) during the partner's
+   turn, at its own goal during its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from devstages.control.gaze import solve_eyes, solve_neck
+from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
+from devstages.control.ik import nearest_ik
+from devstages.control.multimodal import MultimodalReacher, ReachingGains
+from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
+from devstages.control.vite import Vite
+from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
+from devstages.perception.stereo_tracks import ColourModel, StereoTracks
+
+HAND = "hand"  # the partner's hand track
+ARM = "arm"
+GAZE_DEADBAND_M = 0.03  # the gaze moves only when its aim point moved farther than this
+SKIN_MODEL = dict(max_chroma_distance=0.03, min_brightness_ratio=0.65, max_brightness_ratio=1.15,
+                  blur_px=3, min_area_px=3, pick="lowest")
+
+
+@dataclass
+class PlayerConfig:
+    control_period_s: float
+    response: str
+    acting_predictor: str
+    threshold_m: float
+    engage_m: float
+    direction_concentration: float
+    direction_memory_s: float
+    decide_probability: float
+    hover_m: float
+    gains: ReachingGains
+    rest_hand_m: tuple[float, ...]
+    reach_timeout_s: float
+    settle_m: float
+    hold_s: float
+    neck_gain: float
+    gaze_target_weight: float
+    idle_frame_every: int = 1
+    present_misses: int = 12
+
+
+@dataclass
+class RobotRecord:
+    """What the robot did in one round, by its own clock (for logs and metrics)."""
+
+    decisions: dict[str, list[tuple[float, str]]] = field(default_factory=dict)
+    reach_start_s: float | None = None
+    reach_end_s: float | None = None
+    turn_end_s: float | None = None
+    reach_goal: str | None = None
+    reach_target_m: np.ndarray | None = None  # the palm's goal as the robot saw it, at the end
+    vite_targets: list[tuple[float, str]] = field(default_factory=list)
+    joint_velocity_rad: list[np.ndarray] = field(default_factory=list)  # per step, while reaching
+
+
+class RobotPlayer:
+    def __init__(self, world, cfg: PlayerConfig, target_colours: dict[str, tuple], skin_rgb,
+                 rng: np.random.Generator) -> None:
+        self.world = world
+        self.cfg = cfg
+        self.head = head_model_from_world(world)
+        self.steps_per_control = max(1, int(round(cfg.control_period_s / world.dt_s)))
+        self.dt_s = self.steps_per_control * world.dt_s
+        models = {HAND: ColourModel(tuple(skin_rgb), **SKIN_MODEL)}
+        models.update({name: ColourModel(tuple(rgb)) for name, rgb in target_colours.items()})
+        self.target_names = tuple(target_colours)
+        self.tracks = StereoTracks(self.head, self.dt_s, models, moving=(HAND,))
+        self.partner = PartnerWatcher()
+        self.policy = TurnPolicy(cfg.response)
+        self.predictors = {
+            "nearest": NearestTargetPredictor(engage_m=cfg.engage_m, threshold_m=cfg.threshold_m),
+            "direction": DirectionPredictor(engage_m=cfg.engage_m,
+                                            concentration=cfg.direction_concentration,
+                                            memory_s=cfg.direction_memory_s,
+                                            decide_probability=cfg.decide_probability)}
+        self.chain = world.chain("hand")
+        self.reacher = MultimodalReacher(self.chain, cfg.gains, rng=rng)
+        q_home = np.asarray(world.home()[ARM], dtype=float)
+        rest = nearest_ik(self.chain, np.asarray(cfg.rest_hand_m, float), q_home, rng=rng)
+        self.rest_posture_rad = rest.q
+        self.rest_reachable = rest.reachable
+        self.images_rendered = 0
+        self._aim: np.ndarray | None = None
+        self._steps = 0
+        self.new_round()
+
+    # ---- round bookkeeping --------------------------------------------------------------------
+    def new_round(self) -> None:
+        """A new round of the game: predictions and the robot's turn start afresh (the tracks and
+        the partner's rest place carry over: the robot keeps watching)."""
+        for p in self.predictors.values():
+            p.reset()
+        self.phase = "watch"  # watch -> reach -> hold -> return -> done
+        self.partner_turn_seen = False
+        self.partner_turn_over = False
+        self.record = RobotRecord(decisions={n: [] for n in self.predictors})
+        self._hold_since_s: float | None = None
+        self._return_vite: Vite | None = None
+        self._reach_started_s: float | None = None
+
+    @property
+    def turn_done(self) -> bool:
+        return self.phase == "done"
+
+    def acting_goal(self) -> str | None:
+        return self.predictors[self.cfg.acting_predictor].goal
+
+    # ---- one control period -------------------------------------------------------------------
+    def step(self, ctx) -> dict:
+        world, cfg = self.world, self.cfg
+        t = world.time_s
+        self._steps += 1
+        if self._steps % self._frame_every():
+            # nothing on the table needs every frame now (rendering is most of the cost)
+            self.tracks.coast()
+            self._act(ctx, t, {})
+            world.step(self.steps_per_control)
+            return {"event": None, "phase": self.phase}
+        q_neck, q_eyes = world.read_joints(NECK), world.read_joints(EYES)
+        images = world.render_eyes()
+        self.images_rendered += 1
+        tracks = self.tracks.update(images, q_neck, q_eyes)
+        hand = tracks[HAND]
+        targets = {n: tracks[n].position_m for n in self.target_names
+                   if tracks[n].active and tracks[n].filter.misses <= cfg.present_misses}
+        event = None
+        if hand.active:
+            event = self.partner.update(t, hand.position_m, hand.velocity_m_s, hand.seen)
+        own_turn = self.phase != "watch"  # looking at its own goal, not at the partner
+        if event == "turn_start" and not own_turn:
+            self.partner_turn_seen = True
+            for p in self.predictors.values():
+                p.reset()
+        if event == "turn_end" and self.partner_turn_seen:
+            self.partner_turn_over = True
+        estimates = {}
+        # while the partner's hand is on its way to a goal (and, when anticipating, also while
+        # the robot already reaches: a switch of goal is followed)
+        predicting = self.partner.acting and not self.partner.arrived and self.partner_turn_seen \
+            and (not own_turn or cfg.response == "anticipate") and not self.partner_turn_over
+        if hand.active and predicting and targets:
+            for name, p in self.predictors.items():
+                before = p.goal
+                estimates[name] = p.update(t, hand.position_m, hand.velocity_m_s, targets)
+                if p.goal != before:
+                    self.record.decisions[name].append((t, p.goal))
+                    ctx.log("decision", {"predictor": name, "goal": p.goal, "t_s": t,
+                                         "acting": name == cfg.acting_predictor})
+        self._act(ctx, t, targets)
+        self._gaze(q_neck, q_eyes, targets)
+        world.step(self.steps_per_control)
+        ctx.log_images("eyes", images)
+        ctx.log("tracks", {name: tr.message() for name, tr in tracks.items()})
+        if estimates:
+            ctx.log("goal", {name: {"goal": e.goal, "engaged": e.engaged,
+                                    "scores": {k: round(v, 4) for k, v in e.scores.items()}}
+                             for name, e in estimates.items()})
+        if event is not None:
+            ctx.log("turn", {"event": event, "who": "partner", "t_s": t})
+        return {"event": event, "phase": self.phase}
+
+    def _frame_every(self) -> int:
+        """Look every control period while the partner's hand goes for a goal (the predictors'
+        input), every second one while only static targets matter or the partner may start,
+        every `idle_frame_every`-th while the robot returns with the partner at rest."""
+        if self.partner.acting and not self.partner.arrived:
+            return 1
+        if self.phase in ("return", "done") and self.partner.at_rest:
+            return self.cfg.idle_frame_every
+        return min(2, self.cfg.idle_frame_every)
+
+    # ---- the arm ---------------------------------------------------------------------------------
+    def _goal_point(self, goal: str, targets: dict) -> np.ndarray | None:
+        track = self.tracks.tracks[goal]
+        if not track.active:
+            return None
+        point = track.position_m.copy()  # kept when hidden by the robot's own hand
+        point[2] += self.cfg.hover_m
+        return point
+
+    def _act(self, ctx, t: float, targets: dict) -> None:
+        cfg, world = self.cfg, self.world
+        goal = self.acting_goal()
+        if self.phase == "watch":
+            if goal is not None and self.policy.may_act(self.partner, True,
+                                                        self.partner_turn_over):
+                point = self._goal_point(goal, targets)
+                if point is not None:
+                    self.reacher.start(world.read_joints(ARM), point)
+                    self.phase, self.record.reach_start_s = "reach", t
+                    self.record.reach_goal = goal
+                    self.record.vite_targets.append((t, goal))
+                    ctx.log("turn", {"event": "turn_start", "who": "robot", "t_s": t,
+                                     "goal": goal})
+        if self.phase == "reach":
+            if goal is not None and goal != self.record.reach_goal:  # the decision changed
+                self.record.reach_goal = goal
+                self.record.vite_targets.append((t, goal))
+            point = self._goal_point(self.record.reach_goal, targets)
+            if point is not None:
+                self.reacher.set_target(point)
+            before = self.reacher.theta.copy()
+            world.command_joints(ARM, self.reacher.step())
+            self.record.joint_velocity_rad.append((self.reacher.theta - before) / self.dt_s)
+            ctx.log("reach", {"goal": self.record.reach_goal,
+                              "target_m": self.reacher.target.round(4).tolist(),
+                              "model_hand_m": self.reacher.x.round(4).tolist(),
+                              "error_m": round(self.reacher.error_m, 4)})
+            speed = float(np.linalg.norm(self.reacher.v_x)) / self.dt_s
+            settled = self.reacher.error_m < cfg.settle_m and speed < 0.01
+            partner_moving = cfg.response == "anticipate" and self.partner.acting \
+                and not self.partner.arrived
+            if (settled and not partner_moving) or t - self.record.reach_start_s > \
+                    cfg.reach_timeout_s:
+                self.phase, self._hold_since_s = "hold", t
+                self.record.reach_end_s = t
+                self.record.reach_target_m = self.reacher.target.copy()
+        elif self.phase == "hold":
+            if t - self._hold_since_s >= cfg.hold_s:
+                self.phase = "return"
+                self._return_vite = Vite(self.reacher.theta.copy(), self.rest_posture_rad,
+                                         alpha=cfg.gains.alpha, beta=cfg.gains.beta)
+        elif self.phase == "return":
+            q = self._return_vite.step()
+            world.command_joints(ARM, q)
+            if float(np.max(np.abs(q - self.rest_posture_rad))) < 0.02:
+                self.phase, self.record.turn_end_s = "done", t
+                ctx.log("turn", {"event": "turn_end", "who": "robot", "t_s": t})
+
+    # ---- the eyes ------------------------------------------------------------------------------
+    def _gaze(self, q_neck, q_eyes, targets: dict) -> None:
+        cfg = self.cfg
+        hand = self.tracks.tracks[HAND]
+        aim = None
+        if self.phase in ("reach", "hold") and self.record.reach_goal is not None:
+            aim = self._goal_point(self.record.reach_goal, targets)
+        else:
+            # the partner's hand, or where it rests when it is out of sight, with the targets
+            partner = hand.position_m if hand.active else self.partner.rest_m
+            points = list(targets.values())
+            centre = np.mean(points, axis=0) if points else None
+            if partner is not None and centre is not None:
+                aim = (1 - cfg.gaze_target_weight) * partner + cfg.gaze_target_weight * centre
+            else:
+                aim = partner if partner is not None else centre
+        if aim is None:
+            return  # keep looking where the head looks until something is seen
+        if self._aim is not None and float(np.linalg.norm(aim - self._aim)) < GAZE_DEADBAND_M:
+            return  # steady eyes: re-aiming at every jitter would re-pixelate the blobs
+        self._aim = aim
+        neck_goal = solve_neck(self.head, aim, q_neck, iterations=2)
+        neck_cmd = q_neck + cfg.neck_gain * (neck_goal - q_neck)
+        eyes_cmd = solve_eyes(self.head, aim, neck_cmd, q_eyes, iterations=2)
+        self.world.command_joints(NECK, neck_cmd)
+        self.world.command_joints(EYES, eyes_cmd)
