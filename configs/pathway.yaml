@@ -16,6 +16,10 @@ scene:
     - {name: green_block, shape: box, colour: green, size_m: 0.04, position_m: [0.38, 0.02, 0.0]}
     - {name: blue_cylinder, shape: cylinder, colour: blue, size_m: 0.04, height_m: 0.06,
        position_m: [0.34, 0.15, 0.0]}
+  # the demonstrator across the table (the imitation stages). Kinematic and collision-free; the
+  # earlier stages look at the near space and never at it. Seated 5 cm nearer than its default
+  # so that both can reach the table's middle band (x 0.27-0.38 m)
+  demonstrator: {shoulder_m: [0.80, 0.0, 0.85], rest_hand_m: [0.62, 0.0, 0.72]}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state
@@ -36,3 +40,12 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
+  # level 3, imitation (seed 2.6 and section 3): predict the demonstrator's reaching goal from the
+  # eyes, reach for it with the multimodal VITE controller, in turns
+  - stage: imitate_reach
+    params: {rounds: 20, predictor: nearest, response: turn}
+    gate:
+      goal_accuracy: {min: 0.95}        # the seed's nearest-target rule, final decisions
+      decision_time_frac: {max: 0.8}    # median final decision / reach duration
+      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+    max_attempts: 1

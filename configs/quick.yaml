@@ -22,3 +22,10 @@ stages:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}
     max_attempts: 1
+  # the reaching-imitation game, a few rounds
+  - stage: imitate_reach
+    params: {rounds: 4}
+    gate:
+      goal_accuracy: {min: 0.75}
+      turn_overlap_s: {max: 0.0}
+    max_attempts: 1

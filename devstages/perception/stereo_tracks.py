@@ -113,6 +113,7 @@ class Track:
     seen: bool = False
     occluded: bool = False
     occluded_steps: int = 0
+    seen_in_scene: bool = False  # seen since the last `new_scene`
     blobs: dict[str, Blob | None] = field(default_factory=dict)
     measured_m: np.ndarray | None = None
 
@@ -196,10 +197,13 @@ class StereoTracks:
                 if track.occluded:
                     point = None
                 elif point is not None:
+                    # the unhidden size: rises at once, forgets slowly (a hand sliding over a
+                    # target hides it step by step; an average would shrink along with it)
                     for eye, blob in blobs.items():
-                        old = track.usual_area_px.get(eye, float(blob.area_px))
-                        track.usual_area_px[eye] = 0.8 * old + 0.2 * blob.area_px
+                        old = track.usual_area_px.get(eye, 0.0)
+                        track.usual_area_px[eye] = max(0.98 * old, float(blob.area_px))
             track.seen = point is not None
+            track.seen_in_scene |= track.seen
             track.measured_m = point
             if point is None and name not in self.moving and track.filter.active:
                 track.filter.misses += 1  # a thing at rest stays where it was last seen
@@ -208,6 +212,16 @@ class StereoTracks:
             if track.filter.misses > self.max_coast_steps:
                 track.filter.reset()  # lost: a coasting filter would wander off
         return self.tracks
+
+    def new_scene(self) -> None:
+        """The scene may have been re-laid (between rounds of a game): things at rest are
+        looked at afresh (their usual size is forgotten, each must be seen again to count as
+        present); positions are kept, a thing not moved needs no new start."""
+        for name, track in self.tracks.items():
+            if name not in self.moving:
+                track.usual_area_px.clear()
+                track.occluded_steps = 0
+                track.seen_in_scene = False
 
     def coast(self) -> None:
         """A control period without images: moving things advance on their motion model (no

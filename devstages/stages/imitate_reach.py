@@ -90,7 +90,7 @@ class ImitateReachParams:
     rest_hand_m: tuple[float, ...] = param((0.20, -0.22, 0.85), unit="m",
                                            help="where the robot keeps its hand between turns "
                                                 "(out of the targets' way)")
-    reach_timeout_s: float = param(3.0, min=0.1, unit="s", help="longest reach")
+    reach_timeout_s: float = param(4.0, min=0.1, unit="s", help="longest reach")
     settle_m: float = param(0.015, min=0.0, unit="m", help="reach ends within this of its goal")
     idle_frame_every: int = param(3, min=1, help="while neither player moves (the robot's "
                                                  "return, waiting), look every n-th step only")
@@ -174,7 +174,10 @@ class ImitateReachStage(Stage):
         return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng)
 
     def run(self, ctx, attempt: int) -> dict[str, float]:
-        p, world, rng = self.params, ctx.world, ctx.rng
+        p, world = self.params, ctx.world
+        # the demonstrations depend on the seed only, not on what the robot does: runs with
+        # other predictors or responses see the same layouts and scripts (paired comparisons)
+        rng = np.random.default_rng(int(ctx.rng.integers(2 ** 62)))
         if world.demonstrator is None:
             raise ValueError("imitate_reach: the scene has no demonstrator (scene.demonstrator)")
         if self.player is None:

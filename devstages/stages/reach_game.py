@@ -57,7 +57,6 @@ class PlayerConfig:
     neck_gain: float
     gaze_target_weight: float
     idle_frame_every: int = 1
-    present_misses: int = 12
 
 
 @dataclass
@@ -70,6 +69,7 @@ class RobotRecord:
     turn_end_s: float | None = None
     reach_goal: str | None = None
     reach_target_m: np.ndarray | None = None  # the palm's goal as the robot saw it, at the end
+    arm_lag_rad: float | None = None  # largest |command - reading| of the arm at the reach's end
     vite_targets: list[tuple[float, str]] = field(default_factory=list)
     joint_velocity_rad: list[np.ndarray] = field(default_factory=list)  # per step, while reaching
 
@@ -111,6 +111,7 @@ class RobotPlayer:
         the partner's rest place carry over: the robot keeps watching)."""
         for p in self.predictors.values():
             p.reset()
+        self.tracks.new_scene()
         self.phase = "watch"  # watch -> reach -> hold -> return -> done
         self.partner_turn_seen = False
         self.partner_turn_over = False
@@ -142,8 +143,10 @@ class RobotPlayer:
         self.images_rendered += 1
         tracks = self.tracks.update(images, q_neck, q_eyes)
         hand = tracks[HAND]
+        # a target seen in this round stays a candidate while hidden (the partner's hand covers
+        # its goal as it arrives); one put away is never seen, so never a candidate
         targets = {n: tracks[n].position_m for n in self.target_names
-                   if tracks[n].active and tracks[n].filter.misses <= cfg.present_misses}
+                   if tracks[n].active and tracks[n].seen_in_scene}
         event = None
         if hand.active:
             event = self.partner.update(t, hand.position_m, hand.velocity_m_s, hand.seen)
@@ -236,6 +239,9 @@ class RobotPlayer:
                 self.phase, self._hold_since_s = "hold", t
                 self.record.reach_end_s = t
                 self.record.reach_target_m = self.reacher.target.copy()
+                # proprioception: how far the arm lags its command (blocked by something?)
+                self.record.arm_lag_rad = float(np.max(np.abs(
+                    world.commanded_joints(ARM) - world.read_joints(ARM))))
         elif self.phase == "hold":
             if t - self._hold_since_s >= cfg.hold_s:
                 self.phase = "return"

@@ -136,6 +136,7 @@ def score_round(script: RoundScript, trace: Trace, record, params) -> dict:
             out[f"frac_{name}"] = (final[0] - onset) / duration
         out[f"decisions_{name}"] = [[round(s, 3), g] for s, g in decisions]
     out["switch"] = bool(script.switch_to)
+    out["arm_lag_rad"] = record.arm_lag_rad
     out["vite_goals"] = [g for _, g in record.vite_targets]
     out["followed"] = bool(record.vite_targets) and record.vite_targets[-1][1] == script.final_goal
     partner_speed = _speeds(t, trace.partner_hand_m)

@@ -63,3 +63,66 @@ def test_random_script_is_seeded_and_replayable():
             pos = world.truth.object_position(name)
             assert world.table.contains_xy(pos[0], pos[1])
         assert "demonstrator/demo_hand" in world.link_poses()
+
+
+def _reach_trace(world, obj, **options):
+    demo = world.demonstrator
+    demo.reach_for(obj, **options)
+    hand = []
+    while demo.busy and world.time_s < 20:
+        world.step(2)
+        hand.append(world.truth.demonstrator_hand_position())
+    return np.array(hand)
+
+
+def test_goal_reach_switch_keeps_the_velocity_continuous_and_ends_at_the_second_goal():
+    with World.open(_scene(), BALTAZAR, seed=0) as world:
+        hand = _reach_trace(world, "red_ball", switch_to="blue_block", switch_at_frac=0.4)
+        velocity = np.diff(hand, axis=0) / (2 * world.dt_s)
+        jumps = np.linalg.norm(np.diff(velocity, axis=0), axis=1)
+        assert jumps.max() < 0.1 * np.linalg.norm(velocity, axis=1).max()  # no velocity step
+        blue = world.truth.object_position("blue_block")
+        assert np.linalg.norm(hand[-1] - (blue + [0, 0, 0.08])) < 0.01  # above the new goal
+        events = [(e["event"], e["goal"]) for e in world.demonstrator.timeline]
+        assert events[:3] == [("move_start", "red_ball"), ("switch", "blue_block"),
+                              ("move_end", "blue_block")]
+        red = world.truth.object_position("red_ball")
+        # it had headed for the red ball first: closer to it than a straight path would be
+        closest_red = np.min(np.linalg.norm(hand[:, :2] - red[:2], axis=1))
+        assert closest_red < np.linalg.norm(hand[0, :2] - red[:2]) - 0.05
+
+
+def test_goal_reach_bows_sideways_and_runs_at_its_speed():
+    with World.open(_scene(), BALTAZAR, seed=0) as world:
+        straight = _reach_trace(world, "red_ball", lateral_curvature=0.0, peak_speed_m_s=0.3)
+        world.demonstrator.reset()
+        world.step(2)
+        bowed = _reach_trace(world, "red_ball", lateral_curvature=0.15, peak_speed_m_s=0.6)
+        start, end = straight[0, :2], straight[-1, :2]
+        axis = (end - start) / np.linalg.norm(end - start)
+        normal = np.array([-axis[1], axis[0]])
+        off = lambda path: np.max(np.abs((path[:, :2] - start) @ normal))  # noqa: E731
+        assert off(straight) < 0.005 and off(bowed) > 0.03
+        assert len(bowed) < 0.7 * len(straight)  # twice as fast: about half the time
+
+
+def test_wait_for_robot_waits_until_the_robot_arm_moved_and_stopped():
+    with World.open(_scene(), BALTAZAR, seed=0) as world:
+        demo = world.demonstrator
+        demo.wait_for_robot(still_s=0.3, timeout_s=10.0, reaction_s=0.0)
+        world.step(240)
+        assert demo.busy and demo.waiting_for_robot  # the robot has not taken its turn
+        q = world.read_joints("arm")
+        world.command_joints("arm", q + 0.3)
+        world.step(240)
+        assert demo.busy or world.time_s > 1.9
+        world.step(240)
+        assert not demo.busy  # it moved, then stayed still for 0.3 s
+        assert world.time_s < 4.0
+
+
+def test_can_reach_tells_near_from_far():
+    with World.open(_scene(), BALTAZAR, seed=0) as world:
+        demo = world.demonstrator
+        assert demo.can_reach((0.45, 0.1, 0.73))
+        assert not demo.can_reach((0.05, 0.1, 0.73))  # across the whole table

@@ -30,6 +30,16 @@ TINY = {
                                                      {"name": "boundary", "movements": 1}],
                                    "grid_movements": 0, "switch_trials": 0},
                            gate={"control_dt_ms": {"min": 0}}),
+    "imitate_reach": dict(params={"rounds": 1, "reach_timeout_s": 1.5},
+                          scene={"image": SMALL_IMAGES, "demonstrator": {
+                              "shoulder_m": [0.80, 0.0, 0.85], "rest_hand_m": [0.62, 0.0, 0.72]},
+                              "objects": [
+                                  {"name": "red_ball", "colour": "red", "position_m": [0.3, 0, 0]},
+                                  {"name": "green_block", "shape": "box", "colour": "green",
+                                   "position_m": [0.35, -0.1, 0]},
+                                  {"name": "blue_cylinder", "shape": "cylinder",
+                                   "colour": "blue", "position_m": [0.35, 0.1, 0]}]},
+                          gate={"rounds": {"min": 0}}),
 }
 
 

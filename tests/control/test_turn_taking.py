@@ -1,0 +1,55 @@
+"""The partner's turn seen from its hand: start, arrival at a goal, back at rest; the policy."""
+
+import numpy as np
+import pytest
+
+from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
+from devstages.sim.demonstrator import min_jerk
+
+DT = 0.05
+REST = np.array([0.62, 0.0, 0.70])
+GOAL = np.array([0.35, -0.1, 0.74])
+
+
+def _segment(a, b, duration_s):
+    return [a + min_jerk(k * DT / duration_s) * (b - a) for k in range(int(duration_s / DT))]
+
+
+def _turn(jitter_m=0.006, seed=0):
+    rng = np.random.default_rng(seed)
+    path = ([REST] * 20 + _segment(REST, GOAL, 1.2) + [GOAL] * 12 + _segment(GOAL, REST, 1.2)
+            + [REST] * 20)
+    return [p + rng.normal(0.0, jitter_m, 3) for p in path]
+
+
+def test_a_turn_gives_start_arrival_and_end_in_order():
+    watcher = PartnerWatcher()
+    for k, p in enumerate(_turn()):
+        watcher.update(k * DT, p)
+    events = [e for _, e in watcher.events]
+    assert events == ["turn_start", "arrived", "turn_end"]
+    times = dict((e, t) for t, e in watcher.events)
+    assert 1.0 < times["turn_start"] < 1.6  # the hand left during the reach's first half
+    assert 2.2 < times["arrived"] < 2.9  # still at the goal (the reach ended at 2.2 s)
+    assert times["turn_end"] > 3.9  # back at rest after the return (ends at 3.8 s)
+    assert watcher.at_rest
+
+
+def test_stereo_jitter_at_rest_starts_no_turn():
+    watcher = PartnerWatcher()
+    rng = np.random.default_rng(1)
+    for k in range(200):
+        watcher.update(k * DT, REST + rng.normal(0.0, 0.01, 3))
+    assert watcher.phase == "rest" and watcher.events == []
+
+
+def test_policy_waits_for_the_turn_or_anticipates():
+    watcher = PartnerWatcher()
+    watcher.phase = "acting"
+    assert not TurnPolicy("turn").may_act(watcher, True, False)
+    assert TurnPolicy("anticipate").may_act(watcher, True, False)
+    assert not TurnPolicy("anticipate").may_act(watcher, False, False)  # nothing decided
+    watcher.phase = "rest"
+    assert TurnPolicy("turn").may_act(watcher, True, True)
+    with pytest.raises(ValueError):
+        TurnPolicy("interrupt")
