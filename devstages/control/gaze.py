@@ -21,7 +21,8 @@ from typing import Callable
 import numpy as np
 
 from devstages.perception.camera import Intrinsics, pixel_ray
-from devstages.perception.stereo import RayPoint, fixation_point, point_on_ray_near, triangulate
+from devstages.perception.stereo import (RayPoint, closest_point_of_rays, point_on_ray_near,
+                                         triangulate)
 from devstages.perception.tracker import PointTracker
 
 PosesFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -51,12 +52,18 @@ class HeadModel:
         return len(self.eyes_rest_rad)
 
     def direction_errors_rad(self, point_m, q_neck, q_eyes) -> np.ndarray:
-        """(4,) [left x, left y, right x, right y] angle of the point off each optical axis."""
+        """(4,) [left x, left y, right x, right y] angle of the point off each eye's fovea ray
+        (the ray through the image centre; the optical axis when the intrinsics are exact).
+
+        Aiming at the image centre rather than the model's principal point keeps the loop's
+        fixed point where the blob sits at the fovea, whatever the intrinsics error."""
         out = np.empty(4)
-        for k, pose in enumerate(self.eye_poses(q_neck, q_eyes)):
+        for k, (pose, intr) in enumerate(zip(self.eye_poses(q_neck, q_eyes),
+                                             (self.intr_left, self.intr_right))):
             pc = pose[:3, :3].T @ (np.asarray(point_m, float) - pose[:3, 3])
-            out[2 * k] = math.atan2(pc[0], pc[2])
-            out[2 * k + 1] = math.atan2(pc[1], pc[2])
+            fovea_x, fovea_y = _fovea_angles_rad(intr)
+            out[2 * k] = math.atan2(pc[0], pc[2]) - fovea_x
+            out[2 * k + 1] = math.atan2(pc[1], pc[2]) - fovea_y
         return out
 
     def eye_eccentricity_rad(self, point_m, q_neck) -> float:
@@ -66,8 +73,11 @@ class HeadModel:
         return float(np.hypot(0.5 * (e[0] + e[2]), 0.5 * (e[1] + e[3])))
 
     def fixation(self, q_neck, q_eyes) -> RayPoint:
+        """Where the robot believes its eyes fixate: nearest point of the two fovea rays."""
         left, right = self.eye_poses(q_neck, q_eyes)
-        return fixation_point(left, right)
+        o1, d1 = pixel_ray(self.intr_left.centre_px, left, self.intr_left)
+        o2, d2 = pixel_ray(self.intr_right.centre_px, right, self.intr_right)
+        return closest_point_of_rays(o1, d1, o2, d2)
 
     def triangulate(self, uv_left, uv_right, q_neck, q_eyes) -> RayPoint:
         left, right = self.eye_poses(q_neck, q_eyes)
@@ -77,6 +87,12 @@ class HeadModel:
         left, right = self.eye_poses(q_neck, q_eyes)
         pose, intr = (left, self.intr_left) if eye == "left" else (right, self.intr_right)
         return pixel_ray(uv, pose, intr)
+
+
+def _fovea_angles_rad(intr: Intrinsics) -> tuple[float, float]:
+    """Horizontal and vertical angle of the image centre's ray off the model's optical axis."""
+    return (math.atan((intr.width_px / 2.0 - intr.cx_px) / intr.fx_px),
+            math.atan((intr.height_px / 2.0 - intr.cy_px) / intr.fy_px))
 
 
 def _dls_step(jac: np.ndarray, err: np.ndarray, damping: float) -> np.ndarray:

@@ -26,6 +26,13 @@ class Intrinsics:
 
     @property
     def centre_px(self) -> np.ndarray:
+        """The image centre (W/2, H/2): the fovea, known exactly from the image size. It is the
+        principal point of a true camera, not of an erred model of one."""
+        return np.array([self.width_px / 2.0, self.height_px / 2.0])
+
+    @property
+    def principal_point_px(self) -> np.ndarray:
+        """(cx, cy): where the optical axis meets the image in this (possibly erred) model."""
         return np.array([self.cx_px, self.cy_px])
 
     @property

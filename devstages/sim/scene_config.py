@@ -108,6 +108,31 @@ class DemonstratorConfig:
     script: tuple[DemoStepConfig, ...] = param((), help="steps played at start (empty: none)")
 
 
+@dataclass(frozen=True)
+class ModelErrorConfig:
+    """How the robot's own kinematic model differs from the simulated body it lives in.
+
+    `world.chain(tip)`, `world.eye_poses()` and `world.camera_intrinsics(eye)` (what stages
+    compute with) use the erred model; rendering, physics and `world.truth` use the true one.
+    Every amount is the half-width of a uniform draw, made once per world from `seed`, so the
+    robot is off by at most that much and a run is reproducible. The robot is never told the
+    error: it has to learn (or tolerate) it from what it sees.
+    """
+
+    joint_origin_m: float = param(0.0, min=0.0, max=0.05, unit="m",
+                                  help="offset of every joint origin, per axis, up to +-this")
+    joint_origin_rad: float = param(0.0, min=0.0, max=0.1, unit="rad",
+                                    help="rotation of every joint origin, per axis (roll, pitch, "
+                                         "yaw), up to +-this")
+    camera_focal_frac: float = param(0.0, min=0.0, max=0.3,
+                                     help="relative error of each eye's focal length (fx, fy "
+                                          "scaled together), up to +-this")
+    camera_centre_px: float = param(0.0, min=0.0, max=50.0, unit="px",
+                                    help="principal-point error of each eye, per axis, up to "
+                                         "+-this")
+    seed: int | None = param(None, min=0, help="draw of the error (null: the run's seed)")
+
+
 def _default_objects() -> tuple[ObjectConfig, ...]:
     return (
         ObjectConfig(name="red_ball", shape="sphere", colour="red", size_m=0.05,
@@ -136,6 +161,8 @@ class SceneConfig:
     pixel_noise_std: float = param(0.0, min=0.0, max=100.0, unit="grey levels",
                                    help="std of Gaussian noise added to eye images")
     image: ImageConfig | None = param(None, help="eye-camera overrides (None: robot's)")
+    model_error: ModelErrorConfig | None = param(
+        None, help="the robot's own kinematic model is off by these amounts (None: exact)")
     objects: tuple[ObjectConfig, ...] = param(_default_objects(), help="scene objects")
     demonstrator: DemonstratorConfig | None = param(None, help="demonstrator across the table")
     overview_camera: OverviewCameraConfig = param(OverviewCameraConfig(),

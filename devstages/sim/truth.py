@@ -43,12 +43,21 @@ class Truth:
         """True 4x4 world <- camera (OpenCV convention) of an eye."""
         return self._world._true_eye_pose(eye)
 
+    def camera_intrinsics(self, eye: str):
+        """The intrinsics images are rendered with (the robot's own may be erred)."""
+        return self._world._intrinsics[eye]
+
+    def chain(self, tip: str):
+        """The simulated body's kinematic chain (`world.chain` is the robot's erred model)."""
+        return self._world._true_chain(tip)
+
     def project(self, eye: str, point_m, inside_only: bool = True):
-        """(u, v) px where a world point appears in the eye's image, with the TRUE eye pose.
+        """(u, v) px where a world point appears in the eye's image, with the TRUE eye pose
+        and intrinsics.
 
         None if the point is behind the camera, or (inside_only) outside the image.
         """
-        intr = self._world.camera_intrinsics(eye)
+        intr = self.camera_intrinsics(eye)
         uv, depth = camera.project(np.asarray(point_m, dtype=float), self.eye_pose(eye), intr)
         if depth[0] <= 0:
             return None

@@ -23,6 +23,7 @@ from devstages.perception.camera import Intrinsics
 from devstages.sim import rendering
 from devstages.sim.demonstrator import Demonstrator
 from devstages.sim.experimenter import Experimenter
+from devstages.sim.model_error import erred_intrinsics, erred_joints, model_error_rng
 from devstages.sim.robot_spec import RobotSpec, load_robot_spec
 from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table, check_object,
                                          object_placement_m, resolve_table)
@@ -109,7 +110,8 @@ class World:
         base_pose = np.eye(4)
         base_pose[:3, 3] = robot.base_position_m
         self._base_pose = base_pose
-        self._chains: dict[str, KinematicChain] = {}
+        self._chains: dict[str, KinematicChain] = {}  # the robot's own (possibly erred) model
+        self._true_chains: dict[str, KinematicChain] = {}  # the simulated body (truth only)
         self.groups: dict[str, JointGroup] = {}
         self._motors: dict[str, _Motor] = {}
         for name, g in robot.groups.items():
@@ -133,6 +135,13 @@ class World:
             self._intrinsics[eye] = Intrinsics.from_vertical_fov(int(w), int(h), float(fov))
         self._projection = {eye: rendering.projection_matrix(i, c)
                             for eye, i in self._intrinsics.items()}
+        self._model_joints = self._urdf_joints
+        self._model_intrinsics = dict(self._intrinsics)
+        if scene.model_error is not None:
+            rng = model_error_rng(scene.model_error, seed)
+            self._model_joints = erred_joints(self._urdf_joints, scene.model_error, rng)
+            self._model_intrinsics = {eye: erred_intrinsics(i, scene.model_error, rng)
+                                      for eye, i in self._intrinsics.items()}
         self._objects: dict[str, int] = {}
         self._object_specs = {o.name: o for o in scene.objects}
         if len(self._object_specs) != len(scene.objects):
@@ -299,7 +308,9 @@ class World:
 
     # ---- cameras and kinematics --------------------------------------------------------------
     def camera_intrinsics(self, eye: str) -> Intrinsics:
-        return self._intrinsics[eye]
+        """The robot's own (believed) intrinsics: erred under scene.model_error. Images are
+        rendered with the true ones (`world.truth.camera_intrinsics`)."""
+        return self._model_intrinsics[eye]
 
     @property
     def eyes(self) -> tuple[str, ...]:
@@ -336,14 +347,26 @@ class World:
         return rendering.render(c, list(view), list(proj), cam.width_px, cam.height_px)
 
     def chain(self, tip: str) -> KinematicChain:
-        """Numpy chain from the torso to a named tip (robot.yaml `tips`) or any URDF link."""
+        """Numpy chain from the torso to a named tip (robot.yaml `tips`) or any URDF link, as
+        the robot models itself (erred under scene.model_error; the body itself is not)."""
         if tip not in self._chains:
-            link = self.robot.tips.get(tip, tip)
-            if link not in self._link_index:
-                raise KeyError(f"robot {self.robot.name!r} has no tip or link {tip!r}; "
-                               f"tips: {sorted(self.robot.tips)}")
-            self._chains[tip] = build_chain(self._urdf_joints, link, self._base_pose)
+            self._chains[tip] = build_chain(self._model_joints, self._tip_link(tip),
+                                            self._base_pose)
         return self._chains[tip]
+
+    def _true_chain(self, tip: str) -> KinematicChain:
+        """The simulated body's chain (for world.truth and tests)."""
+        if tip not in self._true_chains:
+            self._true_chains[tip] = build_chain(self._urdf_joints, self._tip_link(tip),
+                                                 self._base_pose)
+        return self._true_chains[tip]
+
+    def _tip_link(self, tip: str) -> str:
+        link = self.robot.tips.get(tip, tip)
+        if link not in self._link_index:
+            raise KeyError(f"robot {self.robot.name!r} has no tip or link {tip!r}; "
+                           f"tips: {sorted(self.robot.tips)}")
+        return link
 
     def _joint_value_map(self, joint_state: dict[str, np.ndarray] | None) -> dict[str, float]:
         state = joint_state if joint_state is not None else {
@@ -360,7 +383,8 @@ class World:
         return np.array([values[j] for j in self.chain(tip).joint_names])
 
     def eye_poses(self, joint_state: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
-        """4x4 world <- camera (OpenCV) per eye, from the chains and the given or read joints."""
+        """4x4 world <- camera (OpenCV) per eye, from the robot's own chains (erred under
+        scene.model_error) and the given or read joints."""
         values = self._joint_value_map(joint_state)
         out = {}
         for eye in self._intrinsics:
