@@ -79,12 +79,15 @@ def _moving_trials(params) -> int:
     return min(params.trials, max(1, int(round(params.moving_fraction * params.trials))))
 
 
-def _true_errors(world, point_m) -> tuple[float, float]:
+def _measure_true_errors(world, point_m) -> tuple[float, float]:
     """Mean over both eyes of the true target's image distance from the centre (px) and of its
-    angle off the optical axis (deg); capped at the image diagonal / 90 deg when behind."""
+    angle off the optical axis (deg); capped at the image diagonal / 90 deg when behind.
+
+    True pose and true intrinsics: the robot's own (possibly erred) model plays no part, so
+    these pixel errors measure where the target really lands in the images."""
     px, deg = [], []
     for eye in ("left", "right"):
-        intr = world.camera_intrinsics(eye)
+        intr = world.truth.camera_intrinsics(eye)
         pose = world.truth.eye_pose(eye)
         uv, depth = project(point_m, pose, intr)
         diagonal = math.hypot(intr.width_px, intr.height_px)
@@ -255,7 +258,7 @@ class VergenceStage(Stage):
         shift_deg = math.degrees(fx.head.eye_eccentricity_rad(target, world.read_joints("head")))
         true_px, true_deg, ok_run, searched = [], [], 0, False
         for step in range(p.max_settle_steps):
-            err_px, err_deg = _true_errors(world, target)  # what the images about to be seen show
+            err_px, err_deg = _measure_true_errors(world, target)  # what the next images show
             obs = fx.step()
             true_px.append(err_px)
             true_deg.append(err_deg)
@@ -304,7 +307,7 @@ class VergenceStage(Stage):
             a = phase0 + omega * dt * (step + 1)
             point = centre + radius * (math.cos(a) * across + math.sin(a) * second)
             world.experimenter.place(p.target, point)
-            err_px, _ = _true_errors(world, point)
+            err_px, _ = _measure_true_errors(world, point)
             obs = fx.step()
             errors.append(err_px)
             ctx.log_images("eyes", obs.images)
