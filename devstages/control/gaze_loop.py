@@ -12,6 +12,7 @@ import numpy as np
 
 from devstages.control.gaze import GazeCommand, GazeController, GazeGains, HeadModel
 from devstages.perception.blobs import Blob, find_blob
+from devstages.perception.proprioception import JointEstimator
 
 NECK, EYES = "head", "eyes"
 
@@ -87,6 +88,19 @@ class Fixator:
         self.controller = GazeController(self.head, self.steps_per_control * self.world.dt_s,
                                          self.gains)
         self.images_rendered = 0
+        self.joint_estimators = {g: JointEstimator(self.world.groups[g].max_velocity_rad_s)
+                                 for g in (NECK, EYES)}
+        self._last_read_s: float | None = None
+
+    def head_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """(neck, eyes) angles from a fresh encoder reading filtered with the commands sent
+        (`JointEstimator`): encoder noise averages out while the head holds still."""
+        now = float(self.world.time_s)
+        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
+        self._last_read_s = now
+        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
+                                                     self.world.commanded_joints(g), elapsed)
+                     for g in (NECK, EYES))
 
     def look(self) -> tuple[dict, dict]:
         images = self.world.render_eyes()
@@ -97,8 +111,7 @@ class Fixator:
 
     def step(self) -> GazeObservation:
         """Render, detect, command; then let the world run one control period."""
-        q_neck = self.world.read_joints(NECK)
-        q_eyes = self.world.read_joints(EYES)
+        q_neck, q_eyes = self.head_joints()
         images, blobs = self.look()
         cmd = self.controller.step(q_neck, q_eyes, *(
             None if blobs.get(e) is None else blobs[e].centroid_px for e in ("left", "right")))
@@ -108,8 +121,9 @@ class Fixator:
         return GazeObservation(images, blobs, q_neck, q_eyes, cmd)
 
     def fixation_point(self):
-        """The point nearest both optical axes, from the read head joints."""
-        return self.head.fixation(self.world.read_joints(NECK), self.world.read_joints(EYES))
+        """Where the robot believes it fixates: the point nearest both fovea rays, from its own
+        head model and the filtered head joints (the model's error is in it)."""
+        return self.head.fixation(*self.head_joints())
 
     def reset(self) -> None:
         self.controller.reset()
