@@ -6,6 +6,15 @@ Each trial: the experimenter places the target at random in the near space, the 
 and fixates until its own centroids sit within tolerance for a few steps, then (for a fraction of
 the trials) the target moves on a circle and the robot pursues it.
 
+Sensing is imperfect (configs/pathway_realistic.yaml): the Fixator filters encoder noise with
+the commands it sent (perception/proprioception.py), and gaze aims each image's centre, so
+fixation stays closed-loop on pixels whatever the robot's head model gets wrong. What the
+metrics measure: the pixel errors (fixation_error_px, pursuit_error_px, the gates: Table 1's
+"vergence" and "object foveation/tracking") are scored with the TRUE eye poses and intrinsics
+and do not depend on the robot's model; `true_depth_error_cm` says whether the true eyes verge
+on the target; `depth_error_cm` is where the robot BELIEVES it fixates (its own head model), so
+it carries the model error and is reported, not gated (the seed claims no depth accuracy).
+
 Logged (topics under /<label>/): `eyes/left`, `eyes/right` (images at log.image_hz); `gaze` (every
 control step: phase, mode track/mono/coast/search, centroids and blob areas, neck and eye angles,
 the robot's 3-D target estimate, the true image error); `trial` (target, errors, settle steps).
@@ -22,7 +31,8 @@ from devstages.control.gaze import GazeGains
 from devstages.control.gaze_loop import Fixator
 from devstages.core.stage import Stage, param
 from devstages.stages.scene_checks import held_target_problems
-from devstages.perception.camera import project
+from devstages.perception.camera import pixel_ray, project
+from devstages.perception.stereo import closest_point_of_rays
 
 
 @dataclass(frozen=True)
@@ -99,6 +109,17 @@ def _measure_true_errors(world, point_m) -> tuple[float, float]:
     return float(np.mean(px)), float(np.mean(deg))
 
 
+def _measure_true_depth_error_cm(world, point_m) -> float:
+    """Distance (cm) from the target of the point the TRUE eyes fixate (nearest point of their
+    image-centre rays, true poses and intrinsics): whether the eyes really verge on it."""
+    rays = []
+    for eye in ("left", "right"):
+        intr = world.truth.camera_intrinsics(eye)
+        rays += list(pixel_ray(intr.centre_px, world.truth.eye_pose(eye), intr))
+    fixation = closest_point_of_rays(*rays)
+    return 100.0 * float(np.linalg.norm(fixation.point_m - np.asarray(point_m, float)))
+
+
 class VergenceStage(Stage):
     name = "vergence"
     Params = VergenceParams
@@ -134,8 +155,9 @@ class VergenceStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("fixation_error_px", "fixation_error_deg", "settle_steps", "pursuit_error_px",
-                "pursuit_max_error_px", "depth_error_cm", "gaze_shift_deg", "eye_eccentricity_deg", "fixated_rate",
-                "search_rate", "trials", "images_rendered")
+                "pursuit_max_error_px", "depth_error_cm", "true_depth_error_cm", "gaze_shift_deg",
+                "eye_eccentricity_deg", "fixated_rate", "search_rate", "trials",
+                "images_rendered")
 
     @classmethod
     def metric_help(cls):
@@ -146,7 +168,11 @@ class VergenceStage(Stage):
             "settle_steps": "median control steps until the true error stays under tolerance",
             "pursuit_error_px": "mean true image error while the target moves",
             "pursuit_max_error_px": "largest true image error while a target moves",
-            "depth_error_cm": "distance of the vergence fixation point from the true target",
+            "depth_error_cm": "distance of the robot's own fixation point (its head model and "
+                              "filtered joints) from the true target: carries scene.model_error "
+                              "(stereo over a 68 mm baseline turns mm into cm)",
+            "true_depth_error_cm": "distance of the true eyes' fixation point from the target: "
+                                   "whether the eyes really verge on it (model-independent)",
             "gaze_shift_deg": "at a trial's start, how far the eyes would have to turn from rest",
             "eye_eccentricity_deg": "after fixating, how far the eyes are turned from their rest "
                                     "in the head (the neck has re-centred them from the shift)",
@@ -212,7 +238,8 @@ class VergenceStage(Stage):
         n_moving = _moving_trials(p)
         if n_moving > 0:
             moving[rng.choice(p.trials, size=n_moving, replace=False)] = True
-        fix_px, fix_deg, settle, depth, fixated, searched, ecc, shift = ([] for _ in range(8))
+        fix_px, fix_deg, settle, depth, true_depth, fixated, searched, ecc, shift = (
+            [] for _ in range(9))
         pursuit, pursuit_max = [], []
         for trial in range(p.trials):
             target = self._random_target(rng, fx, table_z)
@@ -222,6 +249,7 @@ class VergenceStage(Stage):
             fix_deg.append(result["fixation_error_deg"])
             settle.append(result["settle_steps"])
             depth.append(result["depth_error_cm"])
+            true_depth.append(result["true_depth_error_cm"])
             ecc.append(result["eye_eccentricity_deg"])
             shift.append(result["gaze_shift_deg"])
             fixated.append(result["fixated"])
@@ -243,6 +271,7 @@ class VergenceStage(Stage):
             "pursuit_error_px": float(np.mean(pursuit)) if pursuit else float("nan"),
             "pursuit_max_error_px": float(np.max(pursuit_max)) if pursuit else float("nan"),
             "depth_error_cm": float(np.mean(depth)),
+            "true_depth_error_cm": float(np.mean(true_depth)),
             "gaze_shift_deg": float(np.mean(shift)),
             "eye_eccentricity_deg": float(np.mean(ecc)),
             "fixated_rate": float(np.mean(fixated)),
@@ -255,7 +284,7 @@ class VergenceStage(Stage):
         """Control until the robot's own centroids stay within tolerance for `hold_steps`."""
         p, world = self.params, ctx.world
         fx.reset()
-        shift_deg = math.degrees(fx.head.eye_eccentricity_rad(target, world.read_joints("head")))
+        shift_deg = math.degrees(fx.head.eye_eccentricity_rad(target, fx.head_joints()[0]))
         true_px, true_deg, ok_run, searched = [], [], 0, False
         for step in range(p.max_settle_steps):
             err_px, err_deg = _measure_true_errors(world, target)  # what the next images show
@@ -276,11 +305,13 @@ class VergenceStage(Stage):
             settle_steps = p.max_settle_steps + 1  # never settled
         fixation = fx.fixation_point()
         depth_cm = 100.0 * float(np.linalg.norm(fixation.point_m - target))
+        true_depth_cm = _measure_true_depth_error_cm(world, target)
         ecc_deg = math.degrees(fx.head.eye_eccentricity_rad(fixation.point_m,
-                                                            world.read_joints("head")))
+                                                            fx.head_joints()[0]))
         return {"fixation_error_px": float(np.mean(true_px[-tail:])),
                 "fixation_error_deg": float(np.mean(true_deg[-tail:])),
                 "settle_steps": float(settle_steps), "depth_error_cm": depth_cm,
+                "true_depth_error_cm": true_depth_cm,
                 "gaze_shift_deg": shift_deg, "eye_eccentricity_deg": ecc_deg,
                 "fixated": bool(ok_run >= p.hold_steps), "searched": bool(searched),
                 "steps": len(true_px)}
@@ -288,8 +319,7 @@ class VergenceStage(Stage):
     def _pursue(self, ctx, fx: Fixator, start: np.ndarray, rng, trial: int) -> list[float]:
         """Move the target on a circle through `start` (partly in depth) and track it."""
         p, world = self.params, ctx.world
-        sight = start - 0.5 * sum(pose[:3, 3] for pose in fx.head.eye_poses(
-            world.read_joints("head"), world.read_joints("eyes")))
+        sight = start - 0.5 * sum(pose[:3, 3] for pose in fx.head.eye_poses(*fx.head_joints()))
         sight /= np.linalg.norm(sight)
         across = np.cross([0.0, 0.0, 1.0], sight)
         across /= np.linalg.norm(across)

@@ -119,3 +119,32 @@ def test_search_plan_covers_the_neck_range_and_eyes_look_aside():
     right = eyes_looking(head, np.zeros(2), 0.4, 0.5)
     left = eyes_looking(head, np.zeros(2), -0.4, 0.5)
     assert right[1] < 0 and right[2] < 0 and left[1] > 0 and left[2] > 0  # pan about +z
+
+
+def _erred_model(head, shift_px, focal_scale):
+    """The same head believed with a principal point `shift_px` off and a scaled focal length."""
+    import dataclasses
+
+    i = head.intr_left
+    wrong = Intrinsics(i.width_px, i.height_px, i.fx_px * focal_scale, i.fy_px * focal_scale,
+                       i.cx_px + shift_px[0], i.cy_px + shift_px[1])
+    return dataclasses.replace(head, intr_left=wrong, intr_right=wrong)
+
+
+def test_an_erred_principal_point_still_fixates_the_image_centre():
+    """Gaze aims each image's centre (the fovea), not the model's principal point, so the loop,
+    closed on pixels, centres the target whatever the intrinsics error; the robot's belief of
+    where it fixates (depth) carries the error instead."""
+    head = make_head()
+    model = _erred_model(head, (2.5, -2.0), 1.03)
+    ctrl = GazeController(model, 0.04, GazeGains(neck_gain=0.3))
+    point = np.array([0.45, 0.12, 0.45])
+    qn, qe = np.zeros(2), np.zeros(3)
+    for _ in range(30):
+        blobs = [find_blob(img, RED) for img in render(head, qn, qe, point)]
+        cmd = ctrl.step(qn, qe, *(b.centroid_px if b else None for b in blobs))
+        qn, qe = np.clip(cmd.q_neck_rad, qn - 0.08, qn + 0.08), cmd.q_eyes_rad
+    assert true_error_px(head, qn, qe, point) < 0.5  # the true images are centred
+    believed = model.fixation(qn, qe).point_m
+    assert np.linalg.norm(head.fixation(qn, qe).point_m - point) < 0.01
+    assert np.linalg.norm(believed - point) > 0.01  # the belief is off by the model error

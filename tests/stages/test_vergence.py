@@ -45,6 +45,24 @@ def test_noisy_pixels_and_encoders_still_fixate(tmp_path):
     assert r.metrics["fixation_error_px"] < 1.0 and r.metrics["pursuit_error_px"] < 3.0
 
 
+def test_the_worst_sensing_profile_fixates_every_trial(tmp_path):
+    """Encoder noise 0.01 rad, pixel noise 10 and an erred self-model (the limits of the
+    realistic profile): the robot still reports a stable fixation in every trial and the true
+    image errors meet the gate; the true eyes verge on the target while the robot's own belief
+    of the fixation point carries its model error."""
+    scene = {**SCENE, "pixel_noise_std": 10.0, "encoder_noise_rad": 0.01,
+             "model_error": {"joint_origin_m": 0.002, "joint_origin_rad": 0.003,
+                             "camera_focal_frac": 0.02, "camera_centre_px": 1.0}}
+    r = run_single_stage("vergence", {**TINY, "trials": 5}, scene=scene, out_dir=tmp_path,
+                         seed=2)
+    m = r.metrics
+    assert r.passed and m["fixated_rate"] == 1.0
+    assert m["fixation_error_px"] < 1.0 and m["pursuit_error_px"] < 3.0
+    assert m["settle_steps"] <= 12
+    assert m["true_depth_error_cm"] < 2.0
+    assert m["depth_error_cm"] > m["true_depth_error_cm"]
+
+
 def _load(tmp_path, params):
     """Validate a one-stage vergence config (no run)."""
     import yaml
