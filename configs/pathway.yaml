@@ -24,9 +24,12 @@ stages:
   - stage: vergence
     params: {trials: 30}
     gate:
-      fixation_error_px: {max: 1.0}
-      pursuit_error_px: {max: 3.0}
-    max_attempts: 2
+      fixation_error_px: {max: 1.0}   # true image error after settling (foveation)
+      pursuit_error_px: {max: 3.0}    # true image error while the target moves (tracking)
+      fixated_rate: {min: 0.9}        # the robot itself must know it has fixated: later stages
+                                      # record what they foveate only then
+    max_attempts: 1                   # vergence learns nothing between attempts: a retry would
+                                      # only re-measure
   - stage: arm_head_map
     params: {samples: 300, babbling: motor, compare_babbling: true, test_targets: 40,
              test_postures: 40}

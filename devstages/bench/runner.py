@@ -1,7 +1,9 @@
 """`devstages bench`: figures that matter, measured, printed as a table (never asserted in tests).
 
-It times whole runs of configs/quick.yaml and configs/pathway.yaml (and each of their stages),
-their log sizes, and asks each
+It times whole runs of configs/quick.yaml, configs/pathway.yaml and configs/pathway_realistic.yaml
+(the same pathway under encoder and pixel noise and an erred self-model; the issue allows noise
+at most 2x the clean time, so the ratio is reported), each of their stages (wall and CPU time,
+stereo pairs rendered), their log sizes, and asks each
 area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
 """
 
@@ -28,19 +30,39 @@ def curriculum_figures(config: Path) -> dict[str, float]:
     cfg = load_config(config)
     with tempfile.TemporaryDirectory(prefix="devstages-bench-") as tmp:
         out = Path(tmp) / "run"
-        started = time.perf_counter()
+        started, cpu_started = time.perf_counter(), time.process_time()
         summary = Scheduler(cfg, out, progress=Progress(quiet=False)).run()
         wall = time.perf_counter() - started
+        cpu = time.process_time() - cpu_started
         log_bytes = sum((out / name).stat().st_size for name in summary["logs"])
         sim_s = _sim_seconds(out / "run.mcap")
-    figures = {f"{cfg.name}_run_wall_s": wall, f"{cfg.name}_passed": float(summary["passed"]),
+    # CPU time beside wall time: on a shared machine the wall clock also counts other jobs
+    figures = {f"{cfg.name}_run_wall_s": wall, f"{cfg.name}_run_cpu_s": cpu,
+               f"{cfg.name}_passed": float(summary["passed"]),
                f"{cfg.name}_log_MB": log_bytes / 1e6}
     if sim_s > 0:
         figures[f"{cfg.name}_simulated_s"] = sim_s
         figures[f"{cfg.name}_log_MB_per_sim_min"] = log_bytes / 1e6 / (sim_s / 60.0)
     for s in summary["stages"]:
         figures[f"{cfg.name}_stage_{s['name']}_wall_s"] = s["wall_s"]
+        images = (s.get("metrics") or {}).get("images_rendered")
+        if images is not None:
+            figures[f"{cfg.name}_stage_{s['name']}_stereo_pairs"] = float(images)
     return figures
+
+
+# (noisy curriculum, its clean counterpart): the noisy one's cost is reported as a ratio
+NOISE_PAIRS = (("pathway_realistic", "pathway"),)
+
+
+def noise_ratios(figures: dict[str, float]) -> dict[str, float]:
+    out = {}
+    for noisy, clean in NOISE_PAIRS:
+        for kind in ("wall", "cpu"):
+            a, b = figures.get(f"{noisy}_run_{kind}_s"), figures.get(f"{clean}_run_{kind}_s")
+            if a is not None and b:
+                out[f"{noisy}_over_{clean}_{kind}_ratio"] = a / b
+    return out
 
 
 def _sim_seconds(log: Path) -> float:
@@ -51,7 +73,7 @@ def _sim_seconds(log: Path) -> float:
     return events[-1].log_time_ns / 1e9 if events else 0.0
 
 
-DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml")
+DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml")
 
 
 def collect(config: Path | None) -> dict[str, float]:
@@ -59,6 +81,7 @@ def collect(config: Path | None) -> dict[str, float]:
     configs = [config] if config else [REPO_ROOT / "configs" / name for name in DEFAULT_CURRICULA]
     for path in configs:
         figures.update(curriculum_figures(path))
+    figures.update(noise_ratios(figures))
     for module_name in AREAS:
         try:
             module = importlib.import_module(module_name)

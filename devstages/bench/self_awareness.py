@@ -1,4 +1,6 @@
-"""Bench figures for the self-awareness stages: wall time at default settings, images rendered.
+"""Bench figures for the self-awareness stages: wall time at default settings, images rendered,
+and vergence again at the worst sensing the stages must pass (0.01 rad, 10 grey levels, erred
+self-model).
 
 Both stages run once at their default parameters on baltazar, in the scene the pathway uses
 (a kinematic orange target sphere); rendering is what they spend their time on, so the figures
@@ -14,20 +16,24 @@ from pathlib import Path
 TARGET_SCENE = {"objects": [{"name": "target", "shape": "sphere", "colour": "orange",
                              "size_m": 0.03, "kinematic": True, "on_table": False,
                              "position_m": [0.4, 0.0, 0.8]}]}
+# the sensing of configs/pathway_realistic.yaml, at the top of the range stages must pass
+WORST_SENSING = {"encoder_noise_rad": 0.01, "pixel_noise_std": 10.0,
+                 "model_error": {"joint_origin_m": 0.002, "joint_origin_rad": 0.003,
+                                 "camera_focal_frac": 0.02, "camera_centre_px": 1.0}}
 
 
-def _run(stage: str, out: Path):
+def _run(stage: str, out: Path, scene: dict = TARGET_SCENE):
     from devstages.core.testing import run_single_stage
 
-    started = time.perf_counter()
-    result = run_single_stage(stage, {}, scene=TARGET_SCENE, out_dir=out)
-    return result, time.perf_counter() - started
+    started, cpu = time.perf_counter(), time.process_time()
+    result = run_single_stage(stage, {}, scene=scene, out_dir=out)
+    return result, time.perf_counter() - started, time.process_time() - cpu
 
 
 def figures() -> dict[str, float]:
     out: dict[str, float] = {}
     with tempfile.TemporaryDirectory(prefix="devstages-bench-self-") as tmp:
-        vergence, wall = _run("vergence", Path(tmp) / "vergence")
+        vergence, wall, clean_cpu = _run("vergence", Path(tmp) / "vergence")
         m = vergence.metrics
         out["vergence_wall_s"] = wall
         out["vergence_stereo_pairs"] = m["images_rendered"]
@@ -36,7 +42,19 @@ def figures() -> dict[str, float]:
         out["vergence_pursuit_error_px"] = m["pursuit_error_px"]
         out["vergence_depth_error_cm"] = m["depth_error_cm"]
 
-        ahm, wall = _run("arm_head_map", Path(tmp) / "arm_head_map")
+        noisy, noisy_wall, noisy_cpu = _run("vergence", Path(tmp) / "vergence_noisy",
+                                 {**TARGET_SCENE, **WORST_SENSING})
+        n = noisy.metrics
+        out["vergence_worst_sensing_wall_s"] = noisy_wall
+        out["vergence_worst_sensing_cpu_ratio"] = noisy_cpu / max(clean_cpu, 1e-9)
+        out["vergence_worst_sensing_stereo_pairs"] = n["images_rendered"]
+        out["vergence_worst_sensing_fixated_rate"] = n["fixated_rate"]
+        out["vergence_worst_sensing_fixation_error_px"] = n["fixation_error_px"]
+        out["vergence_worst_sensing_pursuit_error_px"] = n["pursuit_error_px"]
+        out["vergence_worst_sensing_true_depth_error_cm"] = n["true_depth_error_cm"]
+        out["vergence_worst_sensing_belief_depth_error_cm"] = n["depth_error_cm"]
+
+        ahm, wall, _ = _run("arm_head_map", Path(tmp) / "arm_head_map")
         m = ahm.metrics
         out["arm_head_map_wall_s"] = wall
         out["arm_head_map_samples"] = m["samples"]
