@@ -26,7 +26,7 @@ stages:
     gate:
       fixation_error_px: {max: 1.0}
       pursuit_error_px: {max: 3.0}
-    max_attempts: 2
+    max_attempts: 1   # vergence learns nothing between attempts: a retry would only re-measure
   - stage: arm_head_map
     params: {samples: 300, babbling: motor, compare_babbling: true, test_targets: 40,
              test_postures: 40}

@@ -86,6 +86,7 @@ def cmd_run(args) -> int:
     if args.seed is not None:
         overrides.append(f"seed={args.seed}")
     cfg = load_config(args.config, overrides)
+    _print_warnings(cfg)
     resume = None
     if args.resume is not None:
         if args.out is not None and args.out.resolve() != args.resume.resolve():
@@ -140,10 +141,16 @@ def cmd_validate(args) -> int:
     from devstages.config.loader import load_config
 
     cfg = load_config(args.config, args.overrides)
+    _print_warnings(cfg)
     labels = ", ".join(f"{s.label} ({s.stage})" for s in cfg.stages)
     print(f"{args.config}: ok: {cfg.name}, seed {cfg.seed}, robot {cfg.robot}, "
           f"{len(cfg.stages)} stage(s): {labels}")
     return EXIT_OK
+
+
+def _print_warnings(cfg) -> None:
+    for line in cfg.warnings:
+        print(f"devstages: warning: {line}", file=sys.stderr)
 
 
 def cmd_stages(args) -> int:

@@ -47,6 +47,7 @@ def stages_listing(as_json: bool = False) -> str:
             "requires": list(cls.requires), "provides": list(cls.provides),
             "metrics": list(cls.metric_names(params)),
             "default_gate": {m: dict(b) for m, b in cls.default_gate.items()},
+            "retry_keeps_learning": bool(cls.retry_keeps_learning),
             "params": describe_fields(cls.Params),
         })
     if as_json:
@@ -60,6 +61,9 @@ def stages_listing(as_json: bool = False) -> str:
         gate = ", ".join(f"{m} {' '.join(f'{k} {v:g}' for k, v in b.items())}"
                          for m, b in e["default_gate"].items())
         out.append(f"  default gate: {gate or '-'}")
+        out.append("  retry: " + ("keeps learning (an attempt continues from the last one)"
+                                  if e["retry_keeps_learning"] else
+                                  "re-measures only (nothing is learned between attempts)"))
         out.append("  params:")
         for p in e["params"]:
             unit = f" [{p['unit']}]" if p["unit"] else ""

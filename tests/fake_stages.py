@@ -40,6 +40,7 @@ class LearnerStage(Stage):
     Params = LearnerParams
     provides = ("counter_product",)
     needs_world = False
+    retry_keeps_learning = True
     default_gate = {"score": {"min": 0.5}}
 
     @classmethod

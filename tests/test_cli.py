@@ -16,9 +16,26 @@ def test_stages_lists_params_metrics_and_products(fake_registry, capsys):
     rate = next(p for p in learner["params"] if p["name"] == "rate")
     assert rate["type"] == "number" and rate["default"] == 0.3 and rate["min"] == 0.0
     assert listing["consumer"]["requires"] == ["counter_product"]
+    assert learner["retry_keeps_learning"] is True
+    assert listing["consumer"]["retry_keeps_learning"] is False
+    assert listing["vergence"]["retry_keeps_learning"] is False
+    assert listing["arm_head_map"]["retry_keeps_learning"] is True
     assert main(["stages"]) == 0
     text = capsys.readouterr().out
     assert "learner:" in text and "rate: number = 0.3" in text
+    consumer = text[text.index("consumer:"):].split("\n\n")[0]
+    assert "retry: re-measures only (nothing is learned between attempts)" in consumer
+    assert "retry: keeps learning" in text[text.index("learner:"):].split("\n\n")[0]
+
+
+def test_shipped_configs_retry_only_stages_that_keep_learning():
+    from pathlib import Path
+
+    from devstages.config.loader import load_config
+
+    root = Path(__file__).resolve().parents[1] / "configs"
+    for path in sorted(root.glob("*.yaml")):
+        assert not load_config(path).warnings, path
 
 
 def test_progress_shows_stage_attempt_trial_and_metric():

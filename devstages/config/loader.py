@@ -320,6 +320,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     entries = []
     provided = set(available_products)
     provider: dict[str, str] = {}
+    warnings: list[str] = []
     for i, item in enumerate(raw_stages):
         entry = _stage_entry(item, i, src, table, scene, robot_spec)
         if entry.label in {e.label for e in entries}:
@@ -340,9 +341,16 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
             provider[product] = entry.label
             provided.add(product)
         entries.append(entry)
+        if entry.max_attempts > 1 and not cls.retry_keeps_learning:
+            where = ("stages", i, "max_attempts")
+            warnings.append(InputError(src(where), format_path(where), (
+                f"stage '{entry.stage}' learns nothing between attempts, so its "
+                f"{entry.max_attempts} attempts only re-measure: a second draw at the gate, "
+                "not more learning (devstages stages shows which stages keep learning)")).line())
     return RunConfig(name=name, seed=seed, robot=robot_name, robot_dir=robot_dir, scene=scene,
                      log=log, stages=tuple(entries), source=path,
-                     robot_sha256=robot_fingerprint(robot_dir), stage_table=table)
+                     robot_sha256=robot_fingerprint(robot_dir), stage_table=table,
+                     warnings=tuple(warnings))
 
 
 def _stage_cls(table, name):

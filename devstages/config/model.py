@@ -72,6 +72,9 @@ class RunConfig:
     source: Path
     robot_sha256: str = ""  # of robot.yaml and the URDF: what "the same robot" means for resume
     stage_table: dict = field(default_factory=dict, compare=False, repr=False)
+    # things a run may do but a user would not expect (file: key path: why), shown by
+    # validate and run and kept in summary.json
+    warnings: tuple[str, ...] = field(default=(), compare=False)
 
     def plain(self) -> dict:
         """The resolved config as plain data, every default filled in (written as config.yaml)."""

@@ -28,6 +28,13 @@ class Stage:
     default_gate: ClassVar[Mapping[str, Mapping[str, float]]] = {}
     needs_world: ClassVar[bool] = True
     summary: ClassVar[str] = ""
+    # True when the same stage object learns more on each attempt (babbles more samples), so a
+    # retry can pass a gate the last attempt failed. False (the default): a retry only
+    # re-measures with fresh random trials, a second draw at the gate rather than more
+    # learning; validation warns when such a stage is given max_attempts > 1. A stage must
+    # claim learning explicitly, so one that forgets to say gets the warning, not silent
+    # gate-shopping.
+    retry_keeps_learning: ClassVar[bool] = False
 
     @classmethod
     def metric_names(cls, params: Any) -> tuple[str, ...]:

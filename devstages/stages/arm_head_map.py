@@ -103,6 +103,7 @@ class ArmHeadMapStage(Stage):
     default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0},
                     "target_found_rate": {"min": 0.9}, "hand_found_rate": {"min": 0.9}}
     summary = "babble the arm, foveate the hand, learn the bidirectional arm-head map"
+    retry_keeps_learning = True  # a retry babbles more samples on top of every earlier one
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:

@@ -158,6 +158,7 @@ class ReachingStudyStage(Stage):
     requires = ()
     provides = ()
     summary = "the seed's reaching-controller study (Figures 2-5) executed in pybullet"
+    retry_keeps_learning = False  # a study measures fixed controllers: a retry re-measures
     default_gate = {
         "cartesian_isj_rank_boundary": {"min": 4},
         "angular_isj_rank_boundary": {"max": 0},

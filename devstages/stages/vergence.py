@@ -103,6 +103,7 @@ class VergenceStage(Stage):
     provides = ()
     default_gate = {"fixation_error_px": {"max": 1.0}, "pursuit_error_px": {"max": 3.0}}
     summary = "fixate and pursue a coloured target with eyes (version, vergence) and neck"
+    retry_keeps_learning = False  # a retry re-measures: nothing is learned between attempts
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
