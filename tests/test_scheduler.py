@@ -136,7 +136,7 @@ def test_resume_checks_stages_against_the_config_they_passed_under(write_config,
     assert "min: 100" in (out / "config.yaml").read_text()  # run.mcap's config is kept
     assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 0
     code = main(["run", str(path), "--resume", str(out), "--quiet",
-                 "--set", "stages.consumer.gate.seen.min=100"])
+                 "--set", "stages.consumer.params.fail=true"])
     assert code == 2
     assert "stages[1]: stage 'consumer' passed in the run being resumed but is configured " \
            "differently" in capsys.readouterr().err
@@ -184,3 +184,82 @@ def test_out_that_is_a_file_is_bad_input(write_config, fake_registry, tmp_path, 
     target.write_text("x")
     assert main(["run", str(config(write_config)), "--out", str(target), "--quiet"]) == 2
     assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_summary_keeps_every_attempt(write_config, fake_registry, tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", str(config(write_config, rate=0.2, attempts=4)), "--out", str(out),
+                 "--quiet"]) == 0
+    learner = summary_of(out)["stages"][0]
+    history = learner["attempt_history"]
+    assert [a["attempt"] for a in history] == [1, 2, 3] == list(range(1, learner["attempts"] + 1))
+    assert [a["passed"] for a in history] == [False, False, True]
+    assert [a["metrics"]["samples"] for a in history] == [3.0, 6.0, 9.0]
+    scores = [a["metrics"]["score"] for a in history]
+    assert scores == sorted(scores) and history[0]["gate"]["score"]["value"] == scores[0]
+    assert not history[0]["gate"]["score"]["passed"] and history[-1]["gate"]["score"]["passed"]
+    # the stage's own fields are the last attempt's, as before
+    assert learner["metrics"] == history[-1]["metrics"] and learner["gate"] == history[-1]["gate"]
+
+
+def test_resume_judges_stored_metrics_against_the_gate_now(write_config, fake_registry,
+                                                            tmp_path, capsys):
+    out = tmp_path / "run"
+    path = config(write_config)
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    first = summary_of(out)
+    score = first["stages"][0]["metrics"]["score"]
+    assert first["stages"][0]["passed"] and 0.5 <= score < 0.9
+    # a stricter gate on the passed learner: its stored score fails it, so it runs again (and
+    # fails again, its attempts exhausted) instead of being trusted for its `passed` flag
+    code = main(["run", str(path), "--resume", str(out), "--quiet",
+                 "--set", "stages.learner.gate.score.min=5",
+                 "--set", "stages.learner.max_attempts=1"])
+    assert code == 1
+    s = summary_of(out)
+    learner = s["stages"][0]
+    assert not learner.get("resumed") and not learner["passed"]
+    assert "stored metrics fail the gate now (score = " in learner["rerun_reason"]
+    assert s["failed"]["stage"] == "learner" and s["failed"]["threshold"] == 5
+    assert "stage 'learner' failed its gate" in capsys.readouterr().err
+    # a looser gate: the stored metrics pass it, the stage is kept, its gate detail is the new one
+    out2 = tmp_path / "run2"
+    main(["run", str(path), "--out", str(out2), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    assert main(["run", str(path), "--resume", str(out2), "--quiet",
+                 "--set", "stages.learner.gate.score.min=0.4"]) == 0
+    learner = summary_of(out2)["stages"][0]
+    assert learner["resumed"] and learner["gate"]["score"]["min"] == 0.4
+    assert learner["gate_passed_earlier"]["score"]["min"] == 0.5
+
+
+def test_resume_does_not_trust_a_stored_passed_flag(write_config, fake_registry, tmp_path):
+    out = tmp_path / "run"
+    path = config(write_config)
+    main(["run", str(path), "--out", str(out), "--quiet",
+          "--set", "stages.consumer.gate.seen.min=100"])
+    data = summary_of(out)
+    data["stages"][0]["metrics"]["score"] = 0.1  # a summary that says passed with a failing score
+    (out / "summary.json").write_text(json.dumps(data))
+    assert main(["run", str(path), "--resume", str(out), "--quiet"]) == 0
+    learner = summary_of(out)["stages"][0]
+    assert not learner.get("resumed") and learner["passed"] and "rerun_reason" in learner
+
+
+def test_retry_of_a_stage_that_learns_nothing_is_a_warning(write_config, fake_registry,
+                                                           tmp_path, capsys):
+    path = config(write_config)
+    assert main(["validate", str(path), "--set", "stages.consumer.max_attempts=3"]) == 0
+    err = capsys.readouterr().err
+    assert "devstages: warning: --set: stages[1].max_attempts: stage 'consumer' learns " \
+           "nothing between attempts, so its 3 attempts only re-measure" in err
+    assert main(["validate", str(path)]) == 0  # the learner's retries are no warning
+    assert "warning" not in capsys.readouterr().err
+    out = tmp_path / "run"
+    path.write_text(path.read_text().replace("gate: {seen: {min: 0.1}}",
+                                             "gate: {seen: {min: 0.1}}\n    max_attempts: 2"))
+    assert main(["validate", str(path)]) == 0
+    assert f"warning: {path}: stages[1].max_attempts" in capsys.readouterr().err
+    main(["run", str(path), "--out", str(out), "--quiet"])
+    assert "stages[1].max_attempts" in summary_of(out)["warnings"][0]

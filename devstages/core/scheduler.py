@@ -34,9 +34,12 @@ class StageDefect(RuntimeError):
 @dataclass
 class ResumeState:
     summary: dict
-    passed: list[dict]  # summary entries of the stages already passed, in order
+    passed: list[dict]  # summary entries of the stages kept from the earlier run, in order
     products: dict[str, Any] = field(default_factory=dict)
     logs: list[str] = field(default_factory=list)
+    # why the first stage that is not kept runs again although it passed earlier (its stored
+    # metrics fail the gate of the resumed config), by stage index
+    rerun: dict[int, str] = field(default_factory=dict)
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -82,10 +85,29 @@ def _read_earlier_run(run_dir: Path) -> tuple[dict, dict]:
     return summary, old_cfg
 
 
+# what a passed stage's result depends on; its gate and max_attempts may change on resume (its
+# stored metrics are judged against the new gate)
+_RESULT_KEYS = ("stage", "name", "params")
+
+
+def _same_result_config(old: Any, new: dict) -> bool:
+    return isinstance(old, dict) and all(old.get(k) == new.get(k) for k in _RESULT_KEYS)
+
+
+def _stored_metrics(record: dict) -> dict[str, float]:
+    metrics = record.get("metrics")
+    if not isinstance(metrics, dict):
+        return {}
+    return {k: float("nan") if v is None else v for k, v in metrics.items()
+            if v is None or isinstance(v, (int, float))}
+
+
 def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
     """What an earlier run in `run_dir` already passed, checked against the config to resume:
-    the same seed, robot (by content) and scene, and every passed stage configured exactly as it
-    was when it passed."""
+    the same seed, robot (by content) and scene, every passed stage configured as it was when it
+    passed (stage, label, params), and its stored metrics passing the gate of `cfg` now. The
+    stored `passed` flag is not trusted: the first passed stage whose metrics fail the gate
+    now is run again, with every stage after it."""
     summary, old_cfg = _read_earlier_run(run_dir)
     new_cfg = cfg.plain()
     for key in ("seed", "robot", "scene"):
@@ -98,20 +120,30 @@ def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
                          "since the run being resumed; start a new run instead")
     passed = []
     products: dict[str, Any] = {}
+    rerun: dict[int, str] = {}
     for i, old in enumerate(summary["stages"]):
         if not isinstance(old, dict) or not old.get("passed"):
             break
         passed_under = old.get("config")
         if passed_under is None and i < len(old_cfg["stages"]):
             passed_under = old_cfg["stages"][i]
-        if i >= len(new_cfg["stages"]) or passed_under != new_cfg["stages"][i]:
+        if i >= len(new_cfg["stages"]) or not _same_result_config(passed_under,
+                                                                  new_cfg["stages"][i]):
             raise InputError(str(cfg.source), f"stages[{i}]", f"stage '{old.get('name')}' "
                              "passed in the run being resumed but is configured differently "
                              "now; start a new run instead")
+        ok, detail, failures = evaluate_gate(cfg.stages[i], _stored_metrics(old))
+        if not ok:
+            rerun[i] = (f"passed in the earlier run, but its stored metrics fail the gate now "
+                        f"({'; '.join(failures)}): run again")
+            break
         products.update(_load_products(run_dir, old))
-        passed.append(old)
+        kept = dict(old, config=new_cfg["stages"][i], gate=detail)
+        if old.get("gate") != detail:
+            kept["gate_passed_earlier"] = old.get("gate")
+        passed.append(kept)
     return ResumeState(summary=summary, passed=passed, products=products,
-                       logs=list(summary.get("logs", [])))
+                       logs=list(summary.get("logs", [])), rerun=rerun)
 
 
 def _load_products(run_dir: Path, record: dict) -> dict[str, Any]:
@@ -213,7 +245,7 @@ class Scheduler:
             "robot": cfg.robot, "robot_sha256": cfg.robot_sha256, "passed": False,
             "status": "running", "wall_s": previous_wall,
             "failed": None, "stages": [], "logs": (self.resume.logs if self.resume else [])
-            + [log_name], "versions": vers}
+            + [log_name], "versions": vers, "warnings": list(cfg.warnings)}
         if self.resume:
             self.products.update(self.resume.products)
         ctx = RunContext(world_opener=lambda: self._open_world(recorder), recorder=recorder,
@@ -268,9 +300,17 @@ class Scheduler:
     def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
                    summary: dict) -> dict:
         cls = stage_class(entry.stage, self.cfg.stage_table)
+        # metrics, gate and passed are the last attempt's; attempt_history has every attempt
         record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
                   "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {},
-                  "config": self._stage_configs[index]}
+                  "config": self._stage_configs[index], "attempt_history": []}
+        rerun_reason = self.resume.rerun.get(index) if self.resume is not None else None
+        if rerun_reason:
+            record["rerun_reason"] = rerun_reason
+            self.progress.message(f"[{index + 1}/{len(self.cfg.stages)}] {entry.label}: "
+                                  f"{rerun_reason}")
+            ctx.recorder.log_line("warning", f"{entry.label}: {rerun_reason}", ctx.time_ns,
+                                  name=entry.label)
         summary["stages"].append(record)
         stage_started = time.monotonic()
         ctx.begin(entry.label, entry.stage, index, 1)
@@ -294,6 +334,9 @@ class Scheduler:
                                                      for k, v in metrics.items()},
                           gate=gate_detail, passed=passed,
                           wall_s=round(time.monotonic() - stage_started, 3))
+            record["attempt_history"].append({
+                "attempt": attempt, "passed": passed, "metrics": record["metrics"],
+                "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
             ctx.recorder.write(f"/{entry.label}/metrics",
                                {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
             event("gate", stage=entry.label, attempt=attempt, passed=passed,
