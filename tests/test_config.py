@@ -161,3 +161,36 @@ def test_cross_field_checks_of_a_stage_are_bad_input(write_config):
         load_config(path)
     assert info.value.line() == f"{path}: stages[0].params.centre_set: no movement set named " \
                                 "'middle' (sets: centre, boundary)"
+
+
+def alias_bomb(levels: int = 8, repeats: int = 9) -> str:
+    """A few hundred bytes whose aliases expand to repeats**levels values (the billion laughs)."""
+    lines = ["a0: &a0 [" + ", ".join(["x"] * repeats) + "]"]
+    for i in range(1, levels + 1):
+        lines.append(f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * repeats) + "]")
+    return "\n".join(lines) + "\nname: bomb\nstages: [*a%d]\n" % levels
+
+
+def test_yaml_alias_bomb_is_one_line_exit_2(write_config, fake_registry, capsys):
+    text = alias_bomb()
+    assert len(text) < 600
+    path = write_config(text)
+    assert main(["validate", str(path)]) == 2  # it would walk 9**8 = 43 million values
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"devstages: {path}: line ") and "an alias bomb?" in err
+
+
+def test_yaml_anchors_for_small_reuse_still_work(write_config, fake_registry):
+    path = write_config(GOOD.replace("objects: []", "objects: [{<<: &ball {shape: sphere, "
+                                     "size_m: 0.04}, name: b1}, {<<: *ball, name: b2}]")
+                        .replace("max_attempts: 2", "max_attempts: 2\n    gate: {score: &low "
+                                 "{min: 0.2}}")
+                        .replace("gate: {seen: {min: 0.1}}", "gate: {seen: *low}"))
+    cfg = load_config(path)
+    assert [o.name for o in cfg.scene.objects] == ["b1", "b2"]
+    assert cfg.scene.objects[1].size_m == 0.04 and cfg.scene.objects[1].shape == "sphere"
+    assert cfg.stages[0].gate["score"].min == cfg.stages[1].gate["seen"].min == 0.2
+    # --set on one alias's place leaves the other places alone
+    cfg = load_config(path, ["stages.consumer.gate.seen.min=0.3"])
+    assert cfg.stages[0].gate["score"].min == 0.2 and cfg.stages[1].gate["seen"].min == 0.3

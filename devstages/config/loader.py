@@ -27,8 +27,12 @@ class _UniqueKeyLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader, node, deep=False):
+    """Duplicate keys written in this mapping are an error; keys a merge (`<<: *base`) brings
+    in may be overridden, as YAML means them to be."""
     seen = set()
     for key_node, _ in node.value:
+        if key_node.tag == "tag:yaml.org,2002:merge":
+            continue
         key = loader.construct_object(key_node, deep=deep)
         if key in seen:
             mark = key_node.start_mark
@@ -42,6 +46,11 @@ _UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
                                  _construct_mapping)
 
 
+# A config is a few hundred nodes; aliases that expand past this are an alias bomb ("billion
+# laughs"): the loader and the checks after it walk the expanded tree.
+MAX_EXPANDED_NODES = 100_000
+
+
 def read_yaml(path: Path, shown: str) -> Any:
     try:
         text = path.read_text(encoding="utf-8")
@@ -49,10 +58,13 @@ def read_yaml(path: Path, shown: str) -> Any:
         raise InputError(shown, "", "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(shown, "", f"cannot read: {exc}") from None
+    loader = _UniqueKeyLoader(text)
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)
-        _check_acyclic(data, shown)
-        return data
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(node, shown)
+        return _unshared(loader.construct_document(node))
     except RecursionError:
         raise InputError(shown, "", "YAML is nested too deeply (a recursive anchor?)") from None
     except yaml.YAMLError as exc:
@@ -60,16 +72,51 @@ def read_yaml(path: Path, shown: str) -> Any:
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise InputError(shown, where, f"YAML syntax error: {problem}") from None
+    finally:
+        loader.dispose()
 
 
-def _check_acyclic(data: Any, shown: str, parents: tuple = ()) -> None:
-    """An anchor that contains its own alias makes a cycle no config can mean."""
-    if isinstance(data, (dict, list)):
-        if any(data is p for p in parents):
+def _unshared(data: Any) -> Any:
+    """A copy in which no two places share an object, so `--set` on one alias's place does not
+    change the others (aliases are expanded here; _check_expansion bounds the size)."""
+    if isinstance(data, dict):
+        return {k: _unshared(v) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_unshared(v) for v in data]
+    return data
+
+
+def _check_expansion(root: yaml.Node, shown: str) -> None:
+    """Refuse a node graph that aliases make cyclic (an anchor containing its own alias) or that
+    expands to more than MAX_EXPANDED_NODES: sizes are counted per distinct node, so the check
+    itself costs only the size of the file, not of its expansion. Aliases for small reuse (an
+    object spec, `<<: *defaults`) stay allowed."""
+    sizes: dict[int, int] = {}
+    open_nodes: set[int] = set()
+
+    def size(node: yaml.Node) -> int:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in open_nodes:
             raise InputError(shown, "", "YAML is nested too deeply (a recursive anchor?)")
-        children = data.values() if isinstance(data, dict) else data
-        for child in children:
-            _check_acyclic(child, shown, parents + (data,))
+        open_nodes.add(key)
+        total = 1
+        if isinstance(node, yaml.SequenceNode):
+            total += sum(size(child) for child in node.value)
+        elif isinstance(node, yaml.MappingNode):
+            total += sum(size(k) + size(v) for k, v in node.value)
+        open_nodes.discard(key)
+        if total > MAX_EXPANDED_NODES:
+            mark = node.start_mark
+            raise InputError(shown, f"line {mark.line + 1}", (
+                f"YAML aliases expand this to more than {MAX_EXPANDED_NODES:,} values (an "
+                "alias bomb?); a config needs a few hundred: write it out or nest fewer "
+                "aliases"))
+        sizes[key] = total
+        return total
+
+    size(root)
 
 
 class _Tree:
