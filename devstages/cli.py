@@ -58,6 +58,25 @@ def _build_parser() -> argparse.ArgumentParser:
     look.add_argument("config", type=Path)
     look.add_argument("--out", type=Path, default=Path("runs/look"))
 
+    sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
+    sweep.add_argument("config", type=Path)
+    sweep.add_argument("--seeds", type=int, default=1, metavar="N",
+                       help="seeds per grid point: the config's seed and the N-1 after it")
+    sweep.add_argument("--grid", action="append", default=[], metavar="KEY.PATH=v1,v2,...",
+                       help="a --set path and its values (YAML typed); repeat for a product")
+    sweep.add_argument("--set", dest="overrides", action="append", default=[],
+                       metavar="KEY.PATH=VALUE", help="override one value in every run")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local")
+    sweep.add_argument("--workers", type=int, metavar="K",
+                       help="runs at once (default: the CPUs of this machine or the cluster)")
+    sweep.add_argument("--address", metavar="RAY_ADDRESS",
+                       help="with --backend ray: the cluster (default: a local Ray)")
+    sweep.add_argument("--out", type=Path, help="sweep folder (default runs/sweep-<name>-<UTC "
+                       "time>); the same --out again runs only what is missing or unfinished")
+    sweep.add_argument("--rerun-crashed", action="store_true",
+                       help="also run again the runs that crashed (after a fix)")
+    sweep.add_argument("--quiet", action="store_true", help="print only the final table")
+
     bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
     bench.add_argument("--config", type=Path, default=None,
@@ -177,6 +196,51 @@ def cmd_look(args) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args) -> int:
+    from devstages.stages.registry import STAGES
+    from devstages.sweep.driver import Sweep, SweepProgress
+    from devstages.sweep.plan import build_plan
+    from devstages.sweep.task import stage_table_strings
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers", "", f"expected at least 1, got {args.workers}")
+    if args.address and args.backend != "ray":
+        raise InputError("--address", "", "only with --backend ray")
+    if args.backend == "ray":
+        from devstages.sweep.ray_backend import RayBackend, import_ray
+
+        import_ray()  # a missing extra is bad input, before anything runs
+
+        def backend():
+            return RayBackend(args.workers, args.address)
+    else:
+        from devstages.sweep.local import LocalBackend
+
+        def backend():
+            return LocalBackend(args.workers)
+    plan = build_plan(args.config, args.seeds, args.grid, args.overrides)
+    for line in plan.warnings:
+        print(f"devstages: warning: {line}", file=sys.stderr)
+    out_dir = args.out or _default_run_dir(f"sweep-{plan.config_name}")
+    _stop_gracefully_on_sigterm()
+    sweep = Sweep(plan, out_dir, backend, stage_table=stage_table_strings(STAGES),
+                  backend_name=args.backend, rerun_crashed=args.rerun_crashed,
+                  progress=SweepProgress(len(plan.runs), quiet=args.quiet))
+    try:
+        data = sweep.run()
+    except KeyboardInterrupt:
+        print(f"devstages: sweep interrupted; {out_dir} keeps every finished run: the same "
+              "command finishes it", file=sys.stderr)
+        return 130
+    print(data["table"])
+    here = data["this_invocation"]
+    speed = f", speed-up {here['speedup']:.2f}x" if here["speedup"] else ""
+    print(f"sweep folder: {out_dir}  ({data['runs_passed']}/{data['runs_total']} runs passed; "
+          f"this invocation ran {here['runs']} in {here['wall_s']:.1f} s, sum of their times "
+          f"{here['sum_run_wall_s']:.1f} s{speed})")
+    return EXIT_OK if data["runs_passed"] == data["runs_total"] else EXIT_GATE_FAILED
+
+
 def cmd_bench(args) -> int:
     from devstages.bench.runner import main as bench_main
 
@@ -184,7 +248,7 @@ def cmd_bench(args) -> int:
 
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "stages": cmd_stages,
-            "replay": cmd_replay, "look": cmd_look, "bench": cmd_bench}
+            "replay": cmd_replay, "look": cmd_look, "bench": cmd_bench, "sweep": cmd_sweep}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,213 @@
+"""Run a sweep plan on a backend: skip what an earlier invocation finished, keep K runs going,
+record every outcome (a crash, a failed gate, a kill) without stopping, report progress with
+an estimate of the time left, and leave a resumable folder on Ctrl-C.
+
+<out>/sweep.json   plan, status, timing, one record per run, the table per grid point
+<out>/sweep.csv    one row per run
+<out>/table.txt    the table per grid point, as printed
+<out>/plots/       each gate metric against the grid values and across seeds
+<out>/runs/<id>/   each run's folder (run.mcap, summary.json, ...) + output.log, sweep-run.yaml,
+                   result.json (written last: a folder without it is unfinished)
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import shutil
+import sys
+import time
+from pathlib import Path
+from typing import Callable, TextIO
+
+from devstages.config.errors import InputError
+from devstages.sweep import report, results, task
+from devstages.sweep.plan import SweepPlan
+
+
+class SweepProgress:
+    """One line per finished run: done, running and failed counts and the time left."""
+
+    def __init__(self, total: int, stream: TextIO | None = None, quiet: bool = False,
+                 heartbeat_s: float = 30.0) -> None:
+        self.total, self.quiet = total, quiet
+        self.stream = stream or sys.stderr
+        self.heartbeat_s = heartbeat_s
+        self.started = time.monotonic()
+        self._last = self.started
+        self.finished_here = 0
+
+    def line(self, text: str) -> None:
+        if not self.quiet:
+            self.stream.write(text + "\n")
+            self.stream.flush()
+        self._last = time.monotonic()
+
+    def eta_s(self, remaining: int) -> float | None:
+        if self.finished_here == 0:
+            return None
+        rate = self.finished_here / (time.monotonic() - self.started)
+        return remaining / rate
+
+    def status(self, done: int, running: int, failed: int) -> str:
+        eta = self.eta_s(self.total - done)
+        left = "time left unknown" if eta is None else f"about {_duration(eta)} left"
+        return f"done {done}/{self.total}, running {running}, failed {failed}; {left}"
+
+    def due(self) -> bool:
+        return time.monotonic() - self._last >= self.heartbeat_s
+
+
+def _duration(seconds: float) -> str:
+    seconds = int(round(seconds))
+    if seconds < 90:
+        return f"{seconds} s"
+    if seconds < 5400:
+        return f"{seconds // 60} min {seconds % 60:02d} s"
+    return f"{seconds // 3600} h {seconds % 3600 // 60:02d} min"
+
+
+class Sweep:
+    def __init__(self, plan: SweepPlan, out_dir: Path, backend_factory: Callable[[], object],
+                 *, stage_table: dict[str, str], backend_name: str,
+                 progress: SweepProgress | None = None, rerun_crashed: bool = False,
+                 poll_s: float = 1.0) -> None:
+        self.plan, self.out_dir = plan, Path(out_dir)
+        self.runs_dir = self.out_dir / "runs"
+        self.backend_factory = backend_factory
+        self.stage_table = stage_table
+        self.backend_name = backend_name
+        self.progress = progress or SweepProgress(len(plan.runs))
+        self.rerun_crashed = rerun_crashed
+        self.poll_s = poll_s
+        self.results: dict[str, dict] = {}
+        self.status = "running"
+        self.backend_description = backend_name
+        self._wall_here = 0.0
+
+    # -- the folder -------------------------------------------------------------------------------
+    def _check_folder(self) -> None:
+        out = self.out_dir
+        if out.exists() and not out.is_dir():
+            raise InputError(str(out), "--out", "is a file, not a folder")
+        if out.is_dir() and any(out.iterdir()) and not (out / "sweep.json").is_file():
+            raise InputError(str(out), "--out", "folder exists, is not empty and holds no "
+                             "sweep.json; choose another --out")
+
+    def _earlier_results(self) -> None:
+        """Keep what an earlier invocation finished; clear what it left unfinished."""
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        for partial in self.runs_dir.glob("*.partial"):
+            shutil.rmtree(partial, ignore_errors=True)
+        for spec in self.plan.runs:
+            try:
+                kept = results.kept_result(self.runs_dir, spec, self.rerun_crashed)
+            except ValueError:
+                raise InputError(str(self.runs_dir / spec.run_id), "", "was run from a "
+                                 "different config (the resolved config differs); use another "
+                                 "--out for a changed curriculum") from None
+            if kept is not None:
+                self.results[spec.run_id] = kept
+            elif (self.runs_dir / spec.run_id).exists():
+                shutil.rmtree(self.runs_dir / spec.run_id)
+
+    # -- the run ----------------------------------------------------------------------------------
+    def run(self) -> dict:
+        self._check_folder()
+        self._earlier_results()
+        self.started = time.monotonic()
+        self.started_utc = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+        pending = [s for s in self.plan.runs if s.run_id not in self.results]
+        kept = len(self.results)
+        self.progress.total = len(self.plan.runs)
+        self.write_reports(plots=False)
+        if not pending:
+            self.progress.line(f"sweep: all {kept} run(s) finished earlier")
+            self.status = "done"
+            return self.write_reports()
+        backend = self.backend_factory()
+        self.backend_description = getattr(backend, "describe", lambda: self.backend_name)()
+        self.progress.line(f"sweep: {len(self.plan.runs)} run(s) ({len(self.plan.points)} grid "
+                           f"point(s) x {len(self.plan.seeds)} seed(s)), {kept} finished "
+                           f"earlier, {len(pending)} to run on {self.backend_description}")
+        try:
+            while pending or backend.running:
+                while pending and len(backend.running) < backend.slots:
+                    spec = pending.pop(0)
+                    staging = self.runs_dir / f"{spec.run_id}.partial"
+                    staging.mkdir(parents=True, exist_ok=True)
+                    backend.submit(spec, task.task_payload(spec, self.stage_table), staging)
+                for finished in backend.wait(self.poll_s):
+                    self._record(finished, len(backend.running))
+                if self.progress.due():
+                    self.progress.line("sweep: " + self._status_line(len(backend.running)))
+        except KeyboardInterrupt:
+            self.status = "interrupted"
+            self.progress.line("sweep: interrupted; stopping the running runs (each closes "
+                               "its log) ...")
+            backend.stop()
+            self.write_reports()
+            raise
+        except BaseException:
+            self.status = "error"
+            backend.stop()
+            self.write_reports(plots=False)
+            raise
+        finally:
+            backend.close()
+        self.status = "done"
+        return self.write_reports()
+
+    def _record(self, finished, running: int) -> None:
+        result = results.finish(self.runs_dir, finished)
+        self.results[result["run_id"]] = result
+        self.progress.finished_here += 1
+        self._wall_here += result["wall_s"] or 0.0
+        detail = {"passed": "passed", "failed": "gate failed" + (
+            f" ({result['failed']['stage']}: {result['failed']['reason']})"
+            if result.get("failed") else "")}.get(result["status"], result["status"]
+                                                  + (f": {result['error']}"
+                                                     if result.get("error") else ""))
+        self.progress.line(f"[{len(self.results)}/{len(self.plan.runs)}] {result['run_id']}: "
+                           f"{detail} in {result['wall_s']:.1f} s   "
+                           f"{self._status_line(running)}")
+        self.write_reports(plots=False)
+
+    def _status_line(self, running: int) -> str:
+        failed = sum(r["status"] != "passed" for r in self.results.values())
+        return self.progress.status(len(self.results), running, failed)
+
+    # -- the report -------------------------------------------------------------------------------
+    def write_reports(self, plots: bool = True) -> dict:
+        ordered = [self.results[s.run_id] for s in self.plan.runs if s.run_id in self.results]
+        keys = [a.key for a in self.plan.axes]
+        points = report.point_table(ordered, self.plan.points)
+        wall = time.monotonic() - self.started if hasattr(self, "started") else 0.0
+        run_sum = sum(r["wall_s"] or 0.0 for r in ordered)
+        data = {
+            "config": self.plan.config_name, "config_file": str(self.plan.config_file),
+            "grid": [{"key": a.key, "values": list(a.values)} for a in self.plan.axes],
+            "seeds": list(self.plan.seeds), "backend": self.backend_description,
+            "status": self.status, "started_utc": getattr(self, "started_utc", None),
+            "runs_total": len(self.plan.runs),
+            "runs_finished": len(ordered),
+            "runs_passed": sum(r["passed"] for r in ordered),
+            "sum_run_wall_s": round(run_sum, 3),
+            # this invocation: its wall time against the sum of the runs it ran (the speed-up)
+            "this_invocation": {
+                "wall_s": round(wall, 3), "runs": self.progress.finished_here,
+                "sum_run_wall_s": round(self._wall_here, 3),
+                "speedup": round(self._wall_here / wall, 3) if wall > 0 and self._wall_here
+                else None},
+            "warnings": self.plan.warnings,
+            "runs": ordered, "points": points,
+        }
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        (self.out_dir / "sweep.json.tmp").write_text(results.dumps(data) + "\n")
+        (self.out_dir / "sweep.json.tmp").replace(self.out_dir / "sweep.json")
+        report.write_csv(self.out_dir / "sweep.csv", ordered, keys)
+        table = report.format_table(points)
+        (self.out_dir / "table.txt").write_text(table + "\n")
+        if plots and ordered:
+            report.plot_gate_metrics(ordered, keys, self.out_dir / "plots")
+        data["table"] = table
+        return data

@@ -1,0 +1,74 @@
+"""The local backend: up to K runs at once on this machine, each in its own child process (a
+process pool whose workers cannot take each other down)."""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from devstages.sweep import task
+
+
+@dataclass
+class Finished:
+    spec: object
+    staging: Path  # the task folder, holding output.log and run/ (if the run started)
+    exit_code: int | None  # None: no exit code (the task was lost)
+    wall_s: float
+    host: str
+    error: str | None = None  # why there is no exit code
+
+
+class LocalBackend:
+    name = "local"
+
+    def __init__(self, workers: int | None) -> None:
+        self.slots = workers or max(1, os.cpu_count() or 1)
+        self._running: dict[str, tuple] = {}
+
+    def describe(self) -> str:
+        return f"local, {self.slots} worker(s)"
+
+    @property
+    def running(self) -> list:
+        return [entry[0] for entry in self._running.values()]
+
+    def submit(self, spec, payload: dict, staging: Path) -> None:
+        process = task.start(staging, payload)
+        self._running[spec.run_id] = (spec, staging, process, time.monotonic())
+
+    def wait(self, timeout_s: float) -> list[Finished]:
+        deadline = time.monotonic() + timeout_s
+        while True:
+            done = []
+            for run_id, (spec, staging, process, started) in list(self._running.items()):
+                code = process.poll()
+                if code is not None:
+                    del self._running[run_id]
+                    done.append(Finished(spec, staging, code,
+                                         round(time.monotonic() - started, 3),
+                                         socket.gethostname()))
+            if done or time.monotonic() >= deadline or not self._running:
+                return done
+            time.sleep(0.05)
+
+    def stop(self) -> None:
+        """Interrupt every running run (each closes its log and summary), then forget them."""
+        for spec, staging, process, started in self._running.values():
+            if process.poll() is None:
+                process.send_signal(2)  # SIGINT
+        deadline = time.monotonic() + task.STOP_GRACE_S
+        for spec, staging, process, started in self._running.values():
+            try:
+                process.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except Exception:  # noqa: BLE001 - past the grace period: kill
+                process.kill()
+                process.wait()
+        self._running.clear()
+
+    def close(self) -> None:
+        if self._running:
+            self.stop()

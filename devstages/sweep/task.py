@@ -1,0 +1,143 @@
+"""One run of a sweep, as a task a backend executes where it likes: a self-contained folder (the
+resolved config, the robot's files, the stage table) run by `python -m devstages.sweep.worker` in
+a child process, so a crash, a kill or a hung simulator ends only that run. The finished folder
+is packed for the trip back when the task ran elsewhere."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tarfile
+import time
+from pathlib import Path
+from typing import Any
+
+import devstages
+
+EXIT_INTERRUPTED = 130
+STOP_GRACE_S = 20.0  # after SIGINT, how long a run may take to close its log and summary
+
+
+def task_payload(spec, stage_table: dict[str, str]) -> dict:
+    """What a task needs, as plain data (it may travel to another machine)."""
+    robot_files = {}
+    for path in sorted(Path(spec.robot_dir).rglob("*")):
+        if path.is_file() and path.stat().st_size < 50 * 2**20:
+            robot_files[str(path.relative_to(spec.robot_dir))] = path.read_bytes()
+    return {"run_id": spec.run_id, "config_yaml": spec.config_yaml,
+            "robot_name": spec.robot_name, "robot_files": robot_files,
+            "stage_table": stage_table, "sys_path": [p for p in sys.path if p]}
+
+
+def stage_table_strings(table: dict) -> dict[str, str]:
+    """The registry as 'module:Class' strings, so a worker process sees the same stages (also
+    ones a test or a user registered at run time)."""
+    out = {}
+    for name, target in table.items():
+        out[name] = target if isinstance(target, str) else \
+            f"{target.__module__}:{target.__qualname__}"
+    return out
+
+
+def lay_out(task_dir: Path, payload: dict) -> Path:
+    """Write the task's inputs: configs/run.yaml and robots/<name>/ (found by name from there)."""
+    (task_dir / "configs").mkdir(parents=True, exist_ok=True)
+    config = task_dir / "configs" / "run.yaml"
+    config.write_text(payload["config_yaml"])
+    robot = task_dir / "robots" / payload["robot_name"]
+    for rel, data in payload["robot_files"].items():
+        (robot / rel).parent.mkdir(parents=True, exist_ok=True)
+        (robot / rel).write_bytes(data)
+    (task_dir / "stages.json").write_text(json.dumps(payload["stage_table"]))
+    return config
+
+
+def _child_env(payload: dict) -> dict:
+    env = dict(os.environ)
+    here = str(Path(devstages.__file__).resolve().parents[1])  # this devstages, first
+    paths = [here] + [p for p in payload.get("sys_path", []) if os.path.isdir(p)]
+    env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def start(task_dir: Path, payload: dict) -> subprocess.Popen:
+    """Lay out the task and start its child process (in its own session, so a terminal's
+    Ctrl-C reaches only the sweep, which then stops each run once, cleanly)."""
+    lay_out(task_dir, payload)
+    log = open(task_dir / "output.log", "wb")
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-m", "devstages.sweep.worker", str(task_dir)],
+            cwd=task_dir, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+            env=_child_env(payload), start_new_session=True)
+    finally:
+        log.close()
+
+
+def stop(process: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> int:
+    """SIGINT (the run closes its log and summary and exits 130), then SIGKILL after grace_s."""
+    if process.poll() is None:
+        try:
+            process.send_signal(signal.SIGINT)
+            return process.wait(timeout=grace_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+        except ProcessLookupError:
+            pass
+    return process.wait()
+
+
+def run_here(task_dir: Path, payload: dict) -> dict:
+    """Run the task to its end in task_dir: {exit_code, wall_s, host}."""
+    started = time.monotonic()
+    process = start(task_dir, payload)
+    try:
+        code = process.wait()
+    except KeyboardInterrupt:  # a cancelled Ray task, or Ctrl-C
+        stop(process)
+        raise
+    return {"exit_code": code, "wall_s": round(time.monotonic() - started, 3),
+            "host": socket.gethostname()}
+
+
+def pack(task_dir: Path) -> bytes:
+    buffer = io.BytesIO()
+    with tarfile.open(fileobj=buffer, mode="w:gz", compresslevel=1) as tar:
+        for path in sorted(task_dir.iterdir()):
+            if path.name not in ("configs", "robots", "stages.json"):
+                tar.add(path, arcname=path.name)
+    return buffer.getvalue()
+
+
+def unpack(archive: bytes, task_dir: Path) -> None:
+    task_dir.mkdir(parents=True, exist_ok=True)
+    with tarfile.open(fileobj=io.BytesIO(archive), mode="r:gz") as tar:
+        tar.extractall(task_dir, filter="data")
+
+
+def run_and_pack(payload: dict) -> dict:
+    """The whole task where no file system is shared: run in a scratch folder, bring back the
+    run folder and the output as an archive."""
+    import tempfile
+
+    scratch = Path(tempfile.mkdtemp(prefix=f"devstages-{payload['run_id']}-"))
+    try:
+        result = run_here(scratch, payload)
+        result["archive"] = pack(scratch)
+        return result
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def read_json(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
