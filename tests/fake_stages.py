@@ -156,3 +156,42 @@ class SleeperStage(Stage):
 
 
 TABLE["sleeper"] = SleeperStage
+
+
+@dataclass(frozen=True)
+class ExitParams:
+    mode: str = param("none", choices=("none", "kill_self", "kill_parent_once"),
+                      help="none: pass; kill_self: SIGKILL this process (a run that is killed); "
+                      "kill_parent_once: SIGKILL the parent process once (a lost worker), "
+                      "remembered by a file in marker_dir")
+    marker_dir: str = param("", help="folder for kill_parent_once's marker file")
+
+
+class ExitStage(Stage):
+    """Ends its process the hard ways a sweep must survive."""
+
+    name = "exiter"
+    Params = ExitParams
+    needs_world = False
+    default_gate = {"alive": {"min": 1.0}}
+
+    @classmethod
+    def metric_names(cls, params):
+        return ("alive",)
+
+    def run(self, ctx, attempt):
+        import os
+        import signal
+
+        if self.params.mode == "kill_self":
+            os.kill(os.getpid(), signal.SIGKILL)
+        if self.params.mode == "kill_parent_once":
+            marker = Path(self.params.marker_dir) / f"killed-{ctx.run_seed}"
+            if not marker.exists():
+                marker.write_text(str(os.getppid()))
+                os.kill(os.getppid(), signal.SIGKILL)
+                os._exit(1)
+        return {"alive": 1.0}
+
+
+TABLE["exiter"] = ExitStage
