@@ -119,7 +119,10 @@ def pack(task_dir: Path) -> bytes:
 def unpack(archive: bytes, task_dir: Path) -> None:
     task_dir.mkdir(parents=True, exist_ok=True)
     with tarfile.open(fileobj=io.BytesIO(archive), mode="r:gz") as tar:
-        tar.extractall(task_dir, filter="data")
+        try:
+            tar.extractall(task_dir, filter="data")  # no paths outside task_dir
+        except TypeError:  # Python < 3.10.12 has no filters; our own archive, from pack()
+            tar.extractall(task_dir)
 
 
 def run_and_pack(payload: dict) -> dict:
