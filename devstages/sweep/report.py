@@ -126,8 +126,9 @@ def format_table(points: list[dict]) -> str:
     lines = []
     for p in points:
         where = ", ".join(f"{k}={json.dumps(v)}" for k, v in p["point"].items()) or "(no grid)"
-        lines.append(f"{where}: {p['runs']} run(s), passed {_fmt(p['passed_rate'])}  "
-                     + " ".join(f"{k}={n}" for k, n in p["status"].items()))
+        passed = p["status"].get("passed", 0)
+        lines.append(f"{where}: {p['runs']} run(s), {passed}/{p['runs']} passed"
+                     + "".join(f", {n} {k}" for k, n in p["status"].items() if k != "passed"))
         for s in p["stages"]:
             lines.append(f"  {s['name']}: pass rate {s['passed']}/{p['runs']}, "
                          f"attempts median {_fmt(s['attempts']['median'])}")
@@ -185,6 +186,7 @@ def plot_gate_metrics(results: list[dict], grid_keys: list[str], plots_dir: Path
                               next(r["point"] for r in results
                                    if r["point_index"] == index).items()) or "runs"
             ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=0.8, label=label)
+        ax.xaxis.get_major_locator().set_params(integer=True)
         ax.set_xlabel("seed", fontsize=8)
         ax.set_ylabel(metric, fontsize=8)
         ax.legend(fontsize=6)
