@@ -99,7 +99,12 @@ def run_here(task_dir: Path, payload: dict) -> dict:
     started = time.monotonic()
     process = start(task_dir, payload)
     try:
-        code = process.wait()
+        while True:  # short waits: a Ray cancel only interrupts Python between bytecodes
+            try:
+                code = process.wait(timeout=0.2)
+                break
+            except subprocess.TimeoutExpired:
+                continue
     except KeyboardInterrupt:  # a cancelled Ray task, or Ctrl-C
         stop(process)
         raise

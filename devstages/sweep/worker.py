@@ -9,7 +9,14 @@ from pathlib import Path
 
 
 def main(argv: list[str]) -> int:
+    import signal
+
     from devstages.cli import main as cli_main
+
+    # a Ray worker ignores (or blocks) SIGINT and its children inherit that; the sweep stops a
+    # run by SIGINT, so the run can close its log and summary
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from devstages.stages import registry
 
     task_dir = Path(argv[0])
