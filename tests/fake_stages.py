@@ -160,8 +160,9 @@ TABLE["sleeper"] = SleeperStage
 
 @dataclass(frozen=True)
 class ExitParams:
-    mode: str = param("none", choices=("none", "kill_self", "kill_parent_once"),
-                      help="none: pass; kill_self: SIGKILL this process (a run that is killed); "
+    mode: str = param("none", choices=("none", "raise", "kill_self", "kill_parent_once"),
+                      help="none: pass; raise: crash; kill_self: SIGKILL this process (a run "
+                      "that is killed); "
                       "kill_parent_once: SIGKILL the parent process once (a lost worker), "
                       "remembered by a file in marker_dir")
     marker_dir: str = param("", help="folder for kill_parent_once's marker file")
@@ -183,6 +184,8 @@ class ExitStage(Stage):
         import os
         import signal
 
+        if self.params.mode == "raise":
+            raise RuntimeError("exiter crashed on purpose")
         if self.params.mode == "kill_self":
             os.kill(os.getpid(), signal.SIGKILL)
         if self.params.mode == "kill_parent_once":

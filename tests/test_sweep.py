@@ -93,38 +93,33 @@ def test_crashed_and_killed_runs_are_recorded_and_the_sweep_goes_on(write_config
                                                                     capsys):
     out = tmp_path / "sweep"
     path = write_config(CONFIG + "  - stage: exiter\n")
-    code = main(["sweep", str(path), "--seeds", "1", "--grid",
-                 "stages.consumer.params.fail=false,true", "--grid",
-                 "stages.exiter.params.mode=none,kill_self", "--workers", "2", "--out",
-                 str(out)])
-    assert code == 1
+    args = ["sweep", str(path), "--grid", "stages.exiter.params.mode=none,raise,kill_self",
+            "--workers", "2", "--out", str(out)]
+    assert main(args) == 1
     s = sweep_json(out)
-    status = {(r["point"]["stages.consumer.params.fail"],
-               r["point"]["stages.exiter.params.mode"]): r["status"] for r in s["runs"]}
-    assert status == {(False, "none"): "passed", (False, "kill_self"): "killed",
-                      (True, "none"): "crashed", (True, "kill_self"): "crashed"}
-    assert len(s["runs"]) == 4 and s["runs_passed"] == 1
+    status = {r["point"]["stages.exiter.params.mode"]: r["status"] for r in s["runs"]}
+    assert status == {"none": "passed", "raise": "crashed", "kill_self": "killed"}
+    assert s["status"] == "done" and s["runs_passed"] == 1
     crashed = next(r for r in s["runs"] if r["status"] == "crashed")
     assert crashed["exit_code"] == 3
-    assert "the run crashed (RuntimeError: consumer crashed on purpose)" in crashed["error"]
+    assert "the run crashed (RuntimeError: exiter crashed on purpose)" in crashed["error"]
     killed = next(r for r in s["runs"] if r["status"] == "killed")
     assert killed["error"] == "killed by SIGKILL" and killed["exit_code"] == -9
+    # the stages before the fault passed and are in the record
+    assert [st["passed"] for st in crashed["stages"]] == [True, True, False]
     log = (out / "runs" / crashed["run_id"] / "output.log").read_text()
     assert "Traceback" in log  # the crash's traceback is kept beside its run
-    point = next(p for p in s["points"] if p["point"] == {"stages.consumer.params.fail": True,
-                                                          "stages.exiter.params.mode": "none"})
+    point = next(p for p in s["points"] if p["point"] == {"stages.exiter.params.mode": "raise"})
     assert point["status"] == {"crashed": 1}
-    assert [st["pass_rate"] for st in point["stages"]] == [1.0, 0.0]
+    assert [st["pass_rate"] for st in point["stages"]] == [1.0, 1.0, 0.0]
     err = capsys.readouterr().err
     assert "crashed: devstages: the run crashed (RuntimeError" in err
     # a killed run is unfinished: the same command runs it again (and only it); a crash is
     # kept unless asked for
-    again = ["sweep", str(path), "--seeds", "1", "--grid", "stages.consumer.params.fail=false,true",
-             "--grid", "stages.exiter.params.mode=none,kill_self", "--out", str(out)]
-    main(again)
-    assert "3 finished earlier, 1 to run" in capsys.readouterr().err
-    main(again + ["--rerun-crashed"])
-    assert "1 finished earlier, 3 to run" in capsys.readouterr().err
+    main(args)
+    assert "2 finished earlier, 1 to run" in capsys.readouterr().err
+    main(args + ["--rerun-crashed"])
+    assert "1 finished earlier, 2 to run" in capsys.readouterr().err
 
 
 SLOW = """
@@ -153,11 +148,11 @@ def test_interrupted_sweep_resumes_without_redoing_finished_runs(write_config, f
     out = tmp_path / "sweep"
     path = write_config(SLOW)
     args = ["sweep", str(path), "--seeds", "2", "--grid",
-            "stages.sleeper.params.messages=1,600", "--workers", "2", "--out", str(out)]
+            "stages.sleeper.params.messages=1,400", "--workers", "2", "--out", str(out)]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     driver = subprocess.Popen([sys.executable, "-c", DRIVER.format(tests=str(TESTS)), *args],
                               cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
-    # Ctrl-C once the two short runs are done and the two long ones (6 s each) have started
+    # Ctrl-C once the two short runs are done and the two long ones (4 s each) have started
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         done = list((out / "runs").glob("*/result.json")) if (out / "runs").is_dir() else []

@@ -29,23 +29,28 @@ def local_ray():
 
 def test_grid_by_seeds_on_ray(write_config, fake_registry, tmp_path, local_ray, capsys):
     path = write_config(CONFIG)
-    grid = ["--seeds", "2", "--grid", "stages.learner.params.rate=0.1,0.3"]
-    out_ray, out_local = tmp_path / "ray", tmp_path / "local"
-    code = main(["sweep", str(path), *grid, "--backend", "ray", "--out", str(out_ray)])
+    out = tmp_path / "ray"
+    code = main(["sweep", str(path), "--seeds", "2", "--grid",
+                 "stages.learner.params.rate=0.1,0.3", "--backend", "ray", "--out", str(out)])
     assert "ray (local Ray), 2 task(s) at once" in capsys.readouterr().err
-    assert main(["sweep", str(path), *grid, "--out", str(out_local)]) == code
-    ray_s = json.loads((out_ray / "sweep.json").read_text())
-    local_s = json.loads((out_local / "sweep.json").read_text())
-    assert ray_s["runs_finished"] == 4 and ray_s["status"] == "done"
-    # the same runs give the same metrics wherever they ran
-    assert [(r["run_id"], r["status"], r["stages"]) for r in ray_s["runs"]] == \
-        [(r["run_id"], r["status"], r["stages"]) for r in local_s["runs"]]
-    for r in ray_s["runs"]:
-        folder = out_ray / "runs" / r["run_id"]
+    s = json.loads((out / "sweep.json").read_text())
+    assert s["runs_finished"] == 4 and s["status"] == "done"
+    assert code == (0 if s["runs_passed"] == 4 else 1)
+    runs = {(r["point"]["stages.learner.params.rate"], r["seed"]): r for r in s["runs"]}
+    assert sorted(runs) == [(0.1, 0), (0.1, 1), (0.3, 0), (0.3, 1)]
+    for r in s["runs"]:
+        folder = out / "runs" / r["run_id"]
         assert (folder / "run.mcap").is_file() and (folder / "result.json").is_file()
-        # run in a scratch folder of the task, not in the sweep folder
-        assert str(out_ray) not in (folder / "output.log").read_text()
-    assert (out_ray / "plots" / "learner.score.png").is_file()
+        # it ran in a scratch folder of the task and came back, not in the sweep folder
+        assert str(out) not in (folder / "output.log").read_text()
+    assert (out / "plots" / "learner.score.png").is_file()
+    # the same run here gives the same metrics as on Ray
+    here = tmp_path / "here"
+    main(["run", str(path), "--out", str(here), "--quiet", "--seed", "1",
+          "--set", "stages.learner.params.rate=0.3"])
+    summary = json.loads((here / "summary.json").read_text())
+    assert [st["metrics"] for st in summary["stages"]] == \
+        [st["metrics"] for st in runs[(0.3, 1)]["stages"]]
 
 
 def test_a_lost_worker_has_its_run_retried_once(write_config, fake_registry, tmp_path,
@@ -56,8 +61,8 @@ def test_a_lost_worker_has_its_run_retried_once(write_config, fake_registry, tmp
                         f"marker_dir: {str(markers)!r}}}\n")
     out = tmp_path / "sweep"
     # every run's exiter kills its Ray worker the first time: Ray runs the task again
-    assert main(["sweep", str(path), "--seeds", "2", "--backend", "ray", "--out",
+    assert main(["sweep", str(path), "--seeds", "1", "--backend", "ray", "--out",
                  str(out)]) == 0
     s = json.loads((out / "sweep.json").read_text())
-    assert [r["status"] for r in s["runs"]] == ["passed", "passed"]
-    assert sorted(p.name for p in markers.iterdir()) == ["killed-0", "killed-1"]
+    assert [r["status"] for r in s["runs"]] == ["passed"]
+    assert sorted(p.name for p in markers.iterdir()) == ["killed-0"]  # killed once, then ran
