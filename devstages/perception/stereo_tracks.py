@@ -169,11 +169,16 @@ class StereoTracks:
             track.occluded_steps = 0
             track.measured_m = None
 
-    def update(self, images: dict[str, np.ndarray], q_neck, q_eyes) -> dict[str, Track]:
+    def update(self, images: dict[str, np.ndarray], q_neck, q_eyes,
+               ignore: frozenset = frozenset()) -> dict[str, Track]:
+        """One control period. Things in `ignore` are not measured (e.g. known to be behind
+        the robot's own arm): things at rest hold, moving ones coast."""
         models = {name: track.model for name, track in self.tracks.items()}
         seen = {eye: colour_blobs(images[eye], models) for eye in ("left", "right")}
         for name, track in self.tracks.items():
             blobs = {eye: seen[eye][name] for eye in ("left", "right")}
+            if name in ignore:
+                blobs = {"left": None, "right": None}
             track.blobs = blobs
             track.occluded = False
             point = None

@@ -46,9 +46,10 @@ class ImitateReachParams:
                                           "colours); the others are put away")
     targets_per_round: tuple[int, ...] = param((2, 3), help="(min, max) targets on the table")
     target_region_m: tuple[float, ...] = param(
-        (0.27, 0.38, -0.20, 0.06), unit="m",
-        help="(x_min, x_max, y_min, y_max) where targets are laid out; layouts the robot's arm "
-             "or the demonstrator cannot reach are redrawn")
+        (0.32, 0.38, -0.18, 0.05), unit="m",
+        help="(x_min, x_max, y_min, y_max) where targets are laid out (baltazar's right arm "
+             "reaches the pre-grasp points here without its forearm meeting the table); points "
+             "the robot's arm model or the demonstrator cannot reach are redrawn")
     min_separation_m: float = param(0.12, min=0.0, unit="m", help="least distance between targets")
     predictor: str = param("nearest", choices=PREDICTORS,
                            help="which goal predictor the robot acts on (both are measured)")
@@ -214,14 +215,22 @@ class ImitateReachStage(Stage):
         chosen = list(rng.choice(p.targets, size=n_targets, replace=False))
         x0, x1, y0, y1 = p.target_region_m
         layout: dict[str, np.ndarray] = {}
-        for name in chosen:
-            for _ in range(200):
-                x, y = rng.uniform(x0, x1), rng.uniform(y0, y1)
-                point = world.experimenter.resting_position_m(name, x, y)
-                if all(np.linalg.norm(point[:2] - q[:2]) >= p.min_separation_m
-                       for q in layout.values()) and self._both_reach(world, player, point):
+        while n_targets >= 2 and not layout:  # whole layouts are drawn; fewer if none fits
+            for _ in range(300):
+                points = [world.experimenter.resting_position_m(
+                    name, rng.uniform(x0, x1), rng.uniform(y0, y1)) for name in chosen]
+                if all(np.linalg.norm(a[:2] - b[:2]) >= p.min_separation_m
+                       for i, a in enumerate(points) for b in points[i + 1:]) and \
+                        all(self._both_reach(world, player, q) for q in points):
+                    layout = dict(zip(chosen, points))
                     break
-            layout[name] = point
+            else:
+                chosen, n_targets = chosen[:-1], n_targets - 1
+        if not layout:
+            raise ValueError("imitate_reach: no two targets fit target_region_m "
+                             f"{list(p.target_region_m)} at min_separation_m "
+                             f"{p.min_separation_m} where both the robot and the demonstrator "
+                             "reach; widen the region or lower the separation")
         for name in p.targets:
             if name in layout:
                 world.experimenter.place(name, layout[name])

@@ -29,10 +29,12 @@ from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
 from devstages.control.vite import Vite
 from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
+from devstages.perception.proprioception import JointEstimator
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
 
 HAND = "hand"  # the partner's hand track
 ARM = "arm"
+SELF_OCCLUSION_M = 0.2  # targets nearer the robot's own hand than this are not measured
 GAZE_DEADBAND_M = 0.03  # the gaze moves only when its aim point moved farther than this
 SKIN_MODEL = dict(max_chroma_distance=0.03, min_brightness_ratio=0.65, max_brightness_ratio=1.15,
                   blur_px=3, min_area_px=3, pick="lowest")
@@ -103,6 +105,9 @@ class RobotPlayer:
         self.images_rendered = 0
         self._aim: np.ndarray | None = None
         self._steps = 0
+        self.joint_estimators = {g: JointEstimator(world.groups[g].max_velocity_rad_s)
+                                 for g in (NECK, EYES)}
+        self._last_read_s: float | None = None
         self.new_round()
 
     # ---- round bookkeeping --------------------------------------------------------------------
@@ -138,10 +143,10 @@ class RobotPlayer:
             self._act(ctx, t, {})
             world.step(self.steps_per_control)
             return {"event": None, "phase": self.phase}
-        q_neck, q_eyes = world.read_joints(NECK), world.read_joints(EYES)
+        q_neck, q_eyes = self._head_joints()
         images = world.render_eyes()
         self.images_rendered += 1
-        tracks = self.tracks.update(images, q_neck, q_eyes)
+        tracks = self.tracks.update(images, q_neck, q_eyes, self._behind_own_arm())
         hand = tracks[HAND]
         # a target seen in this round stays a candidate while hidden (the partner's hand covers
         # its goal as it arrives); one put away is never seen, so never a candidate
@@ -182,6 +187,26 @@ class RobotPlayer:
         if event is not None:
             ctx.log("turn", {"event": event, "who": "partner", "t_s": t})
         return {"event": event, "phase": self.phase}
+
+    def _behind_own_arm(self) -> frozenset:
+        """Targets the robot's own hand (its model, from the arm commands) is near: their blobs
+        are partly hidden by its arm and their centroids are off, so they are not measured."""
+        if self.phase not in ("reach", "hold", "return"):
+            return frozenset()
+        hand = self.reacher.x if self.phase != "return" else self.chain.position(
+            self._return_vite.position)
+        return frozenset(n for n in self.target_names if self.tracks.tracks[n].active and float(
+            np.linalg.norm(self.tracks.tracks[n].position_m - hand)) < SELF_OCCLUSION_M)
+
+    def _head_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        """Head angles filtered with the commands sent (encoder noise of 0.005 rad on the eye
+        pans would move a stereo point 0.5 m away by about 2 cm from frame to frame)."""
+        now = float(self.world.time_s)
+        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
+        self._last_read_s = now
+        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
+                                                     self.world.commanded_joints(g), elapsed)
+                     for g in (NECK, EYES))
 
     def _frame_every(self) -> int:
         """Look every control period while the partner's hand goes for a goal (the predictors'
