@@ -9,8 +9,8 @@ own estimates) through the phases of its turn:
 and reports each change as an event: `turn_start` (rest -> acting), `arrived` (the demonstration's
 end as the robot sees it: the hand stopped at its goal) and `turn_end` (back at rest). The rest
 place is learnt: wherever the hand stays still at the start, refreshed every time it rests there.
-"Still" is judged from positions (all of the last `still_s` within `still_radius_m` of their
-mean), not from the Kalman velocity, which stereo jitter at 0.6 m makes noisier.
+"Still" is judged from positions (the RMS spread of the last `still_s` under `still_radius_m`),
+not from the Kalman velocity, which stereo jitter at 0.6 m makes noisier.
 
 `TurnPolicy` says when the robot may act: `turn` waits for the partner's `turn_end` (the game of
 turns), `anticipate` acts on the first goal decision (the seed's "start his movement before the
@@ -29,10 +29,12 @@ RESPONSES = ("turn", "anticipate")
 
 @dataclass
 class PartnerWatcher:
-    still_s: float = 0.3  # the hand is still when it stayed this long ...
-    still_radius_m: float = 0.02  # ... within this of its mean position (stereo jitter ~1 cm)
-    leave_m: float = 0.07  # hand this far from its rest place: the turn has started
+    still_s: float = 0.3  # the hand is still when over this long ...
+    still_radius_m: float = 0.02  # ... its positions' RMS spread is under this (stereo depth of
+    #                               a hand 0.6 m away jitters by 1-3 cm under pixel noise)
+    leave_m: float = 0.08  # hand this far from its rest place: the turn has started
     rest_radius_m: float = 0.05  # back within this of the rest place: at rest
+    min_reach_m: float = 0.15  # a stop nearer the rest place than this is no arrival at a goal
     phase: str = "unknown"
     rest_m: np.ndarray | None = None
     events: list[tuple[float, str]] = field(default_factory=list)
@@ -56,8 +58,8 @@ class PartnerWatcher:
         if not self._window or t_s - self._window[0][0] < self.still_s - 1e-6:
             return False
         points = np.array([p for _, p in self._window])
-        return float(np.max(np.linalg.norm(points - points.mean(axis=0), axis=1))) <= \
-            self.still_radius_m
+        spread = np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1)))
+        return float(spread) <= self.still_radius_m
 
     def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True) -> str | None:
         """One observation of the hand (the robot's estimate); returns the event it caused."""
@@ -82,7 +84,8 @@ class PartnerWatcher:
         elif self.phase in ("acting", "arrived"):
             if still and at_rest:
                 self.phase, event = "rest", "turn_end"
-            elif still and self.phase == "acting" and not self.arrived:
+            elif still and self.phase == "acting" and not self.arrived and \
+                    float(np.linalg.norm(hand - self.rest_m)) >= self.min_reach_m:
                 self.phase, event = "arrived", "arrived"
                 self.arrived = True
                 self._arrival_m = hand.copy()

@@ -95,6 +95,9 @@ class ImitateReachParams:
     settle_m: float = param(0.015, min=0.0, unit="m", help="reach ends within this of its goal")
     idle_frame_every: int = param(3, min=1, help="while neither player moves (the robot's "
                                                  "return, waiting), look every n-th step only")
+    hand_feedback: bool = param(True, help="correct the reach by where the eyes see the hand "
+                                           "marker against where the arm model puts it (cancels "
+                                           "head and arm model errors near the target)")
     hold_s: float = param(0.3, min=0.0, unit="s", help="the palm stays at the goal this long")
     neck_gain: float = param(0.2, min=0.0, max=1.0, help="neck's share of a gaze shift per step")
     gaze_target_weight: float = param(0.35, min=0.0, max=1.0,
@@ -157,7 +160,8 @@ class ImitateReachStage(Stage):
         self.player: RobotPlayer | None = None
 
     def _player(self, ctx) -> RobotPlayer:
-        from devstages.sim.scene_config import COLOURS, DEMONSTRATOR_HAND_COLOUR  # palette only
+        from devstages.sim.scene_config import (COLOURS, DEMONSTRATOR_HAND_COLOUR,  # palette
+                                                HAND_MARKER_COLOUR)
 
         p, world = self.params, ctx.world
         colours = {t: COLOURS[world.experimenter.object_spec(t).colour] for t in p.targets}
@@ -171,8 +175,10 @@ class ImitateReachStage(Stage):
             hover_m=p.hover_m, gains=gains, rest_hand_m=p.rest_hand_m,
             reach_timeout_s=p.reach_timeout_s, settle_m=p.settle_m, hold_s=p.hold_s,
             neck_gain=p.neck_gain, gaze_target_weight=p.gaze_target_weight,
-            idle_frame_every=p.idle_frame_every)
-        return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng)
+            idle_frame_every=p.idle_frame_every, hand_feedback=p.hand_feedback)
+        marker = COLOURS[HAND_MARKER_COLOUR] if "hand_marker" in world.robot.tips else None
+        return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng,
+                           marker_rgb=marker)
 
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p, world = self.params, ctx.world

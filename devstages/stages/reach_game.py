@@ -33,9 +33,11 @@ from devstages.perception.proprioception import JointEstimator
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
 
 HAND = "hand"  # the partner's hand track
+OWN_HAND = "own_hand_marker"  # the robot's own hand marker, for the visual correction
 ARM = "arm"
 SELF_OCCLUSION_M = 0.2  # targets nearer the robot's own hand than this are not measured
-GAZE_DEADBAND_M = 0.03  # the gaze moves only when its aim point moved farther than this
+GAZE_DEADBAND_M = 0.03
+MAX_EYE_ARM_OFFSET_M = 0.1  # a larger eye-arm disagreement is a misdetection  # the gaze moves only when its aim point moved farther than this
 SKIN_MODEL = dict(max_chroma_distance=0.03, min_brightness_ratio=0.65, max_brightness_ratio=1.15,
                   blur_px=3, min_area_px=3, pick="lowest")
 
@@ -59,6 +61,7 @@ class PlayerConfig:
     neck_gain: float
     gaze_target_weight: float
     idle_frame_every: int = 1
+    hand_feedback: bool = True
 
 
 @dataclass
@@ -78,7 +81,7 @@ class RobotRecord:
 
 class RobotPlayer:
     def __init__(self, world, cfg: PlayerConfig, target_colours: dict[str, tuple], skin_rgb,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, marker_rgb=None) -> None:
         self.world = world
         self.cfg = cfg
         self.head = head_model_from_world(world)
@@ -86,8 +89,12 @@ class RobotPlayer:
         self.dt_s = self.steps_per_control * world.dt_s
         models = {HAND: ColourModel(tuple(skin_rgb), **SKIN_MODEL)}
         models.update({name: ColourModel(tuple(rgb)) for name, rgb in target_colours.items()})
+        if marker_rgb is not None:
+            models[OWN_HAND] = ColourModel(tuple(marker_rgb))
         self.target_names = tuple(target_colours)
-        self.tracks = StereoTracks(self.head, self.dt_s, models, moving=(HAND,))
+        self.tracks = StereoTracks(self.head, self.dt_s, models, moving=(HAND, OWN_HAND))
+        self.marker_chain = world.chain("hand_marker") if marker_rgb is not None else None
+        self.eye_to_arm_m: np.ndarray | None = None  # learnt offset, eyes' frame -> arm model
         self.partner = PartnerWatcher()
         self.policy = TurnPolicy(cfg.response)
         self.predictors = {
@@ -220,12 +227,32 @@ class RobotPlayer:
 
     # ---- the arm ---------------------------------------------------------------------------------
     def _goal_point(self, goal: str, targets: dict) -> np.ndarray | None:
+        """The pre-grasp point as the eyes see it (kept while the robot's own arm hides it)."""
         track = self.tracks.tracks[goal]
         if not track.active:
             return None
-        point = track.position_m.copy()  # kept when hidden by the robot's own hand
+        point = track.position_m.copy()
         point[2] += self.cfg.hover_m
         return point
+
+    def _arm_goal(self, point: np.ndarray) -> np.ndarray:
+        """The eyes' point in the arm model's frame: where the eyes see the hand marker and where
+        the arm model puts it differ by the (unknown) head and arm model errors; near the hand
+        the same offset holds for the target, so adding it cancels both (hand-eye feedback)."""
+        return point if self.eye_to_arm_m is None else point + self.eye_to_arm_m
+
+    def _learn_eye_to_arm(self) -> None:
+        if self.marker_chain is None or not self.cfg.hand_feedback:
+            return
+        marker = self.tracks.tracks[OWN_HAND]
+        if marker.measured_m is None:
+            return
+        q = self.world.read_joints(ARM)
+        offset = self.marker_chain.position(q) - marker.measured_m
+        if float(np.linalg.norm(offset)) > MAX_EYE_ARM_OFFSET_M:
+            return  # not the marker (or a bad triangulation)
+        self.eye_to_arm_m = offset if self.eye_to_arm_m is None else \
+            0.7 * self.eye_to_arm_m + 0.3 * offset
 
     def _act(self, ctx, t: float, targets: dict) -> None:
         cfg, world = self.cfg, self.world
@@ -235,7 +262,8 @@ class RobotPlayer:
                                                         self.partner_turn_over):
                 point = self._goal_point(goal, targets)
                 if point is not None:
-                    self.reacher.start(world.read_joints(ARM), point)
+                    self.eye_to_arm_m = None
+                    self.reacher.start(world.read_joints(ARM), self._arm_goal(point))
                     self.phase, self.record.reach_start_s = "reach", t
                     self.record.reach_goal = goal
                     self.record.vite_targets.append((t, goal))
@@ -245,9 +273,10 @@ class RobotPlayer:
             if goal is not None and goal != self.record.reach_goal:  # the decision changed
                 self.record.reach_goal = goal
                 self.record.vite_targets.append((t, goal))
+            self._learn_eye_to_arm()
             point = self._goal_point(self.record.reach_goal, targets)
             if point is not None:
-                self.reacher.set_target(point)
+                self.reacher.set_target(self._arm_goal(point))
             before = self.reacher.theta.copy()
             world.command_joints(ARM, self.reacher.step())
             self.record.joint_velocity_rad.append((self.reacher.theta - before) / self.dt_s)

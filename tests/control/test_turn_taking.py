@@ -30,7 +30,7 @@ def test_a_turn_gives_start_arrival_and_end_in_order():
     assert events == ["turn_start", "arrived", "turn_end"]
     times = dict((e, t) for t, e in watcher.events)
     assert 1.0 < times["turn_start"] < 1.6  # the hand left during the reach's first half
-    assert 2.2 < times["arrived"] < 2.9  # still at the goal (the reach ended at 2.2 s)
+    assert 1.9 < times["arrived"] < 2.9  # slowing to a stop at the goal (reach ends at 2.2 s)
     assert times["turn_end"] > 3.9  # back at rest after the return (ends at 3.8 s)
     assert watcher.at_rest
 
