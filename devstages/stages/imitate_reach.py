@@ -95,6 +95,9 @@ class ImitateReachParams:
     settle_m: float = param(0.015, min=0.0, unit="m", help="reach ends within this of its goal")
     idle_frame_every: int = param(3, min=1, help="while neither player moves (the robot's "
                                                  "return, waiting), look every n-th step only")
+    turn_gap_s: float = param(0.2, min=0.0, max=5.0, unit="s",
+                              help="turn mode: the robot starts this long after it saw the "
+                                   "partner's hand come to rest")
     hand_feedback: bool = param(True, help="correct the reach by where the eyes see the hand "
                                            "marker against where the arm model puts it (cancels "
                                            "head and arm model errors near the target)")
@@ -175,7 +178,8 @@ class ImitateReachStage(Stage):
             hover_m=p.hover_m, gains=gains, rest_hand_m=p.rest_hand_m,
             reach_timeout_s=p.reach_timeout_s, settle_m=p.settle_m, hold_s=p.hold_s,
             neck_gain=p.neck_gain, gaze_target_weight=p.gaze_target_weight,
-            idle_frame_every=p.idle_frame_every, hand_feedback=p.hand_feedback)
+            idle_frame_every=p.idle_frame_every, hand_feedback=p.hand_feedback,
+            turn_gap_s=p.turn_gap_s)
         marker = COLOURS[HAND_MARKER_COLOUR] if "hand_marker" in world.robot.tips else None
         return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng,
                            marker_rgb=marker)

@@ -62,6 +62,7 @@ class PlayerConfig:
     gaze_target_weight: float
     idle_frame_every: int = 1
     hand_feedback: bool = True
+    turn_gap_s: float = 0.2
 
 
 @dataclass
@@ -99,7 +100,9 @@ class RobotPlayer:
         self.policy = TurnPolicy(cfg.response)
         self.predictors = {
             "nearest": NearestTargetPredictor(engage_m=cfg.engage_m, threshold_m=cfg.threshold_m),
-            "direction": DirectionPredictor(engage_m=cfg.engage_m,
+            # the posterior is its own criterion of engagement: it may decide once the partner's
+            # turn has started (the seed's rule waits until the movement is well engaged)
+            "direction": DirectionPredictor(engage_m=0.0,
                                             concentration=cfg.direction_concentration,
                                             memory_s=cfg.direction_memory_s,
                                             decide_probability=cfg.decide_probability)}
@@ -127,6 +130,7 @@ class RobotPlayer:
         self.phase = "watch"  # watch -> reach -> hold -> return -> done
         self.partner_turn_seen = False
         self.partner_turn_over = False
+        self._partner_turn_end_s = -np.inf
         self.record = RobotRecord(decisions={n: [] for n in self.predictors})
         self._hold_since_s: float | None = None
         self._return_vite: Vite | None = None
@@ -169,6 +173,7 @@ class RobotPlayer:
                 p.reset()
         if event == "turn_end" and self.partner_turn_seen:
             self.partner_turn_over = True
+            self._partner_turn_end_s = t
         estimates = {}
         # while the partner's hand is on its way to a goal (and, when anticipating, also while
         # the robot already reaches: a switch of goal is followed)
@@ -258,8 +263,10 @@ class RobotPlayer:
         cfg, world = self.cfg, self.world
         goal = self.acting_goal()
         if self.phase == "watch":
-            if goal is not None and self.policy.may_act(self.partner, True,
-                                                        self.partner_turn_over):
+            # a short gap after the partner's turn: "still" is seen while a minimum-jerk hand
+            # still creeps the last millimetres home
+            turn_over = self.partner_turn_over and t - self._partner_turn_end_s >= cfg.turn_gap_s
+            if goal is not None and self.policy.may_act(self.partner, True, turn_over):
                 point = self._goal_point(goal, targets)
                 if point is not None:
                     self.eye_to_arm_m = None
