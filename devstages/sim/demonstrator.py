@@ -33,6 +33,7 @@ GRASP_S = 0.25  # time to "close the hand" (a pause before the object moves)
 HAND_PITCH_RAD = 2.0  # hand direction from hanging: pointing forward and down
 HAND_CENTRE_OFFSET_M = (0.03, -0.08)  # wrist -> hand centre in the hand frame (URDF)
 SLEEVE_RGBA = (0.2, 0.3, 0.45, 1.0)  # the shirt's colour (URDF material "shirt")
+AWAY_M = (60.0, 0.0, -5.0)  # where the demonstrator is while away (out of every view)
 
 
 class Demonstrator:
@@ -72,8 +73,27 @@ class Demonstrator:
         self._held_offset_m = np.zeros(3)
         self._hand_m = np.array(config.rest_hand_m, dtype=float)
         self._apply_hand(self._hand_m)
+        self._present = True
 
     # ---- public ------------------------------------------------------------------------------
+    @property
+    def present(self) -> bool:
+        """Seated at the table. The demonstrator comes when it has something to show (a script
+        is played) and is away otherwise, so it is in nobody's view during the stages that do
+        not imitate (far vergence targets would otherwise hide in its body)."""
+        return self._present
+
+    def enter(self) -> None:
+        if not self._present:
+            self._c.resetBasePositionAndOrientation(self._body, self._shoulder_m.tolist(),
+                                                    self._orn)
+            self._present = True
+            self._apply_hand(self._hand_m)
+
+    def leave(self) -> None:
+        if self._present:
+            self._c.resetBasePositionAndOrientation(self._body, list(AWAY_M), self._orn)
+            self._present = False
     @property
     def busy(self) -> bool:
         return bool(self._queue or self._pending_steps)
@@ -84,7 +104,10 @@ class Demonstrator:
 
     def play(self, script) -> None:
         """Queue steps (DemoStepConfig or mappings with the same fields, GoalReach, WaitForRobot)
-        after current ones."""
+        after current ones. A demonstrator away comes to the table."""
+        script = list(script)
+        if script:
+            self.enter()
         for step in script:
             if isinstance(step, (GoalReach, WaitForRobot)):
                 self._pending_steps.append(step)
@@ -119,6 +142,8 @@ class Demonstrator:
         self._apply_hand(self._hand_m)
         if self.config.script:
             self.play(self.config.script)
+        else:
+            self.leave()  # back when a script is played
 
     def hand_position(self) -> np.ndarray:
         """Ground truth (exposed through world.truth.demonstrator_hand_position)."""

@@ -126,3 +126,17 @@ def test_can_reach_tells_near_from_far():
         demo = world.demonstrator
         assert demo.can_reach((0.45, 0.1, 0.73))
         assert not demo.can_reach((0.05, 0.1, 0.73))  # across the whole table
+
+
+def test_the_demonstrator_is_away_until_it_has_something_to_show():
+    with World.open(_scene(), BALTAZAR, seed=0) as world:
+        demo = world.demonstrator
+        assert not demo.present
+        assert np.linalg.norm(world.truth.demonstrator_hand_position()) > 10.0  # out of view
+        demo.play([{"action": "pause", "duration_s": 0.1}])
+        world.step(2)
+        assert demo.present
+        assert np.allclose(world.truth.demonstrator_hand_position(),
+                           world.scene.demonstrator.rest_hand_m, atol=0.01)
+        world.reset(0)
+        assert not demo.present
