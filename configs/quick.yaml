@@ -12,12 +12,14 @@ stages:
   - stage: reaching_study
     name: reaching
     params:
-      go_compare_ramp_steps: 0
+      movement_seeds: 1
+      max_steps: 800
       movement_sets:
-        - {name: centre, movements: 2}
+        - {name: centre, movements: 1}
         - {name: boundary, movements: 1, near_limit_joints: 2}
       grid_movements: 0
       switch_trials: 1
+      plots: false                # the full study draws them; a smoke run checks the controller
     gate:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}

@@ -29,19 +29,23 @@ def sign_test_p(wins: int, losses: int, alternative: str = "greater") -> float:
 
 def bootstrap_ci(samples, statistic: Callable[[np.ndarray], float], *,
                  rng: np.random.Generator, resamples: int = 2000,
-                 level: float = 0.95) -> tuple[float, float]:
+                 level: float = 0.95, vectorized: bool = False) -> tuple[float, float]:
     """Percentile interval of `statistic` over resamples of the rows of `samples` (axis 0).
 
     Rows are the unit that is resampled (a movement, with all its paired values), so a
     statistic that selects (e.g. the best cell of a grid) is re-selected in every resample.
+    `vectorized`: `statistic` takes all resamples at once, shape (resamples, n, ...), and
+    returns one value per resample (np.median(x, axis=1)); same numbers, far faster.
     """
     data = np.asarray(samples)
     n = data.shape[0]
     if n == 0:
         return float("nan"), float("nan")
-    values = np.empty(resamples)
-    for k in range(resamples):
-        values[k] = statistic(data[rng.integers(0, n, n)])
+    index = rng.integers(0, n, (resamples, n))
+    if vectorized:
+        values = np.asarray(statistic(data[index]), dtype=float)
+    else:
+        values = np.array([statistic(data[row]) for row in index], dtype=float)
     tail = 100.0 * (1.0 - level) / 2.0
     lo, hi = np.nanpercentile(values, [tail, 100.0 - tail])
     return float(lo), float(hi)
@@ -98,8 +102,8 @@ def paired_compare(a, b, *, lower_is_better: bool = True, rng: np.random.Generat
     rel = a / b if positive else a - b
     if a.size:
         median_rel = float(np.median(rel))
-        ci = bootstrap_ci(rel, lambda x: float(np.median(x)), rng=rng, resamples=resamples,
-                          level=level)
+        ci = bootstrap_ci(rel, lambda x: np.median(x, axis=1), rng=rng, resamples=resamples,
+                          level=level, vectorized=True)
     else:
         median_rel, ci = float("nan"), (float("nan"), float("nan"))
     nan = float("nan")

@@ -60,6 +60,9 @@ def test_bootstrap_interval_covers_the_mean_and_narrows_with_n():
     lo_l, hi_l = bootstrap_ci(large, np.mean, rng=np.random.default_rng(2), resamples=1000)
     assert lo_s < 5.0 < hi_s and lo_l < 5.0 < hi_l
     assert (hi_l - lo_l) < 0.4 * (hi_s - lo_s)  # ~ 1/sqrt(n): sqrt(20/500) = 0.2
+    # the vectorised form gives the same interval from the same resamples
+    assert bootstrap_ci(small, lambda x: np.mean(x, axis=1), rng=np.random.default_rng(2),
+                        resamples=1000, vectorized=True) == pytest.approx((lo_s, hi_s))
     # reproducible with the same generator seed
     assert bootstrap_ci(small, np.mean, rng=np.random.default_rng(2), resamples=1000) == \
         (lo_s, hi_s)

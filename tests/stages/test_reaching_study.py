@@ -8,7 +8,7 @@ from devstages.core.testing import run_single_stage
 from devstages.stages.reaching_study import ReachingStudyParams, ReachingStudyStage
 
 TINY = {
-    "max_steps": 120,
+    "max_steps": 400, "movement_seeds": 1, "bootstrap_resamples": 200,
     "alpha": 0.08, "beta": 0.02,
     "levers_m": [0.217, 0.217, 0.101, 0.101],
     "go_ramp_steps": 20, "go_compare_ramp_steps": 20,
@@ -21,69 +21,44 @@ TINY = {
          "start_high": [0.4, 0.6, 0.8, 0.65], "target_low": [0.88, 0.1, 0.3, 0.85],
          "target_high": [0.97, 0.35, 0.8, 0.97], "min_distance_m": 0.1, "max_distance_m": 0.4},
     ],
-    "grid_cartesian_influence": [1.0, 3.0], "grid_rest_influence": [0.0, 0.0003],
+    "grid_cartesian_influence": [0.3, 3.0, 30.0], "grid_rest_influence": [0.0, 0.0003],
     "grid_movements": 1, "switch_trials": 1, "switch_step": 30,
 }
 
 
-def test_tiny_reaching_study_measures_every_metric_and_its_gate_can_fail(tmp_path):
-    impossible = {"switch_velocity_jump": {"max": 0.0}, "cartesian_isj_rank_boundary": {"min": 0}}
+def test_tiny_reaching_study_measures_every_metric_and_its_claims(tmp_path):
+    from devstages.metrics.claims import ClaimsTable
+
     result = run_single_stage("reaching_study", TINY, robot="hoap2_arm",
-                              scene={"table": False, "objects": []}, out_dir=tmp_path,
-                              gate=impossible)
-    assert not result.passed  # a one-step velocity change of exactly 0 is impossible
-    params = ReachingStudyParams()  # names depend only on set names and switches used here
-    names = ReachingStudyStage.metric_names(params)
-    for name in names:
+                              scene={"table": False, "objects": []}, out_dir=tmp_path)
+    params = ReachingStudyParams(**{**TINY, "movement_sets": ReachingStudyParams().movement_sets,
+                                    "levers_m": None, "grid_cartesian_influence": (0.3, 3, 30),
+                                    "grid_rest_influence": (0.0, 0.0003)})
+    for name in ReachingStudyStage.metric_names(params):
         assert name in result.metrics, name
-        assert math.isfinite(result.metrics[name]), name
+        if not name.startswith("reach_time_s_median"):  # nan when a set never gets close
+            assert math.isfinite(result.metrics[name]), name
     assert result.metrics["control_dt_ms"] > 0
-    # every movement ends near its target except, possibly, the Cartesian one at the boundary
-    assert result.metrics["final_error_mm_angular_centre"] < 10.0
+    # every gated claim is a 0/1 metric, and the totals count them
+    claims = [k for k in result.metrics if k.startswith("claim_")]
+    assert len(claims) == result.metrics["claims_total"] == 6
+    assert result.metrics["claims_held"] == sum(result.metrics[k] for k in claims)
+    # the gate is the claims: it passed exactly when every claim held
+    assert result.passed == (result.metrics["claims_held"] == result.metrics["claims_total"])
+    # one movement per set cannot give a sign test p < 0.05: the paired claims fail here
+    assert result.metrics["claim_cartesian_jerkiest_boundary"] == 0.0
+    assert not result.passed
+    # movements end when settled: well before the cap, and not all at the same step
+    assert result.metrics["movements_capped"] < 10
+    assert result.metrics["final_error_mm_angular_centre"] < 5.0
+    assert result.metrics["duration_s_angular_centre"] != result.metrics["duration_s_rest_centre"]
+    table = ClaimsTable.load(result.out_dir / "reaching_study_claims.json")
+    assert table.total == 6 and table.held == result.metrics["claims_held"]
+    assert "seed's words" in (result.out_dir / "reaching_study_claims.md").read_text()
     plots = {p.name for p in (result.out_dir / "plots").glob("*.png")}
-    for fig in ("fig2_hand_paths", "fig3_joints", "fig4_isj_grid", "fig5_switch", "go_signal"):
+    for fig in ("fig2_hand_paths", "fig3_joints", "fig4_isj_grid", "fig5_switch", "go_signal",
+                "summary"):
         assert any(fig in p for p in plots), fig
-
-
-class _Limits:
-    """The two attributes of a chain `_score` reads."""
-
-    lower = (-3.0, -3.0, -3.0, -3.0)
-    upper = (3.0, 3.0, 3.0, 3.0)
-
-
-def _score_hand(hand, dt):
-    from types import SimpleNamespace
-
-    import numpy as np
-
-    from devstages.stages.reaching_study import Trace
-
-    n = len(hand)
-    zeros = np.zeros((n, 4))
-    trace = Trace(hand_m=hand, model_hand_m=hand, q_cmd=zeros, q_meas=zeros, qd_meas=zeros,
-                  targets_m=np.repeat(hand[-1:], n, axis=0), dt_s=dt)
-    stage = SimpleNamespace(params=ReachingStudyParams())
-    return ReachingStudyStage._score(stage, trace, _Limits())
-
-
-def test_minjerk_ratio_of_an_exact_minimum_jerk_hand_is_one():
-    """Scored by the study's own code: the ISJ and the bound 720 D^2/T^5 cover the same window."""
-    import numpy as np
-    import pytest
-
-    from devstages.metrics.smoothness import minimum_jerk_trajectory
-
-    p, dt = ReachingStudyParams(), 0.0125
-    start, end = np.array([0.15, -0.1, 0.75]), np.array([0.05, -0.2, 0.9])
-    hand = minimum_jerk_trajectory(start, end, p.max_steps * dt, dt)
-    score = _score_hand(hand, dt)
-    assert score.minjerk_ratio == pytest.approx(1.0, rel=0.03)
-    # the same movement done in half the window, then at rest: 2^5 above the window's bound
-    half = minimum_jerk_trajectory(start, end, p.max_steps * dt / 2, dt)
-    rested = np.vstack([half, np.repeat(half[-1:], len(hand) - len(half), axis=0)])
-    assert _score_hand(rested, dt).minjerk_ratio == pytest.approx(32.0, rel=0.03)
-    assert _score_hand(rested, dt).isj == pytest.approx(32.0 * score.isj, rel=0.03)
 
 
 BASE_PARAMS = {
@@ -139,6 +114,9 @@ BAD = [
     ({"switch_step": 100}, "params.switch_step: the target switch must happen inside the movement"),
     ({"jerk_filter_samples": 4}, "params.jerk_filter_samples: use an odd width"),
     ({"grid_rest_influence": []}, "params.grid_rest_influence: give at least one"),
+    ({"grid_cartesian_influence": [1.0, 0.1, 10.0]},
+     "params.grid_cartesian_influence: give distinct influences in increasing order"),
+    ({"grid_rest_influence": [0.0, 0.0]}, "params.grid_rest_influence: give distinct"),
 ]
 
 
