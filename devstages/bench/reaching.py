@@ -13,12 +13,14 @@ REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
 def _hoap2_chain():
+    """HOAP-2's hand chain as the study uses it (forward kinematics cached per posture)."""
+    from devstages.control.fast_chain import CachedChain
     from devstages.sim.scene_config import SceneConfig
     from devstages.sim.world import World
 
     world = World.open(SceneConfig(table=False, objects=()), REPO_ROOT / "robots" / "hoap2_arm", 0)
     try:
-        return world.chain("hand")
+        return CachedChain(world.chain("hand"))
     finally:
         world.close()
 
@@ -55,7 +57,8 @@ def study_wall_s(config: Path) -> float:
 def figures() -> dict[str, float]:
     """Controller steps/s (multimodal, adaptive) and the study's wall time.
 
-    The full study (configs/reaching_study.yaml) takes a few minutes on 2 cores; set
+    The full study (configs/reaching_study.yaml: 3 draws x 2 sets x 20 movements x 5
+    controllers, each until settled, plus the Figure 4 grid) takes a few minutes on 2 cores; set
     DEVSTAGES_BENCH_QUICK=1 to time configs/reaching_study_quick.yaml instead.
     """
     out = {"controller_steps_per_s": controller_steps_per_s("multimodal"),
