@@ -99,7 +99,7 @@ def test_every_claim_holds_when_the_seed_is_right():
     # reported rows never count
     assert {r.id for r in table.rows if not r.gated} == {
         "cartesian_bumps_boundary", "angular_smoothest_joints_boundary_raw",
-        "adaptive_at_configured_kappa"}
+        "angular_smoother_than_cartesian_joints_boundary", "adaptive_at_configured_kappa"}
     assert _row(table, "cartesian_bumps_boundary").value == pytest.approx(50.0)
 
 
@@ -171,6 +171,7 @@ def test_the_figure4_claim_needs_the_lowest_minimum_at_an_interior_kappa(grid, h
     if holds:
         assert row.interval[1] < 1.0  # every resample keeps the adaptive minimum lower
         assert row.detail["paired"]["wins"] == 60
+        assert [q["wins"] for q in row.detail["per_seed"]] == [20, 20, 20]
 
 
 def test_the_figure4_claim_fails_when_the_winner_is_noise():
@@ -202,3 +203,14 @@ def test_set_metrics_put_medians_beside_means():
     assert m["isj_cartesian_boundary"] == pytest.approx(np.mean(isj))
     assert m["isj_median_cartesian_boundary"] == pytest.approx(np.median(isj))
     assert m["movements_capped"] == 0.0
+
+
+def test_smoother_than_cartesian_is_reported_apart_from_smoothest_of_all():
+    """The seed's sentence contrasts angular with Cartesian; 'smoothest of the five' is the
+    stronger, gated claim. A mixed controller smoother than angular fails only the latter."""
+    factor = {**HOLDING, ("multimodal", "boundary"): {"joint": 0.3}}
+    table = _table(factor=factor)
+    assert not _row(table, "angular_smoothest_joints_boundary").holds
+    contrast = _row(table, "angular_smoother_than_cartesian_joints_boundary")
+    assert contrast.holds and not contrast.gated
+    assert _row(table, "angular_smoothest_joints_boundary").detail["weakest"] == "multimodal"

@@ -36,8 +36,7 @@ def test_tiny_reaching_study_measures_every_metric_and_its_claims(tmp_path):
                                     "grid_rest_influence": (0.0, 0.0003)})
     for name in ReachingStudyStage.metric_names(params):
         assert name in result.metrics, name
-        if not name.startswith("reach_time_s_median"):  # nan when a set never gets close
-            assert math.isfinite(result.metrics[name]), name
+        assert math.isfinite(result.metrics[name]), name
     assert result.metrics["control_dt_ms"] > 0
     # every gated claim is a 0/1 metric, and the totals count them
     claims = [k for k in result.metrics if k.startswith("claim_")]

@@ -42,7 +42,8 @@ METRIC_HELP = {
     "final_error_mm_<controller>_<set>": "mean hand-target distance when settled (mm)",
     "final_error_mm_median_<controller>_<set>": "median of the same",
     "final_error_mm_max_<controller>_<set>": "largest of the same",
-    "reach_time_s_median_<controller>_<set>": "median time to within tolerance_m (nan: never)",
+    "reach_time_s_median_<controller>_<set>": "median time to within tolerance_m (a movement "
+                                              "that never gets there counts its whole duration)",
     "duration_s_<controller>_<set>": "mean time from onset until the hand settled (or the cap)",
     "capped_fraction_<controller>_<set>": "share of movements stopped by max_steps, not settling",
     "limit_contacts_<controller>_<set>": "entries into a joint-limit band per movement",
@@ -67,6 +68,12 @@ def reduce(values, how: str) -> float:
     return float({"mean": np.mean, "median": np.median, "max": np.max}[how](arr))
 
 
+def _field(r: MovementScore, fld: str) -> float:
+    if fld == "reach_time_s" and not np.isfinite(r.reach_time_s):
+        return r.duration_s  # censored: never within tolerance, counted as its whole duration
+    return getattr(r, fld)
+
+
 def set_metrics(scores: dict[tuple[str, str], list[MovementScore]],
                 set_names) -> dict[str, float]:
     out: dict[str, float] = {}
@@ -75,7 +82,7 @@ def set_metrics(scores: dict[tuple[str, str], list[MovementScore]],
         for c in CONTROLLERS:
             rows = scores[(c, s)]
             for prefix, fld, how in SET_METRICS:
-                out[f"{prefix}_{c}_{s}"] = reduce([getattr(r, fld) for r in rows], how)
+                out[f"{prefix}_{c}_{s}"] = reduce([_field(r, fld) for r in rows], how)
             capped += sum(r.capped for r in rows)
     out["movements_capped"] = capped
     return out

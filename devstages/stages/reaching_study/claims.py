@@ -173,6 +173,17 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
         SEED_WORDS["angular_smoothest_joints_boundary"], raw.measure, raw.value, raw.interval,
         raw.holds, gated=False, detail=raw.detail))
 
+    contrast = _dominance_row(
+        "angular_smoothest_joints_boundary", "", data, p, rng, best="angular", set_name=b_set,
+        field="joint_dimensionless_jerk", lower_is_better=True, rivals=("cartesian",),
+        what="dimensionless joint jerk")
+    rows.append(ClaimResult(
+        "angular_smoother_than_cartesian_joints_boundary",
+        "angular smoother than Cartesian in joint space near the boundary (the sentence's "
+        "contrast)", SEED_WORDS["cartesian_jerkiest_boundary"] + ", "
+        + SEED_WORDS["angular_smoothest_joints_boundary"], contrast.measure, contrast.value,
+        contrast.interval, contrast.holds, gated=False, detail=contrast.detail))
+
     rows.append(_dominance_row(
         "angular_longer_paths_centre",
         "angular has longer hand paths than Cartesian in the centre", data, p, rng,
@@ -181,8 +192,14 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
 
     if data.grid is not None and len(data.grid.kappas) >= 3:
         holds, d = _grid_claim(data.grid, p, rng)
-        per_seed = [_grid_claim(data.subset(k).grid, p, rng)[0] for k in data.seed_ids]
+        per_seed = []
+        for k in data.seed_ids:
+            _, dk = _grid_claim(data.subset(k).grid, p, rng)
+            per_seed.append({"lowest_and_interior": bool(dk["ratio"] < 1.0 and dk["interior"]),
+                             "adaptive_best_kappa": dk["adaptive_best_kappa"],
+                             "wins": dk["paired"]["wins"], "n": dk["paired"]["n"]})
         pc = d["paired"]
+        seed_text = ", ".join(f"{q['wins']}/{q['n']}" for q in per_seed)
         rows.append(ClaimResult(
             "adaptive_lowest_isj_boundary",
             "adaptive: lowest hand ISJ of the mixed controllers at the boundary, at an interior "
@@ -193,8 +210,9 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
             f"; holds if < 1, at an interior kappa (kappa grid {list(data.grid.kappas)}), and "
             f"adaptive wins the paired movements there with sign test p < {p.claim_alpha:g} "
             f"(win rate {pc['win_rate']:.2f}, p={pc['p_value']:.2g}); interval: bootstrap over "
-            f"movements, minima re-selected in each resample; holds on "
-            f"{sum(per_seed)}/{len(per_seed)} seeds alone",
+            f"movements, minima re-selected in each resample; each seed alone: adaptive lowest "
+            f"at an interior kappa on {sum(q['lowest_and_interior'] for q in per_seed)}/"
+            f"{len(per_seed)}, paired wins {seed_text}",
             d["ratio"], d["interval"], holds, detail={**d, "per_seed": per_seed}))
 
     at_kappa = _dominance_row(
