@@ -20,7 +20,7 @@ class MovementSet:
     """
 
     name: str = param("centre", help="set name used in metric names")
-    movements: int = param(6, min=1, max=500, help="movements (start/target pairs) per seed")
+    movements: int = param(20, min=1, max=500, help="movements (start/target pairs) per seed")
     start_low: tuple[float, ...] = param((0.3,), help="start posture: lowest fraction of range")
     start_high: tuple[float, ...] = param((0.7,), help="start posture: highest fraction of range")
     target_low: tuple[float, ...] = param((0.3,), help="target posture: lowest fraction of range")

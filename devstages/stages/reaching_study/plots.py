@@ -95,13 +95,15 @@ def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces
         cells = grid.cells()
         paths = np.median(grid.path_ratio, axis=2)
         fig, axes = plt.subplots(1, 2, figsize=(13, 5))
-        for (lab, c, _), row, prow in zip(grid.rows, cells, paths):
-            style = dict(marker="D", color="saddlebrown") if c == "adaptive" else dict(marker="o")
+        palette = ["tab:green", "black", "tab:purple", "tab:olive", "tab:cyan", "tab:pink"]
+        for k, ((lab, c, _), row, prow) in enumerate(zip(grid.rows, cells, paths)):
+            style = (dict(marker="D", color="saddlebrown") if c == "adaptive"
+                     else dict(marker="o", color=palette[k % len(palette)]))
             axes[0].plot(grid.kappas, row, label=lab, **style)
             axes[1].plot(grid.kappas, prow, label=lab, **style)
             j = int(np.nanargmin(row))
             axes[0].plot(grid.kappas[j], row[j], "o", markersize=14, markerfacecolor="none",
-                         markeredgecolor=style.get("color", "k"))
+                         markeredgecolor=style["color"])
         axes[0].set_yscale("log")
         axes[0].set_ylabel(f"hand ISJ, geometric mean of {grid.isj.shape[2]} boundary "
                            "movements (m^2/s^5)")
