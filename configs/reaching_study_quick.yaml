@@ -1,7 +1,8 @@
 # A minute-scale version of configs/reaching_study.yaml: one movement draw, fewer movements and a
 # coarser Figure 4 grid, the same claims and gate. At this size a claim's sign test has little
-# power (8 paired movements: p < 0.05 needs 7 wins), so a claim can fail here and hold in the
-# full study; use this to check the study runs, the full config to test the claims.
+# power (8 paired movements: p < 0.05 needs 7 wins; the grid's 6: needs 6 of 6, and below 5
+# movements no result can reach p < 0.05), so a claim can fail here and hold in the full study;
+# use this to check the study runs, the full config to test the claims.
 extends: reaching_study.yaml
 name: reaching_study_quick
 stages:
@@ -26,6 +27,6 @@ stages:
           max_distance_m: 0.4
       grid_cartesian_influence: [0.03, 0.3, 3.0, 30.0]
       grid_rest_influence: [0.0, 0.0003]
-      grid_movements: 4
+      grid_movements: 6
       switch_trials: 1
     max_attempts: 1
