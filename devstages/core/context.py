@@ -33,6 +33,7 @@ class RunContext:
         self.attempt = 0
         self.rng = np.random.default_rng(run_seed)
         self.provided: dict[str, Any] = {}
+        self._gate: dict[str, Any] = {}
         self._last_image_ns: dict[str, int] = {}
         self._clock_ns = 0  # used when no world is open
 
@@ -41,6 +42,15 @@ class RunContext:
         self.label, self.stage_name = label, stage_name
         self.stage_index, self.attempt = stage_index, attempt
         self.rng = np.random.default_rng(stage_seed(self.run_seed, stage_index, attempt))
+
+    def set_gate(self, gate: dict[str, Any]) -> None:
+        self._gate = dict(gate)
+
+    @property
+    def gate(self) -> dict[str, Any]:
+        """This stage's configured gate (metric -> bound with `.min`/`.max`), read-only: for
+        plots and reports that draw the threshold the run is judged by."""
+        return dict(self._gate)
 
     @property
     def world(self):

@@ -275,6 +275,7 @@ class Scheduler:
         stage_started = time.monotonic()
         ctx.begin(entry.label, entry.stage, index, 1)
         ctx.provided = {}
+        ctx.set_gate(entry.gate)
         if cls.needs_world:
             ctx.world.reset(stage_seed(self.cfg.seed, index))
         event("stage_start", stage=entry.label, stage_name=entry.stage,

@@ -6,11 +6,12 @@ Representations (why these):
   seen from a torso-fixed cyclopean origin with the eye baseline: every neck/eye split that
   fixates the same point has the same coordinates. `FixationFrame` converts both ways.
 - Arm side: the 6-dof arm is redundant for a 3-D hand position. Babbling moves it on a 3-D
-  synergy manifold q = clip(centre + A z), z in [-1, 1]^3 (`ArmSynergy`), so each fixation
-  point corresponds to one posture and head -> arm is a function.
+  synergy manifold q(z), z in [-1, 1]^3 (`devstages.learning.synergy`), so each fixation point
+  corresponds to one posture and head -> arm is a function.
 - Regression: locally weighted affine regression over the k nearest stored samples, in both
   directions (h -> z and z -> h). Adding samples is appending rows, so the map improves as
-  samples arrive and a retry continues from all samples so far.
+  samples arrive and a retry continues from all samples so far; one robustness reweighting
+  per local fit keeps a wrongly fixated sample from bending the map (`local_regression`).
 """
 
 from __future__ import annotations
@@ -20,69 +21,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
+from scipy.spatial import ConvexHull, QhullError, cKDTree
 
+from devstages.learning.local_regression import LocalLinearRegressor
+from devstages.learning.synergy import ArmSynergy, PalmHold
 
-class LocalLinearRegressor:
-    """y(x) from a tricube-weighted affine fit to the k nearest samples (inputs standardised)."""
-
-    def __init__(self, dim_in: int, dim_out: int, *, k: int = 12, ridge: float = 1e-3) -> None:
-        self.dim_in, self.dim_out = dim_in, dim_out
-        self.k = k
-        self.ridge = ridge
-        self.x = np.empty((0, dim_in))
-        self.y = np.empty((0, dim_out))
-        self._tree: cKDTree | None = None
-        self._scale: np.ndarray | None = None
-
-    def __len__(self) -> int:
-        return len(self.x)
-
-    def add(self, x, y) -> None:
-        x = np.atleast_2d(np.asarray(x, float)).reshape(-1, self.dim_in)
-        y = np.atleast_2d(np.asarray(y, float)).reshape(-1, self.dim_out)
-        keep = np.all(np.isfinite(x), axis=1) & np.all(np.isfinite(y), axis=1)
-        self.x = np.vstack([self.x, x[keep]])
-        self.y = np.vstack([self.y, y[keep]])
-        self._tree = None
-
-    def _fit_index(self) -> None:
-        scale = self.x.std(axis=0) if len(self.x) > 1 else np.ones(self.dim_in)
-        self._scale = np.where(scale > 1e-12, scale, 1.0)
-        self._tree = cKDTree(self.x / self._scale)
-
-    def predict(self, x) -> np.ndarray:
-        """(dim_out,) for one input, (n, dim_out) for (n, dim_in) inputs; NaN without samples."""
-        x = np.asarray(x, float)
-        single = x.ndim == 1
-        xs = np.atleast_2d(x)
-        if len(self.x) == 0:
-            out = np.full((len(xs), self.dim_out), np.nan)
-            return out[0] if single else out
-        if self._tree is None:
-            self._fit_index()
-        k = min(self.k + 1, len(self.x))
-        dist, idx = self._tree.query(xs / self._scale, k=k)
-        dist, idx = np.atleast_2d(dist).reshape(len(xs), k), np.atleast_2d(idx).reshape(len(xs), k)
-        out = np.empty((len(xs), self.dim_out))
-        for i in range(len(xs)):
-            out[i] = self._local_fit(xs[i], dist[i], idx[i])
-        return out[0] if single else out
-
-    def _local_fit(self, x, dist, idx) -> np.ndarray:
-        radius = max(float(dist[-1]), 1e-9) * 1.01
-        w = (1.0 - (dist / radius) ** 3) ** 3
-        xs = (self.x[idx] - x) / self._scale
-        ys = self.y[idx]
-        if len(idx) < self.dim_in + 2:
-            return (w[:, None] * ys).sum(axis=0) / w.sum()
-        design = np.hstack([np.ones((len(idx), 1)), xs])
-        sw = np.sqrt(w)[:, None]
-        a, b = design * sw, ys * sw
-        reg = self.ridge * np.eye(self.dim_in + 1)
-        reg[0, 0] = 0.0
-        coef = np.linalg.solve(a.T @ a + reg, a.T @ b)
-        return coef[0]
+__all__ = ["ArmHeadMap", "ArmSynergy", "FixationFrame", "LocalLinearRegressor", "PalmHold",
+           "goal_babble", "motor_babble"]
 
 
 @dataclass(frozen=True)
@@ -110,40 +55,27 @@ class FixationFrame:
         return out[0] if np.ndim(coords) == 1 else out
 
 
-@dataclass(frozen=True)
-class ArmSynergy:
-    """q = clip(centre + A z): the 3-D manifold of arm postures babbling moves on."""
-
-    joint_names: tuple[str, ...]
-    centre_rad: np.ndarray  # (n,)
-    matrix: np.ndarray  # (n, 3)
-    lower_rad: np.ndarray
-    upper_rad: np.ndarray
-
-    def posture(self, z) -> np.ndarray:
-        z = np.clip(np.asarray(z, float), -1.0, 1.0)
-        q = self.centre_rad + z @ self.matrix.T if z.ndim > 1 else self.centre_rad + self.matrix @ z
-        return np.clip(q, self.lower_rad, self.upper_rad)
-
-    def latent(self, q) -> np.ndarray:
-        """Least-squares z of a posture (exact for postures on the manifold)."""
-        dq = np.asarray(q, float) - self.centre_rad
-        z, *_ = np.linalg.lstsq(self.matrix, dq.T, rcond=None)
-        return np.clip(z.T, -1.0, 1.0)
-
-
 class ArmHeadMap:
-    """Head fixation coordinates <-> arm posture, learned from (head, arm) babbling pairs."""
+    """Head fixation coordinates <-> arm posture, learned from (head, arm) babbling pairs.
+
+    Head side: fixation coordinates of the hand marker (`FixationFrame`). Arm side: the
+    synergy's latent z (`ArmSynergy`), so every prediction is a posture on the manifold.
+    Other stages use: `arm_for_head` / `arm_for_point` (reach the marker to a fixated point),
+    `arm_for_palm_point` (reach the palm, with the marker-to-palm offset from the robot's own
+    chains), `head_for_arm` / `point_for_arm` (where to look for the hand), and
+    `coverage_margin` (is a fixated point inside what babbling has seen).
+    """
 
     kind = "arm_head_map"
 
     def __init__(self, synergy: ArmSynergy, frame: FixationFrame, *, k: int = 12,
-                 ridge: float = 1e-3) -> None:
+                 ridge: float = 1e-3, robust: bool = True) -> None:
         self.synergy = synergy
         self.frame = frame
-        self.k, self.ridge = k, ridge
-        self.head_to_arm = LocalLinearRegressor(3, 3, k=k, ridge=ridge)
-        self.arm_to_head = LocalLinearRegressor(3, 3, k=k, ridge=ridge)
+        self.k, self.ridge, self.robust = k, ridge, robust
+        self.head_to_arm = LocalLinearRegressor(3, 3, k=k, ridge=ridge, robust=robust)
+        self.arm_to_head = LocalLinearRegressor(3, 3, k=k, ridge=ridge, robust=robust)
+        self._hull: np.ndarray | None = None  # facet equations (n, 4) of the coverage hull
 
     @property
     def samples(self) -> int:
@@ -157,13 +89,18 @@ class ArmHeadMap:
     def arm_latents(self) -> np.ndarray:
         return self.head_to_arm.y.copy()
 
-    def add(self, head_coords, arm_q) -> None:
-        """Record babbling pairs: fixation coordinates (n, 3) and the arm postures (n, n_arm)."""
-        z = self.synergy.latent(np.atleast_2d(arm_q))
+    def add(self, head_coords, arm_q, latents=None) -> None:
+        """Record babbling pairs: fixation coordinates (n, 3) and the arm postures (n, n_arm).
+        `latents` (n, 3): the synergy coordinates that were commanded, when known (exact even
+        where a joint limit clipped the posture)."""
+        z = (self.synergy.latent(np.atleast_2d(arm_q)) if latents is None
+             else np.atleast_2d(np.asarray(latents, float)))
         h = np.atleast_2d(np.asarray(head_coords, float))
         self.head_to_arm.add(h, z)
         self.arm_to_head.add(z, h)
+        self._hull = None
 
+    # ---- the two directions -------------------------------------------------------------------
     def arm_for_head(self, head_coords) -> np.ndarray:
         """Arm posture that brings the hand (marker) to the fixated point."""
         return self.synergy.posture(self.head_to_arm.predict(head_coords))
@@ -178,27 +115,95 @@ class ArmHeadMap:
     def point_for_arm(self, arm_q) -> np.ndarray:
         return self.frame.point(self.head_for_arm(arm_q))
 
+    def arm_for_palm_point(self, palm_point_m, marker_chain, palm_chain, *,
+                           iterations: int = 3) -> tuple[np.ndarray, np.ndarray]:
+        """(posture, marker point) that put the PALM (the chain tip `palm_chain`) at a point.
+
+        The map knows where the marker goes; the palm is offset from it by the hand's own
+        geometry, which the robot knows from its kinematic model (`world.chain("hand")` and
+        `world.chain("hand_marker")`). The offset depends on the posture, so it is re-read
+        at the predicted posture a few times (converges in 2-3: the palm's orientation is held
+        by the synergy). Both chains' joints must be arm joints (in any order)."""
+        target = np.asarray(palm_point_m, float).reshape(3)
+        pick_marker = self._chain_picks(marker_chain)
+        pick_palm = self._chain_picks(palm_chain)
+        marker_point = target.copy()
+        q = self.arm_for_point(marker_point)
+        for _ in range(iterations):
+            if not np.all(np.isfinite(q)):
+                break
+            offset = marker_chain.position(q[pick_marker]) - palm_chain.position(q[pick_palm])
+            marker_point = target + offset
+            q = self.arm_for_point(marker_point)
+        return q, marker_point
+
+    def _chain_picks(self, chain) -> list[int]:
+        names = list(self.synergy.joint_names)
+        missing = [j for j in chain.joint_names if j not in names]
+        if missing:
+            raise ValueError(f"chain joints {missing} are not arm joints {names}")
+        return [names.index(j) for j in chain.joint_names]
+
+    # ---- coverage ------------------------------------------------------------------------------
+    def coverage_margin(self, head_coords):
+        """Signed distance (m) of fixated points from the boundary of the babbled region: > 0
+        inside, < 0 outside. Float for one (3,) input, (n,) array for (n, 3).
+
+        The region is the convex hull of the babbled hand positions (the robot's own fixation
+        frame, so objects fixated by the same head are compared in the same frame), after
+        dropping isolated samples (a wrong fixation must not grow the region). Inside, the
+        value is the distance to the nearest hull face; outside, the largest face violation (a
+        lower bound of the distance)."""
+        h = np.asarray(head_coords, float)
+        points = self.frame.point(np.atleast_2d(h))
+        hull = self._coverage_hull()
+        if hull is None:
+            out = np.full(len(points), -np.inf)
+        else:
+            out = -np.max(points @ hull[:, :3].T + hull[:, 3], axis=1)
+        return float(out[0]) if h.ndim == 1 else out
+
+    def palm_coverage_margin(self, palm_point_m, marker_chain, palm_chain) -> float:
+        """`coverage_margin` of the marker point that reaching a palm point needs."""
+        _, marker_point = self.arm_for_palm_point(palm_point_m, marker_chain, palm_chain)
+        return self.coverage_margin(self.frame.coords(marker_point))
+
+    def _coverage_hull(self) -> np.ndarray | None:
+        if self._hull is not None:
+            return self._hull
+        points = self.frame.point(self.head_to_arm.x)
+        if len(points) < 8:
+            return None
+        tree = cKDTree(points)
+        dist, _ = tree.query(points, k=4)
+        spacing = dist[:, -1]
+        keep = spacing <= 4.0 * np.median(spacing)
+        try:
+            self._hull = ConvexHull(points[keep]).equations
+        except (QhullError, ValueError):
+            return None
+        return self._hull
+
+    # ---- persistence ---------------------------------------------------------------------------
     def save(self, path: Path) -> Path:
         path = Path(path)
         if path.suffix != ".npz":
             path = path.with_suffix(".npz")
-        meta = {"kind": self.kind, "k": self.k, "ridge": self.ridge,
+        meta = {"kind": self.kind, "k": self.k, "ridge": self.ridge, "robust": self.robust,
                 "joint_names": list(self.synergy.joint_names),
                 "origin_m": list(self.frame.origin_m), "baseline_m": self.frame.baseline_m}
         np.savez(path, meta=json.dumps(meta), head_coords=self.head_to_arm.x,
-                 arm_latents=self.head_to_arm.y, centre_rad=self.synergy.centre_rad,
-                 matrix=self.synergy.matrix, lower_rad=self.synergy.lower_rad,
-                 upper_rad=self.synergy.upper_rad)
+                 arm_latents=self.head_to_arm.y, **self.synergy.to_arrays())
         return path
 
     @classmethod
     def load(cls, path: Path) -> "ArmHeadMap":
         with np.load(Path(path), allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
-            synergy = ArmSynergy(tuple(meta["joint_names"]), data["centre_rad"], data["matrix"],
-                                 data["lower_rad"], data["upper_rad"])
+            synergy = ArmSynergy.from_arrays(meta["joint_names"], data)
             frame = FixationFrame(tuple(meta["origin_m"]), float(meta["baseline_m"]))
-            out = cls(synergy, frame, k=int(meta["k"]), ridge=float(meta["ridge"]))
+            out = cls(synergy, frame, k=int(meta["k"]), ridge=float(meta["ridge"]),
+                      robust=bool(meta.get("robust", True)))
             h, z = data["head_coords"], data["arm_latents"]
         out.head_to_arm.add(h, z)
         out.arm_to_head.add(z, h)

@@ -1,17 +1,26 @@
 """Stage `arm_head_map`: motor (or goal) babbling with the hand foveated, into the bidirectional
 arm-head map (seed section 4.1).
 
-Each babbling sample: the arm moves to a posture on its 3-D synergy manifold (redundancy: see
-`devstages.learning.arm_head_map`), the head is pre-pointed where the current map expects the
-hand, the robot finds its magenta hand marker in both images and foveates it with the vergence
-controller, and the pair (fixation coordinates from the head joints, arm posture) is added to
-the map. Evaluation uses held-out arm postures and held-out targets fixated by the robot;
-ground truth only scores. A retry continues babbling from every sample so far.
+Each babbling sample: the arm moves to a posture on its 3-D synergy (palm held level over the
+table top, see `arm_head_params`), the head is pre-pointed where the current map expects the
+hand, the robot finds its magenta hand marker in both images and foveates it, and the pair
+(fixation coordinates of the hand, synergy coordinates) is added to the map.
+
+Sensing is noisy, so a fixation is not one image: each settled frame (both blobs within
+`settle_tolerance_px` of the image centres) is triangulated with the robot's own head model, and
+frames are added until the standard error of their fixation coordinates is below
+`fixation_sem_rad` (two frames when sensing is exact); the median is stored. A movement has
+arrived when the arm has slowed down near its command, not when a noisy encoder reads exactly
+the command. The regression down-weights samples that disagree with their neighbours.
+
+Evaluation (`arm_head_trials`): reach targets drawn in space, independently of the synergy, and
+fixated by the robot; arm postures drawn on the synergy for the look test; ground truth only
+scores. A retry continues babbling from every sample so far.
 
 Logged (topics under /<label>/): `eyes/left`, `eyes/right` (images at log.image_hz); `gaze` (every
-foveation step: centroids, neck and eye angles); `sample` (each babbling movement: synergy z, arm
-angles, found, fixation coordinates and point, neck and eye angles); `learning_curve`;
-`reach_test` and `look_test` (per held-out case). The map (.npz) is attached when the stage passes.
+foveation step); `sample` (each babbling movement: synergy z, arm angles, found, fixation
+coordinates and point, frames averaged); `learning_curve`; `reach_test` and `look_test` (per
+held-out case). The map (.npz) is attached when the stage passes.
 """
 
 from __future__ import annotations
@@ -23,61 +32,12 @@ import numpy as np
 
 from devstages.control.gaze import GazeGains, solve_eyes, solve_neck
 from devstages.control.gaze_loop import EYES, NECK, Fixator
-from devstages.config.errors import did_you_mean
-from devstages.core.stage import Stage, param
-from devstages.stages.scene_checks import held_target_problems
-from devstages.learning.arm_head_map import (ArmHeadMap, ArmSynergy, FixationFrame, goal_babble,
+from devstages.core.stage import Stage
+from devstages.learning.arm_head_map import (ArmHeadMap, FixationFrame, goal_babble,
                                              motor_babble)
-from devstages.perception.camera import project
-
-
-@dataclass(frozen=True)
-class ArmHeadMapParams:
-    babbling: str = param("motor", choices=("motor", "goal"),
-                          help="random motor babbling, or goal babbling with the current map")
-    samples: int = param(300, min=1, help="babbling samples per attempt (a retry adds more)")
-    compare_babbling: bool = param(False, help="also babble a second map in the other mode, "
-                                               "for the learning-curve comparison (doubles "
-                                               "the babbling time; the product is unaffected)")
-    curve_samples: tuple[float, ...] = param(
-        (10, 25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
-        help="sample counts at which the learning curve is evaluated")
-    test_targets: int = param(25, min=1, help="held-out targets for reach_error_cm")
-    test_postures: int = param(25, min=1, help="held-out arm postures for look_error_px")
-    target: str = param("target", help="scene object the experimenter shows as a reach target")
-    synergy_joints: tuple[str, ...] = param(
-        ("shoulder_flexion", "shoulder_rotation", "elbow"),
-        help="the three arm joints babbling drives (the others follow or stay fixed)")
-    synergy_lower_rad: tuple[float, ...] = param((0.62, -0.6, 1.1), unit="rad",
-                                                 help="lower end of each babbled joint's range")
-    synergy_upper_rad: tuple[float, ...] = param((1.25, 0.3, 1.9), unit="rad",
-                                                 help="upper end of each babbled joint's range")
-    fixed_posture_rad: tuple[float, ...] = param(
-        (0.0, 0.1, 0.0, 0.0, 0.0, 0.0), unit="rad",
-        help="arm posture of the joints babbling does not drive")
-    wrist_joint: str = param("wrist_flexion",
-                             help="joint that keeps the palm pitch constant (the marker faces "
-                                  "the eyes); empty: fixed")
-    pitch_joints: tuple[str, ...] = param(("shoulder_flexion", "elbow"),
-                                          help="joints about the same axis as the wrist joint")
-    palm_pitch_rad: float = param(1.9, unit="rad",
-                                  help="sum of pitch joints + wrist joint held by the synergy")
-    neighbours: int = param(12, min=2, help="k of the locally weighted regression")
-    goal_exploration: float = param(0.15, min=0.0, max=1.0,
-                                    help="std of the exploration noise of goal babbling "
-                                         "(synergy units, range [-1, 1])")
-    goal_bootstrap: int = param(20, min=1, help="motor-babbling samples before goal babbling")
-    control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
-                                    help="time between two eye images / gaze commands")
-    neck_gain: float = param(0.3, min=0.0, max=1.0,
-                             help="fraction of the neck's pointing error removed per step")
-    fixation_tolerance_px: float = param(0.5, min=0.0, unit="px",
-                                         help="centroid error that ends a foveation")
-    max_fixation_steps: int = param(40, min=2, help="control steps to find and foveate")
-    move_timeout_s: float = param(3.0, min=0.1, unit="s", help="time allowed for a movement")
-    arm_rest_rad: tuple[float, ...] = param(
-        (0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
-        help="arm posture while a reach target is shown (out of the way)")
+from devstages.stages import arm_head_trials as trials
+from devstages.stages.arm_head_params import ArmHeadMapParams, build_synergy, param_problems
+from devstages.stages.arm_head_plots import plot_learning_curve, plot_workspace
 
 
 @dataclass
@@ -98,6 +58,7 @@ class ArmHeadMapStage(Stage):
     Params = ArmHeadMapParams
     requires = ()
     provides = ("arm_head_map",)
+    retry_keeps_learning = True
     # reach_error_cm averages over the held-out targets the robot found: the found rates are
     # gated too, so a map is not judged on a handful of targets (or of babbled hands)
     default_gate = {"reach_error_cm": {"max": 2.5}, "look_error_px": {"max": 4.0},
@@ -106,96 +67,50 @@ class ArmHeadMapStage(Stage):
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
-        problems = held_target_problems(scene, params.target)
-        if "arm" not in robot.groups:
-            return problems + [("synergy_joints", f"robot '{robot.name}' has no joint group "
-                                f"'arm' (groups: {', '.join(sorted(robot.groups))})")]
-        arm = robot.groups["arm"].joints
-        joints = ", ".join(arm)
-        for key in ("synergy_joints", "pitch_joints"):
-            for name in getattr(params, key):
-                if name not in arm:
-                    problems.append((key, f"the arm has no joint '{name}'"
-                                     + did_you_mean(name, arm)))
-        if params.wrist_joint and params.wrist_joint not in arm:
-            problems.append(("wrist_joint", f"the arm has no joint '{params.wrist_joint}'"
-                             + did_you_mean(params.wrist_joint, arm)
-                             + " (or empty: no palm-pitch joint)"))
-        if len(params.synergy_joints) != 3 or len(set(params.synergy_joints)) != 3:
-            problems.append(("synergy_joints", "expected 3 different arm joints (the synergy is "
-                             f"3-D), got {list(params.synergy_joints)}"))
-        for key in ("synergy_lower_rad", "synergy_upper_rad"):
-            values = getattr(params, key)
-            if len(values) != len(params.synergy_joints):
-                problems.append((key, f"expected {len(params.synergy_joints)} values (one per "
-                                 f"synergy_joints entry), got {len(values)}: {list(values)}"))
-        if len(params.synergy_lower_rad) == len(params.synergy_upper_rad):
-            for name, lo, hi in zip(params.synergy_joints, params.synergy_lower_rad,
-                                    params.synergy_upper_rad):
-                if lo > hi:
-                    problems.append(("synergy_lower_rad", f"{name}: lower {lo} is greater "
-                                     f"than upper {hi} (synergy_upper_rad)"))
-        for key in ("fixed_posture_rad", "arm_rest_rad"):
-            values = getattr(params, key)
-            if len(values) != len(arm):
-                problems.append((key, f"expected {len(arm)} values (one per arm joint: "
-                                 f"{joints}), got {len(values)}"))
-        if any(n < 1 for n in params.curve_samples):
-            problems.append(("curve_samples", "sample counts must be >= 1, got "
-                             f"{list(params.curve_samples)}"))
-        return problems
+        return param_problems(params, scene, robot)
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
-        return ("reach_error_cm", "look_error_px", "hand_in_image_rate", "samples",
-                "hand_found_rate", "target_found_rate", "images_per_sample", "images_rendered",
-                "reach_error_constant_cm")
+        return ("reach_error_cm", "reach_error_image_frac", "reach_error_nn_cm",
+                "reach_error_constant_cm", "reach_error_median_cm", "reach_error_p90_cm",
+                "coverage_rate", "look_error_px", "hand_in_image_rate", "samples",
+                "hand_found_rate", "target_found_rate", "frames_per_fixation",
+                "images_per_sample", "images_rendered")
 
     @classmethod
     def metric_help(cls):
         return {
-            "reach_error_cm": "head -> arm on held-out fixated targets: hand marker to target",
+            "reach_error_cm": "head -> arm on held-out targets drawn in space (not on the "
+                              "synergy): mean distance of the moved hand marker from the "
+                              "target, over the targets the robot found",
+            "reach_error_image_frac": "reach error across the line of sight as a fraction of "
+                                      "the horizontal field of view (the seed: ~5 cm = 15 %)",
+            "reach_error_nn_cm": "baseline on the same targets: the babbled posture whose "
+                                 "fixation was nearest (by the arm's kinematics)",
+            "reach_error_constant_cm": "baseline on the same targets: the mean babbled "
+                                       "posture (by the arm's kinematics)",
+            "reach_error_median_cm": "median of the reach errors",
+            "reach_error_p90_cm": "90th percentile of the reach errors",
+            "coverage_rate": "fraction of found targets inside the map's coverage "
+                             "(coverage_margin > 0)",
             "look_error_px": "arm -> head on held-out postures: hand marker to image centres",
             "hand_in_image_rate": "fraction of look tests with the hand inside both images",
             "samples": "babbling pairs in the map",
             "hand_found_rate": "fraction of babbling movements after which the hand was foveated",
             "target_found_rate": "fraction of held-out reach targets the robot found and "
                                  "fixated (reach_error_cm averages over these)",
+            "frames_per_fixation": "settled frames averaged per accepted babbling fixation",
             "images_per_sample": "stereo pairs rendered per babbling sample",
             "images_rendered": "stereo pairs rendered in this attempt (babbling and tests)",
-            "reach_error_constant_cm": "reach error of a constant (mean posture) predictor",
         }
 
     def __init__(self, params: ArmHeadMapParams, ctx) -> None:
         super().__init__(params, ctx)
         self.map: ArmHeadMap | None = None
         self.learners: list[_Learner] = []
+        self.frames_used: list[int] = []
 
     # ---- set-up ---------------------------------------------------------------------------------
-    def _synergy(self, world) -> ArmSynergy:
-        p = self.params
-        group = world.groups["arm"]
-        names = tuple(group.joint_names)
-        if len(p.fixed_posture_rad) != len(names):
-            raise ValueError(f"arm_head_map: fixed_posture_rad needs {len(names)} values")
-        if not (len(p.synergy_joints) == len(p.synergy_lower_rad) == len(p.synergy_upper_rad)
-                == 3):
-            raise ValueError("arm_head_map: the synergy needs exactly three joints and ranges")
-        lower = np.array(p.synergy_lower_rad)
-        upper = np.array(p.synergy_upper_rad)
-        centre = np.array(p.fixed_posture_rad, dtype=float)
-        matrix = np.zeros((len(names), 3))
-        for k, joint in enumerate(p.synergy_joints):
-            i = names.index(joint)
-            centre[i] = 0.5 * (lower[k] + upper[k])
-            matrix[i, k] = 0.5 * (upper[k] - lower[k])
-        if p.wrist_joint:
-            w = names.index(p.wrist_joint)
-            centre[w] = p.palm_pitch_rad - sum(centre[names.index(j)] for j in p.pitch_joints)
-            matrix[w] = -sum(matrix[names.index(j)] for j in p.pitch_joints)
-        return ArmSynergy(names, centre, matrix, np.asarray(group.lower_rad, float),
-                          np.asarray(group.upper_rad, float))
-
     def _setup(self, ctx) -> None:
         p, world = self.params, ctx.world
         # own streams, drawn in a fixed order: the test set does not depend on compare_babbling
@@ -208,14 +123,13 @@ class ArmHeadMapStage(Stage):
         origin = 0.5 * (left[:3, 3] + right[:3, 3])
         frame = FixationFrame(tuple(float(v) for v in origin),
                               float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
-        self.synergy = self._synergy(world)
-        self.map = ArmHeadMap(self.synergy, frame, k=p.neighbours)
+        self.synergy = build_synergy(p, world)
+        self.map = self._new_map(frame)
         self.learners = [_Learner(p.babbling, self.map)]
         if p.compare_babbling:
             other = "goal" if p.babbling == "motor" else "motor"
-            self.learners.append(_Learner(other, ArmHeadMap(self.synergy, frame, k=p.neighbours),
+            self.learners.append(_Learner(other, self._new_map(frame),
                                           np.random.default_rng(compare_seed)))
-        self.marker_chain = world.chain("hand_marker")
         names = world.experimenter.object_names()
         if p.target not in names:
             raise ValueError(f"arm_head_map: the scene has no object {p.target!r} (objects: "
@@ -223,38 +137,50 @@ class ArmHeadMapStage(Stage):
         self.target_colour = COLOURS[world.experimenter.object_spec(p.target).colour]
         for other in names:  # only the reach target is shown, when it is shown
             world.experimenter.hide(other)
-        self._make_tests(ctx, np.random.default_rng(test_seed))
+        self._setup_trials(ctx, np.random.default_rng(test_seed))
 
-    def _make_tests(self, ctx, rng: np.random.Generator) -> None:
-        """Held-out test cases from their own random stream (the same for every attempt), fixated
-        once by the robot."""
+    def _new_map(self, frame: FixationFrame) -> ArmHeadMap:
+        p = self.params
+        return ArmHeadMap(self.synergy, frame, k=p.neighbours, robust=p.robust_regression)
+
+    def _setup_trials(self, ctx, rng: np.random.Generator) -> None:
+        """Held-out test cases from their own random stream (the same for every attempt): reach
+        targets placed by the experimenter and fixated once by the robot; look postures."""
         p, world = self.params, ctx.world
-        z_targets = rng.uniform(-1.0, 1.0, (p.test_targets, 3))
-        # the experimenter puts each target where the hand can be (its own knowledge of the arm)
-        self.test_points = np.array([self.marker_chain.position(self.synergy.posture(z))
-                                     for z in z_targets])
+        self.test_points, self.test_draws = trials._setup_trial_reach_targets(
+            world, self.synergy, p, rng, p.test_targets)
+        ctx.log("reach_targets", {"targets_m": self.test_points.tolist(), **self.test_draws})
         self.test_looks = self.synergy.posture(rng.uniform(-1.0, 1.0, (p.test_postures, 3)))
         self._move_arm(world, np.array(p.arm_rest_rad))
         target_fixator = Fixator(world, self.target_colour, p.control_period_s,
                                  GazeGains(neck_gain=p.neck_gain))
-        self.test_heads = np.full((p.test_targets, 3), np.nan)
+        self.test_heads = np.full((len(self.test_points), 3), np.nan)
         for i, point in enumerate(self.test_points):
             world.experimenter.place(p.target, point)
-            if self._foveate(ctx, target_fixator, f"test_target {i}", budget=3):
-                self.test_heads[i] = self.map.frame.coords(target_fixator.fixation_point().point_m)
+            coords, _ = self._fixate(ctx, target_fixator, f"test_target {i}",
+                                     3 * p.max_fixation_steps, p.test_fixation_frames)
+            if coords is not None:
+                self.test_heads[i] = coords
             world.experimenter.hide(p.target)
         self.test_images = target_fixator.images_rendered
 
     # ---- movements ----------------------------------------------------------------------------
-    def _move(self, world, group: str, target: np.ndarray, tol_rad: float = 0.005) -> bool:
-        """Command a posture and run the world until the joints read it (or time runs out)."""
+    def _move(self, world, group: str, target: np.ndarray, tol_rad: float) -> bool:
+        """Command a posture and run the world until the joints have arrived: read within
+        `tol_rad`, or slowed below `settle_speed_rad_s` within `arrive_tolerance_rad` (a noisy
+        encoder rarely reads the command exactly). False: blocked or out of time."""
+        p = self.params
         limits = world.groups[group]
         target = np.clip(np.asarray(target, float), limits.lower_rad, limits.upper_rad)
         world.command_joints(group, target)
         chunk = max(1, int(round(0.02 / world.dt_s)))
-        for _ in range(int(math.ceil(self.params.move_timeout_s / (chunk * world.dt_s)))):
+        for _ in range(int(math.ceil(p.move_timeout_s / (chunk * world.dt_s)))):
             world.step(chunk)
-            if np.max(np.abs(world.read_joints(group) - target)) < tol_rad:
+            error = np.max(np.abs(world.read_joints(group) - target))
+            if error < tol_rad:
+                return True
+            if (error < p.arrive_tolerance_rad and np.max(np.abs(
+                    world.read_joint_velocities(group))) < p.settle_speed_rad_s):
                 return True
         return False
 
@@ -268,19 +194,42 @@ class ArmHeadMapStage(Stage):
         eyes = solve_eyes(head, point_m, neck, world.read_joints(EYES), iterations=6)
         world.command_joints(NECK, neck)
         world.command_joints(EYES, eyes)
-        self._move(world, NECK, neck)
-        self._move(world, EYES, eyes)
+        self._move(world, NECK, neck, tol_rad=0.005)
+        self._move(world, EYES, eyes, tol_rad=0.005)
 
-    def _foveate(self, ctx, fixator: Fixator, what: str, budget: int = 1) -> bool:
+    def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int,
+                min_frames: int) -> tuple[np.ndarray | None, int]:
+        """(fixation coordinates of the blob, frames used), or (None, frames) if not found.
+
+        Gaze control runs until the blob is settled near both image centres; from then on each
+        frame's blob centroids are triangulated with the robot's head model (read joints of
+        that frame), and frames are added until the coordinates' standard error is below
+        `fixation_sem_rad`; the per-coordinate median is returned."""
         p = self.params
         fixator.reset()
-        for step in range(budget * p.max_fixation_steps):
+        coords = []
+        for step in range(max_steps):
             obs = fixator.step()
             ctx.log_images("eyes", obs.images)
             ctx.log("gaze", {"what": what, "step": step, **obs.message()})
-            if obs.detected_error_px(fixator.head) <= p.fixation_tolerance_px:
-                return True
-        return False
+            if obs.detected_error_px(fixator.head) > p.settle_tolerance_px:
+                continue
+            ray = fixator.head.triangulate(obs.blobs["left"].centroid_px,
+                                           obs.blobs["right"].centroid_px, obs.q_neck_rad,
+                                           obs.q_eyes_rad)
+            if ray.degenerate:
+                continue
+            coords.append(self.map.frame.coords(ray.point_m))
+            if len(coords) >= min_frames:
+                c = np.array(coords)
+                sem = c.std(axis=0, ddof=1) / math.sqrt(len(c))
+                if np.all(sem <= p.fixation_sem_rad):
+                    return np.median(c, axis=0), len(c)
+        if len(coords) >= max(min_frames, 3):  # out of time: accept a looser estimate
+            c = np.array(coords)
+            if np.all(c.std(axis=0, ddof=1) / math.sqrt(len(c)) <= 3.0 * p.fixation_sem_rad):
+                return np.median(c, axis=0), len(c)
+        return None, len(coords)
 
     # ---- babbling -----------------------------------------------------------------------------
     def _babble_one(self, ctx, learner: _Learner) -> None:
@@ -296,18 +245,22 @@ class ArmHeadMapStage(Stage):
             self._point_head(world, m.point_for_arm(q))
         before = self.fixator.images_rendered
         index = learner.tried
-        found = arrived and self._foveate(ctx, self.fixator, f"{learner.mode} sample {index}")
+        h, frames = (None, 0)
+        if arrived:
+            h, frames = self._fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
+                                     p.max_fixation_steps, p.fixation_frames)
         learner.images += self.fixator.images_rendered - before
         learner.tried += 1
         record = {"babbling": learner.mode, "index": index, "z": z.tolist(),
                   "arm_rad": world.read_joints("arm").tolist(), "arrived": bool(arrived),
-                  "found": bool(found)}
-        if found:
+                  "found": h is not None, "frames": frames}
+        if h is not None:
             learner.found += 1
-            fixation = self.fixator.fixation_point()
-            h = m.frame.coords(fixation.point_m)
-            m.add(h[None], q[None])
-            record.update(head_coords=h.tolist(), fixation_point_m=fixation.point_m.tolist(),
+            if learner is self.learners[0]:
+                self.frames_used.append(frames)
+            m.add(h[None], q[None], latents=z[None])
+            record.update(head_coords=h.tolist(),
+                          fixation_point_m=m.frame.point(h).tolist(),
                           neck_rad=world.read_joints(NECK).tolist(),
                           eyes_rad=world.read_joints(EYES).tolist())
         ctx.log("sample", record)
@@ -328,63 +281,91 @@ class ArmHeadMapStage(Stage):
             self._curve_point(ctx, learner)
 
     def _curve_point(self, ctx, learner: _Learner) -> None:
-        learner.curve.append((learner.map.samples, self._curve_error_cm(learner.map)))
-        ctx.log("learning_curve", {"babbling": learner.mode, "samples": learner.curve[-1][0],
-                                   "reach_error_cm": learner.curve[-1][1]})
+        error_cm = self._score_kinematic_reach_cm(ctx.world, learner.map)
+        learner.curve.append((learner.map.samples, error_cm))
+        ctx.log("learning_curve", {"babbling": learner.mode, "samples": learner.map.samples,
+                                   "reach_error_cm": error_cm})
 
-    def _curve_error_cm(self, arm_head_map: ArmHeadMap) -> float:
-        """Reach error on the held-out targets by the arm's kinematics (a metric, no motion)."""
-        if arm_head_map.samples == 0:
+    # ---- scoring (ground truth) ------------------------------------------------------------------
+    def _score_marker_positions(self, world, postures: np.ndarray) -> np.ndarray:
+        """Where the true arm's kinematics put the hand marker at each posture (no motion)."""
+        chain = trials._true_chain(world, "hand_marker")
+        pick = [list(self.synergy.joint_names).index(j) for j in chain.joint_names]
+        return np.array([chain.position(q[pick]) for q in np.atleast_2d(postures)])
+
+    def _score_kinematic_reach_cm(self, world, arm_head_map: ArmHeadMap) -> float:
+        """Learning-curve point: mean reach error on the found targets by the TRUE arm's
+        kinematics (FK of the predicted posture: a metric, no motion)."""
+        found = np.all(np.isfinite(self.test_heads), axis=1)
+        if arm_head_map.samples == 0 or not found.any():
             return float("nan")  # an empty map predicts nothing
-        errors = []
-        for h, point in zip(self.test_heads, self.test_points):
-            if not np.all(np.isfinite(h)):
-                continue
-            q = arm_head_map.arm_for_head(h)
-            errors.append(np.linalg.norm(self.marker_chain.position(q) - point))
-        return 100.0 * float(np.mean(errors)) if errors else float("nan")
+        q = arm_head_map.arm_for_head(self.test_heads[found])
+        reached = self._score_marker_positions(world, q)
+        return 100.0 * float(np.mean(np.linalg.norm(reached - self.test_points[found], axis=1)))
 
-    # ---- evaluation in the world ----------------------------------------------------------------
-    def _reach_tests(self, ctx) -> tuple[float, float]:
-        world = ctx.world
-        errors, constant = [], []
-        q_mean = self.synergy.posture(self.map.arm_latents.mean(axis=0))
-        p_mean = self.marker_chain.position(q_mean)
-        for i, (h, point) in enumerate(zip(self.test_heads, self.test_points)):
-            if not np.all(np.isfinite(h)):
-                errors.append(float("nan"))
-                continue
-            q = self.map.arm_for_head(h)
+    def _score_reach(self, ctx) -> dict[str, float]:
+        """Move the arm to the map's posture for each found target; measure the true marker.
+        Beside it, on the same targets, the nearest-neighbour and constant baselines."""
+        p, world, m = self.params, ctx.world, self.map
+        found = np.flatnonzero(np.all(np.isfinite(self.test_heads), axis=1))
+        nan = float("nan")
+        if len(found) == 0 or m.samples == 0:
+            return {k: nan for k in ("reach_error_cm", "reach_error_image_frac",
+                                     "reach_error_nn_cm", "reach_error_constant_cm",
+                                     "reach_error_median_cm", "reach_error_p90_cm",
+                                     "coverage_rate")}
+        targets, heads = self.test_points[found], self.test_heads[found]
+        vectors = []
+        margins = m.coverage_margin(heads)
+        for i, h, point, margin in zip(found, heads, targets, margins):
+            q = m.arm_for_head(h)
             self._move_arm(world, q)
-            err = float(np.linalg.norm(world.truth.hand_marker_position() - point))
-            errors.append(err)
-            constant.append(float(np.linalg.norm(p_mean - point)))
-            ctx.log("reach_test", {"test": i, "head_coords": h.tolist(), "arm_rad": q.tolist(),
-                                   "target_m": point.tolist(), "error_cm": 100.0 * err})
-        found = [e for e in errors if np.isfinite(e)]
-        if not found:
-            return float("nan"), float("nan")
-        return 100.0 * float(np.mean(found)), 100.0 * float(np.mean(constant))
+            err = trials._score_hand_marker_m(world) - point
+            vectors.append(err)
+            ctx.log("reach_test", {"test": int(i), "head_coords": h.tolist(),
+                                   "arm_rad": q.tolist(), "target_m": point.tolist(),
+                                   "error_cm": 100.0 * float(np.linalg.norm(err)),
+                                   "coverage_margin_m": float(margin)})
+        vectors = np.array(vectors)
+        errors = np.linalg.norm(vectors, axis=1)
+        # baselines, by the true arm's kinematics like the learning curve
+        scale = m.head_to_arm.x.std(axis=0)
+        scale = np.where(scale > 1e-12, scale, 1.0)
+        nearest = np.argmin(np.linalg.norm((heads[:, None, :] - m.head_to_arm.x[None]) / scale,
+                                           axis=2), axis=1)
+        nn_reached = self._score_marker_positions(world, m.synergy.posture(
+            m.head_to_arm.y[nearest]))
+        constant = self._score_marker_positions(world, m.synergy.posture(
+            m.arm_latents.mean(axis=0)))[0]
+        fov = trials.horizontal_fov_rad(self._score_intrinsics(world))
+        frac = trials._score_image_fraction(world, vectors, targets, fov)
+        return {"reach_error_cm": 100.0 * float(np.mean(errors)),
+                "reach_error_image_frac": float(np.mean(frac)),
+                "reach_error_nn_cm": 100.0 * float(np.mean(np.linalg.norm(
+                    nn_reached - targets, axis=1))),
+                "reach_error_constant_cm": 100.0 * float(np.mean(np.linalg.norm(
+                    constant - targets, axis=1))),
+                "reach_error_median_cm": 100.0 * float(np.median(errors)),
+                "reach_error_p90_cm": 100.0 * float(np.percentile(errors, 90)),
+                "coverage_rate": float(np.mean(margins > 0))}
 
-    def _look_tests(self, ctx) -> tuple[float, float]:
+    @staticmethod
+    def _score_intrinsics(world):
+        truth = world.truth
+        return truth.camera_intrinsics("left") if hasattr(truth, "camera_intrinsics") else \
+            world.camera_intrinsics("left")
+
+    def _score_look(self, ctx) -> tuple[float, float]:
         world = ctx.world
         errors, inside = [], []
         for i, q in enumerate(self.test_looks):
             self._move_arm(world, q)
             self._point_head(world, self.map.point_for_arm(q))
-            marker = world.truth.hand_marker_position()
-            eye_err, eye_in = [], []
-            for eye in ("left", "right"):
-                intr = world.camera_intrinsics(eye)
-                uv, depth = project(marker, world.truth.eye_pose(eye), intr)
-                diagonal = math.hypot(intr.width_px, intr.height_px)
-                eye_err.append(min(float(np.linalg.norm(uv[0] - intr.centre_px)), diagonal)
-                               if depth[0] > 0 else diagonal)
-                eye_in.append(world.truth.project(eye, marker) is not None)
-            errors.append(float(np.mean(eye_err)))
-            inside.append(all(eye_in))
-            ctx.log("look_test", {"test": i, "arm_rad": q.tolist(), "error_px": errors[-1],
-                                  "in_image": inside[-1]})
+            error, seen = trials._score_look(world, trials._score_hand_marker_m(world))
+            errors.append(error)
+            inside.append(seen)
+            ctx.log("look_test", {"test": i, "arm_rad": q.tolist(), "error_px": error,
+                                  "in_image": seen})
         return float(np.mean(errors)), float(np.mean(inside))
 
     # ---- one attempt --------------------------------------------------------------------------
@@ -398,67 +379,29 @@ class ArmHeadMapStage(Stage):
         for i, learner in enumerate(self.learners):
             self._babble(ctx, learner, p.samples, report=i == 0)
         if self.map.samples > 0:
-            reach_cm, constant_cm = self._reach_tests(ctx)
-            look_px, in_image = self._look_tests(ctx)
+            reach = self._score_reach(ctx)
+            look_px, in_image = self._score_look(ctx)
         else:  # babbling found no hand: the map predicts nothing, so nothing can be measured
             ctx.log("reach_test", {"skipped": "the map has no samples"})
-            reach_cm = constant_cm = look_px = in_image = float("nan")
+            reach = self._score_reach(ctx)
+            look_px = in_image = float("nan")
         ctx.provide("arm_head_map", self.map)
-        self._plot(ctx)
+        gate = getattr(ctx, "gate", {}).get("reach_error_cm")
+        plot_learning_curve(ctx, self.learners, None if gate is None else gate.max)
+        table = ctx.world.table
+        plot_workspace(ctx, self.map.frame.point(self.map.head_coords), self.test_points,
+                       None if table is None else table.top_z_m)
         main = self.learners[0]
         return {
-            "reach_error_cm": reach_cm,
+            **reach,
             "look_error_px": look_px,
             "hand_in_image_rate": in_image,
             "samples": float(self.map.samples),
             "hand_found_rate": main.found / max(main.tried, 1),
-            "target_found_rate": float(np.mean(np.all(np.isfinite(self.test_heads), axis=1))),
+            "target_found_rate": float(np.mean(np.all(np.isfinite(self.test_heads), axis=1)))
+            if len(self.test_heads) else 0.0,
+            "frames_per_fixation": float(np.mean(self.frames_used)) if self.frames_used
+            else float("nan"),
             "images_per_sample": main.images / max(main.tried, 1),
             "images_rendered": float(test_images + self.fixator.images_rendered - babble_before),
-            "reach_error_constant_cm": constant_cm,
         }
-
-    def _plot(self, ctx) -> None:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-        import matplotlib.ticker
-
-        ctx.plots_dir.mkdir(parents=True, exist_ok=True)
-        rows = ["babbling,samples,reach_error_cm"] + [
-            f"{lr.mode},{n},{e:.4f}" for lr in self.learners for n, e in lr.curve]
-        (ctx.plots_dir / f"{ctx.label}_learning_curve.csv").write_text("\n".join(rows) + "\n")
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        for learner in self.learners:
-            curve = [(n, e) for n, e in learner.curve if n > 0]  # log axis: no empty map
-            if curve:
-                counts, errs = zip(*curve)
-                ax.plot(counts, errs, "o-", label=f"{learner.mode} babbling")
-        ax.axhline(2.5, color="k", ls="--", lw=0.8, label="default gate")
-        ax.set_xscale("log")
-        ticks = sorted({n for lr in self.learners for n, _ in lr.curve if n > 0})
-        ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%d"))
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xlabel("babbling samples")
-        ax.set_ylabel("reach error (cm, held-out targets)")
-        ax.legend()
-        fig.tight_layout()
-        fig.savefig(ctx.plots_dir / f"{ctx.label}_learning_curve.png", dpi=90)
-        plt.close(fig)
-
-        points = self.map.frame.point(self.map.head_coords)
-        fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-        for ax, (i, j, a, b) in zip(axes, ((0, 1, "x (m)", "y (m)"), (0, 2, "x (m)", "z (m)"))):
-            ax.scatter(points[:, i], points[:, j], c=np.arange(len(points)), s=6, cmap="viridis",
-                       label="babbled hand (fixation point)")
-            ax.scatter(self.test_points[:, i], self.test_points[:, j], marker="x", c="r", s=20,
-                       label="held-out targets")
-            ax.set_xlabel(a)
-            ax.set_ylabel(b)
-            ax.set_aspect("equal", adjustable="datalim")
-        axes[0].legend(fontsize=7)
-        fig.suptitle(f"{ctx.label}: {len(points)} babbled hand positions (colour: order)")
-        fig.tight_layout()
-        fig.savefig(ctx.plots_dir / f"{ctx.label}_workspace.png", dpi=90)
-        plt.close(fig)
