@@ -6,10 +6,10 @@ table top, see `arm_head_params`), the head is pre-pointed where the current map
 hand, the robot finds its magenta hand marker in both images and foveates it, and the pair
 (fixation coordinates of the hand, synergy coordinates) is added to the map.
 
-Sensing is noisy, so a fixation is not one image: each settled frame (both blobs within
-`settle_tolerance_px` of the image centres) is triangulated with the robot's own head model, and
-frames are added until the standard error of their fixation coordinates is below
-`fixation_sem_rad` (two frames when sensing is exact); the median is stored. A movement has
+Sensing is noisy, so a sample is not one image at one encoder read: once both blobs are near
+the image centres, the head is held still, its joints read many times (reads are free) and
+averaged, the centroids averaged over as many images as their learned scatter needs (one when
+sensing is exact), and both rays triangulated with the robot's own head model. A movement has
 arrived when the arm has slowed down near its command, not when a noisy encoder reads exactly
 the command. The regression down-weights samples that disagree with their neighbours.
 
@@ -73,7 +73,7 @@ class ArmHeadMapStage(Stage):
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("reach_error_cm", "reach_error_image_frac", "reach_error_nn_cm",
                 "reach_error_constant_cm", "reach_error_median_cm", "reach_error_p90_cm",
-                "coverage_rate", "look_error_px", "hand_in_image_rate", "samples",
+                "coverage_rate", "reach_error_covered_cm", "look_error_px", "hand_in_image_rate", "samples",
                 "hand_found_rate", "target_found_rate", "frames_per_fixation",
                 "images_per_sample", "images_rendered")
 
@@ -93,6 +93,7 @@ class ArmHeadMapStage(Stage):
             "reach_error_p90_cm": "90th percentile of the reach errors",
             "coverage_rate": "fraction of found targets inside the map's coverage "
                              "(coverage_margin > 0)",
+            "reach_error_covered_cm": "reach_error_cm over the targets inside the coverage",
             "look_error_px": "arm -> head on held-out postures: hand marker to image centres",
             "hand_in_image_rate": "fraction of look tests with the hand inside both images",
             "samples": "babbling pairs in the map",
@@ -109,6 +110,7 @@ class ArmHeadMapStage(Stage):
         self.map: ArmHeadMap | None = None
         self.learners: list[_Learner] = []
         self.frames_used: list[int] = []
+        self._scatter_sum, self._scatter_dof = 0.0, 0  # pooled centroid variance (px^2)
 
     # ---- set-up ---------------------------------------------------------------------------------
     def _setup(self, ctx) -> None:
@@ -199,37 +201,93 @@ class ArmHeadMapStage(Stage):
 
     def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int,
                 min_frames: int) -> tuple[np.ndarray | None, int]:
-        """(fixation coordinates of the blob, frames used), or (None, frames) if not found.
+        """(fixation coordinates of the blob, frames measured), or (None, frames).
 
-        Gaze control runs until the blob is settled near both image centres; from then on each
-        frame's blob centroids are triangulated with the robot's head model (read joints of
-        that frame), and frames are added until the coordinates' standard error is below
-        `fixation_sem_rad`; the per-coordinate median is returned."""
+        Find: gaze control until both blobs are within `settle_tolerance_px` of the image
+        centres (a head already pointed there by the map passes on its first image). Measure,
+        with the head held still: the joints read `joint_reads` times (one per physics step:
+        reads are free, images are not) and averaged, the blob centroids averaged over as many
+        images as the learned centroid scatter needs (one when sensing is exact), then both
+        rays triangulated with the robot's own head model. The map stores the coordinates of
+        that point; the exact foveation the seed's robot ends in is not needed for it."""
         p = self.params
         fixator.reset()
-        coords = []
-        for step in range(max_steps):
+        _, blobs = fixator.look()
+        ctx.log("gaze", {"what": what, "step": 0, "phase": "look",
+                         **self._blob_message(blobs)})
+        settled = self._settled(fixator, blobs)
+        for step in range(1, max_steps):
+            if settled:
+                break
             obs = fixator.step()
             ctx.log_images("eyes", obs.images)
             ctx.log("gaze", {"what": what, "step": step, **obs.message()})
-            if obs.detected_error_px(fixator.head) > p.settle_tolerance_px:
-                continue
-            ray = fixator.head.triangulate(obs.blobs["left"].centroid_px,
-                                           obs.blobs["right"].centroid_px, obs.q_neck_rad,
-                                           obs.q_eyes_rad)
-            if ray.degenerate:
-                continue
-            coords.append(self.map.frame.coords(ray.point_m))
-            if len(coords) >= min_frames:
-                c = np.array(coords)
-                sem = c.std(axis=0, ddof=1) / math.sqrt(len(c))
-                if np.all(sem <= p.fixation_sem_rad):
-                    return np.median(c, axis=0), len(c)
-        if len(coords) >= max(min_frames, 3):  # out of time: accept a looser estimate
-            c = np.array(coords)
-            if np.all(c.std(axis=0, ddof=1) / math.sqrt(len(c)) <= 3.0 * p.fixation_sem_rad):
-                return np.median(c, axis=0), len(c)
-        return None, len(coords)
+            settled = obs.detected_error_px(fixator.head) <= p.settle_tolerance_px
+            if settled:  # that image was taken before the last command: look again, still
+                self._hold_still(fixator.world)
+                _, blobs = fixator.look()
+                settled = self._settled(fixator, blobs)
+        if not settled:
+            return None, 0
+        return self._measure_blob_point(ctx, fixator, blobs, min_frames)
+
+    def _settled(self, fixator: Fixator, blobs) -> bool:
+        head = fixator.head
+        for eye, intr in (("left", head.intr_left), ("right", head.intr_right)):
+            blob = blobs.get(eye)
+            if blob is None or np.linalg.norm(blob.centroid_px - intr.centre_px) > \
+                    self.params.settle_tolerance_px:
+                return False
+        return True
+
+    @staticmethod
+    def _blob_message(blobs) -> dict:
+        return {f"{eye}_centroid_px": None if b is None else b.centroid_px.tolist()
+                for eye, b in blobs.items()}
+
+    def _hold_still(self, world) -> None:
+        """Let the head finish its last command (commands unchanged; bounded wait)."""
+        chunk = max(1, int(round(0.01 / world.dt_s)))
+        for _ in range(20):
+            world.step(chunk)
+            speed = max(np.max(np.abs(world.read_joint_velocities(g))) for g in (NECK, EYES))
+            if speed < self.params.settle_speed_rad_s:
+                return
+
+    def _frames_needed(self, min_frames: int) -> int:
+        """Images to average: from the centroid scatter measured so far (pooled over earlier
+        fixations), enough for a standard error of `centroid_sem_px`."""
+        p = self.params
+        if self._scatter_dof < p.noise_probe_dof:
+            return max(min_frames, 3)  # still learning how noisy the eyes are
+        variance = self._scatter_sum / self._scatter_dof
+        return int(np.clip(math.ceil(variance / p.centroid_sem_px ** 2), 1, p.max_measure_frames))
+
+    def _measure_blob_point(self, ctx, fixator: Fixator, blobs,
+                            min_frames: int) -> tuple[np.ndarray | None, int]:
+        p, world = self.params, fixator.world
+        n_frames = self._frames_needed(min_frames)
+        reads_neck, reads_eyes = [], []
+        centroids = [[blobs["left"].centroid_px, blobs["right"].centroid_px]]
+        for k in range(p.joint_reads):
+            if k:
+                world.step(1)
+            reads_neck.append(world.read_joints(NECK))
+            reads_eyes.append(world.read_joints(EYES))
+        for _ in range(n_frames - 1):
+            _, more = fixator.look()
+            if more.get("left") is not None and more.get("right") is not None:
+                centroids.append([more["left"].centroid_px, more["right"].centroid_px])
+        c = np.array(centroids)  # (frames, eye, uv)
+        if len(c) > 1:
+            self._scatter_sum += float(np.sum((c - c.mean(axis=0)) ** 2)) / 4.0
+            self._scatter_dof += len(c) - 1
+        uv = c.mean(axis=0)
+        ray = fixator.head.triangulate(uv[0], uv[1], np.mean(reads_neck, axis=0),
+                                       np.mean(reads_eyes, axis=0))
+        if ray.degenerate:
+            return None, len(c)
+        return self.map.frame.coords(ray.point_m), len(c)
 
     # ---- babbling -----------------------------------------------------------------------------
     def _babble_one(self, ctx, learner: _Learner) -> None:
@@ -248,7 +306,7 @@ class ArmHeadMapStage(Stage):
         h, frames = (None, 0)
         if arrived:
             h, frames = self._fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
-                                     p.max_fixation_steps, p.fixation_frames)
+                                     p.max_fixation_steps, 1)
         learner.images += self.fixator.images_rendered - before
         learner.tried += 1
         record = {"babbling": learner.mode, "index": index, "z": z.tolist(),
@@ -313,7 +371,7 @@ class ArmHeadMapStage(Stage):
             return {k: nan for k in ("reach_error_cm", "reach_error_image_frac",
                                      "reach_error_nn_cm", "reach_error_constant_cm",
                                      "reach_error_median_cm", "reach_error_p90_cm",
-                                     "coverage_rate")}
+                                     "coverage_rate", "reach_error_covered_cm")}
         targets, heads = self.test_points[found], self.test_heads[found]
         vectors = []
         margins = m.coverage_margin(heads)
@@ -347,7 +405,9 @@ class ArmHeadMapStage(Stage):
                     constant - targets, axis=1))),
                 "reach_error_median_cm": 100.0 * float(np.median(errors)),
                 "reach_error_p90_cm": 100.0 * float(np.percentile(errors, 90)),
-                "coverage_rate": float(np.mean(margins > 0))}
+                "coverage_rate": float(np.mean(margins > 0)),
+                "reach_error_covered_cm": 100.0 * float(np.mean(errors[margins > 0]))
+                if np.any(margins > 0) else nan}
 
     @staticmethod
     def _score_intrinsics(world):

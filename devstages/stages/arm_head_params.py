@@ -1,10 +1,16 @@
 """Parameters of stage `arm_head_map`, their checks, and the synergy they describe.
 
 The default synergy is baltazar's (robots differ only here, in configuration): three latent axes
-fitted so that babbling sweeps the hand, palm level and jaws horizontal, over the near table top
-(hand centre x 0.17-0.34 m, y -0.30-0.00 m, z 0.665-0.79 m, i.e. from 1.5 cm above a resting
-4-5 cm object's centre to 16 cm above the table), with the elbow at least 1 cm above the table
-and the arm at least 1 cm from the torso.
+fitted (least squares of the hand position over a latent grid, penalising table and torso
+clearance, on capsule approximations of the links) so that babbling sweeps the hand, palm level
+and jaws horizontal, over the near table top: hand centre x 0.15-0.34 m, y -0.33 - -0.01 m,
+z 0.657-0.81 m (from a resting 4-5 cm object's centre height to 18 cm above the table); hand
+marker x 0.13-0.30, y -0.32 - -0.06, z 0.68-0.84. Links stay >= 6 mm above the table.
+
+The default test region is the marker box inside that zone (a region of space, not the
+synergy's distribution): x 0.14-0.29, y -0.31 - -0.06, z 0.69-0.82 m. Points the true arm can
+reach outside the synergy's zone are outside the map: `coverage_margin` says so, and
+`coverage_rate` reports how many test targets are inside.
 """
 
 from __future__ import annotations
@@ -30,9 +36,9 @@ class SynergyAxis:
 
 
 DEFAULT_AXES = (
-    SynergyAxis(name="forward", delta_rad=(0.324, -0.103, -0.177, -0.391, 0.0, 0.0)),
-    SynergyAxis(name="inward", delta_rad=(0.309, -0.204, -0.571, 0.081, 0.0, 0.0)),
-    SynergyAxis(name="up", delta_rad=(0.159, 0.033, 0.049, 0.109, 0.0, 0.0)),
+    SynergyAxis(name="forward", delta_rad=(0.373, -0.118, -0.204, -0.45, 0.0, 0.0)),
+    SynergyAxis(name="inward", delta_rad=(0.371, -0.245, -0.685, 0.097, 0.0, 0.0)),
+    SynergyAxis(name="up", delta_rad=(0.183, 0.038, 0.056, 0.125, 0.0, 0.0)),
 )
 
 
@@ -50,11 +56,11 @@ class ArmHeadMapParams:
     test_targets: int = param(25, min=1, help="held-out targets for reach_error_cm")
     test_postures: int = param(25, min=1, help="held-out arm postures for look_error_px")
     test_region_lower_m: tuple[float, ...] = param(
-        (0.10, -0.34, 0.675), unit="m",
+        (0.14, -0.31, 0.69), unit="m",
         help="corner of the box reach targets (hand-marker positions) are drawn from, "
              "uniformly and independently of the synergy; the experimenter keeps those the "
              "true arm can reach with the synergy's palm orientation")
-    test_region_upper_m: tuple[float, ...] = param((0.33, 0.04, 0.83), unit="m",
+    test_region_upper_m: tuple[float, ...] = param((0.29, -0.06, 0.82), unit="m",
                                                    help="opposite corner of that box")
     test_clearance_m: float = param(0.04, min=0.0, unit="m",
                                     help="height every arm joint keeps above the table top in "
@@ -90,15 +96,19 @@ class ArmHeadMapParams:
                              help="fraction of the neck's pointing error removed per step")
     settle_tolerance_px: float = param(
         4.0, min=0.0, unit="px",
-        help="both blob centroids this near their image centres: the frame is triangulated "
-             "into the fixation estimate")
-    fixation_sem_rad: float = param(
-        0.001, min=0.0, unit="rad",
-        help="a fixation ends when the standard error of its frames' fixation coordinates "
-             "is below this (noise makes more frames)")
-    fixation_frames: int = param(2, min=2, help="least settled frames per babbling fixation")
-    test_fixation_frames: int = param(3, min=2,
-                                      help="least settled frames per held-out target fixation")
+        help="both blob centroids this near their image centres: the hand is found and its "
+             "point is measured (triangulated), with the head held still")
+    joint_reads: int = param(24, min=1, help="encoder reads (one per physics step) averaged "
+                                             "per measured point")
+    centroid_sem_px: float = param(0.15, min=0.01, unit="px",
+                                   help="images per measurement: enough for this standard "
+                                        "error of the centroids, given their learned scatter")
+    max_measure_frames: int = param(6, min=1, help="most images averaged per measurement")
+    noise_probe_dof: int = param(10, min=1, help="centroid-scatter degrees of freedom gathered "
+                                                 "(3 images per measurement) before the "
+                                                 "image count is chosen from it")
+    test_fixation_frames: int = param(3, min=1,
+                                      help="least images per held-out target measurement")
     max_fixation_steps: int = param(40, min=2, help="control steps to find and foveate")
     move_timeout_s: float = param(3.0, min=0.1, unit="s", help="time allowed for a movement")
     arrive_tolerance_rad: float = param(
