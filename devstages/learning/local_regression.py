@@ -1,10 +1,12 @@
 """Locally weighted affine regression (LOESS-style), with robustness to gross outliers.
 
 Why robust: a babbling sample whose fixation went wrong (a noisy centroid, an encoder glitch)
-is a gross error in the training set; plain local least squares spreads it over every query
-near it. One Tukey-biweight reweighting of each local fit (Cleveland 1979's robustness step,
-done per query so adding samples stays appending rows) gives it no weight when it disagrees
-with its neighbours by many times their typical residual, and costs nothing on clean data.
+is a gross error in the training set, and a local affine fit nearly interpolates the sample
+nearest its query, so plain local least squares hands that error to every query next to it.
+One Tukey-biweight reweighting of each local fit on leave-one-out residuals (Cleveland 1979's
+robustness step, done per query so adding samples stays appending rows; leave-one-out because
+an interpolated outlier has a small ordinary residual) gives it no weight when it disagrees
+with its neighbours by many times their typical residual, and changes nothing on clean data.
 """
 
 from __future__ import annotations
@@ -74,18 +76,26 @@ class LocalLinearRegressor:
         if len(idx) < self.dim_in + 2:
             return (w[:, None] * ys).sum(axis=0) / w.sum()
         design = np.hstack([np.ones((len(idx), 1)), xs])
-        coef = self._solve(design, ys, w)
+        coef, _ = self._solve(design, ys, w)
         if self.robust and len(idx) >= 2 * (self.dim_in + 1):
-            residual = np.linalg.norm(ys - design @ coef, axis=1)
-            spread = 6.0 * max(float(np.median(residual)), 1e-12)
-            robustness = np.clip(1.0 - (residual / spread) ** 2, 0.0, None) ** 2
+            # leave-one-out residuals of an unweighted fit of the neighbourhood: the tricube
+            # fit nearly interpolates the sample nearest the query, so an outlier there has a
+            # small ordinary residual, but it cannot hide from its neighbours' plane
+            flat, leverage = self._solve(design, ys, np.ones(len(idx)))
+            residual = np.linalg.norm(ys - design @ flat, axis=1)
+            loo = residual / np.maximum(1.0 - leverage, 0.05)
+            spread = 6.0 * max(float(np.median(loo)), 1e-12)
+            robustness = np.clip(1.0 - (loo / spread) ** 2, 0.0, None) ** 2
             if np.count_nonzero(robustness) >= self.dim_in + 2 and np.any(robustness < 1.0):
-                coef = self._solve(design, ys, w * robustness)
+                coef, _ = self._solve(design, ys, w * robustness)
         return coef[0]
 
-    def _solve(self, design, ys, w) -> np.ndarray:
+    def _solve(self, design, ys, w) -> tuple[np.ndarray, np.ndarray]:
+        """Weighted ridge fit: coefficients and each sample's leverage (hat-matrix diagonal)."""
         sw = np.sqrt(w)[:, None]
         a, b = design * sw, ys * sw
         reg = self.ridge * np.eye(self.dim_in + 1)
         reg[0, 0] = 0.0
-        return np.linalg.solve(a.T @ a + reg, a.T @ b)
+        inverse = np.linalg.inv(a.T @ a + reg)
+        leverage = np.einsum("ij,jk,ik->i", a, inverse, a)
+        return inverse @ (a.T @ b), leverage

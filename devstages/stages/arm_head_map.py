@@ -160,7 +160,8 @@ class ArmHeadMapStage(Stage):
         for i, point in enumerate(self.test_points):
             world.experimenter.place(p.target, point)
             coords, _ = self._fixate(ctx, target_fixator, f"test_target {i}",
-                                     3 * p.max_fixation_steps, p.test_fixation_frames)
+                                     3 * p.max_fixation_steps, p.test_fixation_frames,
+                                     p.test_joint_reads)
             if coords is not None:
                 self.test_heads[i] = coords
             world.experimenter.hide(p.target)
@@ -199,8 +200,8 @@ class ArmHeadMapStage(Stage):
         self._move(world, NECK, neck, tol_rad=0.005)
         self._move(world, EYES, eyes, tol_rad=0.005)
 
-    def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int,
-                min_frames: int) -> tuple[np.ndarray | None, int]:
+    def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int, min_frames: int,
+                joint_reads: int) -> tuple[np.ndarray | None, int]:
         """(fixation coordinates of the blob, frames measured), or (None, frames).
 
         Find: gaze control until both blobs are within `settle_tolerance_px` of the image
@@ -229,7 +230,7 @@ class ArmHeadMapStage(Stage):
                 settled = self._settled(fixator, blobs)
         if not settled:
             return None, 0
-        return self._measure_blob_point(ctx, fixator, blobs, min_frames)
+        return self._measure_blob_point(fixator, blobs, min_frames, joint_reads)
 
     def _settled(self, fixator: Fixator, blobs) -> bool:
         head = fixator.head
@@ -263,13 +264,13 @@ class ArmHeadMapStage(Stage):
         variance = self._scatter_sum / self._scatter_dof
         return int(np.clip(math.ceil(variance / p.centroid_sem_px ** 2), 1, p.max_measure_frames))
 
-    def _measure_blob_point(self, ctx, fixator: Fixator, blobs,
-                            min_frames: int) -> tuple[np.ndarray | None, int]:
+    def _measure_blob_point(self, fixator: Fixator, blobs, min_frames: int,
+                            joint_reads: int) -> tuple[np.ndarray | None, int]:
         p, world = self.params, fixator.world
         n_frames = self._frames_needed(min_frames)
         reads_neck, reads_eyes = [], []
         centroids = [[blobs["left"].centroid_px, blobs["right"].centroid_px]]
-        for k in range(p.joint_reads):
+        for k in range(joint_reads):
             if k:
                 world.step(1)
             reads_neck.append(world.read_joints(NECK))
@@ -306,7 +307,7 @@ class ArmHeadMapStage(Stage):
         h, frames = (None, 0)
         if arrived:
             h, frames = self._fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
-                                     p.max_fixation_steps, 1)
+                                     p.max_fixation_steps, 1, p.joint_reads)
         learner.images += self.fixator.images_rendered - before
         learner.tried += 1
         record = {"babbling": learner.mode, "index": index, "z": z.tolist(),
@@ -347,7 +348,7 @@ class ArmHeadMapStage(Stage):
     # ---- scoring (ground truth) ------------------------------------------------------------------
     def _score_marker_positions(self, world, postures: np.ndarray) -> np.ndarray:
         """Where the true arm's kinematics put the hand marker at each posture (no motion)."""
-        chain = trials._true_chain(world, "hand_marker")
+        chain = trials._measure_true_chain(world, "hand_marker")
         pick = [list(self.synergy.joint_names).index(j) for j in chain.joint_names]
         return np.array([chain.position(q[pick]) for q in np.atleast_2d(postures)])
 
@@ -411,9 +412,7 @@ class ArmHeadMapStage(Stage):
 
     @staticmethod
     def _score_intrinsics(world):
-        truth = world.truth
-        return truth.camera_intrinsics("left") if hasattr(truth, "camera_intrinsics") else \
-            world.camera_intrinsics("left")
+        return world.truth.camera_intrinsics("left")
 
     def _score_look(self, ctx) -> tuple[float, float]:
         world = ctx.world

@@ -62,7 +62,7 @@ class ArmHeadMapParams:
              "true arm can reach with the synergy's palm orientation")
     test_region_upper_m: tuple[float, ...] = param((0.29, -0.06, 0.82), unit="m",
                                                    help="opposite corner of that box")
-    test_clearance_m: float = param(0.04, min=0.0, unit="m",
+    test_clearance_m: float = param(0.03, min=0.0, unit="m",
                                     help="height every arm joint keeps above the table top in "
                                          "the experimenter's reachability check")
     target: str = param("target", help="scene object the experimenter shows as a reach target")
@@ -83,7 +83,7 @@ class ArmHeadMapParams:
         help="held elevation of the approach axis (0: horizontal, negative: pointing down)")
     palm_level_axis: tuple[float, ...] = param(
         (0.0, 1.0, 0.0), help="palm-frame axis held horizontal (the axis the jaws close along)")
-    neighbours: int = param(12, min=2, help="k of the locally weighted regression")
+    neighbours: int = param(16, min=2, help="k of the locally weighted regression")
     robust_regression: bool = param(True, help="down-weight samples that disagree with their "
                                                "neighbours (a wrong fixation) in each local fit")
     goal_exploration: float = param(0.15, min=0.0, max=1.0,
@@ -98,8 +98,11 @@ class ArmHeadMapParams:
         4.0, min=0.0, unit="px",
         help="both blob centroids this near their image centres: the hand is found and its "
              "point is measured (triangulated), with the head held still")
-    joint_reads: int = param(24, min=1, help="encoder reads (one per physics step) averaged "
-                                             "per measured point")
+    joint_reads: int = param(12, min=1, help="encoder reads (one per physics step) averaged "
+                                             "per babbled hand point")
+    test_joint_reads: int = param(48, min=1, help="encoder reads averaged per held-out target "
+                                                  "point (its error is not averaged by the "
+                                                  "regression, so it gets more)")
     centroid_sem_px: float = param(0.15, min=0.01, unit="px",
                                    help="images per measurement: enough for this standard "
                                         "error of the centroids, given their learned scatter")

@@ -24,9 +24,8 @@ from scipy.optimize import least_squares
 from devstages.learning.synergy import ArmSynergy
 
 
-def _true_chain(world, tip: str):
-    truth = world.truth
-    return truth.chain(tip) if hasattr(truth, "chain") else world.chain(tip)
+def _measure_true_chain(world, tip: str):
+    return world.truth.chain(tip)
 
 
 def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.random.Generator,
@@ -38,8 +37,8 @@ def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.rando
     inverse kinematics on the TRUE chains: marker on the point, palm held as the synergy holds
     it, joints inside their limits, every joint frame over the table at least
     `test_clearance_m` above its top."""
-    marker = _true_chain(world, marker_tip)
-    palm = _true_chain(world, params.palm_tip) if synergy.hold is not None else None
+    marker = _measure_true_chain(world, marker_tip)
+    palm = _measure_true_chain(world, params.palm_tip) if synergy.hold is not None else None
     names = list(synergy.joint_names)
     pick_marker = [names.index(j) for j in marker.joint_names]
     lo, hi = np.asarray(synergy.lower_rad, float), np.asarray(synergy.upper_rad, float)
@@ -118,8 +117,7 @@ def _score_look(world, marker_m: np.ndarray) -> tuple[float, bool]:
     truth = world.truth
     errs, inside = [], True
     for eye in ("left", "right"):
-        intr = truth.camera_intrinsics(eye) if hasattr(truth, "camera_intrinsics") else \
-            world.camera_intrinsics(eye)
+        intr = truth.camera_intrinsics(eye)
         diagonal = math.hypot(intr.width_px, intr.height_px)
         uv = truth.project(eye, marker_m, inside_only=False)
         centre = np.array([intr.width_px / 2.0, intr.height_px / 2.0])

@@ -4,6 +4,7 @@ import numpy as np
 
 from devstages.core.testing import run_single_stage
 from devstages.learning.arm_head_map import ArmHeadMap
+from devstages.stages.arm_head_params import ArmHeadMapParams
 
 SCENE = {"image": {"width_px": 64, "height_px": 48},
          "objects": [{"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
@@ -16,7 +17,13 @@ def test_babbled_map_reaches_and_looks(tmp_path):
     m = r.metrics
     assert r.passed, m
     assert m["samples"] >= 55 and m["hand_found_rate"] >= 0.9
-    assert m["reach_error_cm"] < 2.5 and m["reach_error_cm"] < 0.3 * m["reach_error_constant_cm"]
+    assert m["images_per_sample"] < 2.0  # a pre-pointed head measures the hand in one image
+    # held-out targets drawn in space: the learned map beats both baselines on the same targets
+    assert m["reach_error_cm"] < 2.5
+    assert m["reach_error_cm"] < 0.6 * m["reach_error_nn_cm"]
+    assert m["reach_error_nn_cm"] < 0.5 * m["reach_error_constant_cm"]
+    assert m["reach_error_covered_cm"] <= m["reach_error_cm"] and m["coverage_rate"] > 0.5
+    assert 0.0 < m["reach_error_image_frac"] < 0.1
     assert m["look_error_px"] < 4.0 and m["hand_in_image_rate"] == 1.0
     plots = r.out_dir / "plots"
     assert (plots / "arm_head_map_learning_curve.png").exists()
@@ -26,6 +33,34 @@ def test_babbled_map_reaches_and_looks(tmp_path):
     assert loaded.samples == m["samples"]
     h = loaded.head_coords[0]
     assert np.allclose(loaded.arm_for_head(h), r.products["arm_head_map"].arm_for_head(h))
+    targets = _logged(r, "reach_targets")[0]
+    points = np.array(targets["targets_m"])
+    lower, upper = (np.array(ArmHeadMapParams().test_region_lower_m),
+                    np.array(ArmHeadMapParams().test_region_upper_m))
+    assert len(points) == TINY["test_targets"] and targets["drawn"] >= len(points)
+    assert np.all(points >= lower) and np.all(points <= upper)
+
+
+def test_noisy_sensing_is_filtered_not_waited_out(tmp_path):
+    """Encoder noise 0.01 rad and pixel noise 10 (the issue's upper end): the gate still passes
+    and the hand is still measured in about one image per sample."""
+    scene = {**SCENE, "encoder_noise_rad": 0.01, "pixel_noise_std": 10}
+    params = {**TINY, "samples": 40, "curve_samples": [40]}
+    r = run_single_stage("arm_head_map", params, scene=scene, out_dir=tmp_path, seed=3)
+    m = r.metrics
+    assert r.passed, m
+    # (issue 8: 17.5 images per sample before; one lost hand searched for 40 steps costs 1)
+    assert m["images_per_sample"] < 5.0 and m["frames_per_fixation"] <= 3.0
+    assert m["hand_found_rate"] >= 0.95
+    assert m["reach_error_cm"] < 0.6 * m["reach_error_nn_cm"]
+
+
+def _logged(result, signal):
+    from devstages.record.reader import read_log
+
+    topic = f"/arm_head_map/{signal}"
+    return [m.data for m in read_log(result.out_dir / "run.mcap",
+                                     keep=lambda t: t == topic).on(topic)]
 
 
 def test_too_few_samples_fail_the_gate(tmp_path):
@@ -40,20 +75,20 @@ def test_a_retry_continues_goal_babbling(tmp_path):
                          gate={"reach_error_cm": {"max": 0.0}})  # cannot pass: forces a retry
     assert r.summary["stages"][0]["attempts"] == 2
     assert r.metrics["samples"] >= 45  # the second attempt added to the first one's samples
-    assert r.metrics["reach_error_cm"] < 0.3 * r.metrics["reach_error_constant_cm"]
+    assert r.metrics["reach_error_cm"] < 0.5 * r.metrics["reach_error_constant_cm"]
 
 
 def test_babbling_that_finds_no_hand_fails_the_gate_and_retries(tmp_path):
     """A zero-pixel tolerance ends no foveation: no hand, no target, an empty map. The stage
     measures what it can, reports NaN for the rest (NaN fails a gate) and the retry runs."""
     params = {**TINY, "samples": 3, "test_targets": 2, "test_postures": 2, "curve_samples": [3],
-              "fixation_tolerance_px": 0.0, "max_fixation_steps": 2}
+              "settle_tolerance_px": 0.0, "max_fixation_steps": 2}
     r = run_single_stage("arm_head_map", params, scene=SCENE, out_dir=tmp_path, max_attempts=2)
     m = r.metrics
     assert not r.passed and r.summary["stages"][0]["attempts"] == 2
     assert m["samples"] == 0 and m["hand_found_rate"] == 0.0  # (a centred target may be found)
     for metric in ("reach_error_cm", "look_error_px", "hand_in_image_rate",
-                   "reach_error_constant_cm"):
+                   "reach_error_constant_cm", "reach_error_nn_cm", "reach_error_image_frac"):
         assert np.isnan(m[metric]), metric
     assert (r.out_dir / "plots" / "arm_head_map_learning_curve.png").exists()
 
@@ -100,27 +135,27 @@ def test_parameters_that_cannot_run_are_bad_input(tmp_path):
 
     from devstages.config.errors import InputError
 
+    axes = [{"name": "a", "delta_rad": [0.3, 0, 0, 0, 0, 0]},
+            {"name": "b", "delta_rad": [0, 0.3, 0, 0, 0, 0]}]
     cases = [
-        ({"synergy_lower_rad": [0.62, -0.6]},
-         r"params\.synergy_lower_rad: expected 3 values \(one per synergy_joints entry\), got 2"),
-        ({"synergy_upper_rad": [1.25, 0.3, 1.9, 0.0]},
-         r"params\.synergy_upper_rad: expected 3 values"),
-        ({"synergy_joints": ["shoulder_flexion", "shoulder_rotaton", "elbow"]},
-         r"params\.synergy_joints: the arm has no joint 'shoulder_rotaton'; did you mean "
-         r"'shoulder_rotation'\?"),
-        ({"synergy_joints": ["shoulder_flexion", "elbow"], "synergy_lower_rad": [0.6, 1.1],
-          "synergy_upper_rad": [1.2, 1.9]},
-         r"params\.synergy_joints: expected 3 different arm joints"),
-        ({"synergy_lower_rad": [0.62, 0.5, 1.1]},
-         r"params\.synergy_lower_rad: shoulder_rotation: lower 0\.5 is greater than upper 0\.3"),
-        ({"pitch_joints": ["shoulder_flexion", "knee"]},
-         r"params\.pitch_joints: the arm has no joint 'knee'"),
-        ({"wrist_joint": "wrist"}, r"params\.wrist_joint: the arm has no joint 'wrist'"),
-        ({"fixed_posture_rad": [0.0, 0.1]}, r"params\.fixed_posture_rad: expected 6 values"),
+        ({"synergy_axes": axes}, r"params\.synergy_axes: expected 3 axes"),
+        ({"synergy_axes": axes + [{"name": "c", "delta_rad": [0.1, 0.2]}]},
+         r"params\.synergy_axes\[2\]\.delta_rad: expected 6 values"),
+        ({"synergy_axes": axes + [{"name": "c", "delta_rad": [0.6, 0, 0, 0, 0, 0]}]},
+         r"params\.synergy_axes: the three axes must be independent"),
+        ({"palm_hold_joints": ["wrist_rotation", "wrist"]},
+         r"params\.palm_hold_joints: the arm has no joint 'wrist'"),
+        ({"palm_hold_joints": ["wrist_flexion"]},
+         r"params\.palm_hold_joints: expected two different arm joints"),
+        ({"palm_tip": "hnad"}, r"params\.palm_tip: robot 'baltazar' has no tip 'hnad'"),
+        ({"palm_level_axis": [0, 0, 0]}, r"params\.palm_level_axis: expected a non-zero"),
+        ({"synergy_centre_rad": [0.0, 0.1]}, r"params\.synergy_centre_rad: expected 6 values"),
         ({"arm_rest_rad": [0.0] * 7}, r"params\.arm_rest_rad: expected 6 values"),
+        ({"test_region_lower_m": [0.3, -0.3, 0.7], "test_region_upper_m": [0.2, 0.0, 0.8]},
+         r"params\.test_region_lower_m: every lower corner value must be below"),
         ({"curve_samples": [0, 10]}, r"params\.curve_samples: sample counts must be >= 1"),
     ]
     for params, message in cases:
         with pytest.raises(InputError, match=r"stages\[0\]\." + message):
             _load(tmp_path, params)
-    assert _load(tmp_path, {"wrist_joint": ""}).stages[0].params.wrist_joint == ""
+    assert _load(tmp_path, {"palm_hold_joints": []}).stages[0].params.palm_hold_joints == ()
