@@ -31,7 +31,7 @@ stages:
     params: {samples: 300, babbling: motor, compare_babbling: true, test_targets: 40,
              test_postures: 40}
     gate:
-      reach_error_cm: {max: 2.5}      # held-out targets, hand marker to the fixated target
+      reach_error_cm: {max: 2.5}      # targets drawn in the table-top zone (not on the synergy)
       look_error_px: {max: 4.0}       # held-out postures, hand from both image centres
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}

@@ -44,6 +44,10 @@ def figures() -> dict[str, float]:
         out["arm_head_map_stereo_pairs"] = m["images_rendered"]
         out["arm_head_map_ms_per_sample"] = 1000.0 * wall / max(m["samples"], 1.0)
         out["arm_head_map_reach_error_cm"] = m["reach_error_cm"]
+        out["arm_head_map_reach_error_nn_cm"] = m["reach_error_nn_cm"]
+        out["arm_head_map_reach_error_constant_cm"] = m["reach_error_constant_cm"]
+        out["arm_head_map_reach_error_image_frac"] = m["reach_error_image_frac"]
+        out["arm_head_map_coverage_rate"] = m["coverage_rate"]
         out["arm_head_map_look_error_px"] = m["look_error_px"]
     return out
 

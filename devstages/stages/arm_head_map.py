@@ -201,7 +201,7 @@ class ArmHeadMapStage(Stage):
         self._move(world, EYES, eyes, tol_rad=0.005)
 
     def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int, min_frames: int,
-                joint_reads: int) -> tuple[np.ndarray | None, int]:
+                joint_reads: int, give_up_steps: int | None = None) -> tuple[np.ndarray | None, int]:
         """(fixation coordinates of the blob, frames measured), or (None, frames).
 
         Find: gaze control until both blobs are within `settle_tolerance_px` of the image
@@ -210,17 +210,23 @@ class ArmHeadMapStage(Stage):
         reads are free, images are not) and averaged, the blob centroids averaged over as many
         images as the learned centroid scatter needs (one when sensing is exact), then both
         rays triangulated with the robot's own head model. The map stores the coordinates of
-        that point; the exact foveation the seed's robot ends in is not needed for it."""
+        that point; the exact foveation the seed's robot ends in is not needed for it.
+        `give_up_steps`: stop if no image so far showed the blob to both eyes (a head the map
+        pointed at the hand that sees it in one eye only is looking at an occluded marker)."""
         p = self.params
         fixator.reset()
         _, blobs = fixator.look()
         ctx.log("gaze", {"what": what, "step": 0, "phase": "look",
                          **self._blob_message(blobs)})
         settled = self._settled(fixator, blobs)
+        seen_by_both = all(blobs.get(e) is not None for e in ("left", "right"))
         for step in range(1, max_steps):
-            if settled:
+            if settled or (give_up_steps is not None and step >= give_up_steps
+                           and not seen_by_both):
                 break
             obs = fixator.step()
+            seen_by_both = seen_by_both or all(obs.blobs.get(e) is not None
+                                               for e in ("left", "right"))
             ctx.log_images("eyes", obs.images)
             ctx.log("gaze", {"what": what, "step": step, **obs.message()})
             settled = obs.detected_error_px(fixator.head) <= p.settle_tolerance_px
@@ -270,11 +276,15 @@ class ArmHeadMapStage(Stage):
         n_frames = self._frames_needed(min_frames)
         reads_neck, reads_eyes = [], []
         centroids = [[blobs["left"].centroid_px, blobs["right"].centroid_px]]
-        for k in range(joint_reads):
+        for k in range(joint_reads):  # until the mean read is known to joint_sem_rad
             if k:
                 world.step(1)
             reads_neck.append(world.read_joints(NECK))
             reads_eyes.append(world.read_joints(EYES))
+            if k >= 2:
+                reads = np.hstack([reads_neck, reads_eyes])
+                if np.max(reads.std(axis=0, ddof=1)) / math.sqrt(k + 1) <= p.joint_sem_rad:
+                    break
         for _ in range(n_frames - 1):
             _, more = fixator.look()
             if more.get("left") is not None and more.get("right") is not None:
@@ -307,7 +317,8 @@ class ArmHeadMapStage(Stage):
         h, frames = (None, 0)
         if arrived:
             h, frames = self._fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
-                                     p.max_fixation_steps, 1, p.joint_reads)
+                                     p.max_fixation_steps, 1, p.joint_reads,
+                                     p.give_up_steps if m.samples >= 10 else None)
         learner.images += self.fixator.images_rendered - before
         learner.tried += 1
         record = {"babbling": learner.mode, "index": index, "z": z.tolist(),

@@ -98,11 +98,14 @@ class ArmHeadMapParams:
         4.0, min=0.0, unit="px",
         help="both blob centroids this near their image centres: the hand is found and its "
              "point is measured (triangulated), with the head held still")
-    joint_reads: int = param(12, min=1, help="encoder reads (one per physics step) averaged "
-                                             "per babbled hand point")
-    test_joint_reads: int = param(48, min=1, help="encoder reads averaged per held-out target "
-                                                  "point (its error is not averaged by the "
-                                                  "regression, so it gets more)")
+    joint_sem_rad: float = param(0.001, min=0.0, unit="rad",
+                                 help="encoder reads (one per physics step, at least 3) are "
+                                      "averaged until their mean's standard error is below "
+                                      "this, or their count reaches the limit below")
+    joint_reads: int = param(24, min=1, help="most encoder reads per babbled hand point")
+    test_joint_reads: int = param(64, min=1, help="most encoder reads per held-out target point "
+                                                  "(its error is not averaged by the "
+                                                  "regression, so it may take more)")
     centroid_sem_px: float = param(0.15, min=0.01, unit="px",
                                    help="images per measurement: enough for this standard "
                                         "error of the centroids, given their learned scatter")
@@ -113,6 +116,9 @@ class ArmHeadMapParams:
     test_fixation_frames: int = param(3, min=1,
                                       help="least images per held-out target measurement")
     max_fixation_steps: int = param(40, min=2, help="control steps to find and foveate")
+    give_up_steps: int = param(8, min=1, help="with the head pointed by the map, control steps "
+                                              "after which a hand not yet seen by both eyes "
+                                              "is given up (its marker is occluded)")
     move_timeout_s: float = param(3.0, min=0.1, unit="s", help="time allowed for a movement")
     arrive_tolerance_rad: float = param(
         0.03, min=0.0, unit="rad",

@@ -40,26 +40,36 @@ def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.rando
     marker = _measure_true_chain(world, marker_tip)
     palm = _measure_true_chain(world, params.palm_tip) if synergy.hold is not None else None
     names = list(synergy.joint_names)
-    pick_marker = [names.index(j) for j in marker.joint_names]
+    pick = [names.index(j) for j in marker.joint_names]
+    if palm is not None and tuple(palm.joint_names) != tuple(marker.joint_names):
+        raise ValueError("arm_head_map: the palm and marker tips must share their joints")
     lo, hi = np.asarray(synergy.lower_rad, float), np.asarray(synergy.upper_rad, float)
     table = world.table
     box_lo, box_hi = np.array(params.test_region_lower_m), np.array(params.test_region_upper_m)
-    starts = [synergy.posture(z) for z in ((0, 0, 0), (0.6, -0.6, 0), (-0.6, 0.6, 0))]
     hold = synergy.hold
+    # initial guesses: synergy postures on a coarse grid, the one whose marker is nearest
+    grid = np.linspace(-1.0, 1.0, 4)
+    guesses = synergy.posture(np.array(np.meshgrid(grid, grid, grid)).reshape(3, -1).T)
+    guess_points = np.array([marker.position(q[pick]) for q in guesses])
 
-    def palm_errors(q):
+    def marker_and_palm(q):
+        frames = marker.joint_frames(q[pick])
+        last = frames[-2]
+        marker_pose = frames[-1]
+        palm_rotation = (last @ palm.tip_offset)[:3, :3] if palm is not None else None
+        return marker_pose[:3, 3], palm_rotation, frames
+
+    def palm_errors(rotation):
         if hold is None:
             return np.zeros(0)
-        rot = palm.pose(q[[names.index(j) for j in palm.joint_names]])[:3, :3]
-        a = rot @ np.asarray(hold.approach_axis)
-        b = rot @ np.asarray(hold.level_axis)
+        a = rotation @ np.asarray(hold.approach_axis)
+        b = rotation @ np.asarray(hold.level_axis)
         return np.array([a[2] - math.sin(hold.approach_elevation_rad), b[2]])
 
-    def clearance(q):
+    def clearance(frames):
         if table is None:
             return np.inf
-        frames = marker.joint_frames(q[pick_marker])
-        over = [f[2, 3] - table.top_z_m for f in frames if f[0, 3] > table.near_edge_x_m]
+        over = [f[2, 3] - table.top_z_m for f in frames[:-1] if f[0, 3] > table.near_edge_x_m]
         return min(over) if over else np.inf
 
     kept, draws, ik_fail, low = [], 0, 0, 0
@@ -68,22 +78,23 @@ def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.rando
         draws += 1
 
         def residual(q):
-            return np.concatenate([10.0 * (marker.position(q[pick_marker]) - point),
-                                   palm_errors(q)])
+            position, rotation, _ = marker_and_palm(q)
+            return np.concatenate([10.0 * (position - point), palm_errors(rotation)])
 
+        order = np.argsort(np.linalg.norm(guess_points - point, axis=1))[:2]
         best = None
-        for start in starts:
-            sol = least_squares(residual, np.clip(start, lo, hi), bounds=(lo, hi), max_nfev=60)
+        for start in guesses[order]:
+            sol = least_squares(residual, np.clip(start, lo, hi), bounds=(lo, hi), max_nfev=40)
             if best is None or sol.cost < best.cost:
                 best = sol
             if best.cost < 1e-8:
                 break
-        q = best.x
-        if np.linalg.norm(marker.position(q[pick_marker]) - point) > 0.003 or np.any(
-                np.abs(palm_errors(q)) > 0.02):
+        position, rotation, frames = marker_and_palm(best.x)
+        if np.linalg.norm(position - point) > 0.003 or np.any(
+                np.abs(palm_errors(rotation)) > 0.02):
             ik_fail += 1
             continue
-        if clearance(q) < params.test_clearance_m:
+        if clearance(frames) < params.test_clearance_m:
             low += 1
             continue
         kept.append(point)
