@@ -5,6 +5,7 @@ assumed. A task whose worker dies (a node lost) is retried once by Ray (max_retr
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -29,6 +30,8 @@ def _runtime_env() -> dict:
     """Ship this checkout (devstages/ and robots/) to the workers when it is one; an installed
     devstages is found on the workers as installed."""
     if (REPO_ROOT / "devstages").is_dir() and (REPO_ROOT / "pyproject.toml").is_file():
+        # our excludes replace Ray's defaults (which only say '.git' is skipped, at length)
+        os.environ.setdefault("RAY_OVERRIDE_RUNTIME_ENV_DEFAULT_EXCLUDES", "")
         return {"working_dir": str(REPO_ROOT), "excludes": EXCLUDES}
     return {}
 
