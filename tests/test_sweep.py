@@ -200,7 +200,8 @@ def test_grid_keys_are_checked_before_anything_runs(write_config, fake_registry,
          "stages.learner.params.rate=\"fast\")"),
         (["--grid", "stages.learner.params.rate"], "--grid: stages.learner.params.rate: "
          "expected KEY.PATH=v1,v2,..."),
-        (["--grid", "seed=1,1"], "a value is listed twice"),
+        (["--grid", "stages.learner.params.rate=1,1"], "a value is listed twice"),
+        (["--grid", "seed=1,2"], "--grid: seed: seeds are swept by --seeds N"),
         (["--seeds", "0"], "--seeds: expected at least 1"),
         (["--address", "ray://x:10001"], "--address: only with --backend ray"),
     ]

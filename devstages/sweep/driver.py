@@ -95,7 +95,8 @@ class Sweep:
 
     def _earlier_results(self) -> None:
         """Keep what an earlier invocation finished; clear what it left unfinished."""
-        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        if not self.runs_dir.is_dir():
+            return
         for partial in self.runs_dir.glob("*.partial"):
             shutil.rmtree(partial, ignore_errors=True)
         for spec in self.plan.runs:
@@ -119,12 +120,13 @@ class Sweep:
         pending = [s for s in self.plan.runs if s.run_id not in self.results]
         kept = len(self.results)
         self.progress.total = len(self.plan.runs)
-        self.write_reports(plots=False)
         if not pending:
             self.progress.line(f"sweep: all {kept} run(s) finished earlier")
             self.status = "done"
             return self.write_reports()
-        backend = self.backend_factory()
+        backend = self.backend_factory()  # before anything is written: it may be bad input
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        self.write_reports(plots=False)
         self.backend_description = getattr(backend, "describe", lambda: self.backend_name)()
         self.progress.line(f"sweep: {len(self.plan.runs)} run(s) ({len(self.plan.points)} grid "
                            f"point(s) x {len(self.plan.seeds)} seed(s)), {kept} finished "

@@ -65,6 +65,9 @@ def parse_grid(text: str) -> GridAxis:
         raise InputError("--grid", text, "expected KEY.PATH=v1,v2,...")
     key, _, raw = text.partition("=")
     parse_override(f"{key}=0")  # the same key checks as --set
+    if key.strip() == "seed":
+        raise InputError("--grid", "seed", "seeds are swept by --seeds N (the config's seed and "
+                         "the N-1 after it)")
     try:
         values = yaml.safe_load(f"[{raw}]")
     except yaml.YAMLError:

@@ -45,10 +45,16 @@ class RayBackend:
         if self._started_here:
             options = dict(include_dashboard=False, log_to_driver=False,
                            configure_logging=False, runtime_env=_runtime_env())
-            if address:
-                ray.init(address=address, **options)
-            else:
-                ray.init(num_cpus=workers, **options)
+            try:
+                if address:
+                    ray.init(address=address, **options)
+                else:
+                    ray.init(num_cpus=workers, **options)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+                raise InputError("--address" if address else "--backend", address or "ray",
+                                 f"cannot start or reach Ray: {type(exc).__name__}: "
+                                 f"{first}") from None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.slots = min(workers, cpus) if workers else cpus
         self.address = address or "local Ray"
