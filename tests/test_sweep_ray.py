@@ -66,3 +66,17 @@ def test_a_lost_worker_has_its_run_retried_once(write_config, fake_registry, tmp
     s = json.loads((out / "sweep.json").read_text())
     assert [r["status"] for r in s["runs"]] == ["passed"]
     assert sorted(p.name for p in markers.iterdir()) == ["killed-0"]  # killed once, then ran
+
+
+def test_an_address_nothing_answers_is_one_line(write_config, fake_registry, tmp_path, capsys):
+    import socket
+
+    with socket.socket() as s:  # a port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(write_config(CONFIG)), "--backend", "ray", "--address",
+                 f"127.0.0.1:{port}", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"devstages: --address: 127.0.0.1:{port}: nothing answers there")
+    assert err.count("\n") == 1 and not out.exists()

@@ -36,12 +36,29 @@ def _runtime_env() -> dict:
     return {}
 
 
+def check_reachable(address: str, timeout_s: float = 3.0) -> None:
+    """A cluster address that nothing answers is bad input now, not after Ray's own minutes of
+    retrying ('auto' and other non host:port forms are left to Ray)."""
+    import socket
+
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise InputError("--address", address, f"nothing answers there ({exc.strerror or exc})"
+                         "; is the Ray head running (ray start --head)?") from None
+
+
 class RayBackend:
     name = "ray"
 
     def __init__(self, workers: int | None, address: str | None) -> None:
         ray = self.ray = import_ray()
         self._started_here = not ray.is_initialized()
+        if self._started_here and address:
+            check_reachable(address)
         if self._started_here:
             options = dict(include_dashboard=False, log_to_driver=False,
                            configure_logging=False, runtime_env=_runtime_env())
