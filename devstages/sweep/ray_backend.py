@@ -57,7 +57,7 @@ class RayBackend:
     def __init__(self, workers: int | None, address: str | None) -> None:
         ray = self.ray = import_ray()
         self._started_here = not ray.is_initialized()
-        if self._started_here and address:
+        if address:
             check_reachable(address)
         if self._started_here:
             options = dict(include_dashboard=False, log_to_driver=False,
