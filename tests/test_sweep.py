@@ -226,3 +226,17 @@ def test_ray_backend_without_ray_is_one_line(write_config, fake_registry, tmp_pa
     assert err == "devstages: --backend: ray: Ray is not installed; install the extra: " \
                   "pip install 'devstages[ray]'\n"
     assert not out.exists()
+
+
+def test_relative_out_folder_and_one_blas_thread_per_run(write_config, fake_registry, tmp_path,
+                                                         monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", str(write_config(CONFIG)), "--out", "rel", "--quiet"]) == 0
+    s = sweep_json(tmp_path / "rel")
+    assert [r["status"] for r in s["runs"]] == ["passed"]
+    # multi-threaded BLAS sums in another order: each run gets one thread, so a run's metrics
+    # do not depend on the machine (Ray's workers have one too)
+    from devstages.sweep.task import BLAS_THREAD_VARIABLES, _child_env
+
+    env = _child_env({"sys_path": []})
+    assert all(env[name] == "1" for name in BLAS_THREAD_VARIABLES)

@@ -32,6 +32,7 @@ def _last_line(path: Path, marker: str) -> str | None:
     except OSError:
         return None
     found = [line for line in lines if marker in line]
+    lines = [line for line in lines if line.strip()]
     return found[-1].strip() if found else (lines[-1].strip() if lines else None)
 
 
@@ -66,6 +67,9 @@ def finish(runs_dir: Path, finished) -> dict:
     shutil.rmtree(staging, ignore_errors=True)
     status = classify(finished.exit_code, finished.error)
     summary = read_json(final / "summary.json")
+    if status == "failed" and not (isinstance(summary, dict)
+                                   and summary.get("status") == "failed"):
+        status = "crashed"  # exit 1 without a failed gate: Python died before the run began
     error = finished.error
     if status == "crashed":
         error = _last_line(final / "output.log", "the run crashed")

@@ -21,7 +21,9 @@ from typing import Any
 import devstages
 
 EXIT_INTERRUPTED = 130
-STOP_GRACE_S = 20.0  # after SIGINT, how long a run may take to close its log and summary
+STOP_GRACE_S = 20.0
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                         "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")  # after SIGINT, how long a run may take to close its log and summary
 
 
 def task_payload(spec, stage_table: dict[str, str]) -> dict:
@@ -64,12 +66,19 @@ def _child_env(payload: dict) -> dict:
     paths = [here] + [p for p in payload.get("sys_path", []) if os.path.isdir(p)]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env["PYTHONUNBUFFERED"] = "1"
+    # one BLAS thread per run: K runs share K cores without oversubscription, and the metrics
+    # do not depend on the machine's core count (multi-threaded BLAS sums in another order,
+    # which changes the reaching study's metrics in the 3rd digit); Ray sets OMP_NUM_THREADS=1
+    # in its workers anyway, so local and Ray runs agree
+    for name in BLAS_THREAD_VARIABLES:
+        env[name] = "1"
     return env
 
 
 def start(task_dir: Path, payload: dict) -> subprocess.Popen:
     """Lay out the task and start its child process (in its own session, so a terminal's
     Ctrl-C reaches only the sweep, which then stops each run once, cleanly)."""
+    task_dir = Path(task_dir).resolve()  # the child runs inside it
     lay_out(task_dir, payload)
     log = open(task_dir / "output.log", "wb")
     try:
