@@ -57,6 +57,15 @@ class SweepProgress:
         return time.monotonic() - self._last >= self.heartbeat_s
 
 
+def _outcome_text(result: dict) -> str:
+    if result["status"] == "passed":
+        return "passed"
+    if result["status"] == "failed":
+        failed = result.get("failed")
+        return "gate failed" + (f" ({failed['stage']}: {failed['reason']})" if failed else "")
+    return result["status"] + (f": {result['error']}" if result.get("error") else "")
+
+
 def _duration(seconds: float) -> str:
     seconds = int(round(seconds))
     if seconds < 90:
@@ -164,11 +173,7 @@ class Sweep:
         self.results[result["run_id"]] = result
         self.progress.finished_here += 1
         self._wall_here += result["wall_s"] or 0.0
-        detail = {"passed": "passed", "failed": "gate failed" + (
-            f" ({result['failed']['stage']}: {result['failed']['reason']})"
-            if result.get("failed") else "")}.get(result["status"], result["status"]
-                                                  + (f": {result['error']}"
-                                                     if result.get("error") else ""))
+        detail = _outcome_text(result)
         self.progress.line(f"[{len(self.results)}/{len(self.plan.runs)}] {result['run_id']}: "
                            f"{detail} in {result['wall_s']:.1f} s   "
                            f"{self._status_line(running)}")
