@@ -113,25 +113,25 @@ def build_plan(config: Path, seeds: int, grid: Sequence[str] = (),
     runs, warnings = [], list(base.warnings)
     for index, (point, point_id) in enumerate(zip(points, ids)):
         grid_over = [f"{a.key}={_value_text(v)}" for a, v in zip(axes, point)]
+        over = tuple(overrides) + tuple(grid_over)
+        try:  # once per point: nothing the loader checks depends on the seed
+            cfg = load_config(config, over + (f"seed={seed_list[0]}",))
+        except InputError as exc:
+            if grid_over and exc.source == "--set":  # the base config loaded: a grid value
+                shown = ", ".join(f"{a.key}={_value_text(v)}" for a, v in zip(axes, point))
+                raise InputError("--grid", exc.key_path, f"{exc.message} (at {shown})") \
+                    from None
+            raise
+        warnings += [w for w in cfg.warnings if w not in warnings]
+        plain = cfg.plain()
+        plain["robot"] = cfg.robot_dir.name  # the task ships the robot folder by this name
         for seed in seed_list:
-            over = tuple(overrides) + tuple(grid_over) + (f"seed={seed}",)
-            try:
-                cfg = load_config(config, over)
-            except InputError as exc:
-                if grid_over and exc.source == "--set":  # the base config loaded: a grid value
-                    shown = ", ".join(f"{a.key}={_value_text(v)}" for a, v in zip(axes, point))
-                    raise InputError("--grid", exc.key_path, f"{exc.message} (at {shown})") \
-                        from None
-                raise
-            if seed == seed_list[0]:
-                warnings += [w for w in cfg.warnings if w not in warnings]
-            plain = cfg.plain()
-            plain["robot"] = cfg.robot_dir.name  # the task ships the robot folder by this name
+            plain["seed"] = seed
             run_id = f"{point_id}-seed{seed}" if point_id else f"seed{seed}"
             runs.append(RunSpec(run_id=run_id, point_index=index,
                                 point={a.key: v for a, v in zip(axes, point)}, seed=seed,
                                 config_yaml=yaml.safe_dump(plain, sort_keys=False),
                                 robot_name=cfg.robot_dir.name, robot_dir=cfg.robot_dir,
-                                overrides=over))
+                                overrides=over + (f"seed={seed}",)))
     return SweepPlan(config_file=Path(config), config_name=base.name, axes=axes,
                      seeds=seed_list, runs=runs, warnings=warnings)
