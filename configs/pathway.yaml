@@ -24,14 +24,17 @@ stages:
   - stage: vergence
     params: {trials: 30}
     gate:
-      fixation_error_px: {max: 1.0}
-      pursuit_error_px: {max: 3.0}
-    max_attempts: 2
+      fixation_error_px: {max: 1.0}   # true image error after settling (foveation)
+      pursuit_error_px: {max: 3.0}    # true image error while the target moves (tracking)
+      fixated_rate: {min: 0.9}        # the robot itself must know it has fixated: later stages
+                                      # record what they foveate only then
+    max_attempts: 1                   # vergence learns nothing between attempts: a retry would
+                                      # only re-measure
   - stage: arm_head_map
     params: {samples: 300, babbling: motor, compare_babbling: true, test_targets: 40,
              test_postures: 40}
     gate:
-      reach_error_cm: {max: 2.5}      # held-out targets, hand marker to the fixated target
+      reach_error_cm: {max: 2.5}      # targets drawn in the table-top zone (not on the synergy)
       look_error_px: {max: 4.0}       # held-out postures, hand from both image centres
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}

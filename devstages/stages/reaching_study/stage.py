@@ -49,6 +49,7 @@ class ReachingStudyStage(Stage):
     requires = ()
     provides = ("claims",)
     summary = "the seed's reaching-controller study (Figures 2-5) executed in pybullet"
+    retry_keeps_learning = False  # a study measures fixed controllers: a retry re-measures
     default_gate = {f"claim_{c}": {"min": 1} for c in GATED_CLAIMS}
 
     @classmethod
