@@ -28,7 +28,7 @@ def plot_learning_curve(ctx, learners, gate_cm: float | None) -> None:
         ax.axhline(gate_cm, color="k", ls="--", lw=0.8,
                    label=f"gate reach_error_cm <= {gate_cm:g}")
     ax.set_xscale("log")
-    ticks = sorted({n for lr in learners for n, _ in lr.curve if n > 0})
+    ticks = sorted({n for n, _ in learners[0].curve if n > 0}) if learners else []
     if ticks:
         ax.xaxis.set_major_locator(matplotlib.ticker.FixedLocator(ticks))
     ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%d"))
