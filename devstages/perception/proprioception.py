@@ -1,12 +1,17 @@
 """Joint angles from noisy encoders and the robot's own commands (an efference copy).
 
 A position servo goes where it was commanded: at up to the joint's speed limit, then the last
-bit (a few per cent of the move) within one control period; it then holds. So the offset
-between a joint and its command is predictable, and once the servo has settled, every reading
-is the same angle plus encoder noise: averaging them is what removes the noise. Each joint's
-offset is a one-dimensional Kalman state. Predict: the servo closes the offset at the speed
-limit; a new command step, or a large remaining offset, makes it uncertain by what the servo may
-not have covered. Correct: the reading minus the command is the offset plus encoder noise.
+bit (a few per cent of the move) within a few hundredths of a second; it then holds. So the
+offset between a joint and its command is predictable, and once the servo has settled, every
+reading is the same angle plus encoder noise: averaging them is what removes the noise. Each
+joint's offset is a one-dimensional Kalman state. Predict: the servo closes the offset at the
+speed limit; a move makes it uncertain by what the servo may not have covered (the part beyond
+the speed limit, plus `lag_frac` of the move decaying with time constant `settle_s` once the
+speed limit would have covered it). Correct: the reading minus the command is the offset plus
+encoder noise. A reading more than `outlier_sigmas` outside the prediction (a joint pushed or
+blocked) restarts that joint from the reading. Limitation: the filter assumes the servo reaches
+its command; a joint held off it by less than that (an arm resting on the table) is believed at
+its command. The head, which touches nothing, is where it is used.
 
 The encoder noise is not told to the robot: its variance is estimated online from the same
 readings, robustly (the median of the squared innovations in excess of the predicted variance,
@@ -26,10 +31,14 @@ _CHI2_1_MEDIAN = 0.4549  # median of a squared standard normal
 class JointEstimator:
     """Filters one joint group; `update(reading, command, elapsed_s)` returns the estimate."""
 
-    def __init__(self, max_velocity_rad_s, *, lag_frac: float = 0.05, drift_rad: float = 1e-5,
-                 window: int = 96, min_samples: int = 8) -> None:
+    def __init__(self, max_velocity_rad_s, *, lag_frac: float = 0.05, settle_s: float = 0.03,
+                 drift_rad: float = 1e-5, outlier_sigmas: float = 5.0, window: int = 96,
+                 min_samples: int = 8) -> None:
         self.max_velocity_rad_s = np.asarray(max_velocity_rad_s, float)
         self.lag_frac = float(lag_frac)
+        self.settle_s = float(settle_s)
+        self.outlier_sigmas = float(outlier_sigmas)
+
         self.drift_rad = float(drift_rad)
         self.min_samples = int(min_samples)
         self._excess: deque[float] = deque(maxlen=int(window))
@@ -57,12 +66,14 @@ class JointEstimator:
         else:
             # the offset to the NEW command, as the servo closes it at its speed limit
             offset = self._offset + (self._command - command)
-            reach = self.max_velocity_rad_s * max(float(elapsed_s), 0.0)
+            elapsed_s = max(float(elapsed_s), 0.0)
+            reach = self.max_velocity_rad_s * elapsed_s
             remaining = np.sign(offset) * np.maximum(np.abs(offset) - reach, 0.0)
-            unsure = np.abs(remaining) + self.lag_frac * np.abs(offset)
+            travel_s = np.abs(offset) / self.max_velocity_rad_s
+            decay = np.exp(-np.maximum(elapsed_s - travel_s, 0.0) / self.settle_s)
+            unsure = np.abs(remaining) + self.lag_frac * np.abs(offset) * decay
             prior_var = self._var + unsure ** 2 + self.drift_rad ** 2
-            # where the servo has certainly arrived, the old offset's own uncertainty stays
-            self._offset = np.where(np.abs(offset) > 0, remaining, self._offset)
+            self._offset = remaining
             innovation = measured - self._offset
             finite = np.isfinite(prior_var)
             # without an estimate yet the old offset was the last reading: twice the noise
@@ -71,6 +82,9 @@ class JointEstimator:
             self._excess.extend(np.maximum(excess, 0.0).tolist())
             noise_var = self.noise_std_rad ** 2
             if np.isfinite(noise_var):
+                outlier = finite & (innovation ** 2 > self.outlier_sigmas ** 2 *
+                                    (np.where(finite, prior_var, 0.0) + noise_var))
+                finite = finite & ~outlier  # restart those joints from the reading
                 prior = np.where(finite, prior_var, 0.0)
                 gain = np.where(finite, prior / (prior + noise_var + 1e-30), 1.0)
                 self._var = np.where(finite, (1.0 - gain) * prior, noise_var)

@@ -62,3 +62,4 @@ def test_a_move_beyond_the_speed_limit_is_followed_not_averaged_away():
                           - true[0]))
     assert max(errors) < 0.02  # within a few noise std of the moving joint at every step
     assert errors[-1] < 0.005
+
