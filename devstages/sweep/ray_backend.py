@@ -5,6 +5,7 @@ assumed. A task whose worker dies (a node lost) is retried once by Ray (max_retr
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -29,8 +30,25 @@ def _runtime_env() -> dict:
     """Ship this checkout (devstages/ and robots/) to the workers when it is one; an installed
     devstages is found on the workers as installed."""
     if (REPO_ROOT / "devstages").is_dir() and (REPO_ROOT / "pyproject.toml").is_file():
+        # our excludes replace Ray's defaults (which only say '.git' is skipped, at length)
+        os.environ.setdefault("RAY_OVERRIDE_RUNTIME_ENV_DEFAULT_EXCLUDES", "")
         return {"working_dir": str(REPO_ROOT), "excludes": EXCLUDES}
     return {}
+
+
+def check_reachable(address: str, timeout_s: float = 3.0) -> None:
+    """A cluster address that nothing answers is bad input now, not after Ray's own minutes of
+    retrying ('auto' and other non host:port forms are left to Ray)."""
+    import socket
+
+    host, _, port = address.removeprefix("ray://").rpartition(":")
+    if not host or not port.isdigit():
+        return
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise InputError("--address", address, f"nothing answers there ({exc.strerror or exc})"
+                         "; is the Ray head running (ray start --head)?") from None
 
 
 class RayBackend:
@@ -39,13 +57,21 @@ class RayBackend:
     def __init__(self, workers: int | None, address: str | None) -> None:
         ray = self.ray = import_ray()
         self._started_here = not ray.is_initialized()
+        if address:
+            check_reachable(address)
         if self._started_here:
             options = dict(include_dashboard=False, log_to_driver=False,
                            configure_logging=False, runtime_env=_runtime_env())
-            if address:
-                ray.init(address=address, **options)
-            else:
-                ray.init(num_cpus=workers, **options)
+            try:
+                if address:
+                    ray.init(address=address, **options)
+                else:
+                    ray.init(num_cpus=workers, **options)
+            except (ConnectionError, RuntimeError, ValueError) as exc:
+                first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+                raise InputError("--address" if address else "--backend", address or "ray",
+                                 f"cannot start or reach Ray: {type(exc).__name__}: "
+                                 f"{first}") from None
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.slots = min(workers, cpus) if workers else cpus
         self.address = address or "local Ray"
