@@ -1,5 +1,11 @@
+import os
 import sys
 from pathlib import Path
+
+# the same BLAS pinning as the CLI (devstages/__init__.py), before anything imports numpy
+for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "BLIS_NUM_THREADS",
+              "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ.setdefault(_name, "1")
 
 import pytest
 

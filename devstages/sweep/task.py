@@ -19,11 +19,10 @@ from pathlib import Path
 from typing import Any
 
 import devstages
+from devstages import BLAS_THREAD_VARIABLES
 
 EXIT_INTERRUPTED = 130
-STOP_GRACE_S = 20.0
-BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
-                         "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")  # after SIGINT, how long a run may take to close its log and summary
+STOP_GRACE_S = 20.0  # after SIGINT, how long a run may take to close its log and summary
 
 
 def task_payload(spec, stage_table: dict[str, str]) -> dict:
