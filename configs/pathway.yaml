@@ -16,6 +16,14 @@ scene:
     - {name: green_block, shape: box, colour: green, size_m: 0.04, position_m: [0.38, 0.02, 0.0]}
     - {name: blue_cylinder, shape: cylinder, colour: blue, size_m: 0.04, height_m: 0.06,
        position_m: [0.34, 0.15, 0.0]}
+    # the experimenter's box: more objects for the near-space map's random scenes, parked
+    # under the floor (out of every view) until a trial puts them on the table
+    - {name: yellow_ball, shape: sphere, colour: yellow, size_m: 0.04, kinematic: true,
+       on_table: false, position_m: [0.0, -2.0, -5.0]}
+    - {name: purple_block, shape: box, colour: purple, size_m: 0.035, kinematic: true,
+       on_table: false, position_m: [0.0, -2.2, -5.0]}
+    - {name: cyan_cylinder, shape: cylinder, colour: cyan, size_m: 0.035, height_m: 0.05,
+       kinematic: true, on_table: false, position_m: [0.0, -2.4, -5.0]}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state

@@ -1,0 +1,102 @@
+"""Colour regions of one eye image: the 'different objects have different colours' half of the
+seed's near-space segmentation (section 4.2, Figure 8 left).
+
+Pixels are labelled by chromaticity against a palette (the (r, g) chromaticity of `blobs.py`, so
+shading does not change the label), cleaned by a morphological opening (pixel noise makes isolated false pixels),
+and split into 8-connected components. Disparity (`disparity.py`) then splits a component whose
+parts lie at different depths; this module knows nothing of depth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from devstages.perception.blobs import chromaticity
+
+
+EIGHT = np.ones((3, 3), dtype=bool)
+
+
+@dataclass(frozen=True)
+class Region:
+    """A set of pixels of one colour in one image."""
+
+    colour: str
+    mask: np.ndarray  # (H, W) bool
+
+    @property
+    def area_px(self) -> int:
+        return int(self.mask.sum())
+
+    @property
+    def centroid_px(self) -> np.ndarray:
+        rows, cols = np.nonzero(self.mask)
+        return np.array([cols.mean() + 0.5, rows.mean() + 0.5])
+
+    @property
+    def bbox_px(self) -> tuple[int, int, int, int]:
+        rows, cols = np.nonzero(self.mask)
+        return int(cols.min()), int(rows.min()), int(cols.max()), int(rows.max())
+
+    @property
+    def touches_border(self) -> bool:
+        h, w = self.mask.shape
+        u0, v0, u1, v1 = self.bbox_px
+        return u0 == 0 or v0 == 0 or u1 == w - 1 or v1 == h - 1
+
+    @property
+    def diameter_px(self) -> float:
+        """Equivalent diameter sqrt(4 A / pi): the apparent size, robust to the blob's outline."""
+        return float(np.sqrt(4.0 * self.area_px / np.pi))
+
+    def mean_rgb(self, image: np.ndarray) -> tuple[float, float, float]:
+        return tuple(float(v) for v in np.asarray(image)[self.mask].reshape(-1, 3).mean(axis=0))
+
+
+def palette_masks(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *,
+                  max_chroma_distance: float = 0.08, min_brightness: float = 40.0,
+                  open_px: int = 1) -> dict[str, np.ndarray]:
+    """{colour: (H, W) bool} for every palette colour, each pixel given to at most one colour
+    (the nearest in chromaticity), isolated noise pixels removed by an opening of `open_px`."""
+    img = np.asarray(image)
+    chroma = chromaticity(img[..., :3])
+    names = list(palette)
+    dist = np.stack([((chroma - chromaticity(np.asarray(palette[n], float))) ** 2).sum(-1)
+                     for n in names])
+    nearest = np.argmin(dist, axis=0)
+    bright = img[..., :3].astype(np.float32).sum(axis=-1) >= 3.0 * min_brightness
+    close = dist.min(axis=0) <= max_chroma_distance ** 2
+    plus = ndimage.generate_binary_structure(2, 1)
+    out = {}
+    for i, name in enumerate(names):
+        mask = bright & close & (nearest == i)
+        if open_px > 0 and mask.any():
+            # a plus-shaped opening removes isolated noise pixels, keeps 2-px-wide parts
+            mask = ndimage.binary_opening(mask, structure=plus, iterations=open_px)
+        out[name] = mask
+    return out
+
+
+def components(mask: np.ndarray, colour: str, *, min_area_px: int = 4) -> list[Region]:
+    """8-connected components of a mask with at least `min_area_px` pixels (holes filled: a
+    specular highlight is part of the object)."""
+    labels, n = ndimage.label(mask, structure=EIGHT)
+    if n == 0:
+        return []
+    areas = np.bincount(labels.ravel())[1:]
+    out = []
+    for i in np.nonzero(areas >= min_area_px)[0]:
+        out.append(Region(colour, ndimage.binary_fill_holes(labels == i + 1)))
+    return out
+
+
+def regions(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *,
+            min_area_px: int = 4, **kwargs) -> list[Region]:
+    """Every colour component of every palette colour in the image."""
+    out = []
+    for name, mask in palette_masks(image, palette, **kwargs).items():
+        out.extend(components(mask, name, min_area_px=min_area_px))
+    return out

@@ -1,0 +1,278 @@
+"""The robot's side of the near-space map: saccades over the table, glance detections merged into
+candidates, each candidate foveated in turn (seed section 4.2, Figure 8 left).
+
+Everything here works from rendered eye images, read joints and the robot's own kinematics
+(`world.chain`, `world.eye_poses`, `world.camera_intrinsics`); no ground truth.
+
+- Exploration: the head saccades (neck and eyes jump, then one stereo pair is rendered) through a
+  grid of gaze directions below the horizon, nearest-first. Each glance is segmented by colour
+  and disparity channels (`perception.stereo_objects.detect`) and every object is triangulated.
+- Candidates: glance detections of the same colour closer than `merge_radius_m` are one object.
+- Foveation: for each candidate (nearest-first from the current gaze), the gaze controller
+  centres the candidate's region in both eyes; the region is chosen each step as the detection of
+  that colour nearest the current estimate, so a same-coloured neighbour at another depth (split
+  off by disparity) is not followed. Once centred for `hold_steps`, the fixation point from the
+  head joints (averaged over the hold, encoder noise filtered) is the object's 3-D estimate and
+  its head coordinates; size and shape come from the fixating images.
+- Foveated objects closer than `merge_radius_m` with one colour are merged: a partly hidden
+  object seen as two pieces, or found twice, is reported once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from devstages.control.gaze import GazeController, GazeGains, solve_eyes, solve_neck
+from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
+from devstages.perception.camera import project
+from devstages.perception.disparity import ChannelSet, StereoGeometry
+from devstages.perception.near_space_map import MappedObject, NearSpaceMap
+from devstages.perception.shape import classify_shape
+from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
+    detect_colour
+
+
+@dataclass(eq=False)
+class Candidate:
+    colour: str
+    points_m: list = field(default_factory=list)
+    areas_px: list = field(default_factory=list)
+
+    @property
+    def point_m(self) -> np.ndarray:
+        w = np.asarray(self.areas_px, float)
+        return (np.asarray(self.points_m) * w[:, None]).sum(axis=0) / w.sum()
+
+
+@dataclass
+class Foveation:
+    colour: str
+    point_m: np.ndarray
+    neck_rad: np.ndarray
+    eyes_rad: np.ndarray
+    rgb: tuple
+    diameter_px: float
+    distance_m: float
+    shape: str
+    shape_scores: dict
+    steps: int
+    centred: bool
+
+
+def merge_candidates(detections: list[StereoObject], radius_m: float) -> list[Candidate]:
+    """Greedy clustering by colour and distance to the cluster's running mean (big regions first,
+    they are the better estimates)."""
+    out: list[Candidate] = []
+    for d in sorted(detections, key=lambda d: (d.touches_border, -d.area_px)):
+        best, best_dist = None, radius_m
+        for c in out:
+            if c.colour != d.colour:
+                continue
+            dist = float(np.linalg.norm(c.point_m - d.point_m))
+            if dist < best_dist:
+                best, best_dist = c, dist
+        if best is None:
+            best = Candidate(d.colour)
+            out.append(best)
+        best.points_m.append(d.point_m)
+        best.areas_px.append(d.area_px * (0.3 if d.touches_border else 1.0))
+    return out
+
+
+class NearSpaceMapper:
+    """Builds a NearSpaceMap of whatever is on the table now."""
+
+    def __init__(self, world, params, arm_head_map, coverage, palette: dict) -> None:
+        self.world, self.p = world, params
+        self.map_product = arm_head_map
+        self.coverage = coverage
+        self.palette = palette
+        self.head = head_model_from_world(world)
+        self.steps_per_control = max(1, int(round(params.control_period_s / world.dt_s)))
+        self.controller = GazeController(self.head, self.steps_per_control * world.dt_s,
+                                         GazeGains(neck_gain=params.neck_gain))
+        left, right = self.head.eye_poses(self.head.neck_rest_rad, self.head.eyes_rest_rad)
+        self.origin_m = 0.5 * (left[:3, 3] + right[:3, 3])
+        self.baseline_m = float(np.linalg.norm(left[:3, 3] - right[:3, 3]))
+        self.channels = ChannelSet.uniform_in_disparity(
+            params.channel_near_m, params.channel_far_m, params.channel_step_px,
+            self.head.intr_left, self.baseline_m)
+        self.detector = DetectorParams(min_area_px=params.min_area_px)
+        self.images_rendered = 0
+
+    # ---- senses ---------------------------------------------------------------------------
+    def _look(self):
+        q_neck, q_eyes = self.world.read_joints(NECK), self.world.read_joints(EYES)
+        images = self.world.render_eyes()
+        self.images_rendered += 1
+        left, right = self.head.eye_poses(q_neck, q_eyes)
+        geometry = StereoGeometry(left, right, self.head.intr_left, self.head.intr_right)
+        return images, geometry, q_neck, q_eyes
+
+    def _saccade(self, point_m) -> None:
+        """Neck and eyes jump to fixate a point; wait until the joints read the posture."""
+        q_neck = self.world.read_joints(NECK)
+        neck = solve_neck(self.head, point_m, q_neck)
+        eyes = solve_eyes(self.head, point_m, neck, self.head.eyes_rest_rad)
+        self.world.command_joints(NECK, neck)
+        self.world.command_joints(EYES, eyes)
+        for _ in range(int(self.p.saccade_timeout_s / self.world.dt_s / 4)):
+            self.world.step(4)
+            err = max(np.max(np.abs(self.world.read_joints(NECK) - neck)),
+                      np.max(np.abs(self.world.read_joints(EYES) - eyes)))
+            if err < 0.02 + 3 * self.world.scene.encoder_noise_rad:
+                break
+
+    def gaze_points(self) -> np.ndarray:
+        """Fixation points of the exploration glances, nearest-first from straight ahead."""
+        p = self.p
+        pts = []
+        for el in p.explore_elevations_rad:
+            for az in p.explore_azimuths_rad:
+                d = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az),
+                              math.sin(el)])
+                pts.append(self.origin_m + p.explore_distance_m * d)
+        return np.array(pts)
+
+    # ---- exploration ------------------------------------------------------------------------
+    def explore(self, ctx, trial) -> list[Candidate]:
+        detections = []
+        for i, point in enumerate(self.gaze_points()):
+            self._saccade(point)
+            images, geometry, q_neck, q_eyes = self._look()
+            seen = detect(images, geometry, self.channels, self.palette, self.detector)
+            detections.extend(seen)
+            ctx.log_images("eyes", images)
+            ctx.log("detections", {"trial": trial, "phase": "explore", "glance": i,
+                                   "neck_rad": q_neck.tolist(), "eyes_rad": q_eyes.tolist(),
+                                   "objects": [d.message() for d in seen]})
+        return merge_candidates(detections, self.p.merge_radius_m)
+
+    # ---- foveation --------------------------------------------------------------------------
+    def foveate(self, ctx, trial, candidate: Candidate) -> Foveation | None:
+        p, world, head = self.p, self.world, self.head
+        self.controller.reset()
+        estimate = candidate.point_m.copy()
+        self._saccade(estimate)
+        centred, misses, hold = 0, 0, []
+        last = None
+        step = 0
+        for step in range(p.max_fixation_steps):
+            images, geometry, q_neck, q_eyes = self._look()
+            uv, depth = project(estimate, geometry.left_pose, head.intr_left)
+            found = detect_colour(images, geometry, self.channels, candidate.colour,
+                                  self.palette, self.detector,
+                                  near_left_px=uv[0] if depth[0] > 0 else None,
+                                  radius_px=p.track_radius_m * head.intr_left.fx_px
+                                  / max(float(depth[0]), 0.05))
+            near = [d for d in found
+                    if np.linalg.norm(d.point_m - estimate) < p.track_radius_m]
+            obj = min(near, key=lambda d: np.linalg.norm(d.point_m - estimate)) if near else None
+            if obj is None:
+                misses += 1
+                if misses > 2:
+                    break
+                cmd = self.controller.step(q_neck, q_eyes, None, None)
+            else:
+                misses = 0
+                estimate = obj.point_m
+                last = (obj, images)
+                uv_l, uv_r = obj.left.centroid_px, obj.right.centroid_px
+                err = max(np.linalg.norm(uv_l - head.intr_left.centre_px),
+                          np.linalg.norm(uv_r - head.intr_right.centre_px))
+                centred = centred + 1 if err <= p.fixation_tolerance_px else 0
+                if centred:
+                    hold.append((obj, images, q_neck, q_eyes))
+                else:
+                    hold = []
+                cmd = self.controller.step(q_neck, q_eyes, uv_l, uv_r)
+                ctx.log("detections", {"trial": trial, "phase": "foveate", "step": step,
+                                       "error_px": float(err), **obj.message()})
+                if centred >= p.hold_steps:
+                    break
+            if cmd.mode == "search":
+                break
+            world.command_joints(NECK, cmd.q_neck_rad)
+            world.command_joints(EYES, cmd.q_eyes_rad)
+            world.step(self.steps_per_control)
+        if last is None:
+            return None
+        ok = len(hold) >= p.hold_steps
+        frames = hold if ok else [(last[0], last[1], world.read_joints(NECK),
+                                   world.read_joints(EYES))]
+        return self._measure_fixated(candidate.colour, frames, step + 1, ok)
+
+    def _measure_fixated(self, colour, frames, steps, centred) -> Foveation:
+        """The object's estimate from the fixating frames: triangulated centroids with the head
+        joints read at each frame, averaged (encoder noise is independent between readings)."""
+        head = self.head
+        points = [head.triangulate(o.left.centroid_px, o.right.centroid_px, qn, qe).point_m
+                  for o, _, qn, qe in frames]
+        neck = np.mean([f[2] for f in frames], axis=0)
+        eyes = np.mean([f[3] for f in frames], axis=0)
+        point = np.mean(points, axis=0)
+        obj, images = frames[-1][0], frames[-1][1]
+        diameter = float(np.mean([0.5 * (o.left.diameter_px + o.right.diameter_px)
+                                  for o, *_ in frames]))
+        left_pose, right_pose = head.eye_poses(neck, eyes)
+        distance = float(np.linalg.norm(point - 0.5 * (left_pose[:3, 3] + right_pose[:3, 3])))
+        # pixel noise is independent between frames: the fixating frames' mean image shades
+        # flat faces flat again (the eyes hold still on the object)
+        mean_left = np.mean([f[1]["left"].astype(np.float32) for f in frames], axis=0)
+        shape, scores = classify_shape(obj.left.mask, mean_left)
+        return Foveation(colour, point, neck, eyes, obj.left.mean_rgb(images["left"]), diameter,
+                         distance, shape, scores, steps, centred)
+
+    # ---- the whole map ----------------------------------------------------------------------
+    def map_scene(self, ctx, trial) -> NearSpaceMap:
+        images_before = self.images_rendered
+        candidates = self.explore(ctx, trial)
+        fixated: list[Foveation] = []
+        current = self.gaze_points()[-1]
+        remaining = list(candidates)
+        while remaining:  # nearest candidate next: short saccades
+            cand = min(remaining, key=lambda c: float(np.linalg.norm(c.point_m - current)))
+            remaining.remove(cand)
+            if any(f.colour == cand.colour and
+                   np.linalg.norm(f.point_m - cand.point_m) < self.p.merge_radius_m
+                   for f in fixated):
+                continue  # already foveated through another candidate
+            fov = self.foveate(ctx, trial, cand)
+            if fov is None:
+                continue
+            current = fov.point_m
+            dup = [f for f in fixated if f.colour == fov.colour and
+                   np.linalg.norm(f.point_m - fov.point_m) < self.p.merge_radius_m]
+            if dup:
+                if fov.centred and not dup[0].centred:
+                    fixated[fixated.index(dup[0])] = fov
+                continue
+            fixated.append(fov)
+        objects = [self._mapped(i, f) for i, f in enumerate(fixated)]
+        result = NearSpaceMap(objects)
+        ctx.log("near_space_map", {"trial": trial, **result.to_json(),
+                                   "candidates": len(candidates),
+                                   "images": self.images_rendered - images_before})
+        return result
+
+    def _mapped(self, i: int, f: Foveation) -> MappedObject:
+        frame = self.map_product.frame
+        coords = frame.coords(f.point_m)
+        margin = float(self.coverage.margin_m(f.point_m))
+        f_px = self.head.intr_left.fx_px
+        return MappedObject(
+            id=i, colour=f.colour, rgb=tuple(round(v, 1) for v in f.rgb), shape=f.shape,
+            head_coords=tuple(float(v) for v in coords),
+            head_rad=tuple(float(v) for v in f.neck_rad),
+            eyes_rad=tuple(float(v) for v in f.eyes_rad),
+            position_m=tuple(float(v) for v in f.point_m),
+            apparent_size_px=round(f.diameter_px, 2),
+            size_m=round(f.diameter_px * f.distance_m / f_px, 4),
+            reachable=bool(margin > 0.0), reach_margin=round(margin if math.isfinite(margin)
+                                                             else -1.0, 4),
+            extra={"foveation_steps": f.steps, "centred": bool(f.centred),
+                   "distance_m": round(f.distance_m, 4),
+                   "shape_scores": {k: round(v, 3) for k, v in f.shape_scores.items()}})

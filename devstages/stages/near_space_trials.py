@@ -1,0 +1,224 @@
+"""Trial set-up and scoring of the near-space map stage: the experimenter's side (ground truth is
+read here only, in `_setup_trial*` and `_score*` functions).
+
+Set-up: 3 to 6 objects from the scene's pool, painted random palette colours, placed at random
+on the table with some behind others as the robot's eyes see them (partly hidden) and, by the
+table's extent, some beyond the arm-head map's coverage.
+
+Scoring: mapped and true objects are matched one to one (Hungarian) when they have the same
+colour and lie within `match_radius_m`; recall and precision count matches, localisation is the
+matched objects' 3-D error. Reachability truth: the same coverage rule the robot uses
+(`perception.reachability.Coverage`), applied to the TRUE positions of the babbled hand marker
+(true forward kinematics of the babbled arm postures) and the TRUE object centre: "inside the
+true babbled region".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from devstages.perception.reachability import Coverage
+
+
+@dataclass
+class PlacedObject:
+    name: str
+    colour: str
+    shape: str
+    size_m: float
+    position_m: np.ndarray
+    behind: str | None  # placed behind this object (from the eyes)
+    hidden_fraction: float = 0.0
+    reachable: bool = False
+
+
+def _radius_m(spec) -> float:
+    """Horizontal footprint radius (a box may be turned: half its diagonal)."""
+    return spec.size_m / 2.0 * (math.sqrt(2.0) if spec.shape == "box" else 1.0)
+
+
+def _setup_trial_scene(world, rng, pool, params, eye_origin_m) -> list[PlacedObject]:
+    """Hide everything, then paint and place a random subset of the pool on the table."""
+    exp = world.experimenter
+    for name in exp.object_names():
+        exp.hide(name)
+    for group, q in world.home().items():  # the head looks from rest between trials
+        if group in ("head", "eyes"):
+            world.set_joints(group, q)
+    n = int(rng.integers(params.objects_per_scene[0], params.objects_per_scene[1] + 1))
+    names = [pool[i] for i in rng.choice(len(pool), size=n, replace=False)]
+    colours = list(params.colours)
+    if params.distinct_colours:
+        chosen = [colours[i] for i in rng.choice(len(colours), size=n, replace=False)]
+    else:
+        chosen = [colours[i] for i in rng.integers(len(colours), size=n)]
+    placed: list[PlacedObject] = []
+    for name, colour in zip(names, chosen):
+        spec = exp.object_spec(name)
+        r = _radius_m(spec)
+        xy, behind = None, None
+        for attempt in range(200):
+            if placed and attempt < 100 and rng.random() < params.behind_probability:
+                front = placed[int(rng.integers(len(placed)))]
+                xy = _behind_xy(rng, front, r, exp.object_spec(front.name), eye_origin_m)
+                behind = front.name
+            else:
+                xy = np.array([rng.uniform(*params.table_x_m), rng.uniform(*params.table_y_m)])
+                behind = None
+            if _fits(xy, r, placed, exp, params):
+                break
+        else:
+            continue
+        exp.recolour(name, colour)
+        pos = exp.resting_position_m(name, float(xy[0]), float(xy[1]))
+        exp.place(name, pos, yaw_rad=float(rng.uniform(-math.pi, math.pi)))
+        placed.append(PlacedObject(name, colour, spec.shape, spec.size_m, pos, behind))
+    world.step(int(round(0.2 / world.dt_s)))  # settle
+    for obj in placed:
+        obj.position_m = np.asarray(world.truth.object_position(obj.name), float)
+    return placed
+
+
+def _behind_xy(rng, front: PlacedObject, r: float, front_spec, eye_origin_m) -> np.ndarray:
+    """A position behind `front` along the eyes' line of sight, shifted sideways so it is only
+    partly hidden."""
+    sight = front.position_m[:2] - np.asarray(eye_origin_m)[:2]
+    sight /= np.linalg.norm(sight)
+    side = np.array([-sight[1], sight[0]])
+    rf = _radius_m(front_spec)
+    depth = rf + r + rng.uniform(0.01, 0.03)
+    lateral = rng.choice([-1.0, 1.0]) * rng.uniform(0.2, 0.7) * (rf + r)
+    return front.position_m[:2] + depth * sight + lateral * side
+
+
+def _fits(xy, r, placed, exp, params) -> bool:
+    if not (params.table_x_m[0] <= xy[0] <= params.table_x_m[1] + 0.1
+            and params.table_y_m[0] - 0.05 <= xy[1] <= params.table_y_m[1] + 0.05):
+        return False
+    for other in placed:
+        ro = _radius_m(exp.object_spec(other.name))
+        if np.linalg.norm(other.position_m[:2] - xy) < r + ro + params.min_gap_m:
+            return False
+    return True
+
+
+def _setup_trial_hidden_fractions(world, placed: list[PlacedObject], samples: int = 200) -> None:
+    """Approximate hidden fraction of each object in the left eye at the head's home posture:
+    the share of its projected disc covered by the disc of a nearer object (for the report)."""
+    rng = np.random.default_rng(0)
+    pose = world.truth.eye_pose("left")
+    cam = np.linalg.inv(pose)
+    discs = []
+    for obj in placed:
+        pc = cam[:3, :3] @ obj.position_m + cam[:3, 3]
+        uv = world.truth.project("left", obj.position_m, inside_only=False)
+        discs.append((pc[2], None if uv is None else np.asarray(uv, float),
+                      obj.size_m / 2.0 / max(pc[2], 1e-3)))
+    intr = world.camera_intrinsics("left")
+    for i, obj in enumerate(placed):
+        zi, ci, ri = discs[i]
+        if ci is None:
+            continue
+        pts = ci + ri * intr.fx_px * np.sqrt(rng.random(samples))[:, None] * np.stack(
+            [np.cos(a := rng.uniform(0, 2 * np.pi, samples)), np.sin(a)], axis=1)
+        covered = np.zeros(samples, dtype=bool)
+        for j, (zj, cj, rj) in enumerate(discs):
+            if j != i and cj is not None and zj < zi:
+                covered |= np.linalg.norm(pts - cj, axis=1) < rj * intr.fx_px
+        obj.hidden_fraction = float(covered.mean())
+
+
+def _score_true_coverage(world, arm_head_map, params) -> Coverage:
+    """Where the babbled hand really was: true forward kinematics of the babbled postures."""
+    truth = world.truth
+    chain = truth.chain("hand_marker") if hasattr(truth, "chain") else world.chain("hand_marker")
+    if arm_head_map.samples == 0:
+        return Coverage(np.empty((0, 3)), k=params.coverage_k, slack_m=params.coverage_slack_m)
+    postures = arm_head_map.synergy.posture(arm_head_map.arm_latents)
+    names = list(arm_head_map.synergy.joint_names)
+    index = [names.index(j) if j in names else None for j in chain.joint_names]
+    points = []
+    for q in np.atleast_2d(postures):
+        qc = np.array([0.0 if i is None else q[i] for i in index])
+        points.append(chain.position(qc))
+    return Coverage(np.array(points), k=params.coverage_k, slack_m=params.coverage_slack_m)
+
+
+def _score_scene(placed: list[PlacedObject], mapped, match_radius_m: float) -> dict:
+    """Match mapped objects to the true ones (same colour, within the radius)."""
+    n_t, n_m = len(placed), len(mapped.objects)
+    big = 1e6
+    cost = np.full((n_t, n_m), big)
+    for i, t in enumerate(placed):
+        for j, m in enumerate(mapped.objects):
+            d = float(np.linalg.norm(np.asarray(m.position_m) - t.position_m))
+            if m.colour == t.colour and d <= match_radius_m:
+                cost[i, j] = d
+    pairs = []
+    if n_t and n_m:
+        rows, cols = linear_sum_assignment(cost)
+        pairs = [(i, j) for i, j in zip(rows, cols) if cost[i, j] < big]
+    matches = []
+    for i, j in pairs:
+        t, m = placed[i], mapped.objects[j]
+        matches.append({"true": t.name, "colour": t.colour, "error_cm": 100.0 * cost[i, j],
+                        "reach_true": t.reachable, "reach_mapped": m.reachable,
+                        "shape_true": t.shape, "shape_mapped": m.shape,
+                        "size_true_m": t.size_m, "size_mapped_m": m.size_m,
+                        "hidden_fraction": t.hidden_fraction,
+                        "shape_features": m.extra.get("shape_scores", {})})
+    matched_true = {placed[i].name for i, _ in pairs}
+    return {"true": n_t, "mapped": n_m, "tp": len(pairs), "matches": matches,
+            "missed": [{"name": t.name, "colour": t.colour,
+                        "position_m": t.position_m.round(4).tolist(),
+                        "hidden_fraction": t.hidden_fraction}
+                       for t in placed if t.name not in matched_true],
+            "false": [{"colour": m.colour, "position_m": list(m.position_m)}
+                      for j, m in enumerate(mapped.objects) if j not in {b for _, b in pairs}]}
+
+
+def _score_configured_scene(world, smap, names, match_radius_m, true_coverage) -> dict:
+    """The configured scene (world.reset state) scored like a trial."""
+    placed = []
+    for name in names:
+        spec = world.experimenter.object_spec(name)
+        pos = np.asarray(world.truth.object_position(name), float)
+        placed.append(PlacedObject(name, spec.colour, spec.shape, spec.size_m, pos, None,
+                                   reachable=bool(true_coverage.contains(pos))))
+    return _score_scene(placed, smap, match_radius_m)
+
+
+def pooled_metrics(scores: list[dict]) -> dict[str, float]:
+    true = sum(s["true"] for s in scores)
+    mapped = sum(s["mapped"] for s in scores)
+    tp = sum(s["tp"] for s in scores)
+    matches = [m for s in scores for m in s["matches"]]
+    errors = np.array([m["error_cm"] for m in matches])
+    nan = float("nan")
+    return {
+        "detection_recall": tp / true if true else nan,
+        "detection_precision": tp / mapped if mapped else (1.0 if true == 0 else 0.0),
+        "localization_error_cm": float(errors.mean()) if len(errors) else nan,
+        "localization_error_p90_cm": float(np.percentile(errors, 90)) if len(errors) else nan,
+        "reachable_accuracy": float(np.mean([m["reach_true"] == m["reach_mapped"]
+                                             for m in matches])) if matches else nan,
+        "shape_accuracy": float(np.mean([m["shape_true"] == m["shape_mapped"]
+                                         for m in matches])) if matches else nan,
+        "size_error_cm": float(np.mean([abs(m["size_true_m"] - m["size_mapped_m"]) * 100
+                                        for m in matches])) if matches else nan,
+        "objects_total": float(true),
+        "hidden_objects": float(sum(1 for s in scores for m in s["matches"] + s["missed"]
+                                    if m["hidden_fraction"] >= 0.1)),
+        "hidden_recall": _hidden_recall(scores),
+        "reachable_objects": float(sum(m["reach_true"] for m in matches)),
+    }
+
+
+def _hidden_recall(scores) -> float:
+    found = sum(1 for s in scores for m in s["matches"] if m["hidden_fraction"] >= 0.1)
+    missed = sum(1 for s in scores for m in s["missed"] if m["hidden_fraction"] >= 0.1)
+    return found / (found + missed) if found + missed else float("nan")
