@@ -44,3 +44,14 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
+  # level 2, world awareness (seed section 4.2): the near-space map. 15 random scenes of 3-6
+  # objects (about 65 objects) are mapped and scored, then the configured scene is mapped and
+  # handed to the reaching stages
+  - stage: near_space_map
+    params: {scenes: 15}
+    gate:
+      detection_recall: {min: 0.9}
+      detection_precision: {min: 0.9}
+      localization_error_cm: {max: 2.0}
+      reachable_accuracy: {min: 0.9}
+    max_attempts: 1                   # a retry would only re-measure: nothing is learned

@@ -7,6 +7,8 @@ stages:
   - stage: arm_head_map
     params: {samples: 80, compare_babbling: false, test_targets: 10, test_postures: 10,
              curve_samples: [10, 25, 50, 80]}
+  - stage: near_space_map
+    params: {scenes: 3}
   # the EPFL reaching primitive on baltazar's 6-dof arm (configs/reaching_study.yaml is the full
   # study on HOAP-2): the adaptive controller reaches centre targets and a switched target
   - stage: reaching_study

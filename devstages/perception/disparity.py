@@ -87,6 +87,31 @@ class DepthPart:
     depth_m: float
     disparity_px: float  # horizontal left-right offset of its centroid at that channel
     evidence: float  # cost contrast between the best and the worst channel (0 = no evidence)
+    costs: np.ndarray | None = None  # (K,) the part's mean cost per channel
+
+    def candidate_channels(self, tolerance: float = 0.03) -> list[float]:
+        """Channels of the local minima of the cost within `tolerance` of the best: a repeated
+        pattern (two same-coloured objects side by side) matches at more than one disparity."""
+        if self.costs is None:
+            return [self.channel]
+        c = self.costs
+        best = float(c.min())
+        out = [self.channel]
+        for k in range(len(c)):
+            left = c[k - 1] if k > 0 else np.inf
+            right = c[k + 1] if k < len(c) - 1 else np.inf
+            if c[k] <= left and c[k] <= right and c[k] <= best + tolerance \
+                    and abs(k - self.channel) >= 2:
+                out.append(float(k))
+        return out
+
+    def at_channel(self, channel: float, channels: "ChannelSet",
+                   geometry: "StereoGeometry") -> "DepthPart":
+        depth = channels.depth_at(channel)
+        centre = self.region.centroid_px
+        right = geometry.map_left_to_right(centre[None], [depth])[0, 0]
+        return DepthPart(self.region, channel, depth, float(centre[0] - right[0]),
+                         self.evidence, self.costs)
 
 
 @dataclass(frozen=True)
@@ -149,13 +174,11 @@ def _subchannel(costs: np.ndarray) -> float:
     return float(k)
 
 
-def _part(region_mask: np.ndarray, colour: str, cost, crop, uv, channel: float,
-          channels: ChannelSet, geometry: StereoGeometry, evidence: float) -> DepthPart:
-    region = Region(colour, region_mask)
-    depth = channels.depth_at(channel)
-    centre = region.centroid_px
-    right = geometry.map_left_to_right(centre[None], [depth])[0, 0]
-    return DepthPart(region, channel, depth, float(centre[0] - right[0]), evidence)
+def _part(region_mask: np.ndarray, colour: str, costs: np.ndarray, channel: float,
+          channels: ChannelSet, geometry: StereoGeometry) -> DepthPart:
+    part = DepthPart(Region(colour, region_mask), channel, 0.0, 0.0,
+                     float(costs.max() - costs.min()), costs)
+    return part.at_channel(channel, channels, geometry)
 
 
 def depth_parts(region: Region, mask_left: np.ndarray, mask_right: np.ndarray,
@@ -168,12 +191,10 @@ def depth_parts(region: Region, mask_left: np.ndarray, mask_right: np.ndarray,
     near_region = ndimage.binary_dilation(local, structure=EIGHT, iterations=2)
     region_cost = cost[:, near_region].mean(axis=1)
     best = _subchannel(region_cost)
-    whole_evidence = float(region_cost.max() - region_cost.min())
     contrast = cost.max(axis=0) - cost.min(axis=0)
     pixel_best = np.argmin(cost, axis=0)
     evident = local & (contrast >= params.min_contrast)
-    single = [_part(region.mask, region.colour, cost, crop, uv, best, channels, geometry,
-                    whole_evidence)]
+    single = [_part(region.mask, region.colour, region_cost, best, channels, geometry)]
     if evident.sum() < 2 * params.min_part_px:
         return single
     values = pixel_best[evident].astype(float)
@@ -210,30 +231,37 @@ def depth_parts(region: Region, mask_left: np.ndarray, mask_right: np.ndarray,
         k_fine = _subchannel(sub)
         if abs(k_fine - k) > params.min_split_gap_channels:
             k_fine = float(k)
-        parts.append(_part(full, region.colour, cost, crop, uv, k_fine, channels, geometry,
-                           float(sub.max() - sub.min())))
+        parts.append(_part(full, region.colour, sub, k_fine, channels, geometry))
     return parts
 
 
-def right_counterpart(part: DepthPart, mask_right: np.ndarray, geometry: StereoGeometry,
-                      *, slack_px: int = 2) -> Region | None:
-    """The right-image pixels of the same object: the right colour mask where the part's pixels
-    land through its channel (grown by `slack_px`: the channel is a plane, the object is not)."""
+def footprint(part: DepthPart, shape: tuple[int, int], geometry: StereoGeometry) -> np.ndarray:
+    """Right-image pixels where the part's left pixels land through its channel (closed)."""
     rows, cols = np.nonzero(part.region.mask)
     uv = np.stack([cols + 0.5, rows + 0.5], axis=1).astype(float)
     right = geometry.map_left_to_right(uv, [part.depth_m])[0]
-    h, w = mask_right.shape
+    h, w = shape
     ok = np.all(np.isfinite(right), axis=1)
     ur = np.floor(right[ok, 0]).astype(int)
     vr = np.floor(right[ok, 1]).astype(int)
     inside = (ur >= 0) & (ur < w) & (vr >= 0) & (vr < h)
-    footprint = np.zeros((h, w), dtype=bool)
-    footprint[vr[inside], ur[inside]] = True
-    if not footprint.any():
+    out = np.zeros((h, w), dtype=bool)
+    out[vr[inside], ur[inside]] = True
+    return ndimage.binary_closing(out, structure=EIGHT) | out if out.any() else out
+
+
+def right_counterpart(part: DepthPart, mask_right: np.ndarray, geometry: StereoGeometry,
+                      *, slack_px: int = 2, exclude: np.ndarray | None = None) -> Region | None:
+    """The right-image pixels of the same object: the right colour mask where the part's pixels
+    land through its channel (grown by `slack_px`: the channel is a plane, the object is not),
+    without the `exclude` pixels (what a nearer part of the same region covers)."""
+    foot = footprint(part, mask_right.shape, geometry)
+    if not foot.any():
         return None
-    footprint = ndimage.binary_closing(footprint, structure=EIGHT)
-    footprint = ndimage.binary_dilation(footprint, structure=EIGHT, iterations=slack_px)
-    mask = mask_right & footprint
+    foot = ndimage.binary_dilation(foot, structure=EIGHT, iterations=slack_px)
+    mask = mask_right & foot
+    if exclude is not None:
+        mask &= ~exclude
     if mask.sum() < 2:
         return None
     labels, n = ndimage.label(mask, structure=EIGHT)

@@ -1,14 +1,14 @@
 """Is a point inside the region the arm-head map covers? (reachable / not, seed section 4.2:
 "It is very useful to know where an object is and whether or not it can be grasped.")
 
-The robot only knows where its hand has been while it babbled: the fixation points of the
-babbling samples. A point is covered when it is as densely surrounded by babbled points as the
+The robot only knows where its hand has been while it babbled: the postures of the babbling
+samples, and through its arm's forward kinematics where the palm was at each. A point is covered when it is as densely surrounded by babbled points as the
 babbled points are by each other: its k-th nearest babbled point is no farther than the
 `quantile` of the babbled set's own (leave-one-out) k-th-neighbour distances, plus a slack
 (the hand is several cm wide and reaching ends near the object, not in it).
 
-The same rule serves the robot (its own fixation estimates) and the scorer (true positions of
-the babbled hand and of the objects), so a disagreement measures perception and model error,
+The same rule serves the robot (its own arm model and object estimates) and the scorer (true
+forward kinematics of the babbled postures, true object centres), so a disagreement measures perception and model error,
 not two different definitions.
 """
 
@@ -55,8 +55,23 @@ class Coverage:
         return self.margin_m(query_m) > 0.0
 
 
-def map_coverage(arm_head_map, **kwargs) -> Coverage:
-    """The robot's own coverage: its babbled fixation points (from head coordinates)."""
-    points = arm_head_map.frame.point(arm_head_map.head_coords) if arm_head_map.samples else \
-        np.empty((0, 3))
-    return Coverage(np.atleast_2d(points).reshape(-1, 3), **kwargs)
+def chain_positions(chain, postures, joint_names) -> np.ndarray:
+    """(n, 3) tip positions of a chain for arm postures given over `joint_names` (joints of the
+    chain outside them stay at 0)."""
+    names = list(joint_names)
+    index = [names.index(j) if j in names else None for j in chain.joint_names]
+    out = []
+    for q in np.atleast_2d(postures):
+        out.append(chain.position(np.array([0.0 if i is None else q[i] for i in index])))
+    return np.array(out).reshape(-1, 3)
+
+
+def babbled_palm_coverage(arm_head_map, palm_chain, **kwargs) -> Coverage:
+    """Coverage of where the palm was during babbling, by `palm_chain`'s forward kinematics of
+    the map's babbled postures: the robot's own arm model (`world.chain("hand")`) for the robot,
+    the true body for the scorer. An object is reachable when the palm can be put at it."""
+    if arm_head_map.samples == 0:
+        return Coverage(np.empty((0, 3)), **kwargs)
+    postures = arm_head_map.synergy.posture(arm_head_map.arm_latents)
+    return Coverage(chain_positions(palm_chain, postures, arm_head_map.synergy.joint_names),
+                    **kwargs)

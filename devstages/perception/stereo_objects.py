@@ -11,9 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from scipy import ndimage
+
 from devstages.perception.disparity import (ChannelSet, DepthPart, DisparityParams,
-                                            StereoGeometry, depth_parts, right_counterpart)
-from devstages.perception.segmentation import Region, components, palette_masks
+                                            StereoGeometry, depth_parts, footprint,
+                                            right_counterpart)
+from devstages.perception.segmentation import EIGHT, Region, components, palette_masks
 from devstages.perception.stereo import triangulate
 
 
@@ -27,6 +30,9 @@ class StereoObject:
     part: DepthPart
     point_m: np.ndarray  # triangulated from the two centroids (robot's model)
     triangulation_gap_m: float
+    right_centroid_px: np.ndarray  # measured; for a part split off by disparity, where its
+    # left centroid lands through its channel (the two eyes see different pieces of a partly
+    # hidden object, so its measured right centroid is not the same point)
 
     @property
     def touches_border(self) -> bool:
@@ -39,7 +45,7 @@ class StereoObject:
     def message(self) -> dict:
         """JSON-able summary for the log."""
         return {"colour": self.colour, "left_centroid_px": self.left.centroid_px.tolist(),
-                "right_centroid_px": self.right.centroid_px.tolist(),
+                "right_centroid_px": self.right_centroid_px.tolist(),
                 "area_px": self.area_px, "channel": self.part.channel,
                 "disparity_px": self.part.disparity_px, "channel_depth_m": self.part.depth_m,
                 "point_m": self.point_m.tolist(), "border": self.touches_border}
@@ -50,7 +56,6 @@ class DetectorParams:
     min_area_px: int = 4
     max_chroma_distance: float = 0.08
     max_gap_m: float = 0.03  # two centroid rays further apart than this are not one object
-    max_lr_px: float = 3.0  # left-right check: matching back from the right must land this close
     disparity: DisparityParams = DisparityParams()
 
 
@@ -64,9 +69,9 @@ def detect(images: dict[str, np.ndarray], geometry: StereoGeometry, channels: Ch
                             max_chroma_distance=params.max_chroma_distance)
     out = []
     for colour in palette:
-        for region in components(masks_l[colour], colour, min_area_px=params.min_area_px):
-            out.extend(_objects_of(region, masks_l[colour], masks_r[colour], geometry, channels,
-                                   params))
+        regions = components(masks_l[colour], colour, min_area_px=params.min_area_px)
+        out.extend(_objects_of_colour(regions, masks_l[colour], masks_r[colour], geometry,
+                                      channels, params))
     return out
 
 
@@ -77,7 +82,7 @@ def detect_colour(images: dict[str, np.ndarray], geometry: StereoGeometry, chann
     `near_left_px` (cheaper; used while foveating one object)."""
     ml = palette_masks(images["left"], palette, max_chroma_distance=params.max_chroma_distance)
     mr = palette_masks(images["right"], palette, max_chroma_distance=params.max_chroma_distance)
-    out = []
+    regions = []
     for region in components(ml[colour], colour, min_area_px=params.min_area_px):
         if near_left_px is not None and np.isfinite(radius_px):
             u0, v0, u1, v1 = region.bbox_px
@@ -85,38 +90,58 @@ def detect_colour(images: dict[str, np.ndarray], geometry: StereoGeometry, chann
             dv = max(v0 - near_left_px[1], 0.0, near_left_px[1] - v1 - 1)
             if np.hypot(du, dv) > radius_px:
                 continue
-        out.extend(_objects_of(region, ml[colour], mr[colour], geometry, channels, params))
-    return out
+        regions.append(region)
+    return _objects_of_colour(regions, ml[colour], mr[colour], geometry, channels, params)
 
 
-def _objects_of(region: Region, mask_l, mask_r, geometry, channels, params) -> list[StereoObject]:
+def _objects_of_colour(regions: list[Region], mask_l, mask_r, geometry, channels, params
+                       ) -> list[StereoObject]:
+    """Parts of all left regions of one colour, matched to right pixels under the uniqueness
+    constraint: a right pixel belongs to one left region. Unambiguous parts (one good disparity)
+    claim their right pixels first; a part that also fits at another disparity (a same-coloured
+    twin side by side makes a 'ghost' match) takes the disparity whose right pixels are free."""
+    parts, owner = [], []
+    for r, region in enumerate(regions):
+        for part in depth_parts(region, mask_l, mask_r, geometry, channels, params.disparity):
+            parts.append(part)
+            owner.append(r)
+    nearer = []  # right pixels of the nearer parts of the same region (they occlude)
+    for i, part in enumerate(parts):
+        ex = np.zeros(mask_r.shape, dtype=bool)
+        for j, other in enumerate(parts):
+            if j != i and owner[j] == owner[i] and other.depth_m < part.depth_m:
+                ex |= ndimage.binary_dilation(footprint(other, mask_r.shape, geometry),
+                                              structure=EIGHT)
+        nearer.append(ex)
+    options = []
+    for i, part in enumerate(parts):
+        split = sum(o == owner[i] for o in owner) > 1
+        cands = []
+        for k in part.candidate_channels():
+            at = part.at_channel(k, channels, geometry)
+            right = right_counterpart(at, mask_r, geometry, slack_px=1 if split else 2,
+                                      exclude=nearer[i])
+            if right is not None and right.area_px >= max(2, params.min_area_px // 2):
+                cands.append((float(part.costs[int(round(k))]) if part.costs is not None
+                              else 0.0, at, right))
+        options.append(sorted(cands, key=lambda c: c[0]))
+    claimed = np.zeros(mask_r.shape, dtype=np.int32)  # 1 + index of the claiming region
     out = []
-    for part in depth_parts(region, mask_l, mask_r, geometry, channels, params.disparity):
-        right = right_counterpart(part, mask_r, geometry)
-        if right is None or right.area_px < max(2, params.min_area_px // 2):
-            continue
-        if not _left_right_consistent(part, right, mask_l, mask_r, geometry, channels, params):
-            continue
-        rp = triangulate(part.region.centroid_px, right.centroid_px, geometry.left_pose,
-                         geometry.right_pose, geometry.intr_left, geometry.intr_right)
-        if rp.degenerate or not rp.gap_m <= params.max_gap_m:
-            continue
-        out.append(StereoObject(region.colour, part.region, right, part, rp.point_m, rp.gap_m))
+    for i in sorted(range(len(parts)), key=lambda i: (len(options[i]), -parts[i].region.area_px)):
+        for _, at, right in options[i]:
+            others = (claimed > 0) & (claimed != owner[i] + 1)  # the parts of one region
+            if (right.mask & others).sum() > 0.5 * right.area_px:   # (split by disparity) share
+                continue
+            split = sum(o == owner[i] for o in owner) > 1
+            uv_right = geometry.map_left_to_right(at.region.centroid_px[None],
+                                                  [at.depth_m])[0, 0] if split \
+                else right.centroid_px
+            rp = triangulate(at.region.centroid_px, uv_right, geometry.left_pose,
+                             geometry.right_pose, geometry.intr_left, geometry.intr_right)
+            if rp.degenerate or not rp.gap_m <= params.max_gap_m:
+                continue
+            claimed[right.mask & (claimed == 0)] = owner[i] + 1
+            out.append(StereoObject(at.region.colour, at.region, right, at, rp.point_m,
+                                    rp.gap_m, uv_right))
+            break
     return out
-
-
-def _left_right_consistent(part: DepthPart, right: Region, mask_l, mask_r, geometry, channels,
-                           params) -> bool:
-    """The classic left-right check: the right region's own best disparity, matched back into
-    the left image, must land on the left part. A same-coloured object seen by one eye where
-    the other eye sees its twin (a false match, a 'ghost' in front of or behind both) fails."""
-    back = StereoGeometry(geometry.right_pose, geometry.left_pose, geometry.intr_right,
-                          geometry.intr_left)
-    parts = depth_parts(right, mask_r, mask_l, back, channels, params.disparity)
-    centre_l = part.region.centroid_px
-    for rp in parts:
-        landed = back.map_left_to_right(rp.region.centroid_px[None], [rp.depth_m])[0, 0]
-        if np.linalg.norm(landed - centre_l) <= params.max_lr_px + 0.5 * part.region.diameter_px \
-                * (len(parts) > 1):
-            return True
-    return False

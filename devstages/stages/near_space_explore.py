@@ -85,10 +85,11 @@ def merge_candidates(detections: list[StereoObject], radius_m: float) -> list[Ca
 class NearSpaceMapper:
     """Builds a NearSpaceMap of whatever is on the table now."""
 
-    def __init__(self, world, params, arm_head_map, coverage, palette: dict) -> None:
+    def __init__(self, world, params, arm_head_map, coverage, calibration, palette: dict) -> None:
         self.world, self.p = world, params
         self.map_product = arm_head_map
         self.coverage = coverage
+        self.calibration = calibration
         self.palette = palette
         self.head = head_model_from_world(world)
         self.steps_per_control = max(1, int(round(params.control_period_s / world.dt_s)))
@@ -180,7 +181,7 @@ class NearSpaceMapper:
                 misses = 0
                 estimate = obj.point_m
                 last = (obj, images)
-                uv_l, uv_r = obj.left.centroid_px, obj.right.centroid_px
+                uv_l, uv_r = obj.left.centroid_px, obj.right_centroid_px
                 err = max(np.linalg.norm(uv_l - head.intr_left.centre_px),
                           np.linalg.norm(uv_r - head.intr_right.centre_px))
                 centred = centred + 1 if err <= p.fixation_tolerance_px else 0
@@ -209,7 +210,7 @@ class NearSpaceMapper:
         """The object's estimate from the fixating frames: triangulated centroids with the head
         joints read at each frame, averaged (encoder noise is independent between readings)."""
         head = self.head
-        points = [head.triangulate(o.left.centroid_px, o.right.centroid_px, qn, qe).point_m
+        points = [head.triangulate(o.left.centroid_px, o.right_centroid_px, qn, qe).point_m
                   for o, _, qn, qe in frames]
         neck = np.mean([f[2] for f in frames], axis=0)
         eyes = np.mean([f[3] for f in frames], axis=0)
@@ -259,20 +260,24 @@ class NearSpaceMapper:
         return result
 
     def _mapped(self, i: int, f: Foveation) -> MappedObject:
+        """head_coords are the head model's own (the arm-head map was learned in them);
+        position_m is corrected by the calibration learned from babbling (the arm's frame)."""
         frame = self.map_product.frame
         coords = frame.coords(f.point_m)
-        margin = float(self.coverage.margin_m(f.point_m))
+        point = frame.point(self.calibration.apply(coords)) if self.p.calibrate else f.point_m
+        margin = float(self.coverage.margin_m(point + [0.0, 0.0, self.p.reach_lift_m]))
         f_px = self.head.intr_left.fx_px
         return MappedObject(
             id=i, colour=f.colour, rgb=tuple(round(v, 1) for v in f.rgb), shape=f.shape,
             head_coords=tuple(float(v) for v in coords),
             head_rad=tuple(float(v) for v in f.neck_rad),
             eyes_rad=tuple(float(v) for v in f.eyes_rad),
-            position_m=tuple(float(v) for v in f.point_m),
+            position_m=tuple(float(v) for v in point),
             apparent_size_px=round(f.diameter_px, 2),
             size_m=round(f.diameter_px * f.distance_m / f_px, 4),
-            reachable=bool(margin > 0.0), reach_margin=round(margin if math.isfinite(margin)
-                                                             else -1.0, 4),
+            reachable=bool(margin > 0.0),
+            reach_margin=round(margin if math.isfinite(margin) else -1.0, 4),
             extra={"foveation_steps": f.steps, "centred": bool(f.centred),
                    "distance_m": round(f.distance_m, 4),
+                   "position_head_model_m": [round(float(v), 4) for v in f.point_m],
                    "shape_scores": {k: round(v, 3) for k, v in f.shape_scores.items()}})

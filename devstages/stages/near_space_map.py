@@ -23,7 +23,8 @@ import numpy as np
 
 from devstages.core.stage import Stage, param
 from devstages.perception.near_space_map import NearSpaceMap
-from devstages.perception.reachability import map_coverage
+from devstages.perception.head_calibration import calibration_from_map
+from devstages.perception.reachability import babbled_palm_coverage
 from devstages.stages import near_space_trials as trials
 from devstages.stages.near_space_explore import NearSpaceMapper
 
@@ -49,12 +50,15 @@ class NearSpaceMapParams:
                                          help="placement range along y (left)")
     behind_probability: float = param(0.35, min=0.0, max=1.0,
                                       help="chance that an object is put behind another one")
+    reachable_fraction: float = param(0.4, min=0.0, max=1.0,
+                                      help="share of objects the experimenter puts where the "
+                                           "arm truly reaches (the rest fall where they fall)")
     min_gap_m: float = param(0.01, min=0.0, unit="m", help="least gap between two objects")
     match_radius_m: float = param(0.05, min=0.005, unit="m",
                                   help="scoring: a mapped object further from a true one of "
                                        "its colour is a false detection")
     explore_azimuths_rad: tuple[float, ...] = param(
-        (-0.45, 0.0, 0.45), unit="rad", help="gaze directions of the exploration saccades")
+        (-0.6, 0.0, 0.6), unit="rad", help="gaze azimuths of the exploration saccades")
     explore_elevations_rad: tuple[float, ...] = param(
         (-0.75, -0.45), unit="rad", help="gaze elevations of the exploration saccades")
     explore_distance_m: float = param(0.45, min=0.1, unit="m",
@@ -78,6 +82,11 @@ class NearSpaceMapParams:
     hold_steps: int = param(3, min=1, help="foveated frames averaged for the estimate")
     max_fixation_steps: int = param(20, min=2, help="control steps allowed per object")
     saccade_timeout_s: float = param(1.0, min=0.05, unit="s", help="time allowed per saccade")
+    reach_lift_m: float = param(0.01, min=0.0, unit="m",
+                                help="reachability: the palm is aimed this far above the "
+                                     "object's centre")
+    calibrate: bool = param(True, help="correct the head's 3-D estimates with the calibration "
+                                       "learned from the arm-head map's babbling")
     coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "
@@ -186,9 +195,14 @@ class NearSpaceMapStage(Stage):
 
         p, world = self.params, ctx.world
         self.arm_head_map = ctx.products["arm_head_map"]
-        self.coverage = map_coverage(self.arm_head_map, k=p.coverage_k, slack_m=p.coverage_slack_m)
+        # reachable: the palm's babbled region (own arm model) covers the object; 3-D estimates
+        # in the arm's frame through the head calibration learned from the same babbling
+        self.coverage = babbled_palm_coverage(self.arm_head_map, world.chain("hand"),
+                                              k=p.coverage_k, slack_m=p.coverage_slack_m)
+        self.calibration = calibration_from_map(self.arm_head_map, world.chain("hand_marker"))
         palette = {c: COLOURS[c] for c in p.colours}
-        self.mapper = NearSpaceMapper(world, p, self.arm_head_map, self.coverage, palette)
+        self.mapper = NearSpaceMapper(world, p, self.arm_head_map, self.coverage,
+                                      self.calibration, palette)
         self.pool = _pool(p, world.experimenter.object_names())
 
     def run(self, ctx, attempt: int) -> dict[str, float]:
@@ -204,8 +218,9 @@ class NearSpaceMapStage(Stage):
         true_coverage = trials._score_true_coverage(world, self.arm_head_map, p)
         scores = []
         for scene in range(p.scenes):
-            placed = trials._setup_trial_scene(world, ctx.rng, self.pool, p, mapper.origin_m)
-            self._setup_trial_truth(world, placed, true_coverage)
+            placed = trials._setup_trial_scene(world, ctx.rng, self.pool, p, mapper.origin_m,
+                                               true_coverage)
+            self._setup_trial_truth(world, placed, true_coverage, p.reach_lift_m)
             ctx.log("scene", {"trial": scene, "objects": [
                 {"name": o.name, "colour": o.colour, "shape": o.shape,
                  "position_m": o.position_m.round(4).tolist(), "behind": o.behind,
@@ -231,7 +246,8 @@ class NearSpaceMapStage(Stage):
         final = mapper.map_scene(ctx, "configured")
         visible = [n for n in configured if _measure_on_table(world, n)]
         configured_score = trials._score_configured_scene(world, final, visible,
-                                                          p.match_radius_m, true_coverage)
+                                                          p.match_radius_m, true_coverage,
+                                                          p.reach_lift_m)
         ctx.log("trial", {"trial": "configured", **configured_score})
         ctx.provide("near_space_map", final)
         self._plot(ctx, final, scores)
@@ -248,10 +264,10 @@ class NearSpaceMapStage(Stage):
         return {k: float(metrics[k]) for k in self.metric_names(p)}
 
     @staticmethod
-    def _setup_trial_truth(world, placed, true_coverage) -> None:
+    def _setup_trial_truth(world, placed, true_coverage, lift_m) -> None:
         trials._setup_trial_hidden_fractions(world, placed)
         for obj in placed:
-            obj.reachable = bool(true_coverage.contains(obj.position_m))
+            obj.reachable = trials._score_reachable(true_coverage, obj.position_m, lift_m)
 
     def _plot(self, ctx, final: NearSpaceMap, scores) -> None:
         from devstages.stages.near_space_plot import plot_map

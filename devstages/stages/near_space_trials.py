@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from devstages.perception.reachability import Coverage
+from devstages.perception.reachability import Coverage, babbled_palm_coverage
 
 
 @dataclass
@@ -41,7 +41,8 @@ def _radius_m(spec) -> float:
     return spec.size_m / 2.0 * (math.sqrt(2.0) if spec.shape == "box" else 1.0)
 
 
-def _setup_trial_scene(world, rng, pool, params, eye_origin_m) -> list[PlacedObject]:
+def _setup_trial_scene(world, rng, pool, params, eye_origin_m, true_coverage=None
+                       ) -> list[PlacedObject]:
     """Hide everything, then paint and place a random subset of the pool on the table."""
     exp = world.experimenter
     for name in exp.object_names():
@@ -61,8 +62,15 @@ def _setup_trial_scene(world, rng, pool, params, eye_origin_m) -> list[PlacedObj
         spec = exp.object_spec(name)
         r = _radius_m(spec)
         xy, behind = None, None
-        for attempt in range(200):
-            if placed and attempt < 100 and rng.random() < params.behind_probability:
+        want_reachable = true_coverage is not None and rng.random() < params.reachable_fraction
+        for attempt in range(300):
+            if want_reachable and attempt < 200:
+                xy = np.array([rng.uniform(*params.table_x_m), rng.uniform(*params.table_y_m)])
+                centre = exp.resting_position_m(name, float(xy[0]), float(xy[1]))
+                behind = None
+                if not _score_reachable(true_coverage, centre, params.reach_lift_m):
+                    continue
+            elif placed and attempt < 250 and rng.random() < params.behind_probability:
                 front = placed[int(rng.integers(len(placed)))]
                 xy = _behind_xy(rng, front, r, exp.object_spec(front.name), eye_origin_m)
                 behind = front.name
@@ -133,19 +141,12 @@ def _setup_trial_hidden_fractions(world, placed: list[PlacedObject], samples: in
 
 
 def _score_true_coverage(world, arm_head_map, params) -> Coverage:
-    """Where the babbled hand really was: true forward kinematics of the babbled postures."""
+    """Where the palm really was while babbling: true forward kinematics of the babbled
+    postures (the same rule as the robot's, on the true body)."""
     truth = world.truth
-    chain = truth.chain("hand_marker") if hasattr(truth, "chain") else world.chain("hand_marker")
-    if arm_head_map.samples == 0:
-        return Coverage(np.empty((0, 3)), k=params.coverage_k, slack_m=params.coverage_slack_m)
-    postures = arm_head_map.synergy.posture(arm_head_map.arm_latents)
-    names = list(arm_head_map.synergy.joint_names)
-    index = [names.index(j) if j in names else None for j in chain.joint_names]
-    points = []
-    for q in np.atleast_2d(postures):
-        qc = np.array([0.0 if i is None else q[i] for i in index])
-        points.append(chain.position(qc))
-    return Coverage(np.array(points), k=params.coverage_k, slack_m=params.coverage_slack_m)
+    chain = truth.chain("hand") if hasattr(truth, "chain") else world.chain("hand")
+    return babbled_palm_coverage(arm_head_map, chain, k=params.coverage_k,
+                                 slack_m=params.coverage_slack_m)
 
 
 def _score_scene(placed: list[PlacedObject], mapped, match_radius_m: float) -> dict:
@@ -181,15 +182,20 @@ def _score_scene(placed: list[PlacedObject], mapped, match_radius_m: float) -> d
                       for j, m in enumerate(mapped.objects) if j not in {b for _, b in pairs}]}
 
 
-def _score_configured_scene(world, smap, names, match_radius_m, true_coverage) -> dict:
+def _score_configured_scene(world, smap, names, match_radius_m, true_coverage, lift_m) -> dict:
     """The configured scene (world.reset state) scored like a trial."""
     placed = []
     for name in names:
         spec = world.experimenter.object_spec(name)
         pos = np.asarray(world.truth.object_position(name), float)
         placed.append(PlacedObject(name, spec.colour, spec.shape, spec.size_m, pos, None,
-                                   reachable=bool(true_coverage.contains(pos))))
+                                   reachable=_score_reachable(true_coverage, pos, lift_m)))
     return _score_scene(placed, smap, match_radius_m)
+
+
+def _score_reachable(true_coverage: Coverage, centre_m, lift_m: float) -> bool:
+    """Truly reachable: the palm's babbled region covers the object's centre raised by lift_m."""
+    return bool(true_coverage.contains(np.asarray(centre_m, float) + [0.0, 0.0, lift_m]))
 
 
 def pooled_metrics(scores: list[dict]) -> dict[str, float]:
