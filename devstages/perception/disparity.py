@@ -119,7 +119,7 @@ class DisparityParams:
     window_px: int = 5  # side of the window costs are summed over
     margin_px: int = 4  # crop around a region: outlines need some background
     min_contrast: float = 0.25  # cost range over channels that counts as evidence
-    min_split_gap_channels: float = 3.0  # channel distance between two depths to split
+    min_split_gap_channels: float = 2.0  # channel distance between two depths to split
     min_part_px: int = 6  # each part of a split at least this many pixels
     min_part_fraction: float = 0.15  # ... and this fraction of the region's evidence pixels
 
@@ -183,9 +183,13 @@ def _part(region_mask: np.ndarray, colour: str, costs: np.ndarray, channel: floa
 
 def depth_parts(region: Region, mask_left: np.ndarray, mask_right: np.ndarray,
                 geometry: StereoGeometry, channels: ChannelSet,
-                params: DisparityParams = DisparityParams()) -> list[DepthPart]:
+                params: DisparityParams = DisparityParams(),
+                occluders: np.ndarray | None = None) -> list[DepthPart]:
     """The region's depth (one part) or, when its outline pixels sit at two depths far apart,
-    its two parts at their depths (each part's pixels are those its channel explains better)."""
+    its two parts at their depths (each part's pixels are those its channel explains better).
+
+    Outline pixels next to `occluders` (other objects' pixels) are no evidence for a split: an
+    occluding edge moves with the occluder's disparity, not with this region's."""
     cost, crop, uv = channel_costs(region, mask_left, mask_right, geometry, channels, params)
     local = region.mask[crop]
     near_region = ndimage.binary_dilation(local, structure=EIGHT, iterations=2)
@@ -194,6 +198,9 @@ def depth_parts(region: Region, mask_left: np.ndarray, mask_right: np.ndarray,
     contrast = cost.max(axis=0) - cost.min(axis=0)
     pixel_best = np.argmin(cost, axis=0)
     evident = local & (contrast >= params.min_contrast)
+    if occluders is not None:
+        evident &= ~ndimage.binary_dilation(occluders[crop], structure=EIGHT,
+                                            iterations=params.window_px // 2 + 1)
     single = [_part(region.mask, region.colour, region_cost, best, channels, geometry)]
     if evident.sum() < 2 * params.min_part_px:
         return single
@@ -264,6 +271,4 @@ def right_counterpart(part: DepthPart, mask_right: np.ndarray, geometry: StereoG
         mask &= ~exclude
     if mask.sum() < 2:
         return None
-    labels, n = ndimage.label(mask, structure=EIGHT)
-    areas = np.bincount(labels.ravel())[1:]
-    return Region(part.region.colour, labels == int(np.argmax(areas)) + 1)
+    return Region(part.region.colour, mask)  # all its pieces: an occluder may cut it

@@ -93,6 +93,22 @@ def components(mask: np.ndarray, colour: str, *, min_area_px: int = 4) -> list[R
     return out
 
 
+def bridged_components(mask: np.ndarray, occluders: np.ndarray, colour: str, *,
+                       min_area_px: int = 4) -> list[Region]:
+    """Components of `mask`, where pieces separated only by other objects' pixels (an occluder
+    cutting a partly hidden object in two) are one region: the pieces are grouped by the
+    connected component of mask | occluders they fall in."""
+    pieces = components(mask, colour, min_area_px=1)
+    if len(pieces) < 2:
+        return [p for p in pieces if p.area_px >= min_area_px]
+    joined, _ = ndimage.label(mask | occluders, structure=EIGHT)
+    groups: dict[int, np.ndarray] = {}
+    for piece in pieces:
+        key = int(np.bincount(joined[piece.mask]).argmax())
+        groups[key] = groups[key] | piece.mask if key in groups else piece.mask
+    return [Region(colour, m) for m in groups.values() if m.sum() >= min_area_px]
+
+
 def regions(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *,
             min_area_px: int = 4, **kwargs) -> list[Region]:
     """Every colour component of every palette colour in the image."""

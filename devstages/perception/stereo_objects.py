@@ -16,7 +16,7 @@ from scipy import ndimage
 from devstages.perception.disparity import (ChannelSet, DepthPart, DisparityParams,
                                             StereoGeometry, depth_parts, footprint,
                                             right_counterpart)
-from devstages.perception.segmentation import EIGHT, Region, components, palette_masks
+from devstages.perception.segmentation import EIGHT, Region, bridged_components, palette_masks
 from devstages.perception.stereo import triangulate
 
 
@@ -69,9 +69,11 @@ def detect(images: dict[str, np.ndarray], geometry: StereoGeometry, channels: Ch
                             max_chroma_distance=params.max_chroma_distance)
     out = []
     for colour in palette:
-        regions = components(masks_l[colour], colour, min_area_px=params.min_area_px)
+        others = np.any([m for c, m in masks_l.items() if c != colour], axis=0)
+        regions = bridged_components(masks_l[colour], others, colour,
+                                     min_area_px=params.min_area_px)
         out.extend(_objects_of_colour(regions, masks_l[colour], masks_r[colour], geometry,
-                                      channels, params))
+                                      channels, params, others))
     return out
 
 
@@ -83,7 +85,8 @@ def detect_colour(images: dict[str, np.ndarray], geometry: StereoGeometry, chann
     ml = palette_masks(images["left"], palette, max_chroma_distance=params.max_chroma_distance)
     mr = palette_masks(images["right"], palette, max_chroma_distance=params.max_chroma_distance)
     regions = []
-    for region in components(ml[colour], colour, min_area_px=params.min_area_px):
+    others = np.any([m for c, m in ml.items() if c != colour], axis=0)
+    for region in bridged_components(ml[colour], others, colour, min_area_px=params.min_area_px):
         if near_left_px is not None and np.isfinite(radius_px):
             u0, v0, u1, v1 = region.bbox_px
             du = max(u0 - near_left_px[0], 0.0, near_left_px[0] - u1 - 1)
@@ -91,18 +94,20 @@ def detect_colour(images: dict[str, np.ndarray], geometry: StereoGeometry, chann
             if np.hypot(du, dv) > radius_px:
                 continue
         regions.append(region)
-    return _objects_of_colour(regions, ml[colour], mr[colour], geometry, channels, params)
+    return _objects_of_colour(regions, ml[colour], mr[colour], geometry, channels, params,
+                              others)
 
 
-def _objects_of_colour(regions: list[Region], mask_l, mask_r, geometry, channels, params
-                       ) -> list[StereoObject]:
+def _objects_of_colour(regions: list[Region], mask_l, mask_r, geometry, channels, params,
+                       occluders=None) -> list[StereoObject]:
     """Parts of all left regions of one colour, matched to right pixels under the uniqueness
     constraint: a right pixel belongs to one left region. Unambiguous parts (one good disparity)
     claim their right pixels first; a part that also fits at another disparity (a same-coloured
     twin side by side makes a 'ghost' match) takes the disparity whose right pixels are free."""
     parts, owner = [], []
     for r, region in enumerate(regions):
-        for part in depth_parts(region, mask_l, mask_r, geometry, channels, params.disparity):
+        for part in depth_parts(region, mask_l, mask_r, geometry, channels, params.disparity,
+                                occluders):
             parts.append(part)
             owner.append(r)
     nearer = []  # right pixels of the nearer parts of the same region (they occlude)

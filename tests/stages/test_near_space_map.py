@@ -1,0 +1,91 @@
+"""Stage `near_space_map` on tiny scenes: objects found, told apart by disparity, not reported
+twice, classified reachable; gates that fail when they should."""
+
+import math
+
+import pytest
+
+from devstages.core.testing import run_single_stage
+from near_space_helpers import synthetic_arm_head_map
+
+IMAGES = {"width_px": 96, "height_px": 72}
+
+
+def _obj(name, shape, colour, size, x, y, **kw):
+    return {"name": name, "shape": shape, "colour": colour, "size_m": size,
+            "position_m": [x, y, 0.0], **kw}
+
+
+@pytest.fixture(scope="module")
+def ahm():
+    return synthetic_arm_head_map()
+
+
+def _run(tmp_path, ahm, objects, params=None, **kw):
+    scene = {"image": IMAGES, "objects": objects}
+    return run_single_stage("near_space_map", {"scenes": 0, **(params or {})}, scene=scene,
+                            out_dir=tmp_path, products={"arm_head_map": ahm}, **kw)
+
+
+def test_two_objects_of_one_colour_at_two_depths_are_both_found_and_reachability_told(
+        tmp_path, ahm):
+    """A red ball in front of (and touching in the image) a red block 10 cm further away, one
+    colour region in each eye: disparity (3 px apart) tells them apart. The ball lies where the babbled palm was,
+    the far blue cylinder does not."""
+    objects = [_obj("ball", "sphere", "red", 0.05, 0.30, -0.07),
+               _obj("block", "box", "red", 0.04, 0.40, -0.05),
+               _obj("far", "cylinder", "blue", 0.04, 0.55, 0.22, height_m=0.06)]
+    r = _run(tmp_path, ahm, objects)
+    m = r.metrics
+    assert r.passed
+    assert m["configured_objects"] == 3 and m["detection_recall"] == 1.0
+    assert m["detection_precision"] == 1.0 and m["localization_error_cm"] < 2.0
+    smap = r.products["near_space_map"]
+    reds = sorted(smap.by_colour("red"), key=lambda o: o.position_m[0])
+    assert len(reds) == 2 and reds[1].position_m[0] - reds[0].position_m[0] > 0.04
+    assert reds[0].head_coords[2] > reds[1].head_coords[2]  # nearer: more vergence
+    assert reds[0].reachable and not smap.by_colour("blue")[0].reachable
+    assert m["reachable_accuracy"] == 1.0
+    assert (r.out_dir / "plots" / "near_space_map_map.png").exists()
+
+
+def test_a_partly_hidden_object_is_reported_once(tmp_path, ahm):
+    """A wide box behind a narrow cylinder: the box shows on both sides of it (two pieces in an
+    image, and several sightings): one box in the map. (Its estimate is the centre of what is
+    visible, here the box's top, a few cm off its true centre: not gated in this test.)"""
+    objects = [_obj("post", "cylinder", "green", 0.02, 0.34, 0.0, height_m=0.08),
+               _obj("wall", "box", "yellow", 0.06, 0.42, 0.0)]
+    r = _run(tmp_path, ahm, objects, gate={"detection_precision": {"min": 0.9}})
+    smap = r.products["near_space_map"]
+    assert len(smap.by_colour("yellow")) == 1 and len(smap.by_colour("green")) == 1
+    assert r.metrics["detection_precision"] == 1.0 and r.metrics["detection_recall"] == 1.0
+
+
+def test_random_scenes_meet_the_gate_and_a_far_tighter_tolerance_fails(tmp_path, ahm):
+    """Two random scenes of the pool; a 1 mm localisation gate fails although detection holds."""
+    pool = [_obj("a", "sphere", "red", 0.05, 0.3, 0.1), _obj("b", "box", "green", 0.04, 0.4, 0.0),
+            _obj("c", "cylinder", "blue", 0.04, 0.35, -0.1, height_m=0.06)]
+    r = _run(tmp_path, ahm, pool, {"scenes": 2, "objects_per_scene": [3, 3]},
+             gate={"localization_error_cm": {"max": 0.1}, "detection_recall": {"min": 0.9}})
+    m = r.metrics
+    assert m["objects_total"] == 6 and m["detection_recall"] >= 0.8
+    assert 0.1 < m["localization_error_cm"] < 2.0
+    assert not r.passed
+    assert m["images_rendered"] > 0 and math.isfinite(m["images_per_object"])
+
+
+def test_an_empty_table_fails_the_gate(tmp_path, ahm):
+    """Nothing to map: recall cannot be measured, so the gate fails instead of passing."""
+    parked = [_obj("p", "sphere", "red", 0.04, 0.0, -2.0, on_table=False, kinematic=True)]
+    parked[0]["position_m"] = [0.0, -2.0, -5.0]
+    r = _run(tmp_path, ahm, parked)
+    assert r.metrics["configured_objects"] == 0
+    assert not r.passed
+
+
+def test_a_pool_too_small_for_the_scenes_is_bad_input(tmp_path, ahm):
+    from devstages.config.errors import InputError
+
+    with pytest.raises(InputError, match=r"params\.objects_per_scene: scenes of up to 6 objects "
+                                         r"need as many pool objects; the scene has 1"):
+        _run(tmp_path, ahm, [_obj("a", "sphere", "red", 0.05, 0.3, 0.1)], {"scenes": 1})
