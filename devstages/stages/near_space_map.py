@@ -159,7 +159,7 @@ class NearSpaceMapStage(Stage):
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("detection_recall", "detection_precision", "localization_error_cm",
                 "localization_error_p90_cm", "reachable_accuracy", "shape_accuracy",
-                "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_recall",
+                "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
                 "images_rendered", "images_per_object")
 
@@ -178,7 +178,7 @@ class NearSpaceMapStage(Stage):
             "objects_total": "true objects over all scenes",
             "hidden_objects": "objects at least 10 % hidden behind a nearer one (left eye, "
                               "head at home)",
-            "hidden_recall": "recall over those",
+            "hidden_found": "how many of those were found",
             "reachable_objects": "matched objects that are truly reachable",
             "configured_objects": "objects in the provided map of the configured scene",
             "configured_recall": "recall on the configured scene",

@@ -219,12 +219,7 @@ def pooled_metrics(scores: list[dict]) -> dict[str, float]:
         "objects_total": float(true),
         "hidden_objects": float(sum(1 for s in scores for m in s["matches"] + s["missed"]
                                     if m["hidden_fraction"] >= 0.1)),
-        "hidden_recall": _hidden_recall(scores),
+        "hidden_found": float(sum(1 for s in scores for m in s["matches"]
+                                  if m["hidden_fraction"] >= 0.1)),
         "reachable_objects": float(sum(m["reach_true"] for m in matches)),
     }
-
-
-def _hidden_recall(scores) -> float:
-    found = sum(1 for s in scores for m in s["matches"] if m["hidden_fraction"] >= 0.1)
-    missed = sum(1 for s in scores for m in s["missed"] if m["hidden_fraction"] >= 0.1)
-    return found / (found + missed) if found + missed else float("nan")

@@ -11,6 +11,7 @@ import pytest
 from devstages.config.dataclass_io import to_plain
 from devstages.core.testing import run_single_stage
 from devstages.stages.registry import STAGES, stage_class
+from near_space_helpers import synthetic_arm_head_map
 
 HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
@@ -24,6 +25,14 @@ TINY = {
                                  "curve_samples": [10, 25]},
                          scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]},
                          gate={"samples": {"min": 0}}),
+    "near_space_map": dict(params={"scenes": 1, "objects_per_scene": [2, 2]},
+                           scene={"image": SMALL_IMAGES, "objects": [
+                               {"name": "ball", "shape": "sphere", "colour": "red",
+                                "size_m": 0.05, "position_m": [0.3, -0.05, 0.0]},
+                               {"name": "block", "shape": "box", "colour": "green",
+                                "size_m": 0.04, "position_m": [0.38, 0.05, 0.0]}]},
+                           products=lambda: {"arm_head_map": synthetic_arm_head_map(60)},
+                           gate={"scenes": {"min": 0}}),
     "reaching_study": dict(robot="hoap2_arm", scene={"table": False, "objects": []},
                            params={"max_steps": 60, "go_compare_ramp_steps": 0,
                                    "movement_sets": [{"name": "centre", "movements": 1},
@@ -54,15 +63,16 @@ def _product_bytes(result, name):
 def test_stage_contract_and_same_seed_twice(name, tmp_path):
     cls = stage_class(name)
     tiny = TINY[name]
+    products = tiny["products"]() if "products" in tiny else None  # earlier stages' products
     runs = [run_single_stage(name, tiny["params"], robot=tiny.get("robot", "baltazar"),
                              scene=tiny["scene"], seed=11, out_dir=tmp_path / f"r{i}",
-                             gate=tiny["gate"]) for i in range(2)]
+                             gate=tiny["gate"], products=products) for i in range(2)]
     first, second = runs
     declared = cls.metric_names(_params(cls, tiny["params"]))
     for metric in declared:
         value = first.metrics[metric]
         assert isinstance(value, float) and math.isfinite(value), (metric, value)
-    assert set(first.products) == set(cls.provides)
+    assert set(first.products) - set(products or {}) == set(cls.provides)
     assert first.metrics == second.metrics
     for product in cls.provides:
         assert _product_bytes(first, product) == _product_bytes(second, product)
