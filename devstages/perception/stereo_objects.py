@@ -144,7 +144,7 @@ def _objects_of_colour(regions: list[Region], mask_l, mask_r, geometry, channels
             rp = triangulate(at.region.centroid_px, uv_right, geometry.left_pose,
                              geometry.right_pose, geometry.intr_left, geometry.intr_right)
             if rp.degenerate or not rp.gap_m <= params.max_gap_m:
-                continue
+                break  # the part's own best match is inconsistent: no second-best guess
             claimed[right.mask & (claimed == 0)] = owner[i] + 1
             out.append(StereoObject(at.region.colour, at.region, right, at, rp.point_m,
                                     rp.gap_m, uv_right))

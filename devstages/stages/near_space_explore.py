@@ -40,6 +40,13 @@ class Candidate:
     colour: str
     points_m: list = field(default_factory=list)
     areas_px: list = field(default_factory=list)
+    necks_rad: list = field(default_factory=list)  # neck posture of each sighting
+
+    @property
+    def best_neck_rad(self) -> np.ndarray:
+        """The neck posture of the clearest sighting: from there both eyes saw it (turned
+        further, the robot's own shoulder can block an eye)."""
+        return np.asarray(self.necks_rad[int(np.argmax(self.areas_px))], float)
 
     @property
     def point_m(self) -> np.ndarray:
@@ -62,11 +69,16 @@ class Foveation:
     centred: bool
 
 
-def merge_candidates(detections: list[StereoObject], radius_m: float) -> list[Candidate]:
+def merge_candidates(detections: list[StereoObject], radius_m: float,
+                     necks_rad: list | None = None) -> list[Candidate]:
     """Greedy clustering by colour and distance to the cluster's running mean (big regions first,
     they are the better estimates)."""
     out: list[Candidate] = []
-    for d in sorted(detections, key=lambda d: (d.touches_border, -d.area_px)):
+    necks = necks_rad if necks_rad is not None else [np.zeros(0)] * len(detections)
+    order = sorted(range(len(detections)),
+                   key=lambda i: (detections[i].touches_border, -detections[i].area_px))
+    for i in order:
+        d = detections[i]
         best, best_dist = None, radius_m
         for c in out:
             if c.colour != d.colour:
@@ -79,6 +91,7 @@ def merge_candidates(detections: list[StereoObject], radius_m: float) -> list[Ca
             out.append(best)
         best.points_m.append(d.point_m)
         best.areas_px.append(d.area_px * (0.3 if d.touches_border else 1.0))
+        best.necks_rad.append(necks[i])
     return out
 
 
@@ -113,10 +126,12 @@ class NearSpaceMapper:
         geometry = StereoGeometry(left, right, self.head.intr_left, self.head.intr_right)
         return images, geometry, q_neck, q_eyes
 
-    def _saccade(self, point_m) -> None:
-        """Neck and eyes jump to fixate a point; wait until the joints read the posture."""
+    def _saccade(self, point_m, neck_rad=None) -> None:
+        """Neck and eyes jump to fixate a point (the neck to `neck_rad` if given, else pointing
+        at it); wait until the joints read the posture."""
         q_neck = self.world.read_joints(NECK)
-        neck = solve_neck(self.head, point_m, q_neck)
+        neck = solve_neck(self.head, point_m, q_neck) if neck_rad is None else \
+            np.asarray(neck_rad, float)
         eyes = solve_eyes(self.head, point_m, neck, self.head.eyes_rest_rad)
         self.world.command_joints(NECK, neck)
         self.world.command_joints(EYES, eyes)
@@ -140,24 +155,25 @@ class NearSpaceMapper:
 
     # ---- exploration ------------------------------------------------------------------------
     def explore(self, ctx, trial) -> list[Candidate]:
-        detections = []
+        detections, necks = [], []
         for i, point in enumerate(self.gaze_points()):
             self._saccade(point)
             images, geometry, q_neck, q_eyes = self._look()
             seen = detect(images, geometry, self.channels, self.palette, self.detector)
             detections.extend(seen)
+            necks.extend([q_neck] * len(seen))
             ctx.log_images("eyes", images)
             ctx.log("detections", {"trial": trial, "phase": "explore", "glance": i,
                                    "neck_rad": q_neck.tolist(), "eyes_rad": q_eyes.tolist(),
                                    "objects": [d.message() for d in seen]})
-        return merge_candidates(detections, self.p.merge_radius_m)
+        return merge_candidates(detections, self.p.merge_radius_m, necks)
 
     # ---- foveation --------------------------------------------------------------------------
     def foveate(self, ctx, trial, candidate: Candidate) -> Foveation | None:
         p, world, head = self.p, self.world, self.head
         self.controller.reset()
         estimate = candidate.point_m.copy()
-        self._saccade(estimate)
+        self._saccade(estimate, candidate.best_neck_rad)
         centred, misses, hold = 0, 0, []
         last = None
         step = 0

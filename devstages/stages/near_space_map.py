@@ -76,7 +76,10 @@ class NearSpaceMapParams:
                                        "close to the current estimate")
     control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
                                     help="time between two eye images while foveating")
-    neck_gain: float = param(0.3, min=0.0, max=1.0, help="neck's share of each gaze step")
+    neck_gain: float = param(0.0, min=0.0, max=1.0,
+                             help="neck's share of each foveation step (0: the eyes foveate "
+                                  "from the glance posture that saw the object best; turned "
+                                  "further the robot's own shoulder can block an eye)")
     fixation_tolerance_px: float = param(1.0, min=0.0, unit="px",
                                          help="centroid error counted as foveated")
     hold_steps: int = param(3, min=1, help="foveated frames averaged for the estimate")
