@@ -143,9 +143,7 @@ def _setup_trial_hidden_fractions(world, placed: list[PlacedObject], samples: in
 def _score_true_coverage(world, arm_head_map, params) -> Coverage:
     """Where the palm really was while babbling: true forward kinematics of the babbled
     postures (the same rule as the robot's, on the true body)."""
-    truth = world.truth
-    chain = truth.chain("hand") if hasattr(truth, "chain") else world.chain("hand")
-    return babbled_palm_coverage(arm_head_map, chain, k=params.coverage_k,
+    return babbled_palm_coverage(arm_head_map, world.truth.chain("hand"), k=params.coverage_k,
                                  slack_m=params.coverage_slack_m)
 
 
