@@ -106,3 +106,7 @@ def main(args) -> int:
                                              indent=2) + "\n")
     sys.stdout.flush()
     return 0
+
+
+# world awareness (near_space_map), appended by its engineer
+AREAS = AREAS + ("devstages.bench.world_awareness",)
