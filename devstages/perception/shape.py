@@ -5,8 +5,8 @@ Cues a small image still carries (the object is 10-20 px across at the fovea):
   and as full as its ellipse (solidity near 1), with shading that varies smoothly everywhere;
 - a box is seen from above-front as flat faces, each of nearly uniform brightness, meeting at
   straight edges: its brightness clusters into a few levels with sharp steps between them;
-- a cylinder is a flat-shaded top ellipse over a side whose brightness varies across it: taller
-  than wide in the image when upright, with one flat level (the top) and a graded part.
+- a cylinder is a flat-shaded top ellipse over a side whose brightness varies across it:
+  elongated in the image when upright (moment ellipse axis ratio well below 1).
 The classifier is a two-question rule on these features; "unknown" when the region is too small
 to tell. It is measured (shape accuracy) but not gated: the seed names colours, not shapes.
 """
@@ -55,14 +55,15 @@ def classify_shape(mask: np.ndarray, image: np.ndarray, *, min_area_px: int = 20
                    ) -> tuple[str, dict[str, float]]:
     """("sphere" | "box" | "cylinder" | "unknown", features).
 
-    The thresholds were read off the features of 60 foveated objects (12 random scenes, seed 0,
-    pathway scene pool, 128x96 images); shape accuracy is measured on other seeds.
+    The thresholds were read off the features of foveated objects in random scenes of the
+    pathway's pool (128x96 images, seeds 0-2); shape accuracy is measured, not gated.
     """
     feats = {**silhouette_features(mask), **shading_features(mask, image)}
     if int(mask.sum()) < min_area_px:
         return "unknown", feats
-    if feats["axis_ratio"] < 0.68 and feats["aspect"] >= 1.35:
-        return "cylinder", feats  # an upright cylinder: clearly taller than wide
+    if feats["axis_ratio"] < 0.7:
+        return "cylinder", feats  # an upright cylinder: elongated (tilted by perspective off
+        # the image centre, so the moment ellipse and not the bounding box says so)
     if feats["flat"] < 0.13:
         return "sphere", feats  # shading varies everywhere: no flat face
     return "box", feats

@@ -62,7 +62,7 @@ def plot_map(ctx, final, arm_head_map, coverage, scores) -> None:
     ax.set_xlabel("azimuth (deg, + left)")
     ax.set_ylabel("elevation (deg)")
     ax.invert_xaxis()
-    ax.legend(fontsize=7, loc="lower right")
+    ax.legend(fontsize=7, loc="best")
     ax.set_title("near-space map in head coordinates (size: vergence)", fontsize=9)
     n = sum(s["true"] for s in scores)
     tp = sum(s["tp"] for s in scores)
