@@ -58,16 +58,18 @@ class Region:
 
 def palette_masks(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *,
                   max_chroma_distance: float = 0.08, min_brightness: float = 40.0,
-                  open_px: int = 1) -> dict[str, np.ndarray]:
+                  open_px: int = 1, smooth_px: float = 0.7) -> dict[str, np.ndarray]:
     """{colour: (H, W) bool} for every palette colour, each pixel given to at most one colour
     (the nearest in chromaticity), isolated noise pixels removed by an opening of `open_px`."""
-    img = np.asarray(image)
-    chroma = chromaticity(img[..., :3])
+    img = np.asarray(image)[..., :3].astype(np.float32)
+    if smooth_px > 0:  # pixel noise: chromaticity of a small neighbourhood, not of one pixel
+        img = ndimage.gaussian_filter(img, sigma=(smooth_px, smooth_px, 0))
+    chroma = chromaticity(img)
     names = list(palette)
     dist = np.stack([((chroma - chromaticity(np.asarray(palette[n], float))) ** 2).sum(-1)
                      for n in names])
     nearest = np.argmin(dist, axis=0)
-    bright = img[..., :3].astype(np.float32).sum(axis=-1) >= 3.0 * min_brightness
+    bright = img.sum(axis=-1) >= 3.0 * min_brightness
     close = dist.min(axis=0) <= max_chroma_distance ** 2
     plus = ndimage.generate_binary_structure(2, 1)
     out = {}
@@ -98,7 +100,7 @@ def bridged_components(mask: np.ndarray, occluders: np.ndarray, colour: str, *,
     """Components of `mask`, where pieces separated only by other objects' pixels (an occluder
     cutting a partly hidden object in two) are one region: the pieces are grouped by the
     connected component of mask | occluders they fall in."""
-    pieces = components(mask, colour, min_area_px=1)
+    pieces = components(mask, colour, min_area_px=min_area_px)  # specks are not pieces
     if len(pieces) < 2:
         return [p for p in pieces if p.area_px >= min_area_px]
     joined, _ = ndimage.label(mask | occluders, structure=EIGHT)

@@ -30,6 +30,7 @@ from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
 from devstages.perception.camera import project
 from devstages.perception.disparity import ChannelSet, StereoGeometry
 from devstages.perception.near_space_map import MappedObject, NearSpaceMap
+from devstages.perception.proprioception import JointEstimator
 from devstages.perception.shape import classify_shape
 from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
     detect_colour
@@ -116,10 +117,29 @@ class NearSpaceMapper:
             self.head.intr_left, self.baseline_m)
         self.detector = DetectorParams(min_area_px=params.min_area_px)
         self.images_rendered = 0
+        # encoder noise: head angles are the readings filtered with the commands sent
+        self.joint_estimators = {g: JointEstimator(world.groups[g].max_velocity_rad_s)
+                                 for g in (NECK, EYES)}
+        self._last_read_s: float | None = None
+
+    def _head_joints(self) -> tuple[np.ndarray, np.ndarray]:
+        now = float(self.world.time_s)
+        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
+        self._last_read_s = now
+        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
+                                                     self.world.commanded_joints(g), elapsed)
+                     for g in (NECK, EYES))
+
+    def _run(self, steps: int) -> None:
+        """Let the world run, reading the head joints every few steps (the filter averages the
+        encoder noise over the readings while the head holds still)."""
+        for _ in range(max(1, steps // 2)):
+            self.world.step(2)
+            self._head_joints()
 
     # ---- senses ---------------------------------------------------------------------------
     def _look(self):
-        q_neck, q_eyes = self.world.read_joints(NECK), self.world.read_joints(EYES)
+        q_neck, q_eyes = self._head_joints()
         images = self.world.render_eyes()
         self.images_rendered += 1
         left, right = self.head.eye_poses(q_neck, q_eyes)
@@ -129,18 +149,19 @@ class NearSpaceMapper:
     def _saccade(self, point_m, neck_rad=None) -> None:
         """Neck and eyes jump to fixate a point (the neck to `neck_rad` if given, else pointing
         at it); wait until the joints read the posture."""
-        q_neck = self.world.read_joints(NECK)
+        q_neck, _ = self._head_joints()
         neck = solve_neck(self.head, point_m, q_neck) if neck_rad is None else \
             np.asarray(neck_rad, float)
         eyes = solve_eyes(self.head, point_m, neck, self.head.eyes_rest_rad)
         self.world.command_joints(NECK, neck)
         self.world.command_joints(EYES, eyes)
         for _ in range(int(self.p.saccade_timeout_s / self.world.dt_s / 4)):
-            self.world.step(4)
-            err = max(np.max(np.abs(self.world.read_joints(NECK) - neck)),
-                      np.max(np.abs(self.world.read_joints(EYES) - eyes)))
-            if err < 0.02 + 3 * self.world.scene.encoder_noise_rad:
+            self._run(4)
+            q_neck, q_eyes = self._head_joints()
+            err = max(np.max(np.abs(q_neck - neck)), np.max(np.abs(q_eyes - eyes)))
+            if err < 0.01:
                 break
+        self._run(self.steps_per_control)  # settle: the filter folds in a few more readings
 
     def gaze_points(self) -> np.ndarray:
         """Fixation points of the exploration glances, nearest-first from straight ahead."""
@@ -214,12 +235,11 @@ class NearSpaceMapper:
                 break
             world.command_joints(NECK, cmd.q_neck_rad)
             world.command_joints(EYES, cmd.q_eyes_rad)
-            world.step(self.steps_per_control)
+            self._run(self.steps_per_control)
         if last is None:
             return None
         ok = len(hold) >= p.hold_steps
-        frames = hold if ok else [(last[0], last[1], world.read_joints(NECK),
-                                   world.read_joints(EYES))]
+        frames = hold if ok else [(last[0], last[1], *self._head_joints())]
         return self._measure_fixated(candidate.colour, frames, step + 1, ok)
 
     def _measure_fixated(self, colour, frames, steps, centred) -> Foveation:
