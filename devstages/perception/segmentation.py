@@ -100,7 +100,7 @@ def bridged_components(mask: np.ndarray, occluders: np.ndarray, colour: str, *,
     """Components of `mask`, where pieces separated only by other objects' pixels (an occluder
     cutting a partly hidden object in two) are one region: the pieces are grouped by the
     connected component of mask | occluders they fall in."""
-    pieces = components(mask, colour, min_area_px=min_area_px)  # specks are not pieces
+    pieces = components(mask, colour, min_area_px=1)
     if len(pieces) < 2:
         return [p for p in pieces if p.area_px >= min_area_px]
     joined, _ = ndimage.label(mask | occluders, structure=EIGHT)
