@@ -58,7 +58,8 @@ class Candidate:
 @dataclass
 class Foveation:
     colour: str
-    point_m: np.ndarray
+    point_m: np.ndarray  # by the head model as it is (head_coords come from it)
+    calibrated_m: np.ndarray  # by the head model with the learned joint offsets
     neck_rad: np.ndarray
     eyes_rad: np.ndarray
     rgb: tuple
@@ -248,6 +249,10 @@ class NearSpaceMapper:
         head = self.head
         points = [head.triangulate(o.left.centroid_px, o.right_centroid_px, qn, qe).point_m
                   for o, _, qn, qe in frames]
+        cal = self.calibration
+        calibrated = np.mean([head.triangulate(o.left.centroid_px, o.right_centroid_px,
+                                               cal.neck(qn), cal.eyes(qe)).point_m
+                              for o, _, qn, qe in frames], axis=0)
         neck = np.mean([f[2] for f in frames], axis=0)
         eyes = np.mean([f[3] for f in frames], axis=0)
         point = np.mean(points, axis=0)
@@ -260,7 +265,8 @@ class NearSpaceMapper:
         # flat faces flat again (the eyes hold still on the object)
         mean_left = np.mean([f[1]["left"].astype(np.float32) for f in frames], axis=0)
         shape, scores = classify_shape(obj.left.mask, mean_left)
-        return Foveation(colour, point, neck, eyes, obj.left.mean_rgb(images["left"]), diameter,
+        return Foveation(colour, point, calibrated, neck, eyes, obj.left.mean_rgb(images["left"]),
+                         diameter,
                          distance, shape, scores, steps, centred)
 
     # ---- the whole map ----------------------------------------------------------------------
@@ -297,10 +303,10 @@ class NearSpaceMapper:
 
     def _mapped(self, i: int, f: Foveation) -> MappedObject:
         """head_coords are the head model's own (the arm-head map was learned in them);
-        position_m is corrected by the calibration learned from babbling (the arm's frame)."""
+        position_m uses the head joint offsets learned by looking at the own hand."""
         frame = self.map_product.frame
         coords = frame.coords(f.point_m)
-        point = frame.point(self.calibration.apply(coords)) if self.p.calibrate else f.point_m
+        point = f.calibrated_m
         margin = float(self.coverage.margin_m(point + [0.0, 0.0, self.p.reach_lift_m]))
         f_px = self.head.intr_left.fx_px
         return MappedObject(

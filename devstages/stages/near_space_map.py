@@ -23,9 +23,10 @@ import numpy as np
 
 from devstages.core.stage import Stage, param
 from devstages.perception.near_space_map import NearSpaceMap
-from devstages.perception.head_calibration import calibration_from_map
+from devstages.control.gaze_loop import head_model_from_world
 from devstages.perception.reachability import babbled_palm_coverage
 from devstages.stages import near_space_trials as trials
+from devstages.stages.near_space_calibrate import look_at_own_hand
 from devstages.stages.near_space_explore import NearSpaceMapper
 
 
@@ -88,8 +89,13 @@ class NearSpaceMapParams:
     reach_lift_m: float = param(0.01, min=0.0, unit="m",
                                 help="reachability: the palm is aimed this far above the "
                                      "object's centre")
-    calibrate: bool = param(True, help="correct the head's 3-D estimates with the calibration "
-                                       "learned from the arm-head map's babbling")
+    calibration_looks: int = param(0, min=0,
+                                   help="looks at the own hand (at babbled postures spread over "
+                                        "the arm-head map) to learn offsets of the head joint "
+                                        "readings before mapping; 0: trust the head model. Under "
+                                        "model error 12 looks halve the 3-D error (6.0 -> 2.9 cm, "
+                                        "seed 0), on an exact model they add the marker's own "
+                                        "centroid bias (0.5 -> 2.3 cm): off by default")
     coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "
@@ -164,7 +170,8 @@ class NearSpaceMapStage(Stage):
                 "localization_error_p90_cm", "reachable_accuracy", "shape_accuracy",
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
-                "images_rendered", "images_per_object")
+                "images_rendered", "images_per_object", "calibration_residual_cm",
+                "calibration_residual_before_cm")
 
     @classmethod
     def metric_help(cls):
@@ -185,7 +192,9 @@ class NearSpaceMapStage(Stage):
             "reachable_objects": "matched objects that are truly reachable",
             "configured_objects": "objects in the provided map of the configured scene",
             "configured_recall": "recall on the configured scene",
-            "images_rendered": "stereo pairs rendered (exploration and foveation)",
+            "images_rendered": "stereo pairs rendered (hand looks, exploration, foveation)",
+            "calibration_residual_cm": "rms 3-D residual of the head calibration's fit on the "
+                                       "hand looks (before: without it)",
             "images_per_object": "stereo pairs per true object",
         }
 
@@ -198,11 +207,15 @@ class NearSpaceMapStage(Stage):
 
         p, world = self.params, ctx.world
         self.arm_head_map = ctx.products["arm_head_map"]
-        # reachable: the palm's babbled region (own arm model) covers the object; 3-D estimates
-        # in the arm's frame through the head calibration learned from the same babbling
+        # reachable: the palm's babbled region (own arm model) covers the object
         self.coverage = babbled_palm_coverage(self.arm_head_map, world.chain("hand"),
                                               k=p.coverage_k, slack_m=p.coverage_slack_m)
-        self.calibration = calibration_from_map(self.arm_head_map, world.chain("hand_marker"))
+        for name in p.exclude:  # e.g. the vergence target: not part of the near space
+            if name in world.experimenter.object_names():
+                world.experimenter.hide(name)
+        head = head_model_from_world(world)
+        self.calibration, self.calibration_images = look_at_own_hand(ctx, head,
+                                                                     self.arm_head_map, p)
         palette = {c: COLOURS[c] for c in p.colours}
         self.mapper = NearSpaceMapper(world, p, self.arm_head_map, self.coverage,
                                       self.calibration, palette)
@@ -213,7 +226,8 @@ class NearSpaceMapStage(Stage):
         if self.mapper is None:
             self._prepare(ctx)
         mapper = self.mapper
-        images_before = mapper.images_rendered
+        images_before = mapper.images_rendered - self.calibration_images
+        self.calibration_images = 0
         exp = world.experimenter
         configured = [n for n in exp.object_names() if n not in p.exclude]
         if "arm" in world.groups:
@@ -263,6 +277,8 @@ class NearSpaceMapStage(Stage):
             "configured_recall": configured_score["tp"] / max(configured_score["true"], 1),
             "images_rendered": float(images),
             "images_per_object": images / max(metrics["objects_total"], 1.0),
+            "calibration_residual_cm": _cm(self.calibration.residual_m),
+            "calibration_residual_before_cm": _cm(self.calibration.residual_before_m),
         })
         return {k: float(metrics[k]) for k in self.metric_names(p)}
 
@@ -275,6 +291,11 @@ class NearSpaceMapStage(Stage):
     def _plot(self, ctx, final: NearSpaceMap, scores) -> None:
         from devstages.stages.near_space_plot import plot_map
         plot_map(ctx, final, self.arm_head_map, self.coverage, scores)
+
+
+def _cm(value_m: float) -> float:
+    """cm, or -1 when there was no calibration (calibration_looks 0): finite for the summary."""
+    return 100.0 * value_m if np.isfinite(value_m) else -1.0
 
 
 def _pool(params, names) -> list[str]:
