@@ -40,8 +40,12 @@ def _build_parser() -> argparse.ArgumentParser:
     validate.add_argument("--set", dest="overrides", action="append", default=[],
                           metavar="KEY.PATH=VALUE")
 
-    stages = sub.add_parser("stages", help="list the registered stages")
+    stages = sub.add_parser("stages", help="list the registered stages and product types")
+    stages.add_argument("names", nargs="*", metavar="NAME",
+                        help="only these stages (registered names or package.module:Class)")
     stages.add_argument("--json", action="store_true")
+    stages.add_argument("--products", action="store_true",
+                        help="list the product types instead (name, class, where from)")
 
     replay = sub.add_parser("replay", help="read, verify and re-watch a run log")
     replay.add_argument("log", type=Path, help="run.mcap, or a run folder")
@@ -173,10 +177,25 @@ def _print_warnings(cfg) -> None:
 
 
 def cmd_stages(args) -> int:
-    from devstages.report import stages_listing
+    """The listing; a stage or product type that cannot be used is printed as such, and each
+    problem is one line on stderr with exit 2 (bad input: a broken plugin is installed)."""
+    import json
 
-    print(stages_listing(as_json=args.json))
-    return EXIT_OK
+    from devstages.report import product_rows, products_text, stages_listing
+
+    if args.products:
+        if args.names:
+            raise InputError("--products", "", "lists every product type; drop the names")
+        rows, errors, warnings = product_rows()
+        print(json.dumps(rows, indent=2) if args.json else products_text(rows))
+    else:
+        text, errors, warnings = stages_listing(as_json=args.json, names=tuple(args.names))
+        print(text)
+    for line in warnings:
+        print(f"devstages: warning: {line}", file=sys.stderr)
+    for line in errors:
+        print(f"devstages: {line}", file=sys.stderr)
+    return EXIT_BAD_INPUT if errors else EXIT_OK
 
 
 def cmd_replay(args) -> int:

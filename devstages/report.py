@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 
 from devstages.config.dataclass_io import describe_fields
-from devstages.stages.registry import STAGES, stage_class
+from devstages.config.errors import did_you_mean
 
 
 def _value(v) -> str:
@@ -37,24 +37,61 @@ def final_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def stages_listing(as_json: bool = False) -> str:
-    entries = []
-    for name in STAGES:
-        cls = stage_class(name)
-        params = cls.Params()
-        entries.append({
-            "name": name, "summary": cls.summary or (cls.__doc__ or "").strip().split("\n")[0],
-            "requires": list(cls.requires), "provides": list(cls.provides),
-            "metrics": list(cls.metric_names(params)),
-            "default_gate": {m: dict(b) for m, b in cls.default_gate.items()},
-            "retry_keeps_learning": bool(cls.retry_keeps_learning),
-            "params": describe_fields(cls.Params),
-        })
+def _stage_entry(name: str, cls, source) -> dict:
+    params = cls.Params()
+    entry = {
+        "name": name, "summary": cls.summary or (cls.__doc__ or "").strip().split("\n")[0],
+        "source": source.origin, "class": source.target_text,
+        "requires": list(cls.requires), "provides": list(cls.provides),
+        "metrics": list(cls.metric_names(params)),
+        "default_gate": {m: dict(b) for m, b in cls.default_gate.items()},
+        "retry_keeps_learning": bool(cls.retry_keeps_learning),
+        "params": describe_fields(cls.Params),
+    }
+    return entry
+
+
+def stages_listing(as_json: bool = False, names=()) -> tuple[str, list[str], list[str]]:
+    """(listing, errors, warnings): every registered stage (or `names`, registered or
+    'module:Class'), each with where it comes from, then the product types. Errors: a name
+    that is unknown, does not import or breaks the contract; warnings: an entry point whose
+    name another source owns. One line each."""
+    from devstages.core.plugins import PluginError
+    from devstages.stages.registry import resolve_stage, stage_sources
+
+    sources = stage_sources()
+    entries, problems, shadowed = [], [], []
+    for name in (names or list(sources)):
+        try:
+            cls, source = resolve_stage(name)
+        except KeyError:
+            problems.append(f"unknown stage '{name}'" + did_you_mean(name, sources))
+            continue
+        except PluginError as exc:
+            problems.append(str(exc) if name in str(exc) else f"stage '{name}': {exc}")
+            entries.append({"name": name, "error": str(exc),
+                            "source": sources[name][0].origin if name in sources else
+                            "module path"})
+            continue
+        entries.append(_stage_entry(name, cls, source))
+    for name, found in sources.items():
+        for s in found[1:]:
+            shadowed.append(f"stage '{name}' of {s.origin} ({s.target_text}) is not used: "
+                            f"the name belongs to the {s.shadowed_by} one; name it by its "
+                            "class path")
+    products, product_errors, product_warnings = product_rows() if not names else ([], [], [])
+    problems += product_errors
+    shadowed += product_warnings
     if as_json:
-        return json.dumps(entries, indent=2, default=str)
+        return json.dumps(entries, indent=2, default=str), problems, shadowed
     out = []
     for e in entries:
+        if "error" in e:
+            out.append(f"{e['name']}: NOT USABLE: {e['error']}")
+            out.append("")
+            continue
         out.append(f"{e['name']}: {e['summary']}")
+        out.append(f"  from: {e['source']} ({e['class']})")
         out.append(f"  requires: {', '.join(e['requires']) or '-'}    provides: "
                    f"{', '.join(e['provides']) or '-'}")
         out.append(f"  metrics: {', '.join(e['metrics'])}")
@@ -76,4 +113,37 @@ def stages_listing(as_json: bool = False) -> str:
             out.append(f"    {p['name']}: {p['type']} = {p['default']!r}{unit}{rng}  "
                        f"{p['help']}")
         out.append("")
-    return "\n".join(out).rstrip()
+    if not names:
+        out.append(products_text(products))
+    return "\n".join(out).rstrip(), problems, shadowed
+
+
+def product_rows() -> tuple[list[dict], list[str], list[str]]:
+    """Every registered product type (name, class, source, kind, or error), the errors and the
+    warnings (shadowed entry points)."""
+    from devstages.core.plugins import PluginError
+    from devstages.core.products import product_sources, resolve_product
+
+    rows, problems, warnings = [], [], []
+    for name, found in product_sources().items():
+        row = {"name": name, "source": found[0].origin, "class": found[0].target_text}
+        try:
+            cls, _ = resolve_product(name)
+            row["kind"] = cls.kind
+            row["summary"] = (cls.__doc__ or "").strip().split("\n")[0]
+        except PluginError as exc:
+            row["error"] = str(exc)
+            problems.append(f"product type '{name}': {exc}")
+        rows.append(row)
+        for s in found[1:]:
+            warnings.append(f"product type '{name}' of {s.origin} ({s.target_text}) is not "
+                            f"used: the name belongs to the {s.shadowed_by} one")
+    return rows, problems, warnings
+
+
+def products_text(rows: list[dict]) -> str:
+    out = ["product types (their interfaces: docs/products.md):"]
+    for row in rows:
+        state = f"  NOT USABLE: {row['error']}" if "error" in row else ""
+        out.append(f"  {row['name']}: {row['class']}  ({row['source']}){state}")
+    return "\n".join(out)

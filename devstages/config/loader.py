@@ -332,7 +332,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
                 available_products: Iterable[str] = ()) -> RunConfig:
     """Load, merge, override and validate a curriculum completely (no simulation)."""
     from devstages.sim.scene_config import SceneConfig, scene_problems
-    from devstages.stages.registry import STAGES
+    from devstages.stages.registry import stage_table as registered_stages
 
     path = Path(path)
     shown = str(path)
@@ -341,7 +341,9 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
         _apply_override(tree, text)
     data = tree.data
     src = tree.source
-    table = dict(stage_table if stage_table is not None else STAGES)
+    # registered names (built-in, entry points); a 'module:Class' a config names is added as
+    # it resolves, so the scheduler (and a sweep's worker) find the same class
+    table = dict(stage_table if stage_table is not None else registered_stages())
 
     for key in data:
         if key not in TOP_LEVEL_KEYS:
@@ -406,6 +408,28 @@ def _stage_cls(table, name):
     return stage_class(name, table)
 
 
+def _resolve_stage(stage: str, table: dict, src, base: tuple):
+    """The class `stage` names (registered or 'package.module:Class'), checked against the
+    stage contract; bad input (file: stages[i].stage: why) if it is unknown, does not import or
+    breaks the contract. The resolved class goes into `table`."""
+    from devstages.core.plugins import PluginError, is_class_path
+    from devstages.stages.registry import resolve_stage
+
+    where = base + ("stage",)
+    try:
+        cls, _ = resolve_stage(stage, table)
+    except KeyError:
+        hint = did_you_mean(stage, table)
+        raise InputError(src(where), format_path(where), f"unknown stage '{stage}'" + hint
+                         + ("" if "did you mean" in hint else
+                            " (or name a class as 'package.module:Class')")) from None
+    except PluginError as exc:
+        raise InputError(src(where), format_path(where), str(exc)) from None
+    if is_class_path(stage):
+        table[stage] = cls
+    return cls
+
+
 def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
                  robot) -> StageEntry:
     base = ("stages", i)
@@ -420,15 +444,14 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
     stage = item.get("stage")
     if not isinstance(stage, str):
         raise InputError(src(base), format_path(base + ("stage",)),
-                         "required: the registered stage name")
-    if stage not in table:
-        raise InputError(src(base + ("stage",)), format_path(base + ("stage",)),
-                         f"unknown stage '{stage}'" + did_you_mean(stage, table))
-    label = item.get("name", stage)
+                         "required: a registered stage name (devstages stages) or "
+                         "'package.module:Class'")
+    cls = _resolve_stage(stage, table, src, base)
+    # a stage named by its class path is labelled by the class's name unless given one
+    label = item.get("name", cls.name if ":" in stage else stage)
     if not isinstance(label, str) or not label or "/" in label or " " in label:
         raise InputError(src(base + ("name",)), format_path(base + ("name",)),
                          "expected a label without spaces or '/'")
-    cls = _stage_cls(table, stage)
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
     for key, message in cls.check_params(params, scene, robot):
         where = base + ("params", key)

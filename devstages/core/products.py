@@ -1,8 +1,9 @@
-"""Product types: values one stage learns and later stages use (saved in products/ and the log)."""
+"""Product types: values one stage learns and later stages use (saved in products/ and the log).
+
+Their interfaces are documented in docs/products.md. An installed package registers more under
+the entry-point group `devstages.products`; a 'package.module:Class' names one directly."""
 
 from __future__ import annotations
-
-import importlib
 
 # name -> "module:Class"; each class has `kind`, `save(path) -> Path`, classmethod `load(path)`.
 PRODUCT_TYPES: dict[str, str] = {
@@ -10,10 +11,34 @@ PRODUCT_TYPES: dict[str, str] = {
     "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
 }
 
+_SHIPPED = dict(PRODUCT_TYPES)
+
+
+def product_sources() -> dict:
+    """name -> [Source, ...] (the one in use first): built-ins, then installed entry points."""
+    from devstages.core import plugins
+
+    return plugins.merged_sources(PRODUCT_TYPES, plugins.PRODUCT_GROUP,
+                                  plugins.builtin_origin(_SHIPPED))
+
+
+def resolve_product(name: str):
+    """(product class, Source) for a registered name or 'package.module:Class'; KeyError when
+    unknown, PluginError (one line) when it does not import or breaks the product contract."""
+    from devstages.core import plugins
+    from devstages.core.contract import product_contract_problems
+
+    return plugins.resolve(name, product_sources(), "product type", product_contract_problems)
+
 
 def product_class(name: str, table: dict | None = None):
-    target = (table or PRODUCT_TYPES)[name]
+    """The product class for `name`: from `table` (name -> "module:Class" or class) when given,
+    else the registered types (built-in, entry points) or a 'package.module:Class' name."""
+    from devstages.core import plugins
+
+    if table is None:
+        return resolve_product(name)[0]
+    target = table[name]
     if not isinstance(target, str):
         return target
-    module_name, _, class_name = target.partition(":")
-    return getattr(importlib.import_module(module_name), class_name)
+    return plugins.import_target(target)

@@ -1,0 +1,142 @@
+"""Finding classes by name for the stage and product registries: a built-in table, installed
+packages' entry points, and "package.module:Class" strings (Gymnasium's `entry_point`, pytest's
+plugins). Each name carries where it came from, so `devstages stages` can say, and every failure
+is one line (a PluginError) that the config loader turns into bad input naming the file and key.
+"""
+
+from __future__ import annotations
+
+import importlib
+import re
+import traceback
+from dataclasses import dataclass
+from importlib import metadata
+from typing import Any, Callable, Mapping
+
+STAGE_GROUP = "devstages.stages"
+PRODUCT_GROUP = "devstages.products"
+
+_TARGET = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+
+
+class PluginError(ValueError):
+    """A name that does not resolve to a usable class: one line, shown as bad input."""
+
+
+@dataclass(frozen=True)
+class Source:
+    """One name in a registry: what it points at and where that came from."""
+
+    name: str
+    target: Any          # "module:Class", or the class itself (registered at run time)
+    origin: str          # "built-in", "entry point of <dist> <version>", "module path", ...
+    shadowed_by: str = ""  # set when another source owns the name (the entry point is unused)
+
+    @property
+    def target_text(self) -> str:
+        return class_path(self.target) if not isinstance(self.target, str) else self.target
+
+
+def is_class_path(text: str) -> bool:
+    """'package.module:Class' (what a config may name instead of a registered name)."""
+    return isinstance(text, str) and ":" in text
+
+
+def class_path(obj: Any) -> str:
+    return f"{obj.__module__}:{obj.__qualname__}"
+
+
+def import_target(target: str) -> Any:
+    """Import "package.module:Attr.Path" and return the object; PluginError (one line) if not."""
+    if not _TARGET.match(target or ""):
+        raise PluginError(f"'{target}' is not 'package.module:Class'")
+    module_name, _, attr_path = target.partition(":")
+    try:
+        obj = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name and (module_name == exc.name or module_name.startswith(exc.name + ".")):
+            raise PluginError(f"cannot import '{target}': no module named '{exc.name}' (is its "
+                              "package installed, or its folder on PYTHONPATH?)") from None
+        raise PluginError(f"cannot import '{target}': {_raised(exc)}") from None
+    except SyntaxError as exc:
+        raise PluginError(f"cannot import '{target}': SyntaxError: {exc.msg} "
+                          f"({exc.filename}:{exc.lineno})") from None
+    except Exception as exc:  # noqa: BLE001 - whatever a plugin's import raises is its bug
+        raise PluginError(f"cannot import '{target}': {_raised(exc)}") from None
+    for part in attr_path.split("."):
+        try:
+            obj = getattr(obj, part)
+        except AttributeError:
+            raise PluginError(f"cannot import '{target}': module '{module_name}' has no "
+                              f"attribute '{attr_path}'") from None
+    return obj
+
+
+def _raised(exc: BaseException) -> str:
+    """'TypeError: ... (file.py:12)': the exception and the innermost frame that raised it."""
+    frames = traceback.extract_tb(exc.__traceback__)
+    where = f" ({frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+    text = str(exc).strip().splitlines()
+    return f"importing it raised {type(exc).__name__}: {text[0] if text else ''}{where}"
+
+
+def entry_point_sources(group: str) -> list[Source]:
+    """Every installed entry point of `group`, with the distribution that declares it."""
+    found = []
+    for ep in metadata.entry_points(group=group):
+        dist = getattr(ep, "dist", None)
+        origin = "entry point"
+        if dist is not None:
+            origin = f"entry point of {dist.metadata['Name']} {dist.version}"
+        found.append(Source(ep.name, ep.value, origin))
+    return sorted(found, key=lambda s: (s.name, s.origin))
+
+
+def merged_sources(builtins: Mapping[str, Any], group: str,
+                   builtin_origin: Callable[[Any], str]) -> dict[str, list[Source]]:
+    """name -> its sources, the one in use first: the built-in table (with names registered at
+    run time) wins over entry points; an entry point that loses is kept, marked shadowed."""
+    out: dict[str, list[Source]] = {}
+    for name, target in builtins.items():
+        out[name] = [Source(name, target, builtin_origin(target))]
+    for source in entry_point_sources(group):
+        if source.name in out:
+            owner = out[source.name][0]
+            out[source.name].append(Source(source.name, source.target, source.origin,
+                                           shadowed_by=owner.origin))
+        else:
+            out[source.name] = [source]
+    return out
+
+
+def resolve(name: str, sources: Mapping[str, list[Source]], what: str,
+            contract: Callable[[Any], list[str]]) -> tuple[Any, Source]:
+    """The class a name means (a registered name or 'module:Class'), checked by `contract`."""
+    if is_class_path(name):
+        source = Source(name, name, "module path")
+    elif name in sources:
+        candidates = [s for s in sources[name] if not s.shadowed_by]
+        if len(candidates) > 1:
+            raise PluginError(f"{what} '{name}' is registered by several packages ("
+                              + ", ".join(s.origin for s in candidates)
+                              + "); name one by its 'package.module:Class'")
+        source = candidates[0]
+    else:
+        raise KeyError(name)
+    cls = import_target(source.target) if isinstance(source.target, str) else source.target
+    problems = contract(cls)
+    if problems:
+        shown = name if source.origin in ("built-in", "module path") else \
+            f"{name} ({source.origin}: {source.target_text})"
+        raise PluginError(f"{what} '{shown}' breaks the {what} contract: " + "; ".join(problems))
+    return cls, source
+
+
+def builtin_origin(builtin_table: Mapping[str, Any]) -> Callable[[Any], str]:
+    """'built-in' for the targets of the shipped table, 'registered at run time' otherwise."""
+    shipped = {v for v in builtin_table.values() if isinstance(v, str)}
+
+    def origin(target: Any) -> str:
+        return "built-in" if isinstance(target, str) and target in shipped \
+            else "registered at run time"
+    return origin
