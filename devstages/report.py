@@ -75,7 +75,7 @@ def stages_listing(as_json: bool = False, names=()) -> tuple[str, list[str], lis
             continue
         entries.append(_stage_entry(name, cls, source))
     for name, found in sources.items():
-        for s in found[1:]:
+        for s in (s for s in found if s.shadowed_by):
             shadowed.append(f"stage '{name}' of {s.origin} ({s.target_text}) is not used: "
                             f"the name belongs to the {s.shadowed_by} one; name it by its "
                             "class path")
@@ -135,7 +135,7 @@ def product_rows() -> tuple[list[dict], list[str], list[str]]:
             row["error"] = str(exc)
             problems.append(f"product type '{name}': {exc}")
         rows.append(row)
-        for s in found[1:]:
+        for s in (s for s in found if s.shadowed_by):
             warnings.append(f"product type '{name}' of {s.origin} ({s.target_text}) is not "
                             f"used: the name belongs to the {s.shadowed_by} one")
     return rows, problems, warnings

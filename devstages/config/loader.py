@@ -371,7 +371,8 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     provider: dict[str, str] = {}
     warnings: list[str] = []
     for i, item in enumerate(raw_stages):
-        entry = _stage_entry(item, i, src, table, scene, robot_spec)
+        entry = _stage_entry(item, i, src, table, scene, robot_spec,
+                             registered=stage_table is None)
         if entry.label in {e.label for e in entries}:
             raise InputError(src(("stages", i, "name")), format_path(("stages", i, "name")),
                              f"label '{entry.label}' is used twice; give each stage a unique "
@@ -408,16 +409,17 @@ def _stage_cls(table, name):
     return stage_class(name, table)
 
 
-def _resolve_stage(stage: str, table: dict, src, base: tuple):
+def _resolve_stage(stage: str, table: dict, src, base: tuple, registered: bool):
     """The class `stage` names (registered or 'package.module:Class'), checked against the
     stage contract; bad input (file: stages[i].stage: why) if it is unknown, does not import or
-    breaks the contract. The resolved class goes into `table`."""
+    breaks the contract. The resolved class goes into `table`. `registered`: `table` is the
+    registry's (so a name two packages register is refused), not one a caller gave."""
     from devstages.core.plugins import PluginError, is_class_path
     from devstages.stages.registry import resolve_stage
 
     where = base + ("stage",)
     try:
-        cls, _ = resolve_stage(stage, table)
+        cls, _ = resolve_stage(stage, None if registered else table)
     except KeyError:
         hint = did_you_mean(stage, table)
         raise InputError(src(where), format_path(where), f"unknown stage '{stage}'" + hint
@@ -430,8 +432,8 @@ def _resolve_stage(stage: str, table: dict, src, base: tuple):
     return cls
 
 
-def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
-                 robot) -> StageEntry:
+def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
+                 registered: bool = True) -> StageEntry:
     base = ("stages", i)
     if not isinstance(item, Mapping):
         raise InputError(src(base), format_path(base),
@@ -446,7 +448,7 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
         raise InputError(src(base), format_path(base + ("stage",)),
                          "required: a registered stage name (devstages stages) or "
                          "'package.module:Class'")
-    cls = _resolve_stage(stage, table, src, base)
+    cls = _resolve_stage(stage, table, src, base, registered)
     # a stage named by its class path is labelled by the class's name unless given one
     label = item.get("name", cls.name if ":" in stage else stage)
     if not isinstance(label, str) or not label or "/" in label or " " in label:

@@ -95,17 +95,18 @@ def entry_point_sources(group: str) -> list[Source]:
 def merged_sources(builtins: Mapping[str, Any], group: str,
                    builtin_origin: Callable[[Any], str]) -> dict[str, list[Source]]:
     """name -> its sources, the one in use first: the built-in table (with names registered at
-    run time) wins over entry points; an entry point that loses is kept, marked shadowed."""
+    run time) wins over entry points (an entry point that loses is kept, marked shadowed);
+    a name several packages register keeps them all, and resolving it is refused."""
     out: dict[str, list[Source]] = {}
     for name, target in builtins.items():
         out[name] = [Source(name, target, builtin_origin(target))]
     for source in entry_point_sources(group):
-        if source.name in out:
+        if source.name in builtins:
             owner = out[source.name][0]
             out[source.name].append(Source(source.name, source.target, source.origin,
                                            shadowed_by=owner.origin))
-        else:
-            out[source.name] = [source]
+        else:  # two packages registering one name: refused when used (resolve says why)
+            out.setdefault(source.name, []).append(source)
     return out
 
 

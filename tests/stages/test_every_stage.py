@@ -3,14 +3,10 @@ numbers, declared products are provided, and the same seed gives the same metric
 
 A new stage must add a tiny configuration here (the test fails until it does)."""
 
-import json
-import math
-
 import pytest
 
-from devstages.config.dataclass_io import to_plain
-from devstages.core.testing import run_single_stage
 from devstages.stages.registry import STAGES, stage_class
+from devstages.testing import check_stage, contract_problems
 
 HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
@@ -39,36 +35,16 @@ def test_every_registered_stage_has_a_tiny_config():
 
 @pytest.mark.parametrize("name", sorted(STAGES))
 def test_defaults_construct_and_declare_gated_metrics(name):
-    cls = stage_class(name)
-    params = cls.Params()
-    metrics = set(cls.metric_names(params))
-    assert metrics and set(cls.default_gate) <= metrics
-    assert json.dumps(to_plain(params))  # every default is plain data (it goes into config.yaml)
-
-
-def _product_bytes(result, name):
-    return (result.out_dir / result.summary["stages"][0]["products"][name]).read_bytes()
+    assert contract_problems(stage_class(name)) == []
 
 
 @pytest.mark.parametrize("name", sorted(TINY))
 def test_stage_contract_and_same_seed_twice(name, tmp_path):
-    cls = stage_class(name)
+    """devstages.testing.check_stage, as a lab tests its own stage: metrics declared and finite,
+    the declared products provided, of their registered types and reloadable, and the same
+    seed twice gives the same metrics and product files."""
     tiny = TINY[name]
-    runs = [run_single_stage(name, tiny["params"], robot=tiny.get("robot", "baltazar"),
-                             scene=tiny["scene"], seed=11, out_dir=tmp_path / f"r{i}",
-                             gate=tiny["gate"]) for i in range(2)]
-    first, second = runs
-    declared = cls.metric_names(_params(cls, tiny["params"]))
-    for metric in declared:
-        value = first.metrics[metric]
-        assert isinstance(value, float) and math.isfinite(value), (metric, value)
-    assert set(first.products) == set(cls.provides)
-    assert first.metrics == second.metrics
-    for product in cls.provides:
-        assert _product_bytes(first, product) == _product_bytes(second, product)
-
-
-def _params(cls, overrides):
-    from devstages.config.dataclass_io import build
-
-    return build(cls.Params, overrides, ("params",), lambda path: "test")
+    products = tiny["products"]() if "products" in tiny else None  # earlier stages' products
+    check = check_stage(name, tmp_path, tiny["params"], robot=tiny.get("robot", "baltazar"),
+                        scene=tiny["scene"], seed=11, gate=tiny["gate"], products=products)
+    assert set(check.runs[0].products) == set(stage_class(name).provides)
