@@ -312,7 +312,45 @@ def check_robot_folder(robot_dir: Path):
         raise InputError(shown, "", f"invalid robot description: {exc}") from None
     if not spec.urdf_path.is_file():
         raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+    for key, message in _robot_urdf_problems(spec):
+        raise InputError(shown, key, message)
     return spec
+
+
+def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
+    """What robot.yaml names must exist in its URDF (joints of each group, links of tips,
+    cameras and touch sensors) and the home posture within the URDF limits: checked here so a
+    misnamed joint is bad input before a simulator opens, not a crash when the world loads."""
+    import xml.etree.ElementTree as ET
+
+    from devstages.sim.urdf_chain import parse_joints
+
+    try:
+        joints = parse_joints(spec.urdf_path)
+    except (ET.ParseError, AttributeError, ValueError) as exc:
+        return [("urdf", f"cannot read the URDF {spec.urdf_path.name}: {exc}")]
+    by_name = {j.name: j for j in joints.values()}
+    links = set(joints) | {j.parent for j in joints.values()}
+    problems = []
+    for group in spec.groups.values():
+        unknown = [j for j in group.joints if j not in by_name]
+        if unknown:
+            problems.append((f"groups.{group.name}.joints", "not joints of the URDF: "
+                             + ", ".join(unknown) + did_you_mean(unknown[0], by_name)))
+            continue
+        for joint, q in zip(group.joints, spec.home.get(group.name, ())):
+            j = by_name[joint]
+            if j.kind != "continuous" and not j.lower - 1e-9 <= q <= j.upper + 1e-9:
+                problems.append((f"home.{group.name}", f"{joint} = {q:g} is outside its URDF "
+                                 f"limits [{j.lower:g}, {j.upper:g}]"))
+    for section, names in (("tips", spec.tips),
+                           ("cameras", {n: c.link for n, c in spec.cameras.items()}),
+                           ("touch", spec.touch)):
+        for name, link in names.items():
+            if link not in links:
+                problems.append((f"{section}.{name}", f"'{link}' is not a link of the URDF"
+                                 + did_you_mean(link, links)))
+    return problems
 
 
 def robot_fingerprint(robot_dir: Path) -> str:
