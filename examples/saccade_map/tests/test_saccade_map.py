@@ -33,8 +33,9 @@ def test_one_learned_saccade_brings_targets_near_the_fovea(tmp_path):
     assert m["corrected_error_px"] <= m["saccade_error_px"] + 0.2
 
 
-def test_a_map_from_too_little_babbling_fails_its_gate(tmp_path):
-    # 9 pairs for 24 weights: the ridge keeps the map small, saccades fall short
+def test_a_map_that_learned_nothing_fails_its_gate(tmp_path):
+    # a ridge of 10 shrinks the map to almost nothing: saccades barely move (measured: 10.0 px
+    # before, 9.97 px after), so the gate must fail
     run = run_stage(SaccadeMapStage, tmp_path, {"babble_moves": 12, "test_saccades": 6,
                                                  "ridge": 10.0, **ARM_DOWN}, scene=SCENE, seed=1)
     assert not run.passed
