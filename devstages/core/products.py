@@ -9,6 +9,7 @@ from __future__ import annotations
 PRODUCT_TYPES: dict[str, str] = {
     "arm_head_map": "devstages.learning.arm_head_map:ArmHeadMap",
     "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
+    "claims": "devstages.metrics.claims:ClaimsTable",
 }
 
 _SHIPPED = dict(PRODUCT_TYPES)
