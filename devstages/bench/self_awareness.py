@@ -43,7 +43,7 @@ def figures() -> dict[str, float]:
         out["vergence_depth_error_cm"] = m["depth_error_cm"]
 
         noisy, noisy_wall, noisy_cpu = _run("vergence", Path(tmp) / "vergence_noisy",
-                                 {**TARGET_SCENE, **WORST_SENSING})
+                                            {**TARGET_SCENE, **WORST_SENSING})
         n = noisy.metrics
         out["vergence_worst_sensing_wall_s"] = noisy_wall
         out["vergence_worst_sensing_cpu_ratio"] = noisy_cpu / max(clean_cpu, 1e-9)
