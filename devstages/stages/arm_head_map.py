@@ -6,12 +6,9 @@ table top, see `arm_head_params`), the head is pre-pointed where the current map
 hand, the robot finds its magenta hand marker in both images and foveates it, and the pair
 (fixation coordinates of the hand, synergy coordinates) is added to the map.
 
-Sensing is noisy, so a sample is not one image at one encoder read: once both blobs are near
-the image centres, the head is held still, its joints read many times (reads are free) and
-averaged, the centroids averaged over as many images as their learned scatter needs (one when
-sensing is exact), and both rays triangulated with the robot's own head model. A movement has
-arrived when the arm has slowed down near its command, not when a noisy encoder reads exactly
-the command. The regression down-weights samples that disagree with their neighbours.
+Sensing under noise (`arm_head_sensing`): a found hand is measured with the head held still
+(encoder reads and centroids averaged as needed, rays triangulated); movements arrive when
+settled. The regression down-weights samples that disagree with their neighbours.
 
 Evaluation (`arm_head_trials`): reach targets drawn in space, independently of the synergy, and
 fixated by the robot; arm postures drawn on the synergy for the look test; ground truth only
@@ -25,12 +22,11 @@ held-out case). The map (.npz) is attached when the stage passes.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from devstages.control.gaze import GazeGains, solve_eyes, solve_neck
+from devstages.control.gaze import GazeGains
 from devstages.control.gaze_loop import EYES, NECK, Fixator
 from devstages.core.stage import Stage
 from devstages.learning.arm_head_map import (ArmHeadMap, FixationFrame, goal_babble,
@@ -38,6 +34,7 @@ from devstages.learning.arm_head_map import (ArmHeadMap, FixationFrame, goal_bab
 from devstages.stages import arm_head_trials as trials
 from devstages.stages.arm_head_params import ArmHeadMapParams, build_synergy, param_problems
 from devstages.stages.arm_head_plots import plot_learning_curve, plot_workspace
+from devstages.stages.arm_head_sensing import HandSensing
 
 
 @dataclass
@@ -111,7 +108,6 @@ class ArmHeadMapStage(Stage):
         self.map: ArmHeadMap | None = None
         self.learners: list[_Learner] = []
         self.frames_used: list[int] = []
-        self._scatter_sum, self._scatter_dof = 0.0, 0  # pooled centroid variance (px^2)
 
     # ---- set-up ---------------------------------------------------------------------------------
     def _setup(self, ctx) -> None:
@@ -127,6 +123,7 @@ class ArmHeadMapStage(Stage):
         frame = FixationFrame(tuple(float(v) for v in origin),
                               float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
         self.synergy = build_synergy(p, world)
+        self.sensing = HandSensing(p, frame)
         self.map = self._new_map(frame)
         self.learners = [_Learner(p.babbling, self.map)]
         if p.compare_babbling:
@@ -154,152 +151,19 @@ class ArmHeadMapStage(Stage):
             world, self.synergy, p, rng, p.test_targets)
         ctx.log("reach_targets", {"targets_m": self.test_points.tolist(), **self.test_draws})
         self.test_looks = self.synergy.posture(rng.uniform(-1.0, 1.0, (p.test_postures, 3)))
-        self._move_arm(world, np.array(p.arm_rest_rad))
+        self.sensing.move_arm(world, np.array(p.arm_rest_rad))
         target_fixator = Fixator(world, self.target_colour, p.control_period_s,
                                  GazeGains(neck_gain=p.neck_gain))
         self.test_heads = np.full((len(self.test_points), 3), np.nan)
         for i, point in enumerate(self.test_points):
             world.experimenter.place(p.target, point)
-            coords, _ = self._fixate(ctx, target_fixator, f"test_target {i}",
+            coords, _ = self.sensing.fixate(ctx, target_fixator, f"test_target {i}",
                                      3 * p.max_fixation_steps, p.test_fixation_frames,
                                      p.test_joint_reads)
             if coords is not None:
                 self.test_heads[i] = coords
             world.experimenter.hide(p.target)
         self.test_images = target_fixator.images_rendered
-
-    # ---- movements ----------------------------------------------------------------------------
-    def _move(self, world, group: str, target: np.ndarray, tol_rad: float) -> bool:
-        """Command a posture and run the world until the joints have arrived: read within
-        `tol_rad`, or slowed below `settle_speed_rad_s` within `arrive_tolerance_rad` (a noisy
-        encoder rarely reads the command exactly). False: blocked or out of time."""
-        p = self.params
-        limits = world.groups[group]
-        target = np.clip(np.asarray(target, float), limits.lower_rad, limits.upper_rad)
-        world.command_joints(group, target)
-        chunk = max(1, int(round(0.02 / world.dt_s)))
-        for _ in range(int(math.ceil(p.move_timeout_s / (chunk * world.dt_s)))):
-            world.step(chunk)
-            error = np.max(np.abs(world.read_joints(group) - target))
-            if error < tol_rad:
-                return True
-            if (error < p.arrive_tolerance_rad and np.max(np.abs(
-                    world.read_joint_velocities(group))) < p.settle_speed_rad_s):
-                return True
-        return False
-
-    def _move_arm(self, world, q: np.ndarray) -> bool:
-        return self._move(world, "arm", q, tol_rad=0.01)
-
-    def _point_head(self, world, point_m: np.ndarray) -> None:
-        """Move neck and eyes to the posture that fixates a point (the map's arm -> head use)."""
-        head = self.fixator.head
-        neck = solve_neck(head, point_m, world.read_joints(NECK), iterations=6)
-        eyes = solve_eyes(head, point_m, neck, world.read_joints(EYES), iterations=6)
-        world.command_joints(NECK, neck)
-        world.command_joints(EYES, eyes)
-        self._move(world, NECK, neck, tol_rad=0.005)
-        self._move(world, EYES, eyes, tol_rad=0.005)
-
-    def _fixate(self, ctx, fixator: Fixator, what: str, max_steps: int, min_frames: int,
-                joint_reads: int, give_up_steps: int | None = None) -> tuple[np.ndarray | None, int]:
-        """(fixation coordinates of the blob, frames measured), or (None, frames).
-
-        Find: gaze control until both blobs are within `settle_tolerance_px` of the image
-        centres (a head already pointed there by the map passes on its first image). Measure,
-        with the head held still: the joints read `joint_reads` times (one per physics step:
-        reads are free, images are not) and averaged, the blob centroids averaged over as many
-        images as the learned centroid scatter needs (one when sensing is exact), then both
-        rays triangulated with the robot's own head model. The map stores the coordinates of
-        that point; the exact foveation the seed's robot ends in is not needed for it.
-        `give_up_steps`: stop if no image so far showed the blob to both eyes (a head the map
-        pointed at the hand that sees it in one eye only is looking at an occluded marker)."""
-        p = self.params
-        fixator.reset()
-        _, blobs = fixator.look()
-        ctx.log("gaze", {"what": what, "step": 0, "phase": "look",
-                         **self._blob_message(blobs)})
-        settled = self._settled(fixator, blobs)
-        seen_by_both = all(blobs.get(e) is not None for e in ("left", "right"))
-        for step in range(1, max_steps):
-            if settled or (give_up_steps is not None and step >= give_up_steps
-                           and not seen_by_both):
-                break
-            obs = fixator.step()
-            seen_by_both = seen_by_both or all(obs.blobs.get(e) is not None
-                                               for e in ("left", "right"))
-            ctx.log_images("eyes", obs.images)
-            ctx.log("gaze", {"what": what, "step": step, **obs.message()})
-            settled = obs.detected_error_px(fixator.head) <= p.settle_tolerance_px
-            if settled:  # that image was taken before the last command: look again, still
-                self._hold_still(fixator.world)
-                _, blobs = fixator.look()
-                settled = self._settled(fixator, blobs)
-        if not settled:
-            return None, 0
-        return self._measure_blob_point(fixator, blobs, min_frames, joint_reads)
-
-    def _settled(self, fixator: Fixator, blobs) -> bool:
-        head = fixator.head
-        for eye, intr in (("left", head.intr_left), ("right", head.intr_right)):
-            blob = blobs.get(eye)
-            if blob is None or np.linalg.norm(blob.centroid_px - intr.centre_px) > \
-                    self.params.settle_tolerance_px:
-                return False
-        return True
-
-    @staticmethod
-    def _blob_message(blobs) -> dict:
-        return {f"{eye}_centroid_px": None if b is None else b.centroid_px.tolist()
-                for eye, b in blobs.items()}
-
-    def _hold_still(self, world) -> None:
-        """Let the head finish its last command (commands unchanged; bounded wait)."""
-        chunk = max(1, int(round(0.01 / world.dt_s)))
-        for _ in range(20):
-            world.step(chunk)
-            speed = max(np.max(np.abs(world.read_joint_velocities(g))) for g in (NECK, EYES))
-            if speed < self.params.settle_speed_rad_s:
-                return
-
-    def _frames_needed(self, min_frames: int) -> int:
-        """Images to average: from the centroid scatter measured so far (pooled over earlier
-        fixations), enough for a standard error of `centroid_sem_px`."""
-        p = self.params
-        if self._scatter_dof < p.noise_probe_dof:
-            return max(min_frames, 3)  # still learning how noisy the eyes are
-        variance = self._scatter_sum / self._scatter_dof
-        return int(np.clip(math.ceil(variance / p.centroid_sem_px ** 2), 1, p.max_measure_frames))
-
-    def _measure_blob_point(self, fixator: Fixator, blobs, min_frames: int,
-                            joint_reads: int) -> tuple[np.ndarray | None, int]:
-        p, world = self.params, fixator.world
-        n_frames = self._frames_needed(min_frames)
-        reads_neck, reads_eyes = [], []
-        centroids = [[blobs["left"].centroid_px, blobs["right"].centroid_px]]
-        for k in range(joint_reads):  # until the mean read is known to joint_sem_rad
-            if k:
-                world.step(1)
-            reads_neck.append(world.read_joints(NECK))
-            reads_eyes.append(world.read_joints(EYES))
-            if k >= 2:
-                reads = np.hstack([reads_neck, reads_eyes])
-                if np.max(reads.std(axis=0, ddof=1)) / math.sqrt(k + 1) <= p.joint_sem_rad:
-                    break
-        for _ in range(n_frames - 1):
-            _, more = fixator.look()
-            if more.get("left") is not None and more.get("right") is not None:
-                centroids.append([more["left"].centroid_px, more["right"].centroid_px])
-        c = np.array(centroids)  # (frames, eye, uv)
-        if len(c) > 1:
-            self._scatter_sum += float(np.sum((c - c.mean(axis=0)) ** 2)) / 4.0
-            self._scatter_dof += len(c) - 1
-        uv = c.mean(axis=0)
-        ray = fixator.head.triangulate(uv[0], uv[1], np.mean(reads_neck, axis=0),
-                                       np.mean(reads_eyes, axis=0))
-        if ray.degenerate:
-            return None, len(c)
-        return self.map.frame.coords(ray.point_m), len(c)
 
     # ---- babbling -----------------------------------------------------------------------------
     def _babble_one(self, ctx, learner: _Learner) -> None:
@@ -310,14 +174,14 @@ class ArmHeadMapStage(Stage):
         else:
             z = motor_babble(rng)
         q = self.synergy.posture(z)
-        arrived = self._move_arm(world, q)
+        arrived = self.sensing.move_arm(world, q)
         if m.samples >= 10:
-            self._point_head(world, m.point_for_arm(q))
+            self.sensing.point_head(world, self.fixator.head, m.point_for_arm(q))
         before = self.fixator.images_rendered
         index = learner.tried
         h, frames = (None, 0)
         if arrived:
-            h, frames = self._fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
+            h, frames = self.sensing.fixate(ctx, self.fixator, f"{learner.mode} sample {index}",
                                      p.max_fixation_steps, 1, p.joint_reads,
                                      p.give_up_steps if m.samples >= 10 else None)
         learner.images += self.fixator.images_rendered - before
@@ -390,7 +254,7 @@ class ArmHeadMapStage(Stage):
         margins = m.coverage_margin(heads)
         for i, h, point, margin in zip(found, heads, targets, margins):
             q = m.arm_for_head(h)
-            self._move_arm(world, q)
+            self.sensing.move_arm(world, q)
             err = trials._score_hand_marker_m(world) - point
             vectors.append(err)
             ctx.log("reach_test", {"test": int(i), "head_coords": h.tolist(),
@@ -430,8 +294,8 @@ class ArmHeadMapStage(Stage):
         world = ctx.world
         errors, inside = [], []
         for i, q in enumerate(self.test_looks):
-            self._move_arm(world, q)
-            self._point_head(world, self.map.point_for_arm(q))
+            self.sensing.move_arm(world, q)
+            self.sensing.point_head(world, self.fixator.head, self.map.point_for_arm(q))
             error, seen = trials._score_look(world, trials._score_hand_marker_m(world))
             errors.append(error)
             inside.append(seen)
