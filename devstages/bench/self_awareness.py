@@ -1,5 +1,5 @@
 """Bench figures for the self-awareness stages: wall time at default settings, images rendered,
-and vergence again at the worst sensing the stages must pass (0.01 rad, 10 grey levels, erred
+and both stages again at the worst sensing they must pass (0.01 rad, 10 grey levels, erred
 self-model).
 
 Both stages run once at their default parameters on baltazar, in the scene the pathway uses
@@ -54,7 +54,7 @@ def figures() -> dict[str, float]:
         out["vergence_worst_sensing_true_depth_error_cm"] = n["true_depth_error_cm"]
         out["vergence_worst_sensing_belief_depth_error_cm"] = n["depth_error_cm"]
 
-        ahm, wall, _ = _run("arm_head_map", Path(tmp) / "arm_head_map")
+        ahm, wall, ahm_cpu = _run("arm_head_map", Path(tmp) / "arm_head_map")
         m = ahm.metrics
         out["arm_head_map_wall_s"] = wall
         out["arm_head_map_samples"] = m["samples"]
@@ -67,6 +67,16 @@ def figures() -> dict[str, float]:
         out["arm_head_map_reach_error_image_frac"] = m["reach_error_image_frac"]
         out["arm_head_map_coverage_rate"] = m["coverage_rate"]
         out["arm_head_map_look_error_px"] = m["look_error_px"]
+
+        noisy, noisy_wall, noisy_cpu = _run("arm_head_map", Path(tmp) / "arm_head_map_noisy",
+                                            {**TARGET_SCENE, **WORST_SENSING})
+        n = noisy.metrics
+        out["arm_head_map_worst_sensing_wall_s"] = noisy_wall
+        out["arm_head_map_worst_sensing_cpu_ratio"] = noisy_cpu / max(ahm_cpu, 1e-9)
+        out["arm_head_map_worst_sensing_images_per_sample"] = n["images_per_sample"]
+        out["arm_head_map_worst_sensing_hand_found_rate"] = n["hand_found_rate"]
+        out["arm_head_map_worst_sensing_reach_error_cm"] = n["reach_error_cm"]
+        out["arm_head_map_worst_sensing_look_error_px"] = n["look_error_px"]
     return out
 
 
