@@ -16,6 +16,14 @@ scene:
     - {name: green_block, shape: box, colour: green, size_m: 0.04, position_m: [0.38, 0.02, 0.0]}
     - {name: blue_cylinder, shape: cylinder, colour: blue, size_m: 0.04, height_m: 0.06,
        position_m: [0.34, 0.15, 0.0]}
+    # the experimenter's box: more objects for the near-space map's random scenes, parked
+    # under the floor (out of every view) until a trial puts them on the table
+    - {name: yellow_ball, shape: sphere, colour: yellow, size_m: 0.04, kinematic: true,
+       on_table: false, position_m: [0.0, -2.0, -5.0]}
+    - {name: purple_block, shape: box, colour: purple, size_m: 0.035, kinematic: true,
+       on_table: false, position_m: [0.0, -2.2, -5.0]}
+    - {name: cyan_cylinder, shape: cylinder, colour: cyan, size_m: 0.035, height_m: 0.05,
+       kinematic: true, on_table: false, position_m: [0.0, -2.4, -5.0]}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state
@@ -39,3 +47,14 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
+  # level 2, world awareness (seed section 4.2): the near-space map. 15 random scenes of 3-6
+  # objects (about 65 objects) are mapped and scored, then the configured scene is mapped and
+  # handed to the reaching stages
+  - stage: near_space_map
+    params: {scenes: 15}
+    gate:
+      detection_recall: {min: 0.9}
+      detection_precision: {min: 0.9}
+      localization_error_cm: {max: 2.0}
+      reachable_accuracy: {min: 0.9}
+    max_attempts: 1                   # a retry would only re-measure: nothing is learned

@@ -7,17 +7,21 @@ stages:
   - stage: arm_head_map
     params: {samples: 80, compare_babbling: false, test_targets: 10, test_postures: 10,
              curve_samples: [10, 25, 50, 80]}
+  - stage: near_space_map
+    params: {scenes: 3}
   # the EPFL reaching primitive on baltazar's 6-dof arm (configs/reaching_study.yaml is the full
   # study on HOAP-2): the adaptive controller reaches centre targets and a switched target
   - stage: reaching_study
     name: reaching
     params:
-      go_compare_ramp_steps: 0
+      movement_seeds: 1
+      max_steps: 800
       movement_sets:
-        - {name: centre, movements: 2}
+        - {name: centre, movements: 1}
         - {name: boundary, movements: 1, near_limit_joints: 2}
       grid_movements: 0
       switch_trials: 1
+      plots: false                # the full study draws them; a smoke run checks the controller
     gate:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}
