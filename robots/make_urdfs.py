@@ -172,6 +172,7 @@ BALTAZAR = dict(
     eye_baseline_m=0.068,          # iCub/human-like baseline (FACTS.md)
     upper_m=0.18, fore_m=0.16,     # upper arm and forearm: reach 0.34 m to the wrist
     wrist_rot_m=0.11,              # forearm rotation joint along the forearm
+    torso_width_m=0.20,
     palm_m=0.05, jaw_len_m=0.045, jaw_open_half_gap_m=0.04, jaw_travel_m=0.035,
 )
 
@@ -180,7 +181,9 @@ def baltazar() -> Urdf:
     d = BALTAZAR
     u = Urdf("baltazar")
     sx, sy, sz = d["shoulder"]
-    u.link("torso", [("box", (0.14, 0.26, 0.30), (0, 0, 0.69), (0, 0, 0), "body"),
+    # torso 0.20 m wide: with the shoulder at y = -0.16 the upper arm (r 2.8 cm) clears it by
+    # 3 cm when hanging, so self-collision does not jam the home posture (adducted 0.21 rad)
+    u.link("torso", [("box", (0.14, d["torso_width_m"], 0.30), (0, 0, 0.69), (0, 0, 0), "body"),
                      ("cylinder", (0.05, 0.54), (0, 0, 0.27), (0, 0, 0), "dark")])
     nx, ny, nz = d["neck"]
     u.joint("neck_pan", "revolute", "torso", "neck", xyz=(nx, ny, nz), axis=(0, 0, 1),
@@ -190,8 +193,9 @@ def baltazar() -> Urdf:
     # neck tilt: positive looks down (about +y)
     u.joint("neck_tilt", "revolute", "neck", "head", xyz=(0, 0, d["neck_to_tilt_m"]),
             axis=(0, 1, 0), lower=-0.5, upper=1.1, effort=10.0, velocity=3.0)
+    # the head collides (self-collision: the hand must not pass through it); the eyes do not
     u.link("head", [("box", (0.10, 0.15, 0.10), (-0.01, 0, 0.05), (0, 0, 0), "body")], mass=0.6,
-           collide=False, com=(-0.01, 0, 0.05))
+           com=(-0.01, 0, 0.05))
     # common eye tilt (positive down), then two independent pans (positive to the left, +z)
     u.joint("eye_tilt", "revolute", "head", "eye_platform", xyz=d["tilt_to_eyes"],
             axis=(0, 1, 0), lower=-0.6, upper=0.6, effort=2.0, velocity=8.0)
@@ -230,18 +234,21 @@ def baltazar() -> Urdf:
     palm_width = 2 * half_gap + 0.03
     u.link("palm", [("box", (0.035, palm_width, p), (0, 0, -p / 2), (0, 0, 0), "hand")],
            mass=0.12, com=(0, 0, -p / 2))
-    # touch pad: the palm face the object presses on
+    # touch pad: the palm face the object presses on. It is sunk into the palm (its parent, so
+    # never a self-collision) and stands 1 mm proud; the jaws hang 1.5 mm below the palm face so
+    # that closed jaws pass under the pad without touching it (self-collision on)
     u.joint("palm_pad_joint", "fixed", "palm", "palm_pad", xyz=(0, 0, -p))
-    u.link("palm_pad", [("box", (0.03, 2 * half_gap - 0.004, 0.004), (0, 0, -0.002), (0, 0, 0),
+    u.link("palm_pad", [("box", (0.03, 2 * half_gap - 0.004, 0.004), (0, 0, 0.001), (0, 0, 0),
                          "pad")], mass=0.01)
+    jaw_top = -p - 0.0015
     jaw = ("box", (0.035, 0.014, jaw_len), (0, 0, -jaw_len / 2), (0, 0, 0), "hand")
     # fingers on the -y side close towards +y; the thumb on +y closes towards -y
-    u.joint("fingers", "prismatic", "palm", "fingers_link", xyz=(0, -(half_gap + 0.007), -p),
+    u.joint("fingers", "prismatic", "palm", "fingers_link", xyz=(0, -(half_gap + 0.007), jaw_top),
             axis=(0, 1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
     finger_gap = ("box", (0.006, 0.003, jaw_len - 0.01), (0.012, 0.0075, -jaw_len / 2),
                   (0, 0, 0), "dark", False)  # a dark line: reads as two fingers
     u.link("fingers_link", [jaw, finger_gap], mass=0.03, com=(0, 0, -jaw_len / 2))
-    u.joint("thumb", "prismatic", "palm", "thumb_link", xyz=(0, half_gap + 0.007, -p),
+    u.joint("thumb", "prismatic", "palm", "thumb_link", xyz=(0, half_gap + 0.007, jaw_top),
             axis=(0, -1, 0), lower=0.0, upper=travel, effort=20.0, velocity=0.2)
     u.link("thumb_link", [("box", (0.03, 0.014, jaw_len * 0.85), (0, 0, -jaw_len * 0.85 / 2),
                            (0, 0, 0), "hand")], mass=0.03, com=(0, 0, -jaw_len * 0.85 / 2))

@@ -91,8 +91,13 @@ class World:
         self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
                                                  robot.table_near_edge_x_m)
         self._table = add_table(c, self.table) if self.table is not None else None
+        # self-collision on: the arm cannot pass through the torso or the head. Links joined by a
+        # joint are excluded (they touch at the joint by construction); robots/make_urdfs.py keeps
+        # every other pair apart at home and over the hand's travel
         self._body = c.loadURDF(str(robot.urdf_path), basePosition=list(robot.base_position_m),
-                                useFixedBase=True, flags=c.URDF_USE_INERTIA_FROM_FILE)
+                                useFixedBase=True,
+                                flags=(c.URDF_USE_INERTIA_FROM_FILE | c.URDF_USE_SELF_COLLISION
+                                       | c.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT))
         self._joint_index: dict[str, int] = {}
         self._link_index: dict[str, int] = {}
         base_name = c.getBodyInfo(self._body)[0].decode()

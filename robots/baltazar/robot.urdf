@@ -3,8 +3,8 @@
 <robot name="baltazar">
   <link name="torso">
     <inertial><mass value="0.001"/><inertia ixx="1e-7" iyy="1e-7" izz="1e-7" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 0.69" rpy="0 0 0"/><geometry><box size="0.14 0.26 0.3"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
-    <collision><origin xyz="0 0 0.69" rpy="0 0 0"/><geometry><box size="0.14 0.26 0.3"/></geometry></collision>
+    <visual><origin xyz="0 0 0.69" rpy="0 0 0"/><geometry><box size="0.14 0.2 0.3"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
+    <collision><origin xyz="0 0 0.69" rpy="0 0 0"/><geometry><box size="0.14 0.2 0.3"/></geometry></collision>
     <visual><origin xyz="0 0 0.27" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.54"/></geometry><material name="dark"><color rgba="0.25 0.25 0.28 1"/></material></visual>
     <collision><origin xyz="0 0 0.27" rpy="0 0 0"/><geometry><cylinder radius="0.05" length="0.54"/></geometry></collision>
   </link>
@@ -31,6 +31,7 @@
   <link name="head">
     <inertial><origin xyz="-0.01 0 0.05"/><mass value="0.6"/><inertia ixx="0.001625" iyy="0.001" izz="0.001625" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="-0.01 0 0.05" rpy="0 0 0"/><geometry><box size="0.1 0.15 0.1"/></geometry><material name="body"><color rgba="0.75 0.75 0.78 1"/></material></visual>
+    <collision><origin xyz="-0.01 0 0.05" rpy="0 0 0"/><geometry><box size="0.1 0.15 0.1"/></geometry></collision>
   </link>
   <joint name="eye_tilt" type="revolute">
     <parent link="head"/>
@@ -168,13 +169,13 @@
   </joint>
   <link name="palm_pad">
     <inertial><origin xyz="0 0 0"/><mass value="0.01"/><inertia ixx="4.82667e-06" iyy="7.63333e-07" izz="5.56333e-06" ixy="0" ixz="0" iyz="0"/></inertial>
-    <visual><origin xyz="0 0 -0.002" rpy="0 0 0"/><geometry><box size="0.03 0.076 0.004"/></geometry><material name="pad"><color rgba="0.3 0.3 0.32 1"/></material></visual>
-    <collision><origin xyz="0 0 -0.002" rpy="0 0 0"/><geometry><box size="0.03 0.076 0.004"/></geometry></collision>
+    <visual><origin xyz="0 0 0.001" rpy="0 0 0"/><geometry><box size="0.03 0.076 0.004"/></geometry><material name="pad"><color rgba="0.3 0.3 0.32 1"/></material></visual>
+    <collision><origin xyz="0 0 0.001" rpy="0 0 0"/><geometry><box size="0.03 0.076 0.004"/></geometry></collision>
   </link>
   <joint name="fingers" type="prismatic">
     <parent link="palm"/>
     <child link="fingers_link"/>
-    <origin xyz="0 -0.047 -0.05" rpy="0 0 0"/>
+    <origin xyz="0 -0.047 -0.0515" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="0" upper="0.035" effort="20" velocity="0.2"/>
     <dynamics damping="0.05" friction="0.0"/>
@@ -188,7 +189,7 @@
   <joint name="thumb" type="prismatic">
     <parent link="palm"/>
     <child link="thumb_link"/>
-    <origin xyz="0 0.047 -0.05" rpy="0 0 0"/>
+    <origin xyz="0 0.047 -0.0515" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
     <limit lower="0" upper="0.035" effort="20" velocity="0.2"/>
     <dynamics damping="0.05" friction="0.0"/>
