@@ -8,6 +8,8 @@ STAGES: dict[str, str] = {
     "vergence": "devstages.stages.vergence:VergenceStage",
     "arm_head_map": "devstages.stages.arm_head_map:ArmHeadMapStage",
     "reaching_study": "devstages.stages.reaching_study:ReachingStudyStage",
+    "reach": "devstages.stages.reach:ReachStage",
+    "visual_grasp": "devstages.stages.visual_grasp:VisualGraspStage",
 }
 
 

@@ -1,0 +1,123 @@
+"""The grasping hand posture and the reflex grasp (seed section 4.2: "the hand closing after touch").
+
+`GraspFamily`: the arm postures a grasp uses, a 3-D family so that visual servoing has as many
+joints to drive as the hand has positions to reach. Three *servo joints* (shoulder flexion,
+shoulder rotation, elbow by default) move the hand; the shoulder abduction is held (the elbow out,
+clear of the table); the two wrist joints are solved from the robot's own kinematics so the hand
+points forward and `approach_down_rad` below the horizontal with the jaws closing horizontally.
+Why that orientation: measured on baltazar (shoulder 17 cm above the table), a level hand drives
+the elbow into the table for objects nearer than ~35 cm, a hand pointing straight down cannot
+reach past ~30 cm; 0.6 rad down grasps a ball anywhere on the reachable right half of the table.
+The grasp approaches along the hand's own axis: from a pre-grasp point behind-above the object,
+forward until the touch sensors feel contact.
+
+Works on any KinematicChain-like `hand` chain (pose, position; joints = the arm group's joints).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class GraspFamily:
+    hand_chain: object                  # torso -> palm centre (robot's own model)
+    joint_names: tuple[str, ...]        # the arm group's joints (the chain's joints)
+    servo_joints: tuple[str, ...] = ("shoulder_flexion", "shoulder_rotation", "elbow")
+    held: tuple[tuple[str, float], ...] = (("shoulder_abduction", 0.3),)
+    wrist_joints: tuple[str, str] = ("wrist_rotation", "wrist_flexion")
+    approach_down_rad: float = 0.6
+
+    def __post_init__(self) -> None:
+        names = list(self.joint_names)
+        self.servo_idx = [names.index(j) for j in self.servo_joints]
+        self.wrist_idx = [names.index(j) for j in self.wrist_joints]
+        self.held_idx = [(names.index(j), float(v)) for j, v in self.held]
+        self.lower = np.asarray(self.hand_chain.lower, dtype=float)
+        self.upper = np.asarray(self.hand_chain.upper, dtype=float)
+        self._wrist = np.zeros(2)
+
+    # ---- postures ------------------------------------------------------------------------------
+    def servo_lower(self) -> np.ndarray:
+        return self.lower[self.servo_idx]
+
+    def servo_upper(self) -> np.ndarray:
+        return self.upper[self.servo_idx]
+
+    def servo_of(self, q) -> np.ndarray:
+        return np.asarray(q, dtype=float)[self.servo_idx].copy()
+
+    def _orientation_residual(self, q) -> np.ndarray:
+        rot = self.hand_chain.pose(q)[:3, :3]
+        # the hand points along its -z axis; z of that axis = -sin(down); jaws close along local y
+        return np.array([rot[2, 2] - np.sin(self.approach_down_rad), rot[2, 1]])
+
+    def posture(self, servo) -> np.ndarray:
+        """The full arm posture for servo-joint values (wrist solved, warm-started)."""
+        q = np.zeros(len(self.joint_names))
+        q[self.servo_idx] = np.clip(servo, self.servo_lower(), self.servo_upper())
+        for i, v in self.held_idx:
+            q[i] = v
+        wrist = self._wrist.copy()
+        lo, hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
+        for _ in range(12):
+            q[self.wrist_idx] = wrist
+            r = self._orientation_residual(q)
+            if np.linalg.norm(r) < 1e-7:
+                break
+            jac = np.empty((2, 2))
+            for k in range(2):
+                dq = q.copy()
+                dq[self.wrist_idx[k]] += 1e-5
+                jac[:, k] = (self._orientation_residual(dq) - r) / 1e-5
+            step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
+            wrist = np.clip(wrist + np.clip(step, -0.5, 0.5), lo, hi)
+        q[self.wrist_idx] = wrist
+        self._wrist = wrist
+        return q
+
+    def hand_position(self, servo) -> np.ndarray:
+        return self.hand_chain.position(self.posture(servo))
+
+    def approach_axis(self, servo) -> np.ndarray:
+        """Unit vector the hand points along (the approach direction), own model."""
+        return -self.hand_chain.pose(self.posture(servo))[:3, 2]
+
+    def solve(self, target_m, servo_start, *, iterations: int = 40,
+              tolerance_m: float = 2e-4) -> tuple[np.ndarray, float]:
+        """Servo-joint values putting the (model) palm centre at target_m; returns (servo, error)."""
+        target = np.asarray(target_m, dtype=float)
+        s = np.clip(np.asarray(servo_start, dtype=float), self.servo_lower(), self.servo_upper())
+        err = np.inf
+        for _ in range(iterations):
+            x = self.hand_position(s)
+            e = target - x
+            err = float(np.linalg.norm(e))
+            if err < tolerance_m:
+                break
+            jac = self.jacobian_m(s, x)
+            step = np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(3), jac.T @ e)
+            norm = np.linalg.norm(step)
+            if norm > 0.2:
+                step *= 0.2 / norm
+            s = np.clip(s + step, self.servo_lower(), self.servo_upper())
+        return s, err
+
+    def jacobian_m(self, servo, x=None, h: float = 1e-4) -> np.ndarray:
+        """d(palm centre)/d(servo joints) by finite differences through the wrist solution."""
+        x = self.hand_position(servo) if x is None else x
+        jac = np.empty((3, len(self.servo_idx)))
+        for k in range(len(self.servo_idx)):
+            d = np.array(servo, dtype=float)
+            d[k] += h
+            jac[:, k] = (self.hand_position(d) - x) / h
+        self.posture(servo)  # leave the warm start at the nominal posture
+        return jac
+
+
+def touched(touch: dict[str, float], threshold_n: float) -> bool:
+    """The reflex trigger: any touch sensor (palm, fingers, thumb) above the threshold. The robot
+    cannot tell the table from an object: whatever it touches, it closes on."""
+    return any(force > threshold_n for force in touch.values())
