@@ -36,3 +36,19 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
+  # Level 2, world awareness (seed 4.2). The near-space map stage goes before these when it lands.
+  # reach: the arm-head map's crude open-loop reach to objects on the table, the measured baseline
+  - stage: reach
+    params: {trials: 20}
+    gate:
+      reach_error_cm: {max: 10.0}     # median palm-to-object: the map gets the hand near
+      found_rate: {min: 0.9}
+    max_attempts: 1
+  # visual_grasp: the map to the vicinity, Broyden visual servoing, reflex grasp; the open-loop
+  # reach + reflex on the same placements is the paired baseline
+  - stage: visual_grasp
+    params: {trials: 20}
+    gate:
+      grasp_success_rate: {min: 0.9}
+      grasp_gain_over_open_loop: {min: 0.05}   # better than open loop, paired
+    max_attempts: 1

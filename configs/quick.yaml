@@ -22,3 +22,10 @@ stages:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}
     max_attempts: 1
+  - stage: reach
+    params: {trials: 4}
+  - stage: visual_grasp
+    params: {trials: 4}
+    gate:
+      grasp_success_rate: {min: 0.75}
+      grasp_gain_over_open_loop: {min: -1.0}   # 4 trials cannot show a paired gain
