@@ -224,12 +224,14 @@ class VisualGraspStage(Stage):
         world, bench, p = ctx.world, self.bench, self.params
         q = bench.family.posture(servo_q)
         world.command_joints("arm", q)
-        for _ in range(max(1, int(round(p.move_timeout_s / (6 * world.dt_s))))):
+        for k in range(max(1, int(round(p.move_timeout_s / (6 * world.dt_s))))):
             bench._step(world, 6)
             if touched(world.touch(), p.touch_threshold_n):
                 world.command_joints("arm", world.read_joints("arm"))
                 return True, bench.physics_steps
-            if np.max(np.abs(world.read_joints("arm") - q)) < 0.01:
+            # settled: the joints stopped (velocity readings carry no encoder noise here, and
+            # a noisy position reading would keep a tolerance test waiting for the timeout)
+            if k >= 2 and np.max(np.abs(world.read_joint_velocities("arm"))) < 0.02:
                 break
         return False, -1
 
