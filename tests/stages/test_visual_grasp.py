@@ -52,3 +52,19 @@ def test_the_gate_fails_when_the_servo_cannot_align(tmp_path, products):
     r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products)
     assert not r.passed
     assert r.metrics["grasp_success_rate"] == 0.0 and r.metrics["aligned_rate"] == 0.0
+
+
+def test_reach_uses_the_reachable_objects_of_a_near_space_map(tmp_path, products):
+    from devstages.perception.near_space_map import MappedObject, NearSpaceMap
+
+    def mapped(i, colour, reachable):
+        return MappedObject(id=i, colour=colour, rgb=(200.0, 0.0, 0.0), shape="sphere",
+                            head_coords=(-0.6, -0.7, 0.18), head_rad=(-0.1, 0.75),
+                            eyes_rad=(0.0, -0.08, 0.08), position_m=(0.3, -0.15, 0.66),
+                            apparent_size_px=8.0, size_m=0.05, reachable=reachable)
+
+    nsm = NearSpaceMap([mapped(0, "red", True), mapped(1, "green", False)])
+    r = run_single_stage("reach", {"trials": 1}, scene=SCENE, out_dir=tmp_path,
+                         products={**products, "near_space_map": nsm})
+    assert r.metrics["trials"] == 2  # the one reachable mapped object, then one placement
+    assert r.metrics["found_rate"] == 1.0 and r.metrics["reach_error_cm"] < 10.0
