@@ -66,6 +66,9 @@ class VisualGraspParams(GraspBenchParams):
     approach_step_m: float = param(0.012, min=0.001, unit="m",
                                    help="how far the servo target slides forward per step")
     max_approach_steps: int = param(14, min=1, help="servo steps of the approach (cap)")
+    max_store_condition: float = param(200.0, min=1.0,
+                                       help="a refined Jacobian more ill-conditioned than this is "
+                                            "not kept in the image_jacobian memory")
     move_timeout_s: float = param(0.4, min=0.02, unit="s", help="time allowed for a servo move")
 
 
@@ -91,7 +94,8 @@ class VisualGraspStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("grasp_success_rate", "open_loop_success_rate", "grasp_gain_over_open_loop",
-                "open_loop_reach_error_cm", "open_loop_reach_success_rate", "servo_steps_median",
+                "open_loop_reach_error_cm", "open_loop_reach_error_max_cm",
+                "open_loop_reach_success_rate", "servo_steps_median",
                 "servo_steps_first_vs_last", "final_alignment_px", "touch_to_close_steps",
                 "aligned_rate", "found_rate", "jacobians_stored", "trials", "images_rendered",
                 "physics_steps")
@@ -104,6 +108,7 @@ class VisualGraspStage(Stage):
             "open_loop_success_rate": "the same, open-loop reach + reflex, same placements",
             "grasp_gain_over_open_loop": "grasp_success_rate - open_loop_success_rate (paired)",
             "open_loop_reach_error_cm": "median palm-to-aim distance of the open-loop reach",
+            "open_loop_reach_error_max_cm": "largest open-loop miss (the workspace's hard end)",
             "open_loop_reach_success_rate": "open-loop reaches within success_tolerance_m",
             "servo_steps_median": "servo steps (exploratory moves included) to align at the "
                                   "pre-grasp point",
@@ -220,7 +225,7 @@ class VisualGraspStage(Stage):
         return _blob_uv(images, self.bench.colours["magenta"]), images
 
     def _move(self, ctx, servo_q) -> tuple[bool, int]:
-        """Command a servo posture and wait until the joints read it; (touched, touch step)."""
+        """Command a servo posture and wait until the joints stop; (touched, touch step)."""
         world, bench, p = ctx.world, self.bench, self.params
         q = bench.family.posture(servo_q)
         world.command_joints("arm", q)
@@ -297,11 +302,15 @@ class VisualGraspStage(Stage):
             if y_new is None:
                 break
             dtheta = theta_new - theta
-            if np.linalg.norm(dtheta) >= p.min_update_rad:
+            # a blocked move (the arm did not get there) says nothing about J: skip it
+            arrived = np.max(np.abs(world.read_joints("arm")
+                                    - bench.family.posture(theta_new))) < 0.03
+            if arrived and np.linalg.norm(dtheta) >= p.min_update_rad:
                 servo.observe(dtheta, y_new - y)
             theta, y = theta_new, y_new
         res["condition"] = condition_number(servo.jacobian)
-        self.memory.store(seen.head_coords, servo.jacobian)
+        if res["condition"] <= p.max_store_condition:
+            self.memory.store(seen.head_coords, servo.jacobian)
         return res
 
     # ---- metrics ----------------------------------------------------------------------------------
@@ -326,6 +335,7 @@ class VisualGraspStage(Stage):
             "grasp_gain_over_open_loop": float((lifted.sum() - ol.sum()) / n)
             if p.compare_open_loop else nan,
             "open_loop_reach_error_cm": 100 * float(np.median(ol_err)) if len(ol_err) else nan,
+            "open_loop_reach_error_max_cm": 100 * float(np.max(ol_err)) if len(ol_err) else nan,
             "open_loop_reach_success_rate": float(np.sum(ol_err <= p.success_tolerance_m) / n)
             if len(ol_err) else nan,
             "servo_steps_median": float(np.median(steps)) if len(steps) else nan,
