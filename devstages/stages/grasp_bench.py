@@ -53,6 +53,11 @@ class GraspBenchParams:
                                       help="shoulder abduction held while grasping (elbow out)")
     pregrasp_distance_m: float = param(0.06, min=0.0, unit="m",
                                        help="pre-grasp point back along the hand axis")
+    map_query_up_m: float = param(0.04, unit="m",
+                                  help="the arm-head map is asked for the marker this far above "
+                                       "the object (inside the babbled region: the marker rides "
+                                       "above the palm); the robot's own arm model then carries "
+                                       "the target back down")
     grasp_height_m: float = param(0.01, unit="m",
                                   help="the palm centre aims this far above the object's centre "
                                        "(the tilted jaws' tips clear the table)")
@@ -192,7 +197,9 @@ class GraspBench:
             target = point
         else:
             head = self.map.frame.coords(point)
-            target = self.marker_chain.position(self.map.arm_for_head(head))
+            up = np.array([0.0, 0.0, self.p.map_query_up_m])
+            query = self.map.frame.coords(point + up)
+            target = self.marker_chain.position(self.map.arm_for_head(query)) - up
         return Perceived(colour, head, world.read_joints(NECK), world.read_joints(EYES), point,
                          target, used)
 

@@ -90,6 +90,7 @@ class VisualGraspStage(Stage):
     default_gate = {"grasp_success_rate": {"min": 0.9},
                     "grasp_gain_over_open_loop": {"min": 0.05}}
     summary = "arm-head map to the object's vicinity, Broyden visual servoing, reflex grasp"
+    retry_keeps_learning = True  # the image_jacobian memory carries over to a retry
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
