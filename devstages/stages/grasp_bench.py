@@ -71,8 +71,10 @@ class GraspBenchParams:
     push_through_m: float = param(0.015, min=0.0, unit="m",
                                   help="the approach aims this far beyond the target, so the "
                                        "palm meets an object that is a little further")
-    touch_threshold_n: float = param(0.5, min=0.0, unit="N",
-                                     help="touch force that triggers the reflex")
+    touch_threshold_n: float = param(0.1, min=0.0, unit="N",
+                                     help="touch force that triggers the reflex (a 50 g ball "
+                                          "rolls away from a jaw that pushes it with less than "
+                                          "0.5 N)")
     lift_m: float = param(0.08, min=0.0, unit="m", help="lift after closing")
     hold_s: float = param(1.0, min=0.0, unit="s", help="time the object must stay up")
     success_rise_m: float = param(0.05, min=0.0, unit="m", help="rise that counts as lifted")

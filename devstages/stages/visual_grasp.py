@@ -203,8 +203,11 @@ class VisualGraspStage(Stage):
         f, bench = self.bench.family, self.bench
         q = f.posture(servo_q)
         offset = bench.marker_chain.position(q) - bench.hand_chain.position(q)
+        axis = f.approach_axis(servo_q)
+        if distance_m < 0.0:  # pushing through: horizontally, so the jaws do not dig into the table
+            axis = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
         aim = (seen.fixation_m + np.array([0.0, 0.0, self.params.grasp_height_m])
-               - distance_m * f.approach_axis(servo_q) + offset)
+               - distance_m * axis + offset)
         return np.concatenate([project(aim, eyes[e], world.camera_intrinsics(e))[0][0]
                                for e in ("left", "right")])
 
