@@ -68,7 +68,7 @@ class GraspBenchParams:
     via_height_m: float = param(0.06, min=0.0, unit="m",
                                 help="the reach first goes this far above the pre-grasp point, "
                                      "so the forearm does not drag over the table edge")
-    push_through_m: float = param(0.015, min=0.0, unit="m",
+    push_through_m: float = param(0.03, min=0.0, unit="m",
                                   help="the approach aims this far beyond the target, so the "
                                        "palm meets an object that is a little further")
     touch_threshold_n: float = param(0.1, min=0.0, unit="N",

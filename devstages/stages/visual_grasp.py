@@ -303,6 +303,8 @@ class VisualGraspStage(Stage):
                     frames.append(("touch", world.render_eyes()["left"]))
                 break
             y_new, _ = self._look(ctx)
+            if y_new is None:  # the marker was not seen (pixel noise, the object in front): look again
+                y_new, _ = self._look(ctx)
             if y_new is None:
                 break
             dtheta = theta_new - theta
