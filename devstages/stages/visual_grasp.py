@@ -166,11 +166,16 @@ class VisualGraspStage(Stage):
             return out
         if frames is not None:
             frames.append(("foveated", world.render_eyes()["left"]))
-        grasp, pre, via, _ = bench.grasp_plan(seen.target_m)
-        if p.compare_open_loop:
+        grasp, pre, via, axis = bench.grasp_plan(seen.target_m)
+        if p.compare_open_loop:  # the same approach, pushing through as far, without vision
+            horizontal = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
+            push, _ = bench.family.solve(bench.family.hand_position(grasp)
+                                         + p.push_through_m * horizontal, grasp)
             bench.reach_pregrasp(ctx, pre, via)
             move = bench.reach(ctx, bench.family.posture(grasp), reflex=True)
             out["open_loop_reach_error_m"] = bench._score_reach(world, start)
+            if not move.touched:
+                move = bench.reach(ctx, bench.family.posture(push), reflex=True)
             if move.touched:
                 bench.close_lift_hold(ctx, move.touch_step)
                 out["open_loop_lifted"] = bench._score_hold(world, name, start)["lifted"]
