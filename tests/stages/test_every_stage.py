@@ -15,6 +15,16 @@ from devstages.stages.registry import STAGES, stage_class
 HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
 SMALL_IMAGES = {"width_px": 64, "height_px": 48}
+GRASP_BALL = {"name": "ball", "shape": "sphere", "colour": "red", "size_m": 0.05,
+              "position_m": [0.3, -0.15, 0.0]}
+
+
+def _grasp_products():
+    from devstages.bench.world_awareness import kinematic_arm_head_map
+
+    return {"arm_head_map": kinematic_arm_head_map(samples=300)}
+
+
 TINY = {
     # each with a gate that always passes: this test checks the contract, not performance
     "vergence": dict(params={"trials": 2, "pursuit_steps": 8},
@@ -30,6 +40,13 @@ TINY = {
                                                      {"name": "boundary", "movements": 1}],
                                    "grid_movements": 0, "switch_trials": 0},
                            gate={"control_dt_ms": {"min": 0}}),
+    # world awareness: a kinematic arm-head map stands in for the babbled one
+    "reach": dict(params={"trials": 2},
+                  scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                  gate={"trials": {"min": 0}}, products=_grasp_products),
+    "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0},
+                         scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                         gate={"trials": {"min": 0}}, products=_grasp_products),
 }
 
 
@@ -54,15 +71,16 @@ def _product_bytes(result, name):
 def test_stage_contract_and_same_seed_twice(name, tmp_path):
     cls = stage_class(name)
     tiny = TINY[name]
+    products = tiny["products"]() if "products" in tiny else None
     runs = [run_single_stage(name, tiny["params"], robot=tiny.get("robot", "baltazar"),
                              scene=tiny["scene"], seed=11, out_dir=tmp_path / f"r{i}",
-                             gate=tiny["gate"]) for i in range(2)]
+                             gate=tiny["gate"], products=products) for i in range(2)]
     first, second = runs
     declared = cls.metric_names(_params(cls, tiny["params"]))
     for metric in declared:
         value = first.metrics[metric]
         assert isinstance(value, float) and math.isfinite(value), (metric, value)
-    assert set(first.products) == set(cls.provides)
+    assert set(first.products) - set(products or {}) == set(cls.provides)
     assert first.metrics == second.metrics
     for product in cls.provides:
         assert _product_bytes(first, product) == _product_bytes(second, product)
