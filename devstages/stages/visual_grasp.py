@@ -97,7 +97,8 @@ class VisualGraspStage(Stage):
         return ("grasp_success_rate", "open_loop_success_rate", "grasp_gain_over_open_loop",
                 "open_loop_reach_error_cm", "open_loop_reach_error_max_cm",
                 "open_loop_reach_success_rate", "servo_steps_median",
-                "servo_steps_first_vs_last", "final_alignment_px", "touch_to_close_steps",
+                "servo_steps_first_vs_last", "servo_steps_explored_median",
+                "servo_steps_recalled_median", "final_alignment_px", "touch_to_close_steps",
                 "aligned_rate", "found_rate", "jacobians_stored", "trials", "images_rendered",
                 "physics_steps")
 
@@ -115,6 +116,10 @@ class VisualGraspStage(Stage):
                                   "pre-grasp point",
             "servo_steps_first_vs_last": "mean servo steps of the first quarter of the trials "
                                          "over the last quarter (> 1: servoing improved)",
+            "servo_steps_explored_median": "servo steps of trials that had to explore (no stored "
+                                           "Jacobian near)",
+            "servo_steps_recalled_median": "servo steps of trials that started from a stored "
+                                           "Jacobian (what the memory saves)",
             "final_alignment_px": "median image error (largest coordinate) when aligned",
             "touch_to_close_steps": "median physics steps from first touch to both jaws "
                                     "squeezing",
@@ -340,6 +345,9 @@ class VisualGraspStage(Stage):
         first_last = (float(np.mean(steps[:quarter]) / max(np.mean(steps[-quarter:]), 1.0))
                       if len(steps) >= 2 else float("nan"))
         nan = float("nan")
+        explored = [r["servo_steps"] for r in results if r.get("explored")]
+        recalled = [r["servo_steps"] for r in results
+                    if "servo_steps" in r and not r.get("explored") and r.get("aligned")]
         return {
             "grasp_success_rate": float(lifted.sum() / n),
             "open_loop_success_rate": float(ol.sum() / n) if p.compare_open_loop else nan,
@@ -351,6 +359,8 @@ class VisualGraspStage(Stage):
             if len(ol_err) else nan,
             "servo_steps_median": float(np.median(steps)) if len(steps) else nan,
             "servo_steps_first_vs_last": first_last,
+            "servo_steps_explored_median": float(np.median(explored)) if explored else nan,
+            "servo_steps_recalled_median": float(np.median(recalled)) if recalled else nan,
             "final_alignment_px": float(np.median(aligned)) if aligned else nan,
             "touch_to_close_steps": float(np.median(close)) if close else nan,
             "aligned_rate": float(len(aligned) / n),
