@@ -46,7 +46,7 @@ def broyden_update(jacobian, dtheta, dy, alpha: float = 0.5, *,
 
 
 def control_step(jacobian, error_px, *, law: str = "exponential", gain: float = 0.6,
-                 speed: float = 0.05, max_step: float = 0.15, rcond: float = 0.02) -> np.ndarray:
+                 speed: float = 0.05, max_step: float = 0.15, rcond: float = 0.005) -> np.ndarray:
     """dtheta = g(J^+ (y* - y)); `error_px` is y* - y.
 
     exponential: g(d) = gain * d.   linear: g(d) = d * min(1, speed / |d|) (constant step length

@@ -66,6 +66,10 @@ class VisualGraspParams(GraspBenchParams):
     approach_step_m: float = param(0.012, min=0.001, unit="m",
                                    help="how far the servo target slides forward per step")
     max_approach_steps: int = param(14, min=1, help="servo steps of the approach (cap)")
+    blocked_rad: float = param(0.03, min=0.0, unit="rad",
+                               help="an approach move that stops this far from its command, "
+                                    "twice in a row, is felt as contact (proprioception) and "
+                                    "triggers the reflex like touch")
     max_store_condition: float = param(200.0, min=1.0,
                                        help="a refined Jacobian more ill-conditioned than this is "
                                             "not kept in the image_jacobian memory")
@@ -189,6 +193,7 @@ class VisualGraspStage(Stage):
         bench.reach_pregrasp(ctx, pre, via)
         if frames is not None:
             frames.append(("open-loop reach", world.render_eyes()["left"]))
+        self._blocked = False
         servo = self._servo(ctx, k, seen, pre, frames)
         out.update(servo)
         if servo["touched"]:
@@ -242,6 +247,7 @@ class VisualGraspStage(Stage):
         """Command a servo posture and wait until the joints stop; (touched, touch step)."""
         world, bench, p = ctx.world, self.bench, self.params
         q = bench.family.posture(servo_q)
+        self._blocked = False
         world.command_joints("arm", q)
         for k in range(max(1, int(round(p.move_timeout_s / (6 * world.dt_s))))):
             bench._step(world, 6)
@@ -251,6 +257,10 @@ class VisualGraspStage(Stage):
             # settled: the joints stopped (velocity readings carry no encoder noise here, and
             # a noisy position reading would keep a tolerance test waiting for the timeout)
             if k >= 2 and np.max(np.abs(world.read_joint_velocities("arm"))) < 0.02:
+                # stopped short of the command: something the touch pads do not cover (the
+                # palm's edge, the wrist) holds the arm; the joints feel it
+                self._blocked = bool(np.max(np.abs(world.read_joints("arm") - q))
+                                     > p.blocked_rad)
                 break
         return False, -1
 
@@ -282,7 +292,7 @@ class VisualGraspStage(Stage):
             res["explored"] = True
         servo = BroydenServo(jac, alpha=p.broyden_alpha, law=p.law, gain=p.gain,
                              speed=p.linear_speed_rad, max_step=p.max_step_rad)
-        distance, phase = p.pregrasp_distance_m, "align"
+        distance, phase, blocked_steps = p.pregrasp_distance_m, "align", 0
         lower, upper = bench.family.servo_lower(), bench.family.servo_upper()
         for step_index in range(p.max_servo_steps + p.max_approach_steps):
             target = self._desired_px(world, eyes, seen, theta, distance)
@@ -307,6 +317,10 @@ class VisualGraspStage(Stage):
                 error = self._desired_px(world, eyes, seen, theta, distance) - y
             theta_new = np.clip(theta + servo.command(error), lower, upper)
             hit, when = self._move(ctx, theta_new)
+            blocked_steps = blocked_steps + 1 if (phase == "approach" and self._blocked) else 0
+            if not hit and blocked_steps >= 2:  # held twice in the approach: contact felt
+                hit, when = True, bench.physics_steps
+                res["touched_by"] = "blocked"
             if hit:
                 res.update(touched=True, touch_step=when)
                 if frames is not None:
