@@ -18,7 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness")
+AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness",
+         "devstages.bench.near_space", "devstages.bench.world_awareness")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -106,7 +107,3 @@ def main(args) -> int:
                                              indent=2) + "\n")
     sys.stdout.flush()
     return 0
-
-
-# world awareness (near_space_map), appended by its engineer
-AREAS = AREAS + ("devstages.bench.world_awareness",)

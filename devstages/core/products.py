@@ -10,6 +10,7 @@ PRODUCT_TYPES: dict[str, str] = {
     "arm_head_map": "devstages.learning.arm_head_map:ArmHeadMap",
     "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
     "claims": "devstages.metrics.claims:ClaimsTable",
+    "image_jacobian": "devstages.control.broyden:JacobianMemory",
 }
 
 _SHIPPED = dict(PRODUCT_TYPES)

@@ -13,6 +13,8 @@ STAGES: dict[str, str] = {
     "arm_head_map": "devstages.stages.arm_head_map:ArmHeadMapStage",
     "reaching_study": "devstages.stages.reaching_study:ReachingStudyStage",
     "near_space_map": "devstages.stages.near_space_map:NearSpaceMapStage",
+    "reach": "devstages.stages.reach:ReachStage",
+    "visual_grasp": "devstages.stages.visual_grasp:VisualGraspStage",
 }
 
 # the shipped table, so a listing can tell built-in entries from ones a test or a user adds at

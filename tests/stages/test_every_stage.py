@@ -12,6 +12,16 @@ from near_space_helpers import synthetic_arm_head_map
 HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
 SMALL_IMAGES = {"width_px": 64, "height_px": 48}
+GRASP_BALL = {"name": "ball", "shape": "sphere", "colour": "red", "size_m": 0.05,
+              "position_m": [0.3, -0.15, 0.0]}
+
+
+def _grasp_products():
+    from devstages.bench.world_awareness import kinematic_arm_head_map
+
+    return {"arm_head_map": kinematic_arm_head_map(samples=300)}
+
+
 TINY = {
     # each with a gate that always passes: this test checks the contract, not performance
     "vergence": dict(params={"trials": 2, "pursuit_steps": 8},
@@ -35,6 +45,13 @@ TINY = {
                                                      {"name": "boundary", "movements": 1}],
                                    "grid_movements": 0, "switch_trials": 0},
                            gate={"control_dt_ms": {"min": 0}}),
+    # world awareness: a kinematic arm-head map stands in for the babbled one
+    "reach": dict(params={"trials": 2},
+                  scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                  gate={"trials": {"min": 0}}, products=_grasp_products),
+    "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0, "memory_radius": 1.0},
+                         scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                         gate={"trials": {"min": 0}}, products=_grasp_products),
 }
 
 
