@@ -16,10 +16,14 @@ scene:
     - {name: green_block, shape: box, colour: green, size_m: 0.04, position_m: [0.38, 0.02, 0.0]}
     - {name: blue_cylinder, shape: cylinder, colour: blue, size_m: 0.04, height_m: 0.06,
        position_m: [0.34, 0.15, 0.0]}
-  # the demonstrator across the table (the imitation stages). Kinematic and collision-free; the
-  # earlier stages look at the near space and never at it. Seated 5 cm nearer than its default
-  # so that both can reach the table's middle band (x 0.27-0.38 m)
-  demonstrator: {shoulder_m: [0.80, 0.0, 0.85], rest_hand_m: [0.62, 0.0, 0.72]}
+    # the experimenter's box: more objects for the near-space map's random scenes, parked
+    # under the floor (out of every view) until a trial puts them on the table
+    - {name: yellow_ball, shape: sphere, colour: yellow, size_m: 0.04, kinematic: true,
+       on_table: false, position_m: [0.0, -2.0, -5.0]}
+    - {name: purple_block, shape: box, colour: purple, size_m: 0.035, kinematic: true,
+       on_table: false, position_m: [0.0, -2.2, -5.0]}
+    - {name: cyan_cylinder, shape: cylinder, colour: cyan, size_m: 0.035, height_m: 0.05,
+       kinematic: true, on_table: false, position_m: [0.0, -2.4, -5.0]}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state
@@ -38,17 +42,34 @@ stages:
     params: {samples: 300, babbling: motor, compare_babbling: true, test_targets: 40,
              test_postures: 40}
     gate:
-      reach_error_cm: {max: 2.5}      # held-out targets, hand marker to the fixated target
+      reach_error_cm: {max: 2.5}      # targets drawn in the table-top zone (not on the synergy)
       look_error_px: {max: 4.0}       # held-out postures, hand from both image centres
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
-  # level 3, imitation (seed 2.6 and section 3): predict the demonstrator's reaching goal from the
-  # eyes, reach for it with the multimodal VITE controller, in turns
-  - stage: imitate_reach
-    params: {rounds: 20, predictor: nearest, response: turn}
+  # level 2, world awareness (seed section 4.2): the near-space map. 15 random scenes of 3-6
+  # objects (about 65 objects) are mapped and scored, then the configured scene is mapped and
+  # handed to the reaching stages
+  - stage: near_space_map
+    params: {scenes: 15}
     gate:
-      goal_accuracy: {min: 0.95}        # the seed's nearest-target rule, final decisions
-      decision_time_frac: {max: 0.8}    # median final decision / reach duration
-      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+      detection_recall: {min: 0.9}
+      detection_precision: {min: 0.9}
+      localization_error_cm: {max: 2.0}
+      reachable_accuracy: {min: 0.9}
+    max_attempts: 1                   # a retry would only re-measure: nothing is learned
+  # reach: the arm-head map's crude open-loop reach to objects on the table, the measured baseline
+  - stage: reach
+    params: {trials: 20}
+    gate:
+      reach_error_cm: {max: 10.0}     # median palm-to-object: the map gets the hand near
+      found_rate: {min: 0.9}
+    max_attempts: 1
+  # visual_grasp: the map to the vicinity, Broyden visual servoing, reflex grasp; the open-loop
+  # reach + reflex on the same placements is the paired baseline
+  - stage: visual_grasp
+    params: {trials: 20}
+    gate:
+      grasp_success_rate: {min: 0.9}
+      grasp_gain_over_open_loop: {min: 0.05}   # better than open loop, paired
     max_attempts: 1

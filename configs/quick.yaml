@@ -1,5 +1,6 @@
-# The smoke run of every stage: configs/pathway.yaml with few trials (about a minute on 2 cores).
-extends: pathway.yaml
+# The smoke run of every stage: configs/imitation.yaml (all of Table 1) with few trials, plus the
+# reaching primitive.
+extends: imitation.yaml
 name: quick
 stages:
   - stage: vergence
@@ -7,21 +8,32 @@ stages:
   - stage: arm_head_map
     params: {samples: 80, compare_babbling: false, test_targets: 10, test_postures: 10,
              curve_samples: [10, 25, 50, 80]}
+  - stage: near_space_map
+    params: {scenes: 3}
   # the EPFL reaching primitive on baltazar's 6-dof arm (configs/reaching_study.yaml is the full
   # study on HOAP-2): the adaptive controller reaches centre targets and a switched target
   - stage: reaching_study
     name: reaching
     params:
-      go_compare_ramp_steps: 0
+      movement_seeds: 1
+      max_steps: 800
       movement_sets:
-        - {name: centre, movements: 2}
+        - {name: centre, movements: 1}
         - {name: boundary, movements: 1, near_limit_joints: 2}
       grid_movements: 0
       switch_trials: 1
+      plots: false                # the full study draws them; a smoke run checks the controller
     gate:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}
     max_attempts: 1
+  - stage: reach
+    params: {trials: 4}
+  - stage: visual_grasp
+    params: {trials: 4}
+    gate:
+      grasp_success_rate: {min: 0.75}
+      grasp_gain_over_open_loop: {min: 0.0}    # 4 trials: at least not worse than open loop
   # the reaching-imitation game, a few rounds
   - stage: imitate_reach
     params: {rounds: 4}

@@ -200,7 +200,8 @@ def test_grid_keys_are_checked_before_anything_runs(write_config, fake_registry,
          "stages.learner.params.rate=\"fast\")"),
         (["--grid", "stages.learner.params.rate"], "--grid: stages.learner.params.rate: "
          "expected KEY.PATH=v1,v2,..."),
-        (["--grid", "seed=1,1"], "a value is listed twice"),
+        (["--grid", "stages.learner.params.rate=1,1"], "a value is listed twice"),
+        (["--grid", "seed=1,2"], "--grid: seed: seeds are swept by --seeds N"),
         (["--seeds", "0"], "--seeds: expected at least 1"),
         (["--address", "ray://x:10001"], "--address: only with --backend ray"),
     ]
@@ -225,3 +226,17 @@ def test_ray_backend_without_ray_is_one_line(write_config, fake_registry, tmp_pa
     assert err == "devstages: --backend: ray: Ray is not installed; install the extra: " \
                   "pip install 'devstages[ray]'\n"
     assert not out.exists()
+
+
+def test_relative_out_folder_and_one_blas_thread_per_run(write_config, fake_registry, tmp_path,
+                                                         monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", str(write_config(CONFIG)), "--out", "rel", "--quiet"]) == 0
+    s = sweep_json(tmp_path / "rel")
+    assert [r["status"] for r in s["runs"]] == ["passed"]
+    # multi-threaded BLAS sums in another order: each run gets one thread, so a run's metrics
+    # do not depend on the machine (Ray's workers have one too)
+    from devstages.sweep.task import BLAS_THREAD_VARIABLES, _child_env
+
+    env = _child_env({"sys_path": []})
+    assert all(env[name] == "1" for name in BLAS_THREAD_VARIABLES)

@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness",
+         "devstages.bench.near_space", "devstages.bench.world_awareness",
          "devstages.bench.imitation")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 

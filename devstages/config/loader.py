@@ -312,7 +312,45 @@ def check_robot_folder(robot_dir: Path):
         raise InputError(shown, "", f"invalid robot description: {exc}") from None
     if not spec.urdf_path.is_file():
         raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+    for key, message in _robot_urdf_problems(spec):
+        raise InputError(shown, key, message)
     return spec
+
+
+def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
+    """What robot.yaml names must exist in its URDF (joints of each group, links of tips,
+    cameras and touch sensors) and the home posture within the URDF limits: checked here so a
+    misnamed joint is bad input before a simulator opens, not a crash when the world loads."""
+    import xml.etree.ElementTree as ET
+
+    from devstages.sim.urdf_chain import parse_joints
+
+    try:
+        joints = parse_joints(spec.urdf_path)
+    except (ET.ParseError, AttributeError, ValueError) as exc:
+        return [("urdf", f"cannot read the URDF {spec.urdf_path.name}: {exc}")]
+    by_name = {j.name: j for j in joints.values()}
+    links = set(joints) | {j.parent for j in joints.values()}
+    problems = []
+    for group in spec.groups.values():
+        unknown = [j for j in group.joints if j not in by_name]
+        if unknown:
+            problems.append((f"groups.{group.name}.joints", "not joints of the URDF: "
+                             + ", ".join(unknown) + did_you_mean(unknown[0], by_name)))
+            continue
+        for joint, q in zip(group.joints, spec.home.get(group.name, ())):
+            j = by_name[joint]
+            if j.kind != "continuous" and not j.lower - 1e-9 <= q <= j.upper + 1e-9:
+                problems.append((f"home.{group.name}", f"{joint} = {q:g} is outside its URDF "
+                                 f"limits [{j.lower:g}, {j.upper:g}]"))
+    for section, names in (("tips", spec.tips),
+                           ("cameras", {n: c.link for n, c in spec.cameras.items()}),
+                           ("touch", spec.touch)):
+        for name, link in names.items():
+            if link not in links:
+                problems.append((f"{section}.{name}", f"'{link}' is not a link of the URDF"
+                                 + did_you_mean(link, links)))
+    return problems
 
 
 def robot_fingerprint(robot_dir: Path) -> str:
@@ -332,7 +370,7 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
                 available_products: Iterable[str] = ()) -> RunConfig:
     """Load, merge, override and validate a curriculum completely (no simulation)."""
     from devstages.sim.scene_config import SceneConfig, scene_problems
-    from devstages.stages.registry import STAGES
+    from devstages.stages.registry import stage_table as registered_stages
 
     path = Path(path)
     shown = str(path)
@@ -341,7 +379,9 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
         _apply_override(tree, text)
     data = tree.data
     src = tree.source
-    table = dict(stage_table if stage_table is not None else STAGES)
+    # registered names (built-in, entry points); a 'module:Class' a config names is added as
+    # it resolves, so the scheduler (and a sweep's worker) find the same class
+    table = dict(stage_table if stage_table is not None else registered_stages())
 
     for key in data:
         if key not in TOP_LEVEL_KEYS:
@@ -369,7 +409,8 @@ def load_config(path: str | Path, overrides: Iterable[str] = (),
     provider: dict[str, str] = {}
     warnings: list[str] = []
     for i, item in enumerate(raw_stages):
-        entry = _stage_entry(item, i, src, table, scene, robot_spec)
+        entry = _stage_entry(item, i, src, table, scene, robot_spec,
+                             registered=stage_table is None)
         if entry.label in {e.label for e in entries}:
             raise InputError(src(("stages", i, "name")), format_path(("stages", i, "name")),
                              f"label '{entry.label}' is used twice; give each stage a unique "
@@ -406,8 +447,31 @@ def _stage_cls(table, name):
     return stage_class(name, table)
 
 
-def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
-                 robot) -> StageEntry:
+def _resolve_stage(stage: str, table: dict, src, base: tuple, registered: bool):
+    """The class `stage` names (registered or 'package.module:Class'), checked against the
+    stage contract; bad input (file: stages[i].stage: why) if it is unknown, does not import or
+    breaks the contract. The resolved class goes into `table`. `registered`: `table` is the
+    registry's (so a name two packages register is refused), not one a caller gave."""
+    from devstages.core.plugins import PluginError, is_class_path
+    from devstages.stages.registry import resolve_stage
+
+    where = base + ("stage",)
+    try:
+        cls, _ = resolve_stage(stage, None if registered else table)
+    except KeyError:
+        hint = did_you_mean(stage, table)
+        raise InputError(src(where), format_path(where), f"unknown stage '{stage}'" + hint
+                         + ("" if "did you mean" in hint else
+                            " (or name a class as 'package.module:Class')")) from None
+    except PluginError as exc:
+        raise InputError(src(where), format_path(where), str(exc)) from None
+    if is_class_path(stage):
+        table[stage] = cls
+    return cls
+
+
+def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
+                 registered: bool = True) -> StageEntry:
     base = ("stages", i)
     if not isinstance(item, Mapping):
         raise InputError(src(base), format_path(base),
@@ -420,15 +484,14 @@ def _stage_entry(item: Any, i: int, src, table: Mapping[str, Any], scene,
     stage = item.get("stage")
     if not isinstance(stage, str):
         raise InputError(src(base), format_path(base + ("stage",)),
-                         "required: the registered stage name")
-    if stage not in table:
-        raise InputError(src(base + ("stage",)), format_path(base + ("stage",)),
-                         f"unknown stage '{stage}'" + did_you_mean(stage, table))
-    label = item.get("name", stage)
+                         "required: a registered stage name (devstages stages) or "
+                         "'package.module:Class'")
+    cls = _resolve_stage(stage, table, src, base, registered)
+    # a stage named by its class path is labelled by the class's name unless given one
+    label = item.get("name", cls.name if ":" in stage else stage)
     if not isinstance(label, str) or not label or "/" in label or " " in label:
         raise InputError(src(base + ("name",)), format_path(base + ("name",)),
                          "expected a label without spaces or '/'")
-    cls = _stage_cls(table, stage)
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
     for key, message in cls.check_params(params, scene, robot):
         where = base + ("params", key)

@@ -57,6 +57,15 @@ class SweepProgress:
         return time.monotonic() - self._last >= self.heartbeat_s
 
 
+def _outcome_text(result: dict) -> str:
+    if result["status"] == "passed":
+        return "passed"
+    if result["status"] == "failed":
+        failed = result.get("failed")
+        return "gate failed" + (f" ({failed['stage']}: {failed['reason']})" if failed else "")
+    return result["status"] + (f": {result['error']}" if result.get("error") else "")
+
+
 def _duration(seconds: float) -> str:
     seconds = int(round(seconds))
     if seconds < 90:
@@ -95,7 +104,8 @@ class Sweep:
 
     def _earlier_results(self) -> None:
         """Keep what an earlier invocation finished; clear what it left unfinished."""
-        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        if not self.runs_dir.is_dir():
+            return
         for partial in self.runs_dir.glob("*.partial"):
             shutil.rmtree(partial, ignore_errors=True)
         for spec in self.plan.runs:
@@ -119,12 +129,13 @@ class Sweep:
         pending = [s for s in self.plan.runs if s.run_id not in self.results]
         kept = len(self.results)
         self.progress.total = len(self.plan.runs)
-        self.write_reports(plots=False)
         if not pending:
             self.progress.line(f"sweep: all {kept} run(s) finished earlier")
             self.status = "done"
             return self.write_reports()
-        backend = self.backend_factory()
+        backend = self.backend_factory()  # before anything is written: it may be bad input
+        self.runs_dir.mkdir(parents=True, exist_ok=True)
+        self.write_reports(plots=False)
         self.backend_description = getattr(backend, "describe", lambda: self.backend_name)()
         self.progress.line(f"sweep: {len(self.plan.runs)} run(s) ({len(self.plan.points)} grid "
                            f"point(s) x {len(self.plan.seeds)} seed(s)), {kept} finished "
@@ -162,11 +173,7 @@ class Sweep:
         self.results[result["run_id"]] = result
         self.progress.finished_here += 1
         self._wall_here += result["wall_s"] or 0.0
-        detail = {"passed": "passed", "failed": "gate failed" + (
-            f" ({result['failed']['stage']}: {result['failed']['reason']})"
-            if result.get("failed") else "")}.get(result["status"], result["status"]
-                                                  + (f": {result['error']}"
-                                                     if result.get("error") else ""))
+        detail = _outcome_text(result)
         self.progress.line(f"[{len(self.results)}/{len(self.plan.runs)}] {result['run_id']}: "
                            f"{detail} in {result['wall_s']:.1f} s   "
                            f"{self._status_line(running)}")

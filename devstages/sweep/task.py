@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 import devstages
+from devstages import BLAS_THREAD_VARIABLES
 
 EXIT_INTERRUPTED = 130
 STOP_GRACE_S = 20.0  # after SIGINT, how long a run may take to close its log and summary
@@ -64,12 +65,19 @@ def _child_env(payload: dict) -> dict:
     paths = [here] + [p for p in payload.get("sys_path", []) if os.path.isdir(p)]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env["PYTHONUNBUFFERED"] = "1"
+    # one BLAS thread per run: K runs share K cores without oversubscription, and the metrics
+    # do not depend on the machine's core count (multi-threaded BLAS sums in another order,
+    # which changes the reaching study's metrics in the 3rd digit); Ray sets OMP_NUM_THREADS=1
+    # in its workers anyway, so local and Ray runs agree
+    for name in BLAS_THREAD_VARIABLES:
+        env[name] = "1"
     return env
 
 
 def start(task_dir: Path, payload: dict) -> subprocess.Popen:
     """Lay out the task and start its child process (in its own session, so a terminal's
     Ctrl-C reaches only the sweep, which then stops each run once, cleanly)."""
+    task_dir = Path(task_dir).resolve()  # the child runs inside it
     lay_out(task_dir, payload)
     log = open(task_dir / "output.log", "wb")
     try:

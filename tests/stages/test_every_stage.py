@@ -3,18 +3,25 @@ numbers, declared products are provided, and the same seed gives the same metric
 
 A new stage must add a tiny configuration here (the test fails until it does)."""
 
-import json
-import math
-
 import pytest
 
-from devstages.config.dataclass_io import to_plain
-from devstages.core.testing import run_single_stage
 from devstages.stages.registry import STAGES, stage_class
+from devstages.testing import check_stage, contract_problems
+from near_space_helpers import synthetic_arm_head_map
 
 HELD_TARGET = {"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.03,
                "kinematic": True, "on_table": False, "position_m": [0.4, 0.0, 0.8]}
 SMALL_IMAGES = {"width_px": 64, "height_px": 48}
+GRASP_BALL = {"name": "ball", "shape": "sphere", "colour": "red", "size_m": 0.05,
+              "position_m": [0.3, -0.15, 0.0]}
+
+
+def _grasp_products():
+    from devstages.bench.world_awareness import kinematic_arm_head_map
+
+    return {"arm_head_map": kinematic_arm_head_map(samples=300)}
+
+
 TINY = {
     # each with a gate that always passes: this test checks the contract, not performance
     "vergence": dict(params={"trials": 2, "pursuit_steps": 8},
@@ -24,6 +31,14 @@ TINY = {
                                  "curve_samples": [10, 25]},
                          scene={"image": SMALL_IMAGES, "objects": [HELD_TARGET]},
                          gate={"samples": {"min": 0}}),
+    "near_space_map": dict(params={"scenes": 1, "objects_per_scene": [2, 2]},
+                           scene={"image": SMALL_IMAGES, "objects": [
+                               {"name": "ball", "shape": "sphere", "colour": "red",
+                                "size_m": 0.05, "position_m": [0.3, -0.05, 0.0]},
+                               {"name": "block", "shape": "box", "colour": "green",
+                                "size_m": 0.04, "position_m": [0.38, 0.05, 0.0]}]},
+                           products=lambda: {"arm_head_map": synthetic_arm_head_map(60)},
+                           gate={"scenes": {"min": 0}}),
     "reaching_study": dict(robot="hoap2_arm", scene={"table": False, "objects": []},
                            params={"max_steps": 60, "go_compare_ramp_steps": 0,
                                    "movement_sets": [{"name": "centre", "movements": 1},
@@ -40,6 +55,13 @@ TINY = {
                                   {"name": "blue_cylinder", "shape": "cylinder",
                                    "colour": "blue", "position_m": [0.35, 0.1, 0]}]},
                           gate={"rounds": {"min": 0}}),
+    # world awareness: a kinematic arm-head map stands in for the babbled one
+    "reach": dict(params={"trials": 2},
+                  scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                  gate={"trials": {"min": 0}}, products=_grasp_products),
+    "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0, "memory_radius": 1.0},
+                         scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
+                         gate={"trials": {"min": 0}}, products=_grasp_products),
 }
 
 
@@ -49,36 +71,16 @@ def test_every_registered_stage_has_a_tiny_config():
 
 @pytest.mark.parametrize("name", sorted(STAGES))
 def test_defaults_construct_and_declare_gated_metrics(name):
-    cls = stage_class(name)
-    params = cls.Params()
-    metrics = set(cls.metric_names(params))
-    assert metrics and set(cls.default_gate) <= metrics
-    assert json.dumps(to_plain(params))  # every default is plain data (it goes into config.yaml)
-
-
-def _product_bytes(result, name):
-    return (result.out_dir / result.summary["stages"][0]["products"][name]).read_bytes()
+    assert contract_problems(stage_class(name)) == []
 
 
 @pytest.mark.parametrize("name", sorted(TINY))
 def test_stage_contract_and_same_seed_twice(name, tmp_path):
-    cls = stage_class(name)
+    """devstages.testing.check_stage, as a lab tests its own stage: metrics declared and finite,
+    the declared products provided, of their registered types and reloadable, and the same
+    seed twice gives the same metrics and product files."""
     tiny = TINY[name]
-    runs = [run_single_stage(name, tiny["params"], robot=tiny.get("robot", "baltazar"),
-                             scene=tiny["scene"], seed=11, out_dir=tmp_path / f"r{i}",
-                             gate=tiny["gate"]) for i in range(2)]
-    first, second = runs
-    declared = cls.metric_names(_params(cls, tiny["params"]))
-    for metric in declared:
-        value = first.metrics[metric]
-        assert isinstance(value, float) and math.isfinite(value), (metric, value)
-    assert set(first.products) == set(cls.provides)
-    assert first.metrics == second.metrics
-    for product in cls.provides:
-        assert _product_bytes(first, product) == _product_bytes(second, product)
-
-
-def _params(cls, overrides):
-    from devstages.config.dataclass_io import build
-
-    return build(cls.Params, overrides, ("params",), lambda path: "test")
+    products = tiny["products"]() if "products" in tiny else None  # earlier stages' products
+    check = check_stage(name, tmp_path, tiny["params"], robot=tiny.get("robot", "baltazar"),
+                        scene=tiny["scene"], seed=11, gate=tiny["gate"], products=products)
+    assert set(check.runs[0].products) == set(stage_class(name).provides)
