@@ -8,6 +8,7 @@ import importlib
 PRODUCT_TYPES: dict[str, str] = {
     "arm_head_map": "devstages.learning.arm_head_map:ArmHeadMap",
     "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
+    "task_description": "devstages.imitation.task_description:TaskDescription",
 }
 
 

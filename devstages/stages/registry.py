@@ -8,6 +8,7 @@ STAGES: dict[str, str] = {
     "vergence": "devstages.stages.vergence:VergenceStage",
     "arm_head_map": "devstages.stages.arm_head_map:ArmHeadMapStage",
     "reaching_study": "devstages.stages.reaching_study:ReachingStudyStage",
+    "observe_task": "devstages.stages.observe_task:ObserveTaskStage",
 }
 
 

@@ -1,0 +1,256 @@
+"""Many objects and one hand, each with a constant-velocity Kalman filter (filterpy), identities
+kept through occlusion.
+
+Seed 4.3: "every object can have three movement states: static, moving and being moved. When
+an object is moving its velocity profile can be predicted with Newtonian dynamics, when being
+moved, it has the same velocity as the hand." The prediction follows the state: a static track
+holds still (so a hand passing in front does not make it drift), a moving one coasts on its
+velocity, one being moved goes with the hand. Measurements are associated to tracks of the same
+colour by the Hungarian method on the distance to the prediction, gated by the filter's own
+uncertainty; a track not seen keeps its identity and coasts (filterpy `update(None)`) however
+long it is hidden, because objects on a table do not vanish, they are covered.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from scipy.optimize import linear_sum_assignment
+
+STATIC, MOVING, BEING_MOVED = "static", "moving", "being_moved"
+MOTION_STATES = (STATIC, MOVING, BEING_MOVED)
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    dt_s: float
+    measurement_std_m: float = 0.008
+    accel_std_m_s2: float = 3.0
+    gate_sigma: float = 4.0  # Mahalanobis gate on a measurement's distance to the prediction
+    gate_min_m: float = 0.03  # never gate tighter than this (centroid jitter, partial views)
+    gate_max_m: float = 0.35  # nor looser: a far blob of the same colour is another object
+    reacquire_max_m: float = 0.6  # a lost track takes back its colour this far from where it was
+    birth_frames: int = 3  # an unexplained measurement must persist this long to start a track
+    static_window: int = 3  # frames over which "static" and "still" are judged
+    static_radius_m: float = 0.012  # an object whose positions stay within this is static
+    hold_radius_m: float = 0.15  # an object moving this near the moving hand is being moved
+    hand_still_radius_m: float = 0.015
+
+
+def _cv_filter(point_m: np.ndarray, p: TrackerParams) -> KalmanFilter:
+    dt = p.dt_s
+    kf = KalmanFilter(dim_x=6, dim_z=3)
+    kf.F = np.eye(6)
+    kf.F[:3, 3:] = dt * np.eye(3)
+    kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])
+    kf.R = p.measurement_std_m ** 2 * np.eye(3)
+    block = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * p.accel_std_m_s2 ** 2
+    kf.Q = np.kron(block, np.eye(3))
+    kf.x = np.concatenate([point_m, np.zeros(3)]).reshape(6, 1)
+    kf.P = np.diag([p.measurement_std_m ** 2] * 3 + [0.05 ** 2] * 3)
+    return kf
+
+
+@dataclass
+class Track:
+    """One object (or the hand): identity, colour, filter, motion state, recent positions."""
+
+    id: int
+    colour: str
+    kf: KalmanFilter
+    state: str = STATIC
+    matched: bool = True  # a measurement was associated this frame
+    frames_seen: int = 1
+    misses: int = 0
+    recent_m: deque = field(default_factory=lambda: deque(maxlen=8))
+    info: dict = field(default_factory=dict)  # per-frame extras the observer attaches
+
+    @property
+    def position_m(self) -> np.ndarray:
+        return self.kf.x[:3, 0].copy()
+
+    @property
+    def velocity_m_s(self) -> np.ndarray:
+        return self.kf.x[3:, 0].copy()
+
+    def position_sigma_m(self) -> float:
+        return float(np.sqrt(np.trace(self.kf.P[:3, :3]) / 3.0))
+
+
+def spread_m(points) -> float:
+    """Largest distance of a set of points from their mean (inf for fewer than two)."""
+    pts = np.asarray(list(points), dtype=float)
+    if len(pts) < 2:
+        return float("inf")
+    return float(np.max(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
+
+
+class HandTracker:
+    """The demonstrator's hand: a constant-velocity filter and a stillness test."""
+
+    def __init__(self, params: TrackerParams) -> None:
+        self.p = params
+        self.kf: KalmanFilter | None = None
+        self.recent_m: deque = deque(maxlen=params.static_window)
+        self.seen = False
+
+    def step(self, point_m: np.ndarray | None) -> None:
+        self.seen = point_m is not None
+        if self.kf is None:
+            if point_m is not None:
+                self.kf = _cv_filter(np.asarray(point_m, float), self.p)
+                self.recent_m.append(np.asarray(point_m, float))
+            return
+        self.kf.predict()
+        if point_m is None:
+            self.kf.update(None)
+            return
+        self.kf.update(np.asarray(point_m, float).reshape(3, 1))
+        self.recent_m.append(np.asarray(point_m, float))
+
+    @property
+    def active(self) -> bool:
+        return self.kf is not None
+
+    @property
+    def position_m(self) -> np.ndarray | None:
+        return None if self.kf is None else self.kf.x[:3, 0].copy()
+
+    @property
+    def velocity_m_s(self) -> np.ndarray:
+        return np.zeros(3) if self.kf is None else self.kf.x[3:, 0].copy()
+
+    @property
+    def still(self) -> bool:
+        """Not moving: its last measured positions stay within a small radius. A hand not seen
+        at all cannot be handling the objects in view, so it counts as still."""
+        if not self.seen:
+            return True
+        return (len(self.recent_m) == self.recent_m.maxlen
+                and spread_m(self.recent_m) <= self.p.hand_still_radius_m)
+
+
+class MultiObjectTracker:
+    """Tracks coloured objects from 3-D measurements [(colour, point_m), ...] per frame."""
+
+    def __init__(self, params: TrackerParams) -> None:
+        self.p = params
+        self.tracks: list[Track] = []
+        self._next_id = 0
+        self._candidates: list[tuple[str, np.ndarray, int]] = []  # (colour, point, frames)
+        self.frame = -1
+
+    def _predict(self, track: Track, hand: HandTracker | None) -> None:
+        kf = track.kf
+        if track.state == STATIC:
+            kf.x[3:, 0] = 0.0  # a static object stays put; only its uncertainty grows
+        elif track.state == BEING_MOVED and not track.matched and hand is not None \
+                and hand.active:
+            kf.x[3:, 0] = hand.velocity_m_s  # hidden in the hand: goes where the hand goes
+        kf.predict()
+        # the velocity a static or coasting track may have stays bounded (a hand's speed)
+        sigma_v = np.sqrt(np.diag(kf.P)[3:])
+        if np.any(sigma_v > 1.0):
+            kf.P[3:, 3:] *= (1.0 / max(sigma_v)) ** 2
+
+    def _gate_m(self, track: Track) -> float:
+        gate = self.p.gate_sigma * np.sqrt(track.position_sigma_m() ** 2 +
+                                           self.p.measurement_std_m ** 2)
+        return float(np.clip(gate, self.p.gate_min_m, self.p.gate_max_m))
+
+    def step(self, measurements: list[tuple[str, np.ndarray]],
+             hand: HandTracker | None = None) -> list[tuple[Track, int]]:
+        """One frame: predict, associate, update, classify. Returns (track, measurement index)
+        for the matched pairs, so the caller can attach what it knows of each measurement."""
+        self.frame += 1
+        for track in self.tracks:
+            self._predict(track, hand)
+        pts = [np.asarray(m[1], float) for m in measurements]
+        pairs: list[tuple[Track, int]] = []
+        used: set[int] = set()
+        for colour in sorted({t.colour for t in self.tracks}):
+            tracks = [t for t in self.tracks if t.colour == colour]
+            idx = [i for i, m in enumerate(measurements) if m[0] == colour]
+            if not idx:
+                continue
+            cost = np.array([[np.linalg.norm(pts[i] - t.position_m) for i in idx]
+                             for t in tracks])
+            gates = np.array([self._gate_m(t) for t in tracks])[:, None]
+            big = 1e6
+            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, big))
+            taken = set()
+            for r, c in zip(rows, cols):
+                if cost[r, c] <= gates[r, 0]:
+                    pairs.append((tracks[r], idx[c]))
+                    used.add(idx[c])
+                    taken.add(r)
+            # object permanence: a measurement outside every gate is first offered to the
+            # tracks of its colour that found nothing (an object reappearing where its covered
+            # track did not expect it), before it may start a new track
+            free_t = [r for r in range(len(tracks)) if r not in taken]
+            free_m = [k for k, i in enumerate(idx) if i not in used]
+            if free_t and free_m:
+                sub = cost[np.ix_(free_t, free_m)]
+                for r, c in zip(*linear_sum_assignment(sub)):
+                    if sub[r, c] <= self.p.reacquire_max_m:
+                        pairs.append((tracks[free_t[r]], idx[free_m[c]]))
+                        used.add(idx[free_m[c]])
+        matched = {id(t): i for t, i in pairs}
+        for track in self.tracks:
+            i = matched.get(id(track))
+            track.matched = i is not None
+            if i is None:
+                track.kf.update(None)
+                track.misses += 1
+            else:
+                track.kf.update(pts[i].reshape(3, 1))
+                track.misses = 0
+                track.frames_seen += 1
+                track.recent_m.append(pts[i])
+            self._classify(track, hand)
+        self._births([i for i in range(len(pts)) if i not in used], measurements, pts, pairs)
+        return pairs
+
+    def _births(self, unexplained: list[int], measurements, pts, pairs) -> None:
+        """A measurement no track explains starts a track at once in the first frame (the
+        robot surveys the table) and after `birth_frames` consecutive frames later on."""
+        kept = []
+        for i in unexplained:
+            colour, point = measurements[i][0], pts[i]
+            count = 1
+            for c, p, n in self._candidates:
+                if c == colour and np.linalg.norm(p - point) < self.p.gate_min_m:
+                    count = n + 1
+                    break
+            if self.frame == 0 or count >= self.p.birth_frames:
+                track = Track(self._next_id, colour, _cv_filter(point, self.p))
+                track.recent_m.append(point)
+                self._next_id += 1
+                self.tracks.append(track)
+                pairs.append((track, i))
+            else:
+                kept.append((colour, point, count))
+        self._candidates = kept
+
+    def _classify(self, track: Track, hand: HandTracker | None) -> None:
+        """static / moving / being moved from the recent measured positions and the hand."""
+        p = self.p
+        if not track.matched:
+            return  # a covered object keeps its state (and its prediction follows it)
+        window = list(track.recent_m)[-p.static_window:]
+        if len(window) < p.static_window and track.state == STATIC:
+            return
+        if spread_m(window) <= p.static_radius_m:
+            track.state = STATIC
+            return
+        if hand is not None and hand.active and np.linalg.norm(
+                track.position_m - hand.position_m) <= p.hold_radius_m:
+            track.state = BEING_MOVED
+        else:
+            track.state = MOVING
+
+    def by_id(self) -> dict[int, Track]:
+        return {t.id: t for t in self.tracks}
