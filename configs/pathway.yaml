@@ -16,6 +16,9 @@ scene:
     - {name: green_block, shape: box, colour: green, size_m: 0.04, position_m: [0.38, 0.02, 0.0]}
     - {name: blue_cylinder, shape: cylinder, colour: blue, size_m: 0.04, height_m: 0.06,
        position_m: [0.34, 0.15, 0.0]}
+  # the demonstrator across the table, for the imitation level (seed 4.3); defaults: shoulder
+  # at (0.85, 0.12, 0.85) m, hand resting at (0.65, 0.12, 0.72) m
+  demonstrator: {}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state
@@ -36,3 +39,14 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
+  # level 3, imitation (seed 4.3, Figure 9): watch the demonstrator move the objects around,
+  # track them and the hand, mark the task points online and describe each by the objects'
+  # relations from both sides of the table (the task_description product)
+  - stage: observe_task
+    params: {demonstrations: 5, moves: 3}
+    gate:
+      keyframe_precision: {min: 0.9}
+      keyframe_recall: {min: 0.9}
+      relation_accuracy: {min: 0.95}
+      track_id_switches: {max: 0}
+    max_attempts: 1

@@ -22,3 +22,5 @@ stages:
       final_error_mm_adaptive_centre: {max: 10.0}
       switch_velocity_jump: {max: 3.0}
     max_attempts: 1
+  - stage: observe_task
+    params: {demonstrations: 1, moves: 2}

@@ -5,9 +5,10 @@ and their spatial relations (A between B and C; A right of B or A left of B)." R
 on who looks: a viewer is a facing direction on the table (yaw about +z in the robot's world
 frame, where the robot faces +x and +y is its left). The demonstrator sitting across the table
 faces the robot (yaw pi): its left is the robot's right, and what is farther from the robot is
-in front of the demonstrator. A demonstrator at the robot's side (yaw -pi/2) has its left where
-the robot has its front: "the blue object is on the left of the demonstrator, but it is in
-front of me".
+in front of the demonstrator. A demonstrator at the robot's right facing across it (yaw pi/2)
+has its left towards the robot: "A left of B" for it is "A in front of B" (nearer) for the
+robot, the seed's "the blue object is on the left of the demonstrator, but it is in front of
+me".
 
 Along each axis a pair is ordered only when separated by at least `margin_m`; closer pairs are
 level (no relation), as a person would not call one of two side-by-side objects "left".

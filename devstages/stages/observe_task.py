@@ -38,7 +38,7 @@ WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")
 
 @dataclass(frozen=True)
 class ObserveTaskParams:
-    demonstrations: int = param(6, min=1, help="randomized demonstrations watched")
+    demonstrations: int = param(5, min=1, help="randomized demonstrations watched")
     moves: int = param(3, min=1, max=8, help="pick-and-place moves per demonstration (one of "
                                              "them changes no ordering)")
     objects: tuple[str, ...] = param((), help="scene objects the task uses (empty: every "
@@ -65,10 +65,13 @@ class ObserveTaskParams:
     relation_band_m: float = param(0.01, min=0.0, max=0.1, unit="m",
                                    help="true separations this close to the margin are not "
                                         "scored (no eye could judge them)")
-    confirm_frames: int = param(3, min=1, max=20,
+    confirm_frames: int = param(3, min=1, max=100,
                                 help="quiet frames in a row that mark a task point")
     keyframe_tolerance_frames: int = param(3, min=0, max=30,
                                            help="a key frame this near a true task state counts")
+    min_state_s: float = param(0.5, min=0.0, max=10.0, unit="s",
+                               help="a true task state held at least this long must be found "
+                                    "(shorter ones may be, uncounted)")
     max_demo_s: float = param(60.0, min=1.0, max=600.0, unit="s",
                               help="a demonstration longer than this is cut (a stuck script)")
 
@@ -201,7 +204,7 @@ class ObserveTaskStage(Stage):
         obs_params = ObserverParams(dt_s=dt, margin_m=p.margin_m,
                                     demonstrator_yaw_deg=p.demonstrator_yaw_deg,
                                     confirm_frames=p.confirm_frames, tracker=tracker)
-        required = p.confirm_frames + tracker.static_window
+        required = int(np.ceil(p.min_state_s / dt - 1e-9))
         scores, descriptions, strips, images = [], [], [], 0
         for demo in range(p.demonstrations):
             self._setup_trial(world, rng)

@@ -30,6 +30,14 @@ TINY = {
                                                      {"name": "boundary", "movements": 1}],
                                    "grid_movements": 0, "switch_trials": 0},
                            gate={"control_dt_ms": {"min": 0}}),
+    # full-size eyes: the objects are a few pixels wide at 64x48
+    "observe_task": dict(params={"demonstrations": 1, "moves": 1},
+                         scene={"demonstrator": {}, "objects": [
+                             {"name": "red_ball", "shape": "sphere", "colour": "red",
+                              "size_m": 0.05, "position_m": [0.3, -0.12, 0.0]},
+                             {"name": "green_block", "shape": "box", "colour": "green",
+                              "size_m": 0.04, "position_m": [0.38, 0.02, 0.0]}]},
+                         gate={"demonstrations": {"min": 0}}),
 }
 
 

@@ -1,0 +1,87 @@
+"""The multi-object tracker on synthetic 3-D measurements (no simulator): identities survive
+occlusion, a carried object hidden in the hand follows the hand, motion states are right."""
+
+import numpy as np
+
+from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
+                                                MultiObjectTracker, TrackerParams)
+
+DT = 0.0875
+
+
+def _tracker():
+    p = TrackerParams(dt_s=DT)
+    return MultiObjectTracker(p), HandTracker(p)
+
+
+def _ids(tracker, positions):
+    """Which track id sits nearest each true position."""
+    return [min(tracker.tracks, key=lambda t: np.linalg.norm(t.position_m - p)).id
+            for p in positions]
+
+
+def test_a_hidden_object_keeps_its_track_id_while_a_same_coloured_one_stays_in_view():
+    tracker, hand = _tracker()
+    a, b = np.array([0.50, 0.00, 0.65]), np.array([0.50, 0.12, 0.65])
+    hand_path = [np.array([0.60, -0.10 + 0.02 * k, 0.75]) for k in range(30)]
+    for k in range(30):
+        hand.step(hand_path[k])
+        hidden = 6 <= k < 20  # the hand passes in front of A for 14 frames
+        meas = [("red", b + np.random.default_rng(k).normal(0, 0.002, 3))]
+        if not hidden:
+            meas.append(("red", a + np.random.default_rng(100 + k).normal(0, 0.002, 3)))
+        tracker.step(meas, hand)
+        if k == 0:
+            first = _ids(tracker, [a, b])
+        if hidden:
+            track_a = tracker.by_id()[first[0]]
+            assert not track_a.matched and track_a.state == STATIC
+            assert np.linalg.norm(track_a.position_m - a) < 0.01  # held, not drifting
+    assert len(tracker.tracks) == 2
+    assert _ids(tracker, [a, b]) == first
+    assert all(t.matched for t in tracker.tracks)
+
+
+def test_an_object_carried_out_of_sight_follows_the_hand_and_is_taken_back_by_its_track():
+    tracker, hand = _tracker()
+    start, other = np.array([0.45, 0.0, 0.65]), np.array([0.45, 0.30, 0.65])
+    v = np.array([0.0, 0.25, 0.0])  # m/s, the hand carries A towards B
+    positions, states = [], []
+    for k in range(40):
+        moving = k >= 10
+        offset = v * DT * (k - 10) if moving else np.zeros(3)
+        obj = start + offset + (np.array([0, 0, 0.05]) if moving else 0)
+        hand.step(obj + [0.0, 0.0, 0.04] if moving else np.array([0.62, 0.1, 0.72]))
+        hidden = 22 <= k < 28  # A is hidden in the hand for six frames
+        meas = [("red", other)]
+        if not hidden:
+            meas.append(("red", obj))
+        tracker.step(meas, hand)
+        if k == 0:
+            first = _ids(tracker, [start, other])
+        positions.append(obj)
+        states.append(tracker.by_id()[first[0]].state)
+        if k == 27:  # predicted with the hand's velocity while hidden
+            assert np.linalg.norm(tracker.by_id()[first[0]].position_m - obj) < 0.03
+    assert states[5] == STATIC and states[20] == BEING_MOVED
+    assert len(tracker.tracks) == 2
+    assert _ids(tracker, [positions[-1], other]) == first
+
+
+def test_an_object_moving_away_from_the_hand_is_moving_not_being_moved():
+    tracker, hand = _tracker()
+    for k in range(12):
+        hand.step(np.array([0.65, 0.12, 0.72]))  # resting, far away
+        tracker.step([("blue", np.array([0.45, -0.1 + 0.03 * k, 0.65]))], hand)
+    assert tracker.tracks[0].state == MOVING
+    assert np.linalg.norm(tracker.tracks[0].velocity_m_s - [0, 0.03 / DT, 0]) < 0.05
+
+
+def test_a_spurious_blob_seen_once_starts_no_track():
+    tracker, hand = _tracker()
+    for k in range(10):
+        meas = [("green", np.array([0.5, 0.0, 0.65]))]
+        if k == 4:
+            meas.append(("yellow", np.array([0.4, 0.2, 0.65])))
+        tracker.step(meas, hand)
+    assert [t.colour for t in tracker.tracks] == ["green"]
