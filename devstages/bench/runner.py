@@ -16,7 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness")
+AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness",
+         "devstages.bench.imitation")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
