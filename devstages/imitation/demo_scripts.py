@@ -128,7 +128,8 @@ def _draw_task(rng, names, n_moves, area, hold_s, tries) -> PlannedTask:
             same = orderings_equal(layout, after, ROBOT, area.margin_m)
             if want_absolute != same:
                 continue
-            if not want_absolute and _lateral_order(layout, area.margin_m) == _lateral_order(after, area.margin_m):
+            if not want_absolute and _lateral_order(layout, area.margin_m) == \
+                    _lateral_order(after, area.margin_m):
                 continue  # a relational move swaps some left/right order, as in Figure 9
             break
         else:

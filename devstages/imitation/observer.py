@@ -3,10 +3,11 @@
 Per frame: every palette blob and the skin in each eye; same-coloured blobs paired across the
 eyes by how nearly their rays meet, and triangulated with the robot's own eye poses; the hand's
 3-D point likewise; then the multi-object tracker, the occlusion test (an object is covered when
-it is not seen in both eyes, when skin touches its blob, or when its blob shrank), and the
-task-point detector. At each task point the scene is described: objects (colour, shape from the
-last frames' shading) and their relations from both points of view, and the step is relational
-or absolute. No ground truth enters here; the stage scores the result separately.
+it is not seen in both eyes, when skin touches its blob, or when its blob shrank), the hand's
+stillness (its skin silhouette overlaps the previous frame's in both eyes: steadier than its
+3-D point, whose tip jitters by centimetres), and the task-point detector. At each task point
+the scene is described: objects (colour, shape from the last frames' shading) and their
+relations from both points of view, and the step is relational or absolute. No ground truth enters here; the stage scores the result separately.
 """
 
 from __future__ import annotations
@@ -259,7 +260,7 @@ class TaskObserver:
         notes = self.notes.get(track_id)
         return classify_shape(notes.evidence) if notes else "unknown"
 
-    # ---- output -----------------------------------------------------------------------------------
+    # ---- output ---------------------------------------------------------------------------
     def object_names(self) -> dict[int, str]:
         """'red sphere'; a number is added when two objects look alike."""
         base = {t.id: f"{t.colour} {self.shape_of(t.id)}" for t in self.tracker.tracks}

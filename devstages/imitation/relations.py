@@ -128,7 +128,8 @@ def orderings_equal(before: dict[str, np.ndarray], after: dict[str, np.ndarray],
     return ordering_slots(before, viewer, margin_m) == ordering_slots(after, viewer, margin_m)
 
 
-def slot_agreement(seen: dict[tuple, str | None], truth: dict[tuple, str | None]) -> tuple[int, int]:
+def slot_agreement(seen: dict[tuple, str | None],
+                   truth: dict[tuple, str | None]) -> tuple[int, int]:
     """(correct, judged) over the slots whose true answer is clear."""
     correct = judged = 0
     for key, answer in truth.items():

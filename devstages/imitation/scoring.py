@@ -130,7 +130,8 @@ def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_poin
     _score_states_and_hand(score, truth, seen, names, dt_s)
     for key in key_points:
         frame = key.point.frame
-        hit = [j for j, s in enumerate(states) if s.first - tolerance <= frame <= s.last + tolerance]
+        hit = [j for j, s in enumerate(states)
+               if s.first - tolerance <= frame <= s.last + tolerance]
         if not hit:
             score.false_positives += 1
             continue

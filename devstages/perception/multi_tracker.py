@@ -36,8 +36,7 @@ class TrackerParams:
     birth_frames: int = 3  # an unexplained measurement must persist this long to start a track
     static_window: int = 3  # frames over which "static" and "still" are judged
     static_radius_m: float = 0.012  # an object whose positions stay within this is static
-    hold_radius_m: float = 0.15  # an object moving this near the moving hand is being moved
-    hand_still_radius_m: float = 0.015
+    hold_radius_m: float = 0.15  # an object moving this near the hand is being moved
 
 
 def _cv_filter(point_m: np.ndarray, p: TrackerParams) -> KalmanFilter:
@@ -89,12 +88,12 @@ def spread_m(points) -> float:
 
 
 class HandTracker:
-    """The demonstrator's hand: a constant-velocity filter and a stillness test."""
+    """The demonstrator's hand: a constant-velocity filter (whether it is still is judged in
+    the image, where its silhouette is steadier than its 3-D point: see imitation/observer)."""
 
     def __init__(self, params: TrackerParams) -> None:
         self.p = params
         self.kf: KalmanFilter | None = None
-        self.recent_m: deque = deque(maxlen=params.static_window)
         self.seen = False
 
     def step(self, point_m: np.ndarray | None) -> None:
@@ -102,14 +101,9 @@ class HandTracker:
         if self.kf is None:
             if point_m is not None:
                 self.kf = _cv_filter(np.asarray(point_m, float), self.p)
-                self.recent_m.append(np.asarray(point_m, float))
             return
         self.kf.predict()
-        if point_m is None:
-            self.kf.update(None)
-            return
-        self.kf.update(np.asarray(point_m, float).reshape(3, 1))
-        self.recent_m.append(np.asarray(point_m, float))
+        self.kf.update(None if point_m is None else np.asarray(point_m, float).reshape(3, 1))
 
     @property
     def active(self) -> bool:
@@ -122,15 +116,6 @@ class HandTracker:
     @property
     def velocity_m_s(self) -> np.ndarray:
         return np.zeros(3) if self.kf is None else self.kf.x[3:, 0].copy()
-
-    @property
-    def still(self) -> bool:
-        """Not moving: its last measured positions stay within a small radius. A hand not seen
-        at all cannot be handling the objects in view, so it counts as still."""
-        if not self.seen:
-            return True
-        return (len(self.recent_m) == self.recent_m.maxlen
-                and spread_m(self.recent_m) <= self.p.hand_still_radius_m)
 
 
 class MultiObjectTracker:

@@ -263,7 +263,7 @@ class ObserveTaskStage(Stage):
         return truth, seen, key_images, len(truth)
 
     def _measure_frame(self, world, names: list[str], cache: dict) -> TruthFrame:
-        """What really is, for scoring only. The occlusion renders are reused while nothing moves."""
+        """What really is, for scoring only (occlusion renders reused while nothing moves)."""
         truth = world.truth
         positions = {n: truth.object_position(n) for n in names}
         hand = truth.demonstrator_hand_position()
