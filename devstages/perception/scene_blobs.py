@@ -240,10 +240,20 @@ def shape_evidence(mean_image: np.ndarray, blob: ColourBlob,
     return ShapeEvidence(quad, faceted, int(rows.size))
 
 
-def classify_shape(evidence: ShapeEvidence, *, cylinder_above: float = 2.5) -> str:
-    """sphere when the smooth model fits, box when flat faces fit, cylinder when neither does."""
+def classify_shape(evidence: ShapeEvidence, *, cylinder_faceted: float = 9.0,
+                   box_margin: float = 6.0) -> str:
+    """box when flat faces fit far better than a smooth bump; cylinder when three flat levels
+    leave much unexplained (a curved side); sphere otherwise (the smooth bump fits).
+
+    The thresholds (grey levels^2, noise removed) were measured with TinyRenderer's lighting on
+    4-6 cm objects seen from 0.5-0.7 m at 128x96, clean and with pixel noise std 8: spheres have
+    faceted residuals 1-8 and quadratic ones under 8, cylinders faceted 10-20, boxes faceted
+    under 6 with quadratic residuals at least 6 above them.
+    """
     if evidence.pixels == 0:
         return "unknown"
-    if min(evidence.quadratic_var, evidence.faceted_var) > cylinder_above:
+    if evidence.faceted_var >= cylinder_faceted:
         return "cylinder"
-    return "sphere" if evidence.quadratic_var < evidence.faceted_var else "box"
+    if evidence.quadratic_var > evidence.faceted_var + box_margin:
+        return "box"
+    return "sphere"
