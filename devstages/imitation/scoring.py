@@ -31,7 +31,8 @@ class TruthFrame:
 
 @dataclass
 class SeenFrame:
-    tracks: dict[int, tuple[np.ndarray, bool, str]]  # id -> (position, measured, state)
+    tracks: dict[int, tuple[np.ndarray, bool, str, str]]  # id -> (position, measured, state,
+    #                                                          colour)
     hand_m: np.ndarray | None
     key_point: int | None = None  # index of the key point marked in this frame
 
@@ -104,19 +105,23 @@ def true_states(truth: list[TruthFrame], quiet: np.ndarray, change_m: float,
 
 
 def identity_map(tracks: dict[int, tuple], positions_m: dict[str, np.ndarray],
-                 max_m: float = 0.08) -> dict[int, str]:
-    """Track id -> true object, by the nearest assignment of measured tracks."""
+                 colours: dict[str, str], max_m: float = 0.25) -> dict[int, str]:
+    """Track id -> true object: the nearest assignment of measured tracks to true objects of
+    their colour. The bound is loose on purpose: a robot whose head model is wrong believes
+    every object some centimetres off (all about the same way), which is not a wrong identity."""
     ids = [i for i, t in tracks.items() if t[1]]
     names = sorted(positions_m)
     if not ids or not names:
         return {}
-    cost = np.array([[np.linalg.norm(tracks[i][0] - positions_m[n]) for n in names] for i in ids])
+    cost = np.array([[np.linalg.norm(tracks[i][0] - positions_m[n]) +
+                      (0.0 if tracks[i][3] == colours[n] else 1e3) for n in names] for i in ids])
     rows, cols = linear_sum_assignment(cost)
     return {ids[r]: names[c] for r, c in zip(rows, cols) if cost[r, c] <= max_m}
 
 
 def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_points: list,
-                        viewers: tuple[Viewer, ...], *, dt_s: float, margin_m: float,
+                        viewers: tuple[Viewer, ...], *, colours: dict[str, str], dt_s: float,
+                        margin_m: float,
                         band_m: float, change_m: float, required_frames: int,
                         tolerance: int) -> tuple[DemoScore, list[TruthState], dict[int, str]]:
     """Everything but shape; `key_points` are the observer's KeyPoint objects."""
@@ -125,8 +130,8 @@ def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_poin
     states = true_states(truth, quiet, change_m, required_frames)
     score.required_states = sum(s.required for s in states)
     score.occluded_frames = int(sum(any(v > 0.02 for v in f.occlusion.values()) for f in truth))
-    names = identity_map(seen[0].tracks, truth[0].positions_m) if seen else {}
-    _score_identity(score, truth, seen)
+    names = identity_map(seen[0].tracks, truth[0].positions_m, colours) if seen else {}
+    _score_identity(score, truth, seen, colours)
     _score_states_and_hand(score, truth, seen, names, dt_s)
     for key in key_points:
         frame = key.point.frame
@@ -177,11 +182,11 @@ def _score_steps(score, key_points, states, truth, names, viewers, margin_m) -> 
                         xy - true_after[names[i]][:2])))
 
 
-def _score_identity(score: DemoScore, truth, seen) -> None:
+def _score_identity(score: DemoScore, truth, seen, colours) -> None:
     """CLEAR-MOT identity switches: a true object matched to a different track than last time."""
     last: dict[str, int] = {}
     for t, s in zip(truth, seen):
-        for track_id, name in identity_map(s.tracks, t.positions_m).items():
+        for track_id, name in identity_map(s.tracks, t.positions_m, colours).items():
             if name in last and last[name] != track_id:
                 score.id_switches += 1
             last[name] = track_id

@@ -212,7 +212,9 @@ class ObserveTaskStage(Stage):
             truth, seen, key_images, frames = self._watch(ctx, observer, steps, demo)
             images += frames
             score, states, names = score_demonstration(
-                truth, seen, observer.key_points, observer.viewers, dt_s=dt, margin_m=p.margin_m,
+                truth, seen, observer.key_points, observer.viewers, dt_s=dt,
+                colours={n: world.experimenter.object_spec(n).colour for n in self._names(world)},
+                margin_m=p.margin_m,
                 band_m=p.relation_band_m, change_m=obs_params.change_m, required_frames=required,
                 tolerance=p.keyframe_tolerance_frames)
             shapes = self._score_shapes(world, observer, names)
@@ -248,7 +250,8 @@ class ObserveTaskStage(Stage):
             images = world.render_eyes()
             frame = observer.observe(images, world.eye_poses(joints))
             truth.append(self._measure_frame(world, names, cache))
-            tracks = {t.id: (t.position_m, t.matched, t.state) for t in observer.tracker.tracks}
+            tracks = {t.id: (t.position_m, t.matched, t.state, t.colour)
+                      for t in observer.tracker.tracks}
             seen.append(SeenFrame(tracks, observer.hand.position_m if observer.hand.seen else None,
                                   frame.key_point.point.index if frame.key_point else None))
             ctx.log("tracks", {"demonstration": demo, **frame.message})

@@ -59,6 +59,7 @@ def watched():
         truth, seen, _, _ = stage._watch(ctx, observer, steps, 0)
         score, _, names = score_demonstration(
             truth, seen, observer.key_points, observer.viewers, dt_s=dt, margin_m=0.03,
+            colours={o.name: o.colour for o in OBJECTS},
             band_m=0.01, change_m=0.03, required_frames=6, tolerance=3)
         yield observer.description(), score, names
 
