@@ -51,6 +51,8 @@ class ObserverParams:
     stereo_gap_m: float = 0.02
     min_area_px: int = 4
     blur_px: float = 0.8  # Gaussian smoothing before segmentation: steadies blob edges in noise
+    on_support: bool = True  # at a task point the objects rest on one horizontal surface: place
+    #                          them where their lines of sight meet it (see _on_support)
     tracker: TrackerParams | None = None
 
 
@@ -59,6 +61,7 @@ class KeyPoint:
     """A task point as the robot describes it (track ids; names are given at the end)."""
 
     point: TaskPoint
+    positions_m: dict[int, np.ndarray]  # as described: on the support surface (see _on_support)
     step: str
     relations: dict[str, list]  # viewer -> [[subject id, relation, object ids...]]
     absolute_m: dict[int, dict[str, list]]
@@ -112,6 +115,7 @@ class TaskObserver:
         self._rest_px: dict[str, np.ndarray | None] = {}
         self._recent_images: deque = deque(maxlen=params.confirm_frames)
         self._last_skin: dict[str, np.ndarray] = {}
+        self._eyes_m: np.ndarray | None = None
         self._still_run: deque = deque(maxlen=max(tp.static_window - 1, 1))
         self.frames = 0
 
@@ -132,6 +136,7 @@ class TaskObserver:
                 self._rest_px[eye] = hand_point_px(skins[eye], None)
             hand_px[eye] = hand_point_px(skins[eye], self._rest_px[eye])
         self._recent_images.append({e: images[e] for e in EYES})
+        self._eyes_m = 0.5 * (eye_poses["left"][:3, 3] + eye_poses["right"][:3, 3])
         if self._last_skin:
             self._still_run.append(all(mask_overlap(skins[e], self._last_skin[e]) >=
                                        self.p.still_overlap for e in EYES))
@@ -214,26 +219,45 @@ class TaskObserver:
         return occluded
 
     # ---- key points -----------------------------------------------------------------------------
+    def _on_support(self, positions: dict[int, np.ndarray]) -> dict[int, np.ndarray]:
+        """Depth from the table instead of from disparity. Stereo range is the weak part of a
+        head model that is slightly wrong (a few tenths of a degree of vergence stretch 0.6 m by
+        centimetres, more at the side than ahead), while the direction of each line of sight is
+        good; objects lying on one table top are at one height, so each is moved along its line
+        of sight from the eyes to the median height of them all."""
+        if not self.p.on_support or len(positions) < 2 or self._eyes_m is None:
+            return positions
+        height = float(np.median([p[2] for p in positions.values()]))
+        out = {}
+        for i, p in positions.items():
+            sight = p - self._eyes_m
+            if sight[2] > -0.2 * np.linalg.norm(sight):  # too flat a view to use the surface
+                out[i] = p
+                continue
+            out[i] = self._eyes_m + sight * (height - self._eyes_m[2]) / sight[2]
+        return out
+
     def _key_point(self, point: TaskPoint, matched: dict[int, dict]) -> KeyPoint:
+        placed = self._on_support(point.positions_m)
         self._gather_shape(matched)
-        positions = {str(i): p for i, p in point.positions_m.items()}
+        positions = {str(i): p for i, p in placed.items()}
         relations = {v.name: [r.as_list() for r in describe(positions, v, self.p.margin_m)]
                      for v in self.viewers}
         absolute: dict[int, dict[str, list]] = {}
         if not self.key_points:
             step = INITIAL
         else:
-            before = {str(i): p for i, p in self.key_points[-1].point.positions_m.items()
-                      if i in point.positions_m}
+            before = {str(i): p for i, p in self.key_points[-1].positions_m.items()
+                      if i in placed}
             after = {k: positions[k] for k in before}
             same = all(orderings_equal(before, after, v, self.p.margin_m) for v in self.viewers)
             step = ABSOLUTE if same and point.moved else RELATIONAL
             if step == ABSOLUTE:
                 for i in point.moved:
-                    xy = point.positions_m[i][:2]
+                    xy = placed[i][:2]
                     absolute[i] = {v.name: v.coordinates(xy)[0].tolist() if v is not ROBOT
                                    else [float(xy[0]), float(xy[1])] for v in self.viewers}
-        key = KeyPoint(point, step, relations, absolute)
+        key = KeyPoint(point, placed, step, relations, absolute)
         self.key_points.append(key)
         return key
 
@@ -284,7 +308,7 @@ class TaskObserver:
                 "index": p.index, "frame": p.frame, "time_s": round(p.frame * self.p.dt_s, 4),
                 "step": key.step, "moved": [name(i) for i in p.moved],
                 "positions_m": {name(i): [round(float(v), 4) for v in pos]
-                                for i, pos in p.positions_m.items()},
+                                for i, pos in key.positions_m.items()},
                 "relations": {viewer: [[name(r[0]), r[1], *[name(o) for o in r[2:]]]
                                        for r in rels] for viewer, rels in key.relations.items()},
                 "absolute_m": {name(i): {v: [round(float(c), 4) for c in xy]

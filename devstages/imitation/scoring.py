@@ -52,8 +52,10 @@ class DemoScore:
     false_positives: int = 0
     required_states: int = 0
     delays: list = field(default_factory=list)
-    relations_correct: int = 0
+    relations_correct: int = 0  # the seed's relations: left of / right of / between
     relations_judged: int = 0
+    depth_correct: int = 0  # in front of / behind (ours, not the seed's)
+    depth_judged: int = 0
     kinds_correct: int = 0
     kinds_judged: int = 0
     absolute_errors_m: list = field(default_factory=list)
@@ -150,14 +152,21 @@ def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_poin
         score.delays.append(frame - states[j].first)
         score.matched[key.point.index] = j
         true_pos = truth[frame].positions_m
-        seen_pos = {names[i]: p for i, p in key.point.positions_m.items() if i in names}
+        seen_pos = {names[i]: p for i, p in key.positions_m.items() if i in names}
         for n, p in seen_pos.items():
             score.position_errors_m.append(float(np.linalg.norm(p - true_pos[n])))
         for viewer in viewers:
-            ok, judged = slot_agreement(ordering_slots(seen_pos, viewer, margin_m),
-                                        ordering_slots(true_pos, viewer, margin_m, band_m))
-            score.relations_correct += ok
-            score.relations_judged += judged
+            seen_slots = ordering_slots(seen_pos, viewer, margin_m)
+            true_slots = ordering_slots(true_pos, viewer, margin_m, band_m)
+            for depth in (False, True):
+                ok, judged = slot_agreement(seen_slots, {k: v for k, v in true_slots.items()
+                                                         if (k[0] == "depth") == depth})
+                if depth:
+                    score.depth_correct += ok
+                    score.depth_judged += judged
+                else:
+                    score.relations_correct += ok
+                    score.relations_judged += judged
     _score_steps(score, key_points, states, truth, names, viewers, margin_m)
     return score, states, names
 

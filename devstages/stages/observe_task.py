@@ -124,7 +124,8 @@ class ObserveTaskStage(Stage):
         return ("keyframe_precision", "keyframe_recall", "relation_accuracy",
                 "track_id_switches", "occluded_frames", "demonstrations", "frames",
                 "frames_per_demonstration", "task_points_true", "task_points_detected",
-                "keyframe_delay_frames", "step_kind_accuracy", "absolute_position_error_cm",
+                "keyframe_delay_frames", "step_kind_accuracy", "depth_relation_accuracy",
+                "absolute_position_error_cm",
                 "position_error_cm", "shape_accuracy", "motion_state_accuracy",
                 "hand_error_cm", "relations_judged", "images_rendered")
 
@@ -134,8 +135,10 @@ class ObserveTaskStage(Stage):
             "keyframe_precision": "key frames marked that fall on a true task state (within "
                                   "the tolerance), one per state",
             "keyframe_recall": "true task states (long enough to confirm) that got a key frame",
-            "relation_accuracy": "relations (left/right, front/behind, between; both points "
-                                 "of view) at found key frames that match the true layout",
+            "relation_accuracy": "the seed's relations (left of, right of, between; from both "
+                                 "points of view) at found key frames that match the truth",
+            "depth_relation_accuracy": "the same for in front of / behind (nearer to / farther "
+                                       "from the viewer): stereo depth, not gated",
             "track_id_switches": "times a true object was matched to a different track",
             "occluded_frames": "frames in which the demonstrator covered some object",
             "step_kind_accuracy": "found steps correctly called relational or absolute",
@@ -327,6 +330,8 @@ def _metrics(scores, demonstrations: int, images: int) -> dict[str, float]:
         "keyframe_delay_frames": float(np.median(delays)) if delays else float("nan"),
         "step_kind_accuracy": _ratio(sum(x.kinds_correct for x in s),
                                      sum(x.kinds_judged for x in s)),
+        "depth_relation_accuracy": _ratio(sum(x.depth_correct for x in s),
+                                          sum(x.depth_judged for x in s)),
         "absolute_position_error_cm": mean_cm("absolute_errors_m"),
         "position_error_cm": mean_cm("position_errors_m"),
         "shape_accuracy": _ratio(sum(shapes), len(shapes)),
