@@ -1,13 +1,8 @@
-# Table 1 whole: configs/pathway.yaml (self-awareness and world awareness) followed by level 3,
-# imitation (seed 2.6, section 3, section 4.3). It is a separate job, not yet part of the default
-# pathway, because its stages do not yet pass under configs/pathway_realistic.yaml's sensing.
+# Table 1 whole: configs/pathway.yaml (self-awareness, world awareness, watching a task) followed
+# by the reaching-imitation game (seed 2.6, section 3). imitate_reach is a separate job, not yet part
+# of the default pathway, because it does not yet pass under configs/pathway_realistic.yaml.
 extends: pathway.yaml
 name: imitation
-scene:
-  # the demonstrator across the table. Kinematic and collision-free, and away (out of every view)
-  # until an imitation stage seats it. Seated 5 cm nearer than its default so that both can reach
-  # the table's middle band (x 0.27-0.38 m)
-  demonstrator: {shoulder_m: [0.80, 0.0, 0.85], rest_hand_m: [0.62, 0.0, 0.72]}
 stages:
   # predict the demonstrator's reaching goal from the eyes, reach for it with the multimodal VITE
   # controller, in turns

@@ -1,7 +1,10 @@
-# Table 1 of the seed (RobotCub D5.2, IST's developmental pathway), level 1: self-awareness.
-# The robot verges its eyes on a target and pursues it, then babbles its arm while foveating its
-# hand and learns the bidirectional arm-head map. Later levels (near-space map, visually
-# controlled reaching and grasping, imitation) append their stages here as they arrive.
+# Table 1 of the seed (RobotCub D5.2, IST's developmental pathway), each stage gated.
+# Level 1, self-awareness: the robot verges its eyes on a target and pursues it, then babbles its
+# arm while foveating its hand and learns the bidirectional arm-head map. Level 2, world
+# awareness: it maps the objects on the table, reaches for them open loop, and grasps them under
+# visual control. Level 3, imitation: it watches the demonstrator do a task and segments it into
+# task points described by spatial relations (configs/imitation.yaml adds the reaching-imitation
+# game, which does not yet pass under configs/pathway_realistic.yaml).
 name: pathway
 seed: 0
 robot: baltazar
@@ -24,6 +27,10 @@ scene:
        on_table: false, position_m: [0.0, -2.2, -5.0]}
     - {name: cyan_cylinder, shape: cylinder, colour: cyan, size_m: 0.035, height_m: 0.05,
        kinematic: true, on_table: false, position_m: [0.0, -2.4, -5.0]}
+  # the demonstrator across the table (level 3). Kinematic and collision-free, and away (out of
+  # every view) until an imitation stage seats it. Seated 5 cm nearer than its default so that
+  # both can reach the table's middle band (x 0.27-0.38 m)
+  demonstrator: {shoulder_m: [0.80, 0.0, 0.85], rest_hand_m: [0.62, 0.0, 0.72]}
 log:
   image_hz: 2          # eye images per simulated second, both eyes (foxglove.RawImage)
   state_hz: 20         # /robot/joint_state
@@ -72,4 +79,15 @@ stages:
     gate:
       grasp_success_rate: {min: 0.9}
       grasp_gain_over_open_loop: {min: 0.05}   # better than open loop, paired
+    max_attempts: 1
+  # level 3, imitation (seed 4.3, Figure 9): watch the demonstrator move the objects around,
+  # track them and the hand, mark the task points online and describe each by the objects'
+  # relations from both sides of the table (the task_description product)
+  - stage: observe_task
+    params: {demonstrations: 5, moves: 3}
+    gate:
+      keyframe_precision: {min: 0.9}
+      keyframe_recall: {min: 0.9}
+      relation_accuracy: {min: 0.95}
+      track_id_switches: {max: 0}
     max_attempts: 1

@@ -11,6 +11,7 @@ PRODUCT_TYPES: dict[str, str] = {
     "near_space_map": "devstages.perception.near_space_map:NearSpaceMap",
     "claims": "devstages.metrics.claims:ClaimsTable",
     "image_jacobian": "devstages.control.broyden:JacobianMemory",
+    "task_description": "devstages.imitation.task_description:TaskDescription",
 }
 
 _SHIPPED = dict(PRODUCT_TYPES)

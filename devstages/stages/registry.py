@@ -16,6 +16,7 @@ STAGES: dict[str, str] = {
     "reach": "devstages.stages.reach:ReachStage",
     "visual_grasp": "devstages.stages.visual_grasp:VisualGraspStage",
     "imitate_reach": "devstages.stages.imitate_reach:ImitateReachStage",
+    "observe_task": "devstages.stages.observe_task:ObserveTaskStage",
 }
 
 # the shipped table, so a listing can tell built-in entries from ones a test or a user adds at

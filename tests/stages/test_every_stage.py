@@ -62,6 +62,14 @@ TINY = {
     "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0, "memory_radius": 1.0},
                          scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
                          gate={"trials": {"min": 0}}, products=_grasp_products),
+    # full-size eyes: the objects are a few pixels wide at 64x48
+    "observe_task": dict(params={"demonstrations": 1, "moves": 1},
+                         scene={"demonstrator": {}, "objects": [
+                             {"name": "red_ball", "shape": "sphere", "colour": "red",
+                              "size_m": 0.05, "position_m": [0.3, -0.12, 0.0]},
+                             {"name": "green_block", "shape": "box", "colour": "green",
+                              "size_m": 0.04, "position_m": [0.38, 0.02, 0.0]}]},
+                         gate={"demonstrations": {"min": 0}}),
 }
 
 
