@@ -12,7 +12,7 @@ import numpy as np
 
 from devstages.control.gaze import GazeCommand, GazeController, GazeGains, HeadModel
 from devstages.perception.blobs import Blob, find_blob
-from devstages.perception.proprioception import JointEstimator
+from devstages.perception.proprioception import FilteredJoints
 
 NECK, EYES = "head", "eyes"
 
@@ -88,19 +88,12 @@ class Fixator:
         self.controller = GazeController(self.head, self.steps_per_control * self.world.dt_s,
                                          self.gains)
         self.images_rendered = 0
-        self.joint_estimators = {g: JointEstimator(self.world.groups[g].max_velocity_rad_s)
-                                 for g in (NECK, EYES)}
-        self._last_read_s: float | None = None
+        self.filtered_head = FilteredJoints(self.world, (NECK, EYES))
 
     def head_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """(neck, eyes) angles from a fresh encoder reading filtered with the commands sent
         (`JointEstimator`): encoder noise averages out while the head holds still."""
-        now = float(self.world.time_s)
-        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
-        self._last_read_s = now
-        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
-                                                     self.world.commanded_joints(g), elapsed)
-                     for g in (NECK, EYES))
+        return self.filtered_head.read()
 
     def look(self) -> tuple[dict, dict]:
         images = self.world.render_eyes()

@@ -95,3 +95,24 @@ class JointEstimator:
         self._command = command.copy()
         self.estimate_rad = command + self._offset
         return self.estimate_rad.copy()
+
+
+class FilteredJoints:
+    """A `JointEstimator` per joint group, read against the commands last sent: what every stage
+    that reads its head (or arm) while foveating needs, in one place."""
+
+    def __init__(self, world, groups: tuple[str, ...]) -> None:
+        self.world = world
+        self.groups = tuple(groups)
+        self.estimators = {g: JointEstimator(world.groups[g].max_velocity_rad_s)
+                           for g in self.groups}
+        self._last_read_s: float | None = None
+
+    def read(self) -> tuple[np.ndarray, ...]:
+        """One filtered reading per group, in the order given, from a fresh encoder reading."""
+        now = float(self.world.time_s)
+        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
+        self._last_read_s = now
+        return tuple(self.estimators[g].update(self.world.read_joints(g),
+                                               self.world.commanded_joints(g), elapsed)
+                     for g in self.groups)

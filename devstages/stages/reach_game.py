@@ -29,7 +29,7 @@ from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
 from devstages.control.vite import Vite
 from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
-from devstages.perception.proprioception import JointEstimator
+from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
 
 HAND = "hand"  # the partner's hand track
@@ -115,9 +115,7 @@ class RobotPlayer:
         self.images_rendered = 0
         self._aim: np.ndarray | None = None
         self._steps = 0
-        self.joint_estimators = {g: JointEstimator(world.groups[g].max_velocity_rad_s)
-                                 for g in (NECK, EYES)}
-        self._last_read_s: float | None = None
+        self.filtered_head = FilteredJoints(world, (NECK, EYES))
         self.new_round()
 
     # ---- round bookkeeping --------------------------------------------------------------------
@@ -213,12 +211,7 @@ class RobotPlayer:
     def _head_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """Head angles filtered with the commands sent (encoder noise of 0.005 rad on the eye
         pans would move a stereo point 0.5 m away by about 2 cm from frame to frame)."""
-        now = float(self.world.time_s)
-        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
-        self._last_read_s = now
-        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
-                                                     self.world.commanded_joints(g), elapsed)
-                     for g in (NECK, EYES))
+        return self.filtered_head.read()
 
     def _frame_every(self) -> int:
         """Look every control period while the partner's hand goes for a goal (the predictors'
