@@ -71,3 +71,36 @@ def test_log_cut_mid_chunk_keeps_a_prefix(tmp_path):
     indices = [m.data["i"] for m in log.on("/s/trial")]
     assert not log.complete
     assert 0 < len(indices) < 200 and indices == list(range(len(indices)))
+
+
+def test_a_message_whose_shape_changes_gets_a_channel_whose_schema_it_matches(tmp_path):
+    """A list empty at first and a field that turns from number to string: each message is
+    written on a channel (same topic) whose inferred schema describes it, so Foxglove's parser
+    and a schema validator accept every message, and a reader still sees one topic in order."""
+    import json
+
+    from mcap.reader import make_reader
+
+    path = tmp_path / "shapes.mcap"
+    rec = Recorder(path, flush_s=3600)
+    rec.write("/s/trial", {"trial": 0, "missed": []}, 1)
+    rec.write("/s/trial", {"trial": 1, "missed": ["red"]}, 2)
+    rec.write("/s/trial", {"trial": "configured", "missed": ["red"]}, 3)
+    rec.write("/s/trial", {"trial": 2, "missed": []}, 4)
+    rec.close()
+    with open(path, "rb") as f:
+        seen = []
+        for schema, channel, message in make_reader(f).iter_messages():
+            props = json.loads(schema.data)["properties"]
+            data = json.loads(message.data)
+            item_type = props["missed"]["items"]["type"]
+            assert {"number": (int, float), "string": str}[props["trial"]["type"]] \
+                and isinstance(data["trial"], {"number": (int, float),
+                                               "string": str}[props["trial"]["type"]])
+            assert all(isinstance(v, {"number": (int, float), "string": str}[item_type])
+                       for v in data["missed"])
+            seen.append((channel.topic, data["trial"], channel.id))
+    assert [t for _, t, _ in seen] == [0, 1, "configured", 2]
+    assert {topic for topic, _, _ in seen} == {"/s/trial"}
+    assert len({cid for _, _, cid in seen}) == 3  # the 4th message reuses the 1st's channel
+    assert [m.data["trial"] for m in read_log(path).on("/s/trial")] == [0, 1, "configured", 2]

@@ -37,7 +37,11 @@ def _infer(value: Any) -> dict:
         return {"type": "object",
                 "properties": {str(k): _infer(v) for k, v in value.items() if v is not None}}
     if isinstance(value, (list, tuple)):
-        return {"type": "array", "items": _infer(value[0]) if value else {}}
+        # Foxglove's parser needs a scalar or object item type: an empty (or all-null) list is
+        # typed as numbers, vacuously; a list of lists cannot be described (log objects instead)
+        first = next((v for v in value if v is not None), None)
+        return {"type": "array", "items": _infer(first) if first is not None
+                else {"type": "number"}}
     return {}
 
 

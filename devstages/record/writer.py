@@ -58,6 +58,9 @@ def encode_json(message: Any) -> bytes:
                       separators=(",", ":"), allow_nan=False).encode()
 
 
+MAX_SCHEMAS_PER_TOPIC = 16  # beyond this a topic's messages reuse its first channel
+
+
 class Recorder:
     """Writes one MCAP log. Timestamps are simulated time in nanoseconds."""
 
@@ -68,7 +71,7 @@ class Recorder:
         self._writer = Writer(self._file, chunk_size=chunk_kib * 1024,
                               compression=COMPRESSION[compression])
         self._writer.start(profile="", library=library)
-        self._channels: dict[str, int] = {}
+        self._channels: dict[str, dict[bytes, int]] = {}  # topic -> schema text -> id
         self._schemas: dict[str, int] = {}
         self._sequence: dict[str, int] = {}
         self._flush_s = flush_s
@@ -86,27 +89,35 @@ class Recorder:
         return self._schemas[key]
 
     def _channel(self, topic: str, schema_name: str, schema_text: bytes) -> int:
-        if topic not in self._channels:
+        """The topic's channel for this schema: a stage message whose shape changes (a list
+        empty at first, a field that is a number in one message and a string in another) gets a
+        channel of its own on the same topic, so every message matches its channel's schema."""
+        by_schema = self._channels.setdefault(topic, {})
+        if schema_text not in by_schema:
+            if len(by_schema) >= MAX_SCHEMAS_PER_TOPIC:
+                return next(iter(by_schema.values()))
             sid = self._schema_id(schema_name, schema_text)
-            self._channels[topic] = self._writer.register_channel(topic, MessageEncoding.JSON,
-                                                                  sid)
-        return self._channels[topic]
+            by_schema[schema_text] = self._writer.register_channel(topic, MessageEncoding.JSON,
+                                                                   sid)
+        return by_schema[schema_text]
 
     # -- messages -----------------------------------------------------------------------------
     def write(self, topic: str, message: dict, t_ns: int, *, schema_name: str | None = None,
               schema: dict | bytes | None = None) -> None:
-        """One JSON message; the channel's schema is given or inferred from the first message."""
-        if topic not in self._channels:
-            if schema is None:
-                schema_name = schema_name or "devstages" + topic.replace("/", ".")
-                schema = schemas.infer_schema(schema_name, message)
-            text = schema if isinstance(schema, bytes) else schemas.schema_bytes(schema)
-            self._channel(topic, schema_name or schema.get("title", topic), text)
+        """One JSON message; the schema is given, or inferred from the message itself."""
+        cleaned = _finite_or_none(message)
+        if schema is None:
+            schema_name = schema_name or "devstages" + topic.replace("/", ".")
+            schema = schemas.infer_schema(schema_name, cleaned)
+        text = schema if isinstance(schema, bytes) else schemas.schema_bytes(schema)
+        channel = self._channel(topic, schema_name or schema.get("title", topic), text)
         seq = self._sequence.get(topic, 0)
         self._sequence[topic] = seq + 1
         t_ns = int(t_ns)
-        self._writer.add_message(self._channels[topic], log_time=t_ns, publish_time=t_ns,
-                                 sequence=seq, data=encode_json(message))
+        data = json.dumps(cleaned, default=_json_default, separators=(",", ":"),
+                          allow_nan=False).encode()
+        self._writer.add_message(channel, log_time=t_ns, publish_time=t_ns, sequence=seq,
+                                 data=data)
         self.last_t_ns = max(self.last_t_ns, t_ns)
         self.message_count += 1
         self._maybe_flush()

@@ -149,7 +149,8 @@ class ArmHeadMapStage(Stage):
         p, world = self.params, ctx.world
         self.test_points, self.test_draws = trials._setup_trial_reach_targets(
             world, self.synergy, p, rng, p.test_targets)
-        ctx.log("reach_targets", {"targets_m": self.test_points.tolist(), **self.test_draws})
+        ctx.log("reach_targets", {"targets_m": [dict(zip("xyz", t)) for t in self.test_points.tolist()],
+                                  **self.test_draws})
         self.test_looks = self.synergy.posture(rng.uniform(-1.0, 1.0, (p.test_postures, 3)))
         self.sensing.move_arm(world, np.array(p.arm_rest_rad))
         target_fixator = Fixator(world, self.target_colour, p.control_period_s,

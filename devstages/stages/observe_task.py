@@ -227,7 +227,7 @@ class ObserveTaskStage(Stage):
             strips.append((key_images, description, states, seen, truth, score))
             ctx.log("demonstration", {"demonstration": demo, "attempt": attempt,
                                       "frames": len(truth), **_demo_summary(score, shapes),
-                                      "description": description})
+                                      "description": _loggable_description(description)})
             ctx.progress(demo + 1, p.demonstrations, **_gate_values(scores))
         ctx.provide("task_description", TaskDescription(descriptions))
         from devstages.imitation.strip_plot import plot_strip
@@ -264,7 +264,8 @@ class ObserveTaskStage(Stage):
                 k = frame.key_point
                 ctx.log("task_point", {"demonstration": demo, "index": k.point.index,
                                        "frame": k.point.frame, "step": k.step,
-                                       "moved": list(k.point.moved), "relations": k.relations})
+                                       "moved": list(k.point.moved),
+                                       "relations": _loggable_relations(k.relations)})
             world.step(steps)
         return truth, seen, key_images, len(truth)
 
@@ -341,3 +342,21 @@ def _metrics(scores, demonstrations: int, images: int) -> dict[str, float]:
         "relations_judged": float(sum(x.relations_judged for x in s)),
         "images_rendered": float(2 * frames),
     }
+
+
+def _loggable_relations(relations: dict) -> dict:
+    """Relations as objects for the log ({viewer: [{subject, relation, objects}]}): Foxglove's
+    schema parser cannot describe the product's lists of lists."""
+    out = {}
+    for viewer, items in relations.items():
+        out[viewer] = []
+        for subject, relation, *rest in items:
+            objects = [o for r in rest for o in (r if isinstance(r, (list, tuple)) else [r])]
+            out[viewer].append({"subject": subject, "relation": relation, "objects": objects})
+    return out
+
+
+def _loggable_description(description: dict) -> dict:
+    points = [{**point, "relations": _loggable_relations(point["relations"])}
+              for point in description.get("task_points", [])]
+    return {**description, "task_points": points}

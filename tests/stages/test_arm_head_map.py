@@ -34,7 +34,7 @@ def test_babbled_map_reaches_and_looks(tmp_path):
     h = loaded.head_coords[0]
     assert np.allclose(loaded.arm_for_head(h), r.products["arm_head_map"].arm_for_head(h))
     targets = _logged(r, "reach_targets")[0]
-    points = np.array(targets["targets_m"])
+    points = np.array([[t["x"], t["y"], t["z"]] for t in targets["targets_m"]])
     lower, upper = (np.array(ArmHeadMapParams().test_region_lower_m),
                     np.array(ArmHeadMapParams().test_region_upper_m))
     assert len(points) == TINY["test_targets"] and targets["drawn"] >= len(points)
