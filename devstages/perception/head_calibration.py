@@ -7,10 +7,14 @@ the robot can put its hand where it likes (the arm-head map) and foveate the han
 such look gives the head joints at fixation and the marker's position by the arm's forward
 kinematics. Constant offsets of the head's joint readings (neck and eyes) fitted to those pairs
 absorb the dominant errors: a camera turned on its mount, or a principal point off by a pixel,
-is a constant offset of that eye's pan and tilt. Being physical, the correction holds where the
-hand cannot go (the far table), unlike a fit in fixation coordinates, which does not extrapolate.
+is a constant offset of that eye's pan and tilt. They cannot express a wrong eye baseline (a
+depth scale error), so fitted near the hand they extrapolate badly to the far table.
 
 Under an exact model the fitted offsets are zero within the fixation noise.
+
+`FixationCorrection` (below) is the default calibration: fitted to every babbled (head, arm)
+pair of the arm-head map at no image cost, it can express a wrong eye baseline, which the
+joint-reading offsets cannot.
 """
 
 from __future__ import annotations
@@ -72,3 +76,81 @@ class HeadCalibration:
                 break
         after = float(np.sqrt(np.mean((r[:-len(b)] ** 2).reshape(-1, 3).sum(axis=1))))
         return cls(b[:n_neck], b[n_neck:], after, before, len(targets))
+
+
+FIXATION_PARAMS = ("azimuth_offset_rad", "elevation_offset_rad", "vergence_scale",
+                   "vergence_offset_rad", "origin_dx_m", "origin_dy_m", "origin_dz_m")
+
+
+@dataclass(frozen=True)
+class FixationCorrection:
+    """Where a point the head model believes it fixates really is, in fixation coordinates.
+
+    A wrong stereo geometry (eye positions a few mm off, so the baseline is off by a few % of
+    68 mm; eyes turned on their mounts; principal points a pixel off) shows up in the fixation
+    coordinates (azimuth, elevation, vergence) of the believed point as: constant azimuth and
+    elevation offsets, a vergence that is off by a constant (pan offsets of the eyes) AND by a
+    factor (the baseline: depth = baseline / vergence, so a baseline error is a depth SCALE
+    error, 3-4 cm at 0.6 m), and a shifted cyclopean origin. Seven parameters, physically
+    shaped: fitted where the hand can go (up to ~0.35 m away), they hold on the far table,
+    which joint-reading offsets alone cannot (they cannot express a baseline error).
+    Identity (all zero) for an exact head model.
+    """
+
+    frame: object  # FixationFrame (origin_m, baseline_m, coords, point)
+    params: np.ndarray  # FIXATION_PARAMS
+    residual_m: float  # rms 3-D residual of the fit over its samples
+    residual_before_m: float  # ... without the correction
+    samples: int
+
+    @classmethod
+    def identity(cls, frame) -> "FixationCorrection":
+        return cls(frame, np.zeros(len(FIXATION_PARAMS)), float("nan"), float("nan"), 0)
+
+    def apply(self, points_m) -> np.ndarray:
+        """Corrected 3-D point(s) for believed point(s) (n, 3) or (3,)."""
+        pts = np.atleast_2d(np.asarray(points_m, float))
+        out = _corrected(self.frame, self.params, pts)
+        return out[0] if np.ndim(points_m) == 1 else out
+
+    def as_dict(self) -> dict:
+        return {**{k: float(v) for k, v in zip(FIXATION_PARAMS, self.params)},
+                "residual_m": self.residual_m, "residual_before_m": self.residual_before_m,
+                "samples": self.samples}
+
+    @classmethod
+    def fit(cls, frame, believed_m, targets_m, *, min_samples: int = 20,
+            robust_scale_m: float = 0.01, prior_weight: float = 1e-5) -> "FixationCorrection":
+        """Robust least squares (soft L1 at `robust_scale_m`: a mis-foveated look does not pull
+        the fit) of believed points onto where the arm model says they were. A weak prior
+        (0.01 mm of rms residual per 0.01 rad / 1 % / 1 cm) keeps an ill-conditioned set near zero."""
+        from scipy.optimize import least_squares
+
+        believed = np.atleast_2d(np.asarray(believed_m, float))
+        targets = np.atleast_2d(np.asarray(targets_m, float))
+        ok = np.all(np.isfinite(believed), axis=1) & np.all(np.isfinite(targets), axis=1)
+        believed, targets = believed[ok], targets[ok]
+        if len(believed) < min_samples:
+            return cls.identity(frame)
+        prior_scale = np.array([0.01, 0.01, 0.01, 0.01, 0.01, 0.01, 0.01])
+
+        def residuals(x):
+            r = (_corrected(frame, x, believed) - targets).ravel() / np.sqrt(len(believed))
+            return np.concatenate([r, prior_weight * x / prior_scale])
+
+        x0 = np.zeros(len(FIXATION_PARAMS))
+        sol = least_squares(residuals, x0, loss="soft_l1",
+                            f_scale=robust_scale_m / np.sqrt(len(believed)))
+
+        def rms(x):
+            return float(np.sqrt(np.mean(np.sum((_corrected(frame, x, believed) - targets) ** 2,
+                                                axis=1))))
+
+        return cls(frame, sol.x, rms(sol.x), rms(x0), len(believed))
+
+
+def _corrected(frame, x, points_m: np.ndarray) -> np.ndarray:
+    coords = frame.coords(points_m)
+    fixed = np.stack([coords[:, 0] + x[0], coords[:, 1] + x[1],
+                      np.maximum(coords[:, 2] * (1.0 + x[2]) + x[3], 1e-4)], axis=1)
+    return frame.point(fixed) + x[4:7]

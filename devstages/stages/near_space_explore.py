@@ -59,7 +59,7 @@ class Candidate:
 class Foveation:
     colour: str
     point_m: np.ndarray  # by the head model as it is (head_coords come from it)
-    calibrated_m: np.ndarray  # by the head model with the learned joint offsets
+    calibrated_m: np.ndarray  # corrected: fixation correction, else learned joint offsets
     neck_rad: np.ndarray
     eyes_rad: np.ndarray
     rgb: tuple
@@ -100,11 +100,13 @@ def merge_candidates(detections: list[StereoObject], radius_m: float,
 class NearSpaceMapper:
     """Builds a NearSpaceMap of whatever is on the table now."""
 
-    def __init__(self, world, params, arm_head_map, coverage, calibration, palette: dict) -> None:
+    def __init__(self, world, params, arm_head_map, coverage, calibration, palette: dict,
+                 correction=None) -> None:
         self.world, self.p = world, params
         self.map_product = arm_head_map
         self.coverage = coverage
         self.calibration = calibration
+        self.correction = correction  # FixationCorrection of the believed points, or None
         self.palette = palette
         self.head = head_model_from_world(world)
         self.steps_per_control = max(1, int(round(params.control_period_s / world.dt_s)))
@@ -253,6 +255,9 @@ class NearSpaceMapper:
         calibrated = np.mean([head.triangulate(o.left.centroid_px, o.right_centroid_px,
                                                cal.neck(qn), cal.eyes(qe)).point_m
                               for o, _, qn, qe in frames], axis=0)
+        if self.correction is not None and self.correction.samples:
+            # fitted on the head model's own points: it replaces the look offsets
+            calibrated = self.correction.apply(np.mean(points, axis=0))
         neck = np.mean([f[2] for f in frames], axis=0)
         eyes = np.mean([f[3] for f in frames], axis=0)
         point = np.mean(points, axis=0)

@@ -16,6 +16,7 @@ Logged (topics under /<label>/): `eyes/left`, `eyes/right` (at log.image_hz); `d
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -24,7 +25,8 @@ import numpy as np
 from devstages.core.stage import Stage, param
 from devstages.perception.near_space_map import NearSpaceMap
 from devstages.control.gaze_loop import head_model_from_world
-from devstages.perception.reachability import babbled_palm_coverage
+from devstages.perception.head_calibration import FixationCorrection
+from devstages.perception.reachability import babbled_palm_coverage, chain_positions
 from devstages.stages import near_space_trials as trials
 from devstages.stages.near_space_calibrate import look_at_own_hand
 from devstages.stages.near_space_explore import NearSpaceMapper
@@ -92,10 +94,17 @@ class NearSpaceMapParams:
     calibration_looks: int = param(0, min=0,
                                    help="looks at the own hand (at babbled postures spread over "
                                         "the arm-head map) to learn offsets of the head joint "
-                                        "readings before mapping; 0: trust the head model. Under "
-                                        "model error 12 looks halve the 3-D error (6.0 -> 2.9 cm, "
-                                        "seed 0), on an exact model they add the marker's own "
-                                        "centroid bias (0.5 -> 2.3 cm): off by default")
+                                        "readings before mapping; 0: none. Under model error 12 "
+                                        "looks halve the 3-D error (6.0 -> 2.9 cm, seed 0), on an "
+                                        "exact model they add the marker's own centroid bias "
+                                        "(0.5 -> 2.3 cm): off by default. Ignored while "
+                                        "self_calibration (which does better) is on")
+    self_calibration: bool = param(True, help="fit a correction of the head model's fixation "
+                                   "coordinates (azimuth/elevation/vergence offsets, vergence "
+                                   "scale = eye baseline, origin) to every babbled pair of the "
+                                   "arm-head map, the hand's place by the own arm model: no "
+                                   "extra images. Under pathway_realistic it takes the 3-D "
+                                   "error from ~6 cm to ~1.5 cm; identity on an exact model")
     coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "
@@ -171,7 +180,8 @@ class NearSpaceMapStage(Stage):
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
                 "images_rendered", "images_per_object", "calibration_residual_cm",
-                "calibration_residual_before_cm")
+                "calibration_residual_before_cm", "correction_residual_cm",
+                "correction_residual_before_cm")
 
     @classmethod
     def metric_help(cls):
@@ -196,6 +206,8 @@ class NearSpaceMapStage(Stage):
             "calibration_residual_cm": "rms 3-D residual of the head calibration's fit on the "
                                        "hand looks (before: without it)",
             "images_per_object": "stereo pairs per true object",
+            "correction_residual_cm": "rms 3-D residual of the fixation correction's fit on the "
+                                      "babbled pairs (before: the head model alone); -1 if off",
         }
 
     def __init__(self, params: NearSpaceMapParams, ctx) -> None:
@@ -214,11 +226,13 @@ class NearSpaceMapStage(Stage):
             if name in world.experimenter.object_names():
                 world.experimenter.hide(name)
         head = head_model_from_world(world)
+        looks = dataclasses.replace(p, calibration_looks=0) if p.self_calibration else p
         self.calibration, self.calibration_images = look_at_own_hand(ctx, head,
-                                                                     self.arm_head_map, p)
+                                                                     self.arm_head_map, looks)
+        self.correction = self._fit_correction(ctx)
         palette = {c: COLOURS[c] for c in p.colours}
         self.mapper = NearSpaceMapper(world, p, self.arm_head_map, self.coverage,
-                                      self.calibration, palette)
+                                      self.calibration, palette, self.correction)
         self.pool = _pool(p, world.experimenter.object_names())
 
     def run(self, ctx, attempt: int) -> dict[str, float]:
@@ -279,8 +293,23 @@ class NearSpaceMapStage(Stage):
             "images_per_object": images / max(metrics["objects_total"], 1.0),
             "calibration_residual_cm": _cm(self.calibration.residual_m),
             "calibration_residual_before_cm": _cm(self.calibration.residual_before_m),
+            "correction_residual_cm": _cm(self.correction.residual_m),
+            "correction_residual_before_cm": _cm(self.correction.residual_before_m),
         })
         return {k: float(metrics[k]) for k in self.metric_names(p)}
+
+    def _fit_correction(self, ctx) -> FixationCorrection:
+        """The babbled pairs: the head model's believed marker point and where the own arm
+        chain puts the marker at that posture."""
+        ahm, world = self.arm_head_map, ctx.world
+        if not self.params.self_calibration or ahm.samples == 0 or "arm" not in world.groups:
+            return FixationCorrection.identity(ahm.frame)
+        believed = ahm.frame.point(ahm.head_coords)
+        postures = ahm.synergy.posture(ahm.arm_latents)
+        marker = chain_positions(world.chain("hand_marker"), postures, ahm.synergy.joint_names)
+        correction = FixationCorrection.fit(ahm.frame, believed, marker)
+        ctx.log("fixation_correction", correction.as_dict())
+        return correction
 
     @staticmethod
     def _setup_trial_truth(world, placed, true_coverage, lift_m) -> None:

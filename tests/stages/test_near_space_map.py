@@ -47,6 +47,10 @@ def test_two_objects_of_one_colour_at_two_depths_are_both_found_and_reachability
     assert reds[0].reachable and not smap.by_colour("blue")[0].reachable
     assert m["reachable_accuracy"] == 1.0
     assert (r.out_dir / "plots" / "near_space_map_map.png").exists()
+    # exact self-observation: the self-calibration is fitted and is (nearly) the identity
+    assert 0.0 <= m["correction_residual_cm"] < 0.2
+    for o in smap:
+        assert math.dist(o.position_m, o.extra["position_head_model_m"]) < 0.005
 
 
 def test_a_partly_hidden_object_is_reported_once(tmp_path, ahm):
