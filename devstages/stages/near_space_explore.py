@@ -97,6 +97,15 @@ def merge_candidates(detections: list[StereoObject], radius_m: float,
     return out
 
 
+def drop_strays(fixated: list, radius_m: float) -> list:
+    """Drop a foveation that never centred (a one-frame estimate taken where tracking went
+    astray, under pixel noise) when one of its colour did centre within `radius_m`: it is that
+    object seen badly, not another one."""
+    return [f for f in fixated if f.centred or not any(
+        g.centred and g.colour == f.colour and np.linalg.norm(g.point_m - f.point_m) < radius_m
+        for g in fixated)]
+
+
 class NearSpaceMapper:
     """Builds a NearSpaceMap of whatever is on the table now."""
 
@@ -299,6 +308,7 @@ class NearSpaceMapper:
                     fixated[fixated.index(dup[0])] = fov
                 continue
             fixated.append(fov)
+        fixated = drop_strays(fixated, 2.0 * self.p.track_radius_m)
         objects = [self._mapped(i, f) for i, f in enumerate(fixated)]
         result = NearSpaceMap(objects)
         ctx.log("near_space_map", {"trial": trial, **result.to_json(),

@@ -103,3 +103,20 @@ def test_a_pool_too_small_for_the_scenes_is_bad_input(tmp_path, ahm):
     with pytest.raises(InputError, match=r"params\.objects_per_scene: scenes of up to 6 objects "
                                          r"need as many pool objects; the scene has 1"):
         _run(tmp_path, ahm, [_obj("a", "sphere", "red", 0.05, 0.3, 0.1)], {"scenes": 1})
+
+
+def test_a_stray_uncentred_foveation_next_to_a_centred_one_of_its_colour_is_dropped():
+    """Under pixel noise tracking can go astray: the one-frame estimate of a foveation that
+    never centred, near a centred one of its colour, is that object seen badly."""
+    from types import SimpleNamespace as F
+
+    import numpy as np
+
+    from devstages.stages.near_space_explore import drop_strays
+
+    good = F(colour="red", centred=True, point_m=np.array([0.3, 0.0, 0.65]))
+    stray = F(colour="red", centred=False, point_m=np.array([0.25, 0.03, 0.66]))
+    far = F(colour="red", centred=False, point_m=np.array([0.5, 0.2, 0.65]))
+    other = F(colour="blue", centred=False, point_m=np.array([0.26, 0.02, 0.65]))
+    kept = drop_strays([good, stray, far, other], 0.12)
+    assert kept == [good, far, other]
