@@ -104,7 +104,8 @@ class NearSpaceMapParams:
                                    "scale = eye baseline, origin) to every babbled pair of the "
                                    "arm-head map, the hand's place by the own arm model: no "
                                    "extra images. Under pathway_realistic it takes the 3-D "
-                                   "error from ~6 cm to ~1.5 cm; identity on an exact model")
+                                   "error from ~4-6 cm to 0.9-1.2 cm (seeds 0, 1); ~identity "
+                                   "on an exact model (0.42 cm, seed 0)")
     coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "
