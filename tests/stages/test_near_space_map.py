@@ -47,6 +47,10 @@ def test_two_objects_of_one_colour_at_two_depths_are_both_found_and_reachability
     assert reds[0].reachable and not smap.by_colour("blue")[0].reachable
     assert m["reachable_accuracy"] == 1.0
     assert (r.out_dir / "plots" / "near_space_map_map.png").exists()
+    # exact self-observation: the self-calibration is fitted and is (nearly) the identity
+    assert 0.0 <= m["correction_residual_cm"] < 0.2
+    for o in smap:
+        assert math.dist(o.position_m, o.extra["position_head_model_m"]) < 0.005
 
 
 def test_a_partly_hidden_object_is_reported_once(tmp_path, ahm):
@@ -99,3 +103,20 @@ def test_a_pool_too_small_for_the_scenes_is_bad_input(tmp_path, ahm):
     with pytest.raises(InputError, match=r"params\.objects_per_scene: scenes of up to 6 objects "
                                          r"need as many pool objects; the scene has 1"):
         _run(tmp_path, ahm, [_obj("a", "sphere", "red", 0.05, 0.3, 0.1)], {"scenes": 1})
+
+
+def test_a_stray_uncentred_foveation_next_to_a_centred_one_of_its_colour_is_dropped():
+    """Under pixel noise tracking can go astray: the one-frame estimate of a foveation that
+    never centred, near a centred one of its colour, is that object seen badly."""
+    from types import SimpleNamespace as F
+
+    import numpy as np
+
+    from devstages.stages.near_space_explore import drop_strays
+
+    good = F(colour="red", centred=True, point_m=np.array([0.3, 0.0, 0.65]))
+    stray = F(colour="red", centred=False, point_m=np.array([0.25, 0.03, 0.66]))
+    far = F(colour="red", centred=False, point_m=np.array([0.5, 0.2, 0.65]))
+    other = F(colour="blue", centred=False, point_m=np.array([0.26, 0.02, 0.65]))
+    kept = drop_strays([good, stray, far, other], 0.12)
+    assert kept == [good, far, other]
