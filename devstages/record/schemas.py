@@ -27,6 +27,12 @@ def infer_schema(title: str, message: Any) -> dict:
 
 
 def _infer(value: Any) -> dict:
+    schema = _infer_open(value)
+    return schema if schema is not None else {"type": "number"}
+
+
+def _infer_open(value: Any) -> dict | None:
+    """None where nothing can be known yet (an empty list's items)."""
     if isinstance(value, bool):
         return {"type": "boolean"}
     if isinstance(value, (int, float)):
@@ -37,12 +43,34 @@ def _infer(value: Any) -> dict:
         return {"type": "object",
                 "properties": {str(k): _infer(v) for k, v in value.items() if v is not None}}
     if isinstance(value, (list, tuple)):
-        # Foxglove's parser needs a scalar or object item type: an empty (or all-null) list is
-        # typed as numbers, vacuously; a list of lists cannot be described (log objects instead)
-        first = next((v for v in value if v is not None), None)
-        return {"type": "array", "items": _infer(first) if first is not None
-                else {"type": "number"}}
+        # Foxglove's parser needs a scalar or object item type: the items' schemas are merged
+        # (objects: every field seen; lists: the first non-empty); an empty list is typed as
+        # numbers, vacuously. A list of lists cannot be described (log objects instead).
+        items = None
+        for v in value:
+            if v is not None:
+                items = _merge(items, _infer_open(v))
+        return {"type": "array", "items": items if items is not None else {"type": "number"}}
     return {}
+
+
+def _merge(a: dict | None, b: dict | None) -> dict | None:
+    if a is None:
+        return b
+    if b is None:
+        return a
+    if a.get("type") == b.get("type") == "object":
+        props = dict(a["properties"])
+        for k, v in b["properties"].items():
+            props[k] = _merge(props.get(k), v)
+        return {"type": "object", "properties": props}
+    if a.get("type") == b.get("type") == "array":
+        vacuous = {"type": "number"}
+        items = b["items"] if a["items"] == vacuous else a["items"]
+        if a["items"] != vacuous and b["items"] != vacuous:
+            items = _merge(a["items"], b["items"])
+        return {"type": "array", "items": items}
+    return a
 
 
 _NUMBER_OR_NULL = {"type": "number", "description": "absent when not a finite number"}

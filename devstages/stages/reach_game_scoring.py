@@ -134,7 +134,7 @@ def score_round(script: RoundScript, trace: Trace, record, params) -> dict:
             out[f"frac_{name}"] = NO_DECISION_FRAC
         else:
             out[f"frac_{name}"] = (final[0] - onset) / duration
-        out[f"decisions_{name}"] = [[round(s, 3), g] for s, g in decisions]
+        out[f"decisions_{name}"] = [{"time_s": round(s, 3), "goal": g} for s, g in decisions]
     out["switch"] = bool(script.switch_to)
     out["arm_lag_rad"] = record.arm_lag_rad
     out["vite_goals"] = [g for _, g in record.vite_targets]

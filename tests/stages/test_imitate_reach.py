@@ -56,7 +56,7 @@ def test_a_switch_of_goal_is_followed_with_continuous_velocity(tmp_path):
     rounds, log = _rounds(result)
     r = rounds[0]
     first, second = r["goal"], r["switch_to"]
-    assert [g for _, g in r["decisions_direction"]] == [first, second]
+    assert [d["goal"] for d in r["decisions_direction"]] == [first, second]
     assert r["vite_goals"] == [first, second]  # the robot's reach switched target too
     assert result.metrics["switch_followed_rate"] == 1.0
     assert result.metrics["started_before_end_rate"] == 1.0  # anticipation: before the end
