@@ -1,9 +1,21 @@
-# Table 1 whole: configs/pathway.yaml (self-awareness, world awareness, watching a task) followed
-# by the reaching-imitation game (seed 2.6, section 3). imitate_reach is a separate job, not yet part
-# of the default pathway, because it does not yet pass under configs/pathway_realistic.yaml.
+# Table 1 whole: configs/pathway.yaml (self-awareness, world awareness) followed by level 3,
+# imitation: watching a demonstrated task (seed 4.3) and the reaching-imitation game (seed 2.6,
+# section 3). Not yet the default job: under configs/pathway_realistic.yaml's sensing observe_task
+# lost key frames and two track identities (seed 0) and imitate_reach decided 14 of 20 goals.
 extends: pathway.yaml
 name: imitation
 stages:
+  # level 3, imitation (seed 4.3, Figure 9): watch the demonstrator move the objects around,
+  # track them and the hand, mark the task points online and describe each by the objects'
+  # relations from both sides of the table (the task_description product)
+  - stage: observe_task
+    params: {demonstrations: 5, moves: 3}
+    gate:
+      keyframe_precision: {min: 0.9}
+      keyframe_recall: {min: 0.9}
+      relation_accuracy: {min: 0.95}
+      track_id_switches: {max: 0}
+    max_attempts: 1
   # predict the demonstrator's reaching goal from the eyes, reach for it with the multimodal VITE
   # controller, in turns
   - stage: imitate_reach
