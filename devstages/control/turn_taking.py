@@ -12,6 +12,13 @@ place is learnt: wherever the hand stays still at the start, refreshed every tim
 "Still" is judged from positions (the RMS spread of the last `still_s` under `still_radius_m`),
 not from the Kalman velocity, which stereo jitter at 0.6 m makes noisier.
 
+Stereo errs mostly in depth: under pixel noise the estimate of a resting hand 0.6-0.8 m away
+jumps by 5-10 cm along the line of sight from frame to frame, while its direction (what the
+pixels say) is good to millimetres. Given where the eyes are (`view_from_m`), every distance the
+watcher judges (left rest, back at rest, still) weighs the along-sight part by `depth_weight`
+and the across-sight part fully; an outreach to the table ahead changes the hand's direction by
+tens of degrees, so it is still seen at once. Without `view_from_m`, plain distances.
+
 `TurnPolicy` says when the robot may act: `turn` waits for the partner's `turn_end` (the game of
 turns), `anticipate` acts on the first goal decision (the seed's "start his movement before the
 end of the demonstration", overlapping the partner's turn by design).
@@ -35,12 +42,14 @@ class PartnerWatcher:
     leave_m: float = 0.08  # hand this far from its rest place: the turn has started
     rest_radius_m: float = 0.05  # back within this of the rest place: at rest
     min_reach_m: float = 0.15  # a stop nearer the rest place than this is no arrival at a goal
+    depth_weight: float = 0.25  # along-sight share of a distance (stereo depth is the noisy part)
     phase: str = "unknown"
     rest_m: np.ndarray | None = None
     events: list[tuple[float, str]] = field(default_factory=list)
     arrived: bool = False  # the hand stopped at a goal since the turn started
     _window: list[tuple[float, np.ndarray]] = field(default_factory=list)
     _arrival_m: np.ndarray | None = None
+    _sight: np.ndarray | None = None  # unit line of sight to the hand (None: plain distances)
 
     def reset(self) -> None:
         self.phase = "unknown"
@@ -49,6 +58,16 @@ class PartnerWatcher:
         self.arrived = False
         self._window = []
         self._arrival_m = None
+        self._sight = None
+
+    def _distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """|a - b| with its along-sight part weighted by `depth_weight` (plain without a view)."""
+        d = np.asarray(a, float) - np.asarray(b, float)
+        if self._sight is None:
+            return float(np.linalg.norm(d))
+        along = float(d @ self._sight)
+        across = d - along * self._sight
+        return float(np.sqrt(across @ across + (self.depth_weight * along) ** 2))
 
     def _still(self, t_s: float, hand: np.ndarray) -> bool:
         """Stillness from positions, not from the (noisier) velocity estimate."""
@@ -58,19 +77,25 @@ class PartnerWatcher:
         if not self._window or t_s - self._window[0][0] < self.still_s - 1e-6:
             return False
         points = np.array([p for _, p in self._window])
-        spread = np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1)))
+        centre = points.mean(axis=0)
+        spread = np.sqrt(np.mean([self._distance(p, centre) ** 2 for p in points]))
         return float(spread) <= self.still_radius_m
 
-    def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True) -> str | None:
-        """One observation of the hand (the robot's estimate); returns the event it caused."""
+    def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True,
+               view_from_m=None) -> str | None:
+        """One observation of the hand (the robot's estimate); returns the event it caused.
+        `view_from_m`: where the eyes are (the robot's model), to discount stereo depth."""
         if hand_m is None:
             return None
         hand = np.asarray(hand_m, dtype=float)
+        if view_from_m is not None:
+            sight = hand - np.asarray(view_from_m, dtype=float)
+            norm = float(np.linalg.norm(sight))
+            self._sight = sight / norm if norm > 1e-6 else None
         still = self._still(t_s, hand)
-        away = self.rest_m is not None and \
-            float(np.linalg.norm(hand - self.rest_m)) > self.leave_m
+        away = self.rest_m is not None and self._distance(hand, self.rest_m) > self.leave_m
         at_rest = self.rest_m is not None and \
-            float(np.linalg.norm(hand - self.rest_m)) <= self._rest_radius()
+            self._distance(hand, self.rest_m) <= self._rest_radius()
         event = None
         if self.phase == "unknown":
             if still:
@@ -85,7 +110,7 @@ class PartnerWatcher:
             if still and at_rest:
                 self.phase, event = "rest", "turn_end"
             elif still and self.phase == "acting" and not self.arrived and \
-                    float(np.linalg.norm(hand - self.rest_m)) >= self.min_reach_m:
+                    self._distance(hand, self.rest_m) >= self.min_reach_m:
                 self.phase, event = "arrived", "arrived"
                 self.arrived = True
                 self._arrival_m = hand.copy()
@@ -100,7 +125,7 @@ class PartnerWatcher:
         hand shifts by centimetres with the gaze) much nearer it than the goal it went to."""
         if self._arrival_m is None or self.rest_m is None:
             return self.rest_radius_m
-        return max(self.rest_radius_m, 0.35 * float(np.linalg.norm(self._arrival_m - self.rest_m)))
+        return max(self.rest_radius_m, 0.35 * self._distance(self._arrival_m, self.rest_m))
 
     @property
     def acting(self) -> bool:

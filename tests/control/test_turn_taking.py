@@ -43,6 +43,37 @@ def test_stereo_jitter_at_rest_starts_no_turn():
     assert watcher.phase == "rest" and watcher.events == []
 
 
+EYES = np.array([0.05, 0.0, 1.0])
+
+
+def _depth_jitter(points, std_m, rng):
+    """Stereo's error: mostly along the line of sight from the eyes."""
+    out = []
+    for p in points:
+        sight = (p - EYES) / np.linalg.norm(p - EYES)
+        out.append(p + rng.normal(0.0, std_m) * sight + rng.normal(0.0, 0.004, 3))
+    return out
+
+
+def test_depth_jitter_along_the_sight_is_discounted_given_the_eyes():
+    rng = np.random.default_rng(2)
+    resting = _depth_jitter([REST] * 200, 0.05, rng)
+    plain = PartnerWatcher()
+    for k, p in enumerate(resting):
+        plain.update(k * DT, p)
+    assert "turn_start" in [e for _, e in plain.events]  # plain distances: a false turn
+    seen = PartnerWatcher()
+    for k, p in enumerate(resting):
+        seen.update(k * DT, p, view_from_m=EYES)
+    assert seen.phase == "rest" and seen.events == []
+    # and a real turn under the same jitter is still seen whole
+    turn = PartnerWatcher()
+    path = _depth_jitter(_turn(jitter_m=0.0), 0.05, np.random.default_rng(3))
+    for k, p in enumerate(path):
+        turn.update(k * DT, p, view_from_m=EYES)
+    assert [e for _, e in turn.events] == ["turn_start", "arrived", "turn_end"]
+
+
 def test_policy_waits_for_the_turn_or_anticipates():
     watcher = PartnerWatcher()
     watcher.phase = "acting"
