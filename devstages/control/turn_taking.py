@@ -17,7 +17,10 @@ jumps by 5-10 cm along the line of sight from frame to frame, while its directio
 pixels say) is good to millimetres. Given where the eyes are (`view_from_m`), every distance the
 watcher judges (left rest, back at rest, still) weighs the along-sight part by `depth_weight`
 and the across-sight part fully; an outreach to the table ahead changes the hand's direction by
-tens of degrees, so it is still seen at once. Without `view_from_m`, plain distances.
+tens of degrees, so it is still seen at once. A hand that goes straight along the sight is
+the exception: "back at rest" and "arrived at a goal" also ask the plain distance of the still
+window's mean (0.3 s of frames: its depth noise is a third) so that a hand half-way home along
+the sight is not taken to be at rest. Without `view_from_m`, plain distances.
 
 `TurnPolicy` says when the robot may act: `turn` waits for the partner's `turn_end` (the game of
 turns), `anticipate` acts on the first goal decision (the seed's "start his movement before the
@@ -93,16 +96,19 @@ class PartnerWatcher:
             norm = float(np.linalg.norm(sight))
             self._sight = sight / norm if norm > 1e-6 else None
         still = self._still(t_s, hand)
+        settled_m = np.mean([p for _, p in self._window], axis=0)  # mean of the still window
         away = self.rest_m is not None and self._distance(hand, self.rest_m) > self.leave_m
         at_rest = self.rest_m is not None and \
-            self._distance(hand, self.rest_m) <= self._rest_radius()
+            self._distance(hand, self.rest_m) <= self._rest_radius() and \
+            float(np.linalg.norm(settled_m - self.rest_m)) <= max(2 * self.rest_radius_m,
+                                                                   self._rest_radius())
         event = None
         if self.phase == "unknown":
             if still:
-                self.rest_m, self.phase = hand.copy(), "rest"
+                self.rest_m, self.phase = settled_m.copy(), "rest"
         elif self.phase == "rest":
             if still and at_rest:
-                self.rest_m = 0.9 * self.rest_m + 0.1 * hand
+                self.rest_m = 0.9 * self.rest_m + 0.1 * settled_m
             if away:
                 self.phase, event = "acting", "turn_start"
                 self.arrived, self._arrival_m = False, None
@@ -110,10 +116,10 @@ class PartnerWatcher:
             if still and at_rest:
                 self.phase, event = "rest", "turn_end"
             elif still and self.phase == "acting" and not self.arrived and \
-                    self._distance(hand, self.rest_m) >= self.min_reach_m:
+                    float(np.linalg.norm(settled_m - self.rest_m)) >= self.min_reach_m:
                 self.phase, event = "arrived", "arrived"
                 self.arrived = True
-                self._arrival_m = hand.copy()
+                self._arrival_m = settled_m.copy()
             elif self.phase == "arrived" and not still:
                 self.phase = "acting"  # moving on, or on the way back
         if event is not None:

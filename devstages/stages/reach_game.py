@@ -172,6 +172,8 @@ class RobotPlayer:
             self.partner_turn_seen = True
             for p in self.predictors.values():
                 p.reset()
+                # the movement began at the rest place (seen late when it heads along the sight)
+                p.start_m = None if self.partner.rest_m is None else self.partner.rest_m.copy()
         if event == "turn_end" and self.partner_turn_seen:
             self.partner_turn_over = True
             self._partner_turn_end_s = t
