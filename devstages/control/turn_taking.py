@@ -84,6 +84,12 @@ class PartnerWatcher:
         spread = np.sqrt(np.mean([self._distance(p, centre) ** 2 for p in points]))
         return float(spread) <= self.still_radius_m
 
+    def _plain_spread(self) -> float:
+        """RMS spread of the still window in plain distances: at a goal on the table (nearer
+        the eyes, depth noise of millimetres) a hand still sliding along the sight is moving."""
+        points = np.array([p for _, p in self._window])
+        return float(np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1))))
+
     def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True,
                view_from_m=None) -> str | None:
         """One observation of the hand (the robot's estimate); returns the event it caused.
@@ -116,7 +122,8 @@ class PartnerWatcher:
             if still and at_rest:
                 self.phase, event = "rest", "turn_end"
             elif still and self.phase == "acting" and not self.arrived and \
-                    float(np.linalg.norm(settled_m - self.rest_m)) >= self.min_reach_m:
+                    float(np.linalg.norm(settled_m - self.rest_m)) >= self.min_reach_m and \
+                    self._plain_spread() <= self.still_radius_m:
                 self.phase, event = "arrived", "arrived"
                 self.arrived = True
                 self._arrival_m = settled_m.copy()

@@ -47,11 +47,14 @@ EYES = np.array([0.05, 0.0, 1.0])
 
 
 def _depth_jitter(points, std_m, rng):
-    """Stereo's error: mostly along the line of sight from the eyes."""
+    """Stereo's error: mostly along the line of sight from the eyes, `std_m` at the rest place
+    and steeply less nearer the eyes (about 8 mm over the table, as measured)."""
     out = []
+    rest_distance = np.linalg.norm(REST - EYES)
     for p in points:
         sight = (p - EYES) / np.linalg.norm(p - EYES)
-        out.append(p + rng.normal(0.0, std_m) * sight + rng.normal(0.0, 0.004, 3))
+        std = std_m * (np.linalg.norm(p - EYES) / rest_distance) ** 4
+        out.append(p + rng.normal(0.0, std) * sight + rng.normal(0.0, 0.004, 3))
     return out
 
 
