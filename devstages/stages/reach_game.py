@@ -163,12 +163,17 @@ class RobotPlayer:
                    if tracks[n].active and tracks[n].seen_in_scene}
         event = None
         if hand.active:
-            event = self.partner.update(t, hand.position_m, hand.velocity_m_s, hand.seen)
+            left, right = self.head.eye_poses(q_neck, q_eyes)
+            eyes_m = 0.5 * (left[:3, 3] + right[:3, 3])  # stereo errs along the sight from here
+            event = self.partner.update(t, hand.position_m, hand.velocity_m_s, hand.seen,
+                                        view_from_m=eyes_m)
         own_turn = self.phase != "watch"  # looking at its own goal, not at the partner
         if event == "turn_start" and not own_turn:
             self.partner_turn_seen = True
             for p in self.predictors.values():
                 p.reset()
+                # the movement began at the rest place (seen late when it heads along the sight)
+                p.start_m = None if self.partner.rest_m is None else self.partner.rest_m.copy()
         if event == "turn_end" and self.partner_turn_seen:
             self.partner_turn_over = True
             self._partner_turn_end_s = t
