@@ -1,7 +1,7 @@
 # Table 1 whole: configs/pathway.yaml (self-awareness, world awareness) followed by level 3,
 # imitation: watching a demonstrated task (seed 4.3) and the reaching-imitation game (seed 2.6,
 # section 3). Not yet the default job: under configs/pathway_realistic.yaml's sensing observe_task
-# lost key frames and two track identities (seed 0) and imitate_reach decided 14 of 20 goals.
+# lost key frames and two track identities on the merged pathway (seed 0).
 extends: pathway.yaml
 name: imitation
 stages:
