@@ -30,7 +30,7 @@ from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
 from devstages.perception.camera import project
 from devstages.perception.disparity import ChannelSet, StereoGeometry
 from devstages.perception.near_space_map import MappedObject, NearSpaceMap
-from devstages.perception.proprioception import JointEstimator
+from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.shape import classify_shape
 from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
     detect_colour
@@ -130,17 +130,10 @@ class NearSpaceMapper:
         self.detector = DetectorParams(min_area_px=params.min_area_px)
         self.images_rendered = 0
         # encoder noise: head angles are the readings filtered with the commands sent
-        self.joint_estimators = {g: JointEstimator(world.groups[g].max_velocity_rad_s)
-                                 for g in (NECK, EYES)}
-        self._last_read_s: float | None = None
+        self.filtered_head = FilteredJoints(world, (NECK, EYES))
 
     def _head_joints(self) -> tuple[np.ndarray, np.ndarray]:
-        now = float(self.world.time_s)
-        elapsed = 0.0 if self._last_read_s is None else now - self._last_read_s
-        self._last_read_s = now
-        return tuple(self.joint_estimators[g].update(self.world.read_joints(g),
-                                                     self.world.commanded_joints(g), elapsed)
-                     for g in (NECK, EYES))
+        return self.filtered_head.read()
 
     def _run(self, steps: int) -> None:
         """Let the world run, reading the head joints every few steps (the filter averages the
