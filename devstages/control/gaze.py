@@ -89,6 +89,18 @@ class HeadModel:
         return pixel_ray(uv, pose, intr)
 
 
+def fixation_error_px(uv_left, uv_right, intr_left: Intrinsics, intr_right: Intrinsics) -> float:
+    """How far the eyes are from fixating what they see at `uv_left`, `uv_right`, in the image
+    errors the eyes can null: each eye's horizontal error (version, vergence) and the two eyes'
+    mean vertical error (one tilt for both eyes). The eyes' vertical disparity is not in it: with
+    a shared tilt no eye movement changes it, and a head whose eye cameras sit slightly askew
+    (any real one, and pathway_realistic's) sees a point 1-3 px higher in one eye than in the
+    other wherever it looks."""
+    du_left, dv_left = np.asarray(uv_left, float) - intr_left.centre_px
+    du_right, dv_right = np.asarray(uv_right, float) - intr_right.centre_px
+    return float(max(abs(du_left), abs(du_right), abs(0.5 * (dv_left + dv_right))))
+
+
 def _fovea_angles_rad(intr: Intrinsics) -> tuple[float, float]:
     """Horizontal and vertical angle of the image centre's ray off the model's optical axis."""
     return (math.atan((intr.width_px / 2.0 - intr.cx_px) / intr.fx_px),

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from devstages.control.gaze import GazeCommand, GazeController, GazeGains, HeadModel
+from devstages.control.gaze import GazeCommand, GazeController, GazeGains, HeadModel, \
+    fixation_error_px
 from devstages.perception.blobs import Blob, find_blob
 from devstages.perception.proprioception import FilteredJoints
 
@@ -52,14 +53,12 @@ class GazeObservation:
     command: GazeCommand
 
     def detected_error_px(self, head: HeadModel) -> float:
-        """Largest distance of a detected centroid from its image centre (inf if not seen)."""
-        errs = []
-        for eye, intr in (("left", head.intr_left), ("right", head.intr_right)):
-            blob = self.blobs.get(eye)
-            if blob is None:
-                return float("inf")
-            errs.append(float(np.linalg.norm(blob.centroid_px - intr.centre_px)))
-        return max(errs)
+        """The fixation error the eyes can null (`gaze.fixation_error_px`); inf if not seen."""
+        left, right = self.blobs.get("left"), self.blobs.get("right")
+        if left is None or right is None:
+            return float("inf")
+        return fixation_error_px(left.centroid_px, right.centroid_px, head.intr_left,
+                                 head.intr_right)
 
     def message(self) -> dict:
         out = {"mode": self.command.mode, "neck_rad": self.q_neck_rad.tolist(),

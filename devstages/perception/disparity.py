@@ -60,6 +60,9 @@ class StereoGeometry:
     right_pose: np.ndarray
     intr_left: Intrinsics
     intr_right: Intrinsics
+    # learned: where the right eye really sees a point, against where the model says it does
+    # (perception.stereo_alignment); the model's cameras sit slightly askew on a real head
+    right_offset_px: tuple[float, float] = (0.0, 0.0)
 
     def map_left_to_right(self, uv_left: np.ndarray, depths_m) -> np.ndarray:
         """(K, N, 2) right-image pixels of left pixels (N, 2) placed at each depth (K,)."""
@@ -73,8 +76,8 @@ class StereoGeometry:
         z = np.asarray(depths_m, float).reshape(-1, 1, 1)
         pc = z * rr[None] + trans[None, None]
         with np.errstate(divide="ignore", invalid="ignore"):
-            u = ir.fx_px * pc[..., 0] / pc[..., 2] + ir.cx_px
-            v = ir.fy_px * pc[..., 1] / pc[..., 2] + ir.cy_px
+            u = ir.fx_px * pc[..., 0] / pc[..., 2] + ir.cx_px + self.right_offset_px[0]
+            v = ir.fy_px * pc[..., 1] / pc[..., 2] + ir.cy_px + self.right_offset_px[1]
         return np.stack([u, v], axis=-1)
 
 

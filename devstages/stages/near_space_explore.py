@@ -11,7 +11,8 @@ Everything here works from rendered eye images, read joints and the robot's own 
 - Foveation: for each candidate (nearest-first from the current gaze), the gaze controller
   centres the candidate's region in both eyes; the region is chosen each step as the detection of
   that colour nearest the current estimate, so a same-coloured neighbour at another depth (split
-  off by disparity) is not followed. Once centred for `hold_steps`, the fixation point from the
+  off by disparity) is not followed. Once centred over `hold_steps` frames (their mean
+  centroids, in the errors the eyes can null: `gaze.fixation_error_px`), the fixation point from the
   head joints (averaged over the hold, encoder noise filtered) is the object's 3-D estimate and
   its head coordinates; size and shape come from the fixating images.
 - Foveated objects closer than `merge_radius_m` with one colour are merged: a partly hidden
@@ -25,13 +26,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from devstages.control.gaze import GazeController, GazeGains, solve_eyes, solve_neck
+from devstages.control.gaze import GazeController, GazeGains, fixation_error_px, solve_eyes, \
+    solve_neck
 from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
 from devstages.perception.camera import project
 from devstages.perception.disparity import ChannelSet, StereoGeometry
 from devstages.perception.near_space_map import MappedObject, NearSpaceMap
 from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.shape import classify_shape
+from devstages.perception.stereo_alignment import VerticalAlignment
 from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
     detect_colour
 
@@ -129,6 +132,7 @@ class NearSpaceMapper:
             self.head.intr_left, self.baseline_m)
         self.detector = DetectorParams(min_area_px=params.min_area_px)
         self.images_rendered = 0
+        self.alignment = VerticalAlignment()  # learned from every glance, kept across scenes
         # encoder noise: head angles are the readings filtered with the commands sent
         self.filtered_head = FilteredJoints(world, (NECK, EYES))
 
@@ -148,7 +152,8 @@ class NearSpaceMapper:
         images = self.world.render_eyes()
         self.images_rendered += 1
         left, right = self.head.eye_poses(q_neck, q_eyes)
-        geometry = StereoGeometry(left, right, self.head.intr_left, self.head.intr_right)
+        geometry = self.alignment.apply(StereoGeometry(left, right, self.head.intr_left,
+                                                       self.head.intr_right))
         return images, geometry, q_neck, q_eyes
 
     def _saccade(self, point_m, neck_rad=None) -> None:
@@ -181,17 +186,28 @@ class NearSpaceMapper:
 
     # ---- exploration ------------------------------------------------------------------------
     def explore(self, ctx, trial) -> list[Candidate]:
-        detections, necks = [], []
+        glances = []
         for i, point in enumerate(self.gaze_points()):
             self._saccade(point)
             images, geometry, q_neck, q_eyes = self._look()
             seen = detect(images, geometry, self.channels, self.palette, self.detector)
+            self.alignment.observe(images, geometry, self.palette)
+            glances.append([images, geometry, q_neck, q_eyes, seen])
+            ctx.log_images("eyes", images)
+        for glance in glances:  # a glance seen before the alignment was learned: see it again
+            images, geometry = glance[0], glance[1]
+            if abs(geometry.right_offset_px[1] - self.alignment.offset_px) > 0.5:
+                glance[1] = self.alignment.apply(geometry)
+                glance[4] = detect(images, glance[1], self.channels, self.palette,
+                                   self.detector)
+        detections, necks = [], []
+        for i, (_, _, q_neck, q_eyes, seen) in enumerate(glances):
             detections.extend(seen)
             necks.extend([q_neck] * len(seen))
-            ctx.log_images("eyes", images)
             ctx.log("detections", {"trial": trial, "phase": "explore", "glance": i,
                                    "neck_rad": q_neck.tolist(), "eyes_rad": q_eyes.tolist(),
                                    "objects": [d.message() for d in seen]})
+        ctx.log("stereo_alignment", {"trial": trial, **self.alignment.message()})
         return merge_candidates(detections, self.p.merge_radius_m, necks)
 
     # ---- foveation --------------------------------------------------------------------------
@@ -200,7 +216,7 @@ class NearSpaceMapper:
         self.controller.reset()
         estimate = candidate.point_m.copy()
         self._saccade(estimate, candidate.best_neck_rad)
-        centred, misses, hold = 0, 0, []
+        centred, misses, hold = False, 0, []
         last = None
         step = 0
         for step in range(p.max_fixation_steps):
@@ -224,17 +240,13 @@ class NearSpaceMapper:
                 estimate = obj.point_m
                 last = (obj, images)
                 uv_l, uv_r = obj.left.centroid_px, obj.right_centroid_px
-                err = max(np.linalg.norm(uv_l - head.intr_left.centre_px),
-                          np.linalg.norm(uv_r - head.intr_right.centre_px))
-                centred = centred + 1 if err <= p.fixation_tolerance_px else 0
-                if centred:
-                    hold.append((obj, images, q_neck, q_eyes))
-                else:
-                    hold = []
+                hold = (hold + [(obj, images, q_neck, q_eyes)])[-p.hold_steps:]
+                err = self._hold_error_px(hold)
                 cmd = self.controller.step(q_neck, q_eyes, uv_l, uv_r)
                 ctx.log("detections", {"trial": trial, "phase": "foveate", "step": step,
                                        "error_px": float(err), **obj.message()})
-                if centred >= p.hold_steps:
+                if len(hold) >= p.hold_steps and err <= p.fixation_tolerance_px:
+                    centred = True
                     break
             if cmd.mode == "search":
                 break
@@ -243,9 +255,16 @@ class NearSpaceMapper:
             self._run(self.steps_per_control)
         if last is None:
             return None
-        ok = len(hold) >= p.hold_steps
-        frames = hold if ok else [(last[0], last[1], *self._head_joints())]
-        return self._measure_fixated(candidate.colour, frames, step + 1, ok)
+        frames = hold if centred else [(last[0], last[1], *self._head_joints())]
+        return self._measure_fixated(candidate.colour, frames, step + 1, centred)
+
+    def _hold_error_px(self, hold: list) -> float:
+        """Fixation error of the hold's mean centroids: under pixel noise a blob's centroid
+        jitters by a pixel or two from frame to frame while the eyes hold still, so the robot
+        judges its fixation over the hold (`hold_steps` frames), not frame by frame."""
+        uv_left = np.mean([o.left.centroid_px for o, *_ in hold], axis=0)
+        uv_right = np.mean([o.right_centroid_px for o, *_ in hold], axis=0)
+        return fixation_error_px(uv_left, uv_right, self.head.intr_left, self.head.intr_right)
 
     def _measure_fixated(self, colour, frames, steps, centred) -> Foveation:
         """The object's estimate from the fixating frames: triangulated centroids with the head
