@@ -27,6 +27,7 @@ from devstages.control.gaze_loop import EYES, NECK, Fixator
 from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.reflex_grasp import GraspFamily, touched
 from devstages.core.stage import param
+from devstages.perception.camera import project
 
 
 @dataclass(frozen=True)
@@ -104,6 +105,11 @@ class Perceived:
     fixation_m: np.ndarray     # stereo estimate, own head model
     target_m: np.ndarray       # where the map says the hand should go, own arm model frame
     images: int
+    # measured object centroids (left u, v, right u, v) minus where the robot's eye model puts
+    # its fixation point: what the model gets wrong there (a head's eyes sit slightly askew:
+    # 1-3 px of vertical disparity no eye movement removes). Servo targets near the object
+    # are model projections plus this.
+    image_offset_px: np.ndarray = field(default_factory=lambda: np.zeros(4))
 
 
 @dataclass
@@ -194,6 +200,7 @@ class GraspBench:
         if not found:
             return None
         point = fix.fixation_point().point_m
+        offset = self._image_offset_px(world, obs, point)
         if self.map is None:  # no map: the robot's own stereo estimate (documented fallback)
             head = np.full(3, np.nan)
             target = point
@@ -203,7 +210,17 @@ class GraspBench:
             query = self.map.frame.coords(point + up)
             target = self.marker_chain.position(self.map.arm_for_head(query)) - up
         return Perceived(colour, head, world.read_joints(NECK), world.read_joints(EYES), point,
-                         target, used)
+                         target, used, offset)
+
+    @staticmethod
+    def _image_offset_px(world, obs, point_m) -> np.ndarray:
+        eyes = world.eye_poses({NECK: world.commanded_joints(NECK),
+                                EYES: world.commanded_joints(EYES)})
+        out = []
+        for eye in ("left", "right"):
+            model_px = project(point_m, eyes[eye], world.camera_intrinsics(eye))[0][0]
+            out.append(obs.blobs[eye].centroid_px - model_px)
+        return np.concatenate(out)
 
     def move_head(self, world, neck, eyes) -> None:
         world.command_joints(NECK, neck)

@@ -11,7 +11,8 @@ Each trial, on one randomized placement:
    servoing (`devstages.control.broyden`): the hand marker's pixel positions in both eyes y are
    driven to y*, the image position the marker must have when the palm centre is at the target
    (the object's stereo point and the marker-to-palm offset of the robot's own kinematics,
-   projected through its own eye model). The image Jacobian over the three servo joints starts
+   projected through its own eye model, plus what that model got wrong where the object is seen:
+   `Perceived.image_offset_px`). The image Jacobian over the three servo joints starts
    from the `image_jacobian` memory when an earlier trial refined one nearby, else from three
    exploratory moves (or the robot's own model); Broyden refines it every step; the refined
    Jacobian is stored back. Aligned at the pre-grasp point, the target slides forward along the
@@ -224,7 +225,7 @@ class VisualGraspStage(Stage):
         aim = (seen.fixation_m + np.array([0.0, 0.0, self.params.grasp_height_m])
                - distance_m * axis + offset)
         return np.concatenate([project(aim, eyes[e], world.camera_intrinsics(e))[0][0]
-                               for e in ("left", "right")])
+                               for e in ("left", "right")]) + seen.image_offset_px
 
     def _model_jacobian(self, world, eyes, servo_q) -> np.ndarray:
         f, h = self.bench.family, 1e-3
