@@ -64,7 +64,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
     sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
     sweep.add_argument("config", type=Path)
-    sweep.add_argument("--seeds", type=int, default=1, metavar="N",
+    sweep.add_argument("--seeds", type=int, required=True, metavar="N",
                        help="seeds per grid point: the config's seed and the N-1 after it")
     sweep.add_argument("--grid", action="append", default=[], metavar="KEY.PATH=v1,v2,...",
                        help="a --set path and its values (YAML typed); repeat for a product")
@@ -75,7 +75,8 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="runs at once (default: the CPUs of this machine or the cluster)")
     sweep.add_argument("--address", metavar="RAY_ADDRESS",
                        help="with --backend ray: the cluster (default: a local Ray)")
-    sweep.add_argument("--out", type=Path, help="sweep folder (default runs/sweep-<name>-<UTC "
+    sweep.add_argument("--out", type=Path, metavar="DIR",
+                       help="sweep folder (default runs/sweep-<name>-<UTC "
                        "time>); the same --out again runs only what is missing or unfinished")
     sweep.add_argument("--rerun-crashed", action="store_true",
                        help="also run again the runs that crashed (after a fix)")
@@ -252,12 +253,22 @@ def cmd_sweep(args) -> int:
               "command finishes it", file=sys.stderr)
         return 130
     print(data["table"])
-    here = data["this_invocation"]
-    speed = f", speed-up {here['speedup']:.2f}x" if here["speedup"] else ""
-    print(f"sweep folder: {out_dir}  ({data['runs_passed']}/{data['runs_total']} runs passed; "
-          f"this invocation ran {here['runs']} in {here['wall_s']:.1f} s, sum of their times "
-          f"{here['sum_run_wall_s']:.1f} s{speed})")
+    print(f"sweep folder: {out_dir}  ({data['runs_passed']}/{data['runs_total']} runs passed)")
+    print(_sweep_timing_line(data))
     return EXIT_OK if data["runs_passed"] == data["runs_total"] else EXIT_GATE_FAILED
+
+
+def _sweep_timing_line(data: dict) -> str:
+    """The sweep's wall time against the sum of its runs' times (the speed-up)."""
+    runs = sum(i.get("runs") or 0 for i in data["invocations"])
+    if not runs:
+        return "sweep time: no run ran in this folder's invocations"
+    sum_s = sum(i.get("sum_run_wall_s") or 0.0 for i in data["invocations"])
+    speed = f", speed-up {data['speedup']:.2f}x" if data["speedup"] else ""
+    over = f" over {len(data['invocations'])} invocations" if len(data["invocations"]) > 1 \
+        else ""
+    return (f"sweep time: {data['wall_s']:.1f} s wall{over} for {runs} run(s) whose times sum "
+            f"to {sum_s:.1f} s{speed}")
 
 
 def cmd_bench(args) -> int:

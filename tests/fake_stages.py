@@ -160,11 +160,12 @@ TABLE["sleeper"] = SleeperStage
 
 @dataclass(frozen=True)
 class ExitParams:
-    mode: str = param("none", choices=("none", "raise", "kill_self", "kill_parent_once"),
+    mode: str = param("none", choices=("none", "raise", "kill_self", "kill_parent_once",
+                                       "fail", "kill_parent"),
                       help="none: pass; raise: crash; kill_self: SIGKILL this process (a run "
-                      "that is killed); "
+                      "that is killed); fail: fail the gate; "
                       "kill_parent_once: SIGKILL the parent process once (a lost worker), "
-                      "remembered by a file in marker_dir")
+                      "remembered by a file in marker_dir; kill_parent: every time")
     marker_dir: str = param("", help="folder for kill_parent_once's marker file")
 
 
@@ -194,7 +195,10 @@ class ExitStage(Stage):
                 marker.write_text(str(os.getppid()))
                 os.kill(os.getppid(), signal.SIGKILL)
                 os._exit(1)
-        return {"alive": 1.0}
+        if self.params.mode == "kill_parent":
+            os.kill(os.getppid(), signal.SIGKILL)
+            os._exit(1)
+        return {"alive": 0.0 if self.params.mode == "fail" else 1.0}
 
 
 TABLE["exiter"] = ExitStage

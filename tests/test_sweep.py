@@ -75,6 +75,21 @@ def test_grid_by_seeds_on_the_local_backend(write_config, fake_registry, tmp_pat
     text = capsys.readouterr()
     assert "stages.learner.params.rate=0.3: 2 run(s)" in text.out
     assert "done 4/4, running 0" in text.err
+    # the speed-up: the sweep's wall time against the sum of its runs' times
+    run_sum = sum(r["wall_s"] for r in s["runs"])
+    assert s["sum_run_wall_s"] == pytest.approx(run_sum, abs=1e-2)
+    assert [i["runs"] for i in s["invocations"]] == [4]
+    assert 0 < s["wall_s"] < run_sum + 5 and s["speedup"] == pytest.approx(
+        run_sum / s["wall_s"], rel=1e-2)
+    assert f"for 4 run(s) whose times sum to {run_sum:.1f} s, speed-up " \
+        f"{s['speedup']:.2f}x" in text.out
+    # the table: every metric in table.txt (the terminal shows the gated ones)
+    table = (out / "table.txt").read_text()
+    assert "    samples: median" in table and "samples: median" not in text.out
+    assert "    score: median" in table and "gate min 0.5" in table
+    # each run was written where its task ran (here, the sweep folder) and moved in place
+    assert all(r["task_dir"].endswith(f"{r['run_id']}.partial") and r["task_attempts"] == 1
+               for r in s["runs"])
     # the same command again runs nothing; one more seed runs only the new ones
     assert main(["sweep", str(write_config(CONFIG)), "--seeds", "2", "--grid",
                  "stages.learner.params.rate=0.1,0.3", "--out", str(out)]) == code
@@ -86,6 +101,10 @@ def test_grid_by_seeds_on_the_local_backend(write_config, fake_registry, tmp_pat
     again = sweep_json(out)
     assert len(again["runs"]) == 6
     assert {r["run_id"]: r["wall_s"] for r in again["runs"] if r["run_id"] in before} == before
+    # the invocations that ran runs add up to the sweep's time (the one that ran none does not)
+    assert [i["runs"] for i in again["invocations"]] == [4, 2]
+    assert again["wall_s"] == pytest.approx(sum(i["wall_s"] for i in again["invocations"]),
+                                            abs=1e-2)
 
 
 def test_crashed_and_killed_runs_are_recorded_and_the_sweep_goes_on(write_config,
@@ -93,13 +112,18 @@ def test_crashed_and_killed_runs_are_recorded_and_the_sweep_goes_on(write_config
                                                                     capsys):
     out = tmp_path / "sweep"
     path = write_config(CONFIG + "  - stage: exiter\n")
-    args = ["sweep", str(path), "--grid", "stages.exiter.params.mode=none,raise,kill_self",
-            "--workers", "2", "--out", str(out)]
+    args = ["sweep", str(path), "--seeds", "1", "--grid",
+            "stages.exiter.params.mode=none,raise,kill_self,fail", "--workers", "2",
+            "--out", str(out)]
     assert main(args) == 1
     s = sweep_json(out)
     status = {r["point"]["stages.exiter.params.mode"]: r["status"] for r in s["runs"]}
-    assert status == {"none": "passed", "raise": "crashed", "kill_self": "killed"}
+    assert status == {"none": "passed", "raise": "crashed", "kill_self": "killed",
+                      "fail": "failed"}
     assert s["status"] == "done" and s["runs_passed"] == 1
+    failed = next(r for r in s["runs"] if r["status"] == "failed")
+    assert failed["exit_code"] == 1 and failed["failed"]["stage"] == "exiter"
+    assert failed["stages"][-1]["metrics"] == {"alive": 0.0}
     crashed = next(r for r in s["runs"] if r["status"] == "crashed")
     assert crashed["exit_code"] == 3
     assert "the run crashed (RuntimeError: exiter crashed on purpose)" in crashed["error"]
@@ -117,9 +141,9 @@ def test_crashed_and_killed_runs_are_recorded_and_the_sweep_goes_on(write_config
     # a killed run is unfinished: the same command runs it again (and only it); a crash is
     # kept unless asked for
     main(args)
-    assert "2 finished earlier, 1 to run" in capsys.readouterr().err
+    assert "3 finished earlier, 1 to run" in capsys.readouterr().err
     main(args + ["--rerun-crashed"])
-    assert "1 finished earlier, 2 to run" in capsys.readouterr().err
+    assert "2 finished earlier, 2 to run" in capsys.readouterr().err
 
 
 SLOW = """
@@ -205,14 +229,18 @@ def test_grid_keys_are_checked_before_anything_runs(write_config, fake_registry,
         (["--seeds", "0"], "--seeds: expected at least 1"),
         (["--address", "ray://x:10001"], "--address: only with --backend ray"),
     ]
+    # --seeds N is not optional (as the issue writes it): how many seeds is the sweep's point
+    assert main(["sweep", str(path), "--out", str(out)]) == 2
+    assert capsys.readouterr().err == "devstages: devstages sweep: the following arguments " \
+        "are required: --seeds\n"
     for extra, expected in cases:
-        assert main(["sweep", str(path), "--out", str(out), *extra]) == 2, extra
+        assert main(["sweep", str(path), "--seeds", "1", "--out", str(out), *extra]) == 2, extra
         err = capsys.readouterr().err
         assert expected in err and err.count("\n") == 1, err
     assert not out.exists()
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "x.txt").write_text("keep")
-    assert main(["sweep", str(path), "--out", str(tmp_path / "other")]) == 2
+    assert main(["sweep", str(path), "--seeds", "1", "--out", str(tmp_path / "other")]) == 2
     assert "holds no sweep.json" in capsys.readouterr().err
 
 
@@ -220,7 +248,7 @@ def test_ray_backend_without_ray_is_one_line(write_config, fake_registry, tmp_pa
                                              monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     out = tmp_path / "sweep"
-    assert main(["sweep", str(write_config(CONFIG)), "--backend", "ray", "--out",
+    assert main(["sweep", str(write_config(CONFIG)), "--seeds", "1", "--backend", "ray", "--out",
                  str(out)]) == 2
     err = capsys.readouterr().err
     assert err == "devstages: --backend: ray: Ray is not installed; install the extra: " \
@@ -231,7 +259,8 @@ def test_ray_backend_without_ray_is_one_line(write_config, fake_registry, tmp_pa
 def test_relative_out_folder_and_one_blas_thread_per_run(write_config, fake_registry, tmp_path,
                                                          monkeypatch):
     monkeypatch.chdir(tmp_path)
-    assert main(["sweep", str(write_config(CONFIG)), "--out", "rel", "--quiet"]) == 0
+    assert main(["sweep", str(write_config(CONFIG)), "--seeds", "1", "--out", "rel",
+                 "--quiet"]) == 0
     s = sweep_json(tmp_path / "rel")
     assert [r["status"] for r in s["runs"]] == ["passed"]
     # multi-threaded BLAS sums in another order: each run gets one thread, so a run's metrics
@@ -240,3 +269,64 @@ def test_relative_out_folder_and_one_blas_thread_per_run(write_config, fake_regi
 
     env = _child_env({"sys_path": []})
     assert all(env[name] == "1" for name in BLAS_THREAD_VARIABLES)
+
+
+ORPHANING_PARENT = """
+import pickle, sys, time
+sys.path.insert(0, {tests!r})
+from devstages.sweep import task
+payload = pickle.load(open(sys.argv[1], "rb"))
+process = task.start(sys.argv[2], payload)
+print(process.pid, flush=True)
+time.sleep(120)
+"""
+
+
+def _gone(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return True
+    try:  # a zombie nobody reaps (PID 1 in a container may not) has ended too
+        return "\nState:\tZ" in Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return True
+
+
+def test_a_run_whose_parent_dies_stops_cleanly(write_config, fake_registry, tmp_path):
+    """A SIGKILLed sweep or a lost Ray worker leaves no run going on unseen: the run sees its
+    parent go, stops as on Ctrl-C (its summary says interrupted); a scratch folder (Ray) that
+    nobody will collect is removed."""
+    import pickle
+
+    from devstages.stages.registry import STAGES
+    from devstages.sweep.plan import build_plan
+    from devstages.sweep.task import stage_table_strings, task_payload
+
+    spec = build_plan(write_config(SLOW), 1, ["stages.sleeper.params.messages=2000"]).runs[0]
+    payload = task_payload(spec, stage_table_strings(STAGES))
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    parents, folders = [], {}
+    for scratch in (False, True):
+        (tmp_path / f"payload-{scratch}").write_bytes(
+            pickle.dumps(dict(payload, scratch=scratch)))
+        folders[scratch] = tmp_path / f"task-{scratch}"
+        parents.append(subprocess.Popen(
+            [sys.executable, "-c", ORPHANING_PARENT.format(tests=str(TESTS)),
+             str(tmp_path / f"payload-{scratch}"), str(folders[scratch])],
+            env=env, stdout=subprocess.PIPE, text=True))
+    runs = [int(p.stdout.readline()) for p in parents]
+    deadline = time.monotonic() + 60
+    while not all((f / "run" / "summary.json").is_file() for f in folders.values()):
+        assert time.monotonic() < deadline, "the runs did not start"
+        time.sleep(0.05)
+    for parent in parents:
+        parent.kill()
+        parent.wait()
+    deadline = time.monotonic() + 30
+    while not all(_gone(pid) for pid in runs):
+        assert time.monotonic() < deadline, "a run went on after its parent died"
+        time.sleep(0.1)
+    summary = json.loads((folders[False] / "run" / "summary.json").read_text())
+    assert summary["status"] == "interrupted"
+    assert not folders[True].exists()

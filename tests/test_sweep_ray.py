@@ -2,8 +2,10 @@
 run folders brought back from the tasks' scratch folders, and a lost worker's run retried once.
 CI installs the `ray` extra (.ci/run); without Ray these tests skip."""
 
+import csv
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -43,6 +45,9 @@ def test_grid_by_seeds_on_ray(write_config, fake_registry, tmp_path, local_ray, 
         assert (folder / "run.mcap").is_file() and (folder / "result.json").is_file()
         # it ran in a scratch folder of the task and came back, not in the sweep folder
         assert str(out) not in (folder / "output.log").read_text()
+        assert not r["task_dir"].startswith(str(out)) and r["run_id"] in r["task_dir"]
+        assert not Path(r["task_dir"]).exists()  # the scratch folder is cleared
+        assert r["task_attempts"] == 1 and r["lost_workers"] == []
     assert (out / "plots" / "learner.score.png").is_file()
     # the same run here gives the same metrics as on Ray
     here = tmp_path / "here"
@@ -60,12 +65,25 @@ def test_a_lost_worker_has_its_run_retried_once(write_config, fake_registry, tmp
     path = write_config(CONFIG + f"  - stage: exiter\n    params: {{mode: kill_parent_once, "
                         f"marker_dir: {str(markers)!r}}}\n")
     out = tmp_path / "sweep"
-    # every run's exiter kills its Ray worker the first time: Ray runs the task again
-    assert main(["sweep", str(path), "--seeds", "1", "--backend", "ray", "--out",
-                 str(out)]) == 0
+    # kill_parent_once kills its Ray worker the first time: the task is submitted again and
+    # passes; kill_parent kills it every time: after the one retry it is recorded as lost
+    assert main(["sweep", str(path), "--seeds", "1", "--backend", "ray", "--grid",
+                 "stages.exiter.params.mode=kill_parent_once,kill_parent", "--out",
+                 str(out)]) == 1
     s = json.loads((out / "sweep.json").read_text())
-    assert [r["status"] for r in s["runs"]] == ["passed"]
+    once, always = s["runs"]
+    assert (once["status"], always["status"]) == ("passed", "lost")
     assert sorted(p.name for p in markers.iterdir()) == ["killed-0"]  # killed once, then ran
+    assert once["task_attempts"] == 2 and len(once["lost_workers"]) == 1
+    assert once["lost_workers"][0].startswith("WorkerCrashedError")
+    assert always["task_attempts"] == 2 and len(always["lost_workers"]) == 2
+    assert always["error"].startswith("lost: WorkerCrashedError") and \
+        always["exit_code"] is None
+    err = capsys.readouterr().err
+    assert f"{once['run_id']}: its worker was lost after" in err
+    assert err.count("its worker was lost after") == 2, err  # one retry each, not more
+    with open(out / "sweep.csv") as f:
+        assert [row["task_attempts"] for row in csv.DictReader(f)] == ["2", "2"]
 
 
 def test_an_address_nothing_answers_is_one_line(write_config, fake_registry, tmp_path, capsys):
@@ -75,7 +93,8 @@ def test_an_address_nothing_answers_is_one_line(write_config, fake_registry, tmp
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     out = tmp_path / "sweep"
-    assert main(["sweep", str(write_config(CONFIG)), "--backend", "ray", "--address",
+    assert main(["sweep", str(write_config(CONFIG)), "--seeds", "1", "--backend", "ray",
+                 "--address",
                  f"127.0.0.1:{port}", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"devstages: --address: 127.0.0.1:{port}: nothing answers there")

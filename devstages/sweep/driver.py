@@ -2,9 +2,9 @@
 record every outcome (a crash, a failed gate, a kill) without stopping, report progress with
 an estimate of the time left, and leave a resumable folder on Ctrl-C.
 
-<out>/sweep.json   plan, status, timing, one record per run, the table per grid point
+<out>/sweep.json   plan, status, timing (the speed-up), one record per run, the table per point
 <out>/sweep.csv    one row per run
-<out>/table.txt    the table per grid point, as printed
+<out>/table.txt    the table per grid point, every metric (the terminal shows the gated ones)
 <out>/plots/       each gate metric against the grid values and across seeds
 <out>/runs/<id>/   each run's folder (run.mcap, summary.json, ...) + output.log, sweep-run.yaml,
                    result.json (written last: a folder without it is unfinished)
@@ -63,7 +63,21 @@ def _outcome_text(result: dict) -> str:
     if result["status"] == "failed":
         failed = result.get("failed")
         return "gate failed" + (f" ({failed['stage']}: {failed['reason']})" if failed else "")
-    return result["status"] + (f": {result['error']}" if result.get("error") else "")
+    error = result.get("error") or ""
+    return error if error.startswith(result["status"]) else \
+        result["status"] + (f": {error}" if error else "")
+
+
+def _ratio(numerator: float, denominator: float) -> float | None:
+    return round(numerator / denominator, 3) if denominator > 0 and numerator > 0 else None
+
+
+def _drain(queue: list | None) -> list:
+    if not queue:
+        return []
+    items = list(queue)
+    queue.clear()
+    return items
 
 
 def _duration(seconds: float) -> str:
@@ -92,6 +106,7 @@ class Sweep:
         self.status = "running"
         self.backend_description = backend_name
         self._wall_here = 0.0
+        self.earlier_invocations: list[dict] = []  # from sweep.json: wall times of earlier runs
 
     # -- the folder -------------------------------------------------------------------------------
     def _check_folder(self) -> None:
@@ -104,6 +119,9 @@ class Sweep:
 
     def _earlier_results(self) -> None:
         """Keep what an earlier invocation finished; clear what it left unfinished."""
+        earlier = results.read_json(self.out_dir / "sweep.json")
+        if isinstance(earlier, dict) and isinstance(earlier.get("invocations"), list):
+            self.earlier_invocations = earlier["invocations"]
         if not self.runs_dir.is_dir():
             return
         for partial in self.runs_dir.glob("*.partial"):
@@ -149,13 +167,18 @@ class Sweep:
                     backend.submit(spec, task.task_payload(spec, self.stage_table), staging)
                 for finished in backend.wait(self.poll_s):
                     self._record(finished, len(backend.running))
+                for notice in _drain(getattr(backend, "notices", None)):
+                    self.progress.line(f"sweep: {notice}")
                 if self.progress.due():
                     self.progress.line("sweep: " + self._status_line(len(backend.running)))
         except KeyboardInterrupt:
             self.status = "interrupted"
             self.progress.line("sweep: interrupted; stopping the running runs (each closes "
-                               "its log) ...")
-            backend.stop()
+                               "its log; Ctrl-C again kills them now) ...")
+            try:
+                backend.stop()
+            except KeyboardInterrupt:
+                backend.kill()
             self.write_reports()
             raise
         except BaseException:
@@ -190,6 +213,14 @@ class Sweep:
         points = report.point_table(ordered, self.plan.points)
         wall = time.monotonic() - self.started if hasattr(self, "started") else 0.0
         run_sum = sum(r["wall_s"] or 0.0 for r in ordered)
+        here = {"started_utc": getattr(self, "started_utc", None), "status": self.status,
+                "backend": self.backend_description, "wall_s": round(wall, 3),
+                "runs": self.progress.finished_here,
+                "sum_run_wall_s": round(self._wall_here, 3),
+                "speedup": _ratio(self._wall_here, wall)}
+        invocations = self.earlier_invocations + ([here] if here["runs"] else [])
+        sweep_wall = sum(i.get("wall_s") or 0.0 for i in invocations)
+        ran_sum = sum(i.get("sum_run_wall_s") or 0.0 for i in invocations)
         data = {
             "config": self.plan.config_name, "config_file": str(self.plan.config_file),
             "grid": [{"key": a.key, "values": list(a.values)} for a in self.plan.axes],
@@ -199,12 +230,11 @@ class Sweep:
             "runs_finished": len(ordered),
             "runs_passed": sum(r["passed"] for r in ordered),
             "sum_run_wall_s": round(run_sum, 3),
-            # this invocation: its wall time against the sum of the runs it ran (the speed-up)
-            "this_invocation": {
-                "wall_s": round(wall, 3), "runs": self.progress.finished_here,
-                "sum_run_wall_s": round(self._wall_here, 3),
-                "speedup": round(self._wall_here / wall, 3) if wall > 0 and self._wall_here
-                else None},
+            # the speed-up: the sweep's wall time (every invocation that ran runs) against the
+            # sum of the times of the runs they ran, i.e. the time the runs take one by one
+            "wall_s": round(sweep_wall, 3), "speedup": _ratio(ran_sum, sweep_wall),
+            "invocations": invocations,
+            "this_invocation": here,
             "warnings": self.plan.warnings,
             "runs": ordered, "points": points,
         }
@@ -212,9 +242,8 @@ class Sweep:
         (self.out_dir / "sweep.json.tmp").write_text(results.dumps(data) + "\n")
         (self.out_dir / "sweep.json.tmp").replace(self.out_dir / "sweep.json")
         report.write_csv(self.out_dir / "sweep.csv", ordered, keys)
-        table = report.format_table(points)
-        (self.out_dir / "table.txt").write_text(table + "\n")
+        (self.out_dir / "table.txt").write_text(report.format_table(points) + "\n")
         if plots and ordered:
             report.plot_gate_metrics(ordered, keys, self.out_dir / "plots")
-        data["table"] = table
+        data["table"] = report.format_table(points, gated_only=True)
         return data

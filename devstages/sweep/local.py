@@ -20,6 +20,9 @@ class Finished:
     wall_s: float
     host: str
     error: str | None = None  # why there is no exit code
+    task_dir: str | None = None  # where the run's folder was written (on host)
+    lost_workers: tuple[str, ...] = ()  # why each try of the task that lost its worker did
+    task_attempts: int = 1  # tries of the task (more than one after a lost worker)
 
 
 class LocalBackend:
@@ -50,7 +53,7 @@ class LocalBackend:
                     del self._running[run_id]
                     done.append(Finished(spec, staging, code,
                                          round(time.monotonic() - started, 3),
-                                         socket.gethostname()))
+                                         socket.gethostname(), task_dir=str(staging)))
             if done or time.monotonic() >= deadline or not self._running:
                 return done
             time.sleep(0.05)
@@ -67,6 +70,14 @@ class LocalBackend:
             except Exception:  # noqa: BLE001 - past the grace period: kill
                 process.kill()
                 process.wait()
+        self._running.clear()
+
+    def kill(self) -> None:
+        """SIGKILL every running run now (a second Ctrl-C): their folders stay unfinished."""
+        for spec, staging, process, started in self._running.values():
+            if process.poll() is None:
+                process.kill()
+            process.wait()
         self._running.clear()
 
     def close(self) -> None:

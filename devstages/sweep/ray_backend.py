@@ -1,7 +1,8 @@
 """The Ray backend: each run is a Ray task (one CPU), on a cluster (`--address`) or on a local Ray
 started for the sweep. The code travels as the task's working_dir, the run's inputs in its
 payload and the finished run folder back as its return value, so no shared file system is
-assumed. A task whose worker dies (a node lost) is retried once by Ray (max_retries=1)."""
+assumed. A task whose worker dies (a node lost, the OOM killer) is submitted once more (by us,
+not by Ray's max_retries, so the record says which runs lost a worker and why)."""
 
 from __future__ import annotations
 
@@ -15,6 +16,10 @@ from devstages.sweep.local import Finished
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 EXCLUDES = ["runs/", ".git/", "**/__pycache__/", "*.egg-info/", ".pytest_cache/", "*.mcap"]
+RETRIES_AFTER_LOST_WORKER = 1
+# the errors that mean the task's worker (or its node) died, not that the task failed
+LOST_WORKER_ERRORS = ("WorkerCrashedError", "NodeDiedError", "ObjectLostError",
+                      "OutOfMemoryError", "LocalRayletDiedError")
 
 
 def import_ray():
@@ -75,8 +80,11 @@ class RayBackend:
         cpus = int(ray.cluster_resources().get("CPU", 1))
         self.slots = min(workers, cpus) if workers else cpus
         self.address = address or "local Ray"
-        self._remote = ray.remote(num_cpus=1, max_retries=1)(task.run_and_pack)
-        self._running: dict = {}  # ObjectRef -> (spec, staging, started)
+        self._remote = ray.remote(num_cpus=1, max_retries=0)(task.run_and_pack)
+        self._lost_errors = tuple(getattr(ray.exceptions, name) for name in LOST_WORKER_ERRORS
+                                  if hasattr(ray.exceptions, name))
+        self._running: dict = {}  # ObjectRef -> (spec, payload, staging, started, lost)
+        self.notices: list[str] = []  # for the progress lines: a lost worker, a retry
 
     def describe(self) -> str:
         return f"ray ({self.address}), {self.slots} task(s) at once"
@@ -85,9 +93,9 @@ class RayBackend:
     def running(self) -> list:
         return [entry[0] for entry in self._running.values()]
 
-    def submit(self, spec, payload: dict, staging: Path) -> None:
-        ref = self._remote.remote(payload)
-        self._running[ref] = (spec, staging, time.monotonic())
+    def submit(self, spec, payload: dict, staging: Path, lost: tuple[str, ...] = ()) -> None:
+        ref = self._remote.remote(dict(payload, scratch=True))
+        self._running[ref] = (spec, payload, staging, time.monotonic(), lost)
 
     def wait(self, timeout_s: float) -> list[Finished]:
         if not self._running:
@@ -98,22 +106,30 @@ class RayBackend:
                                      timeout=0)
         done = []
         for ref in ready:
-            spec, staging, started = self._running.pop(ref)
+            spec, payload, staging, started, lost = self._running.pop(ref)
+            wall_s = round(time.monotonic() - started, 3)
             try:
                 result = self.ray.get(ref)
             except self.ray.exceptions.RayError as exc:
-                lost = isinstance(exc, (self.ray.exceptions.WorkerCrashedError,
-                                        self.ray.exceptions.NodeDiedError,
-                                        self.ray.exceptions.ObjectLostError))
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-                done.append(Finished(spec, staging, None,
-                                     round(time.monotonic() - started, 3), "",
-                                     error=("lost" if lost else "task error")
-                                     + f": {type(exc).__name__}: {first}"))
+                why = f"{type(exc).__name__}: {first}"
+                if not isinstance(exc, self._lost_errors):
+                    done.append(Finished(spec, staging, None, wall_s, "",
+                                         error=f"task error: {why}", lost_workers=lost,
+                                         task_attempts=len(lost) + 1))
+                elif len(lost) < RETRIES_AFTER_LOST_WORKER:
+                    self.notices.append(f"{spec.run_id}: its worker was lost after "
+                                        f"{wall_s:.1f} s ({why}); running it once more")
+                    self.submit(spec, payload, staging, lost + (why,))
+                else:
+                    done.append(Finished(spec, staging, None, wall_s, "",
+                                         error=f"lost: {why}", lost_workers=lost + (why,),
+                                         task_attempts=len(lost) + 1))
                 continue
             task.unpack(result.pop("archive"), staging)
             done.append(Finished(spec, staging, result["exit_code"], result["wall_s"],
-                                 result["host"]))
+                                 result["host"], task_dir=result.get("task_dir"),
+                                 lost_workers=lost, task_attempts=len(lost) + 1))
         return done
 
     def stop(self) -> None:
@@ -125,6 +141,15 @@ class RayBackend:
         if self._running:
             self.ray.wait(list(self._running), num_returns=len(self._running),
                           timeout=task.STOP_GRACE_S)
+        self._running.clear()
+
+    def kill(self) -> None:
+        """Force-cancel every running task now (a second Ctrl-C): Ray kills their workers."""
+        for ref in list(self._running):
+            try:
+                self.ray.cancel(ref, force=True)
+            except Exception:  # noqa: BLE001 - already finished
+                pass
         self._running.clear()
 
     def close(self) -> None:

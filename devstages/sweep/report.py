@@ -45,7 +45,7 @@ def csv_rows(results: list[dict], grid_keys: list[str]) -> tuple[list[str], list
                 if m not in metric_cols[s["name"]]:
                     metric_cols[s["name"]].append(m)
     header = ["run_id", *grid_keys, "seed", "status", "passed", "exit_code", "wall_s",
-              "run_wall_s", "host"]
+              "run_wall_s", "host", "task_attempts"]
     for label in labels:
         header += [f"{label}.passed", f"{label}.attempts"]
         header += [f"{label}.{m}" for m in metric_cols[label]]
@@ -54,7 +54,7 @@ def csv_rows(results: list[dict], grid_keys: list[str]) -> tuple[list[str], list
         row = [r["run_id"], *[json.dumps(r["point"].get(k)) if isinstance(
             r["point"].get(k), (list, dict)) else r["point"].get(k) for k in grid_keys],
             r["seed"], r["status"], r["passed"], r["exit_code"], r["wall_s"],
-            r.get("run_wall_s"), r.get("host")]
+            r.get("run_wall_s"), r.get("host"), r.get("task_attempts", 1)]
         stages = {s["name"]: s for s in r["stages"]}
         for label in labels:
             s = stages.get(label)
@@ -120,9 +120,9 @@ def _fmt(v) -> str:
     return f"{v:.4g}" if isinstance(v, float) else str(v)
 
 
-def format_table(points: list[dict]) -> str:
-    """The terminal table: per grid point and stage, the pass rate and the gated metrics'
-    median [q25, q75] (min..max)."""
+def format_table(points: list[dict], gated_only: bool = False) -> str:
+    """The table per grid point: per stage the pass rate and each metric's median [q25, q75]
+    (min..max), the gate beside a gated one; gated_only (the terminal) drops the others."""
     lines = []
     for p in points:
         where = ", ".join(f"{k}={json.dumps(v)}" for k, v in p["point"].items()) or "(no grid)"
@@ -133,13 +133,15 @@ def format_table(points: list[dict]) -> str:
             lines.append(f"  {s['name']}: pass rate {s['passed']}/{p['runs']}, "
                          f"attempts median {_fmt(s['attempts']['median'])}")
             for m in s["metrics"]:
-                if m["metric"] not in s["gate"]:
+                gated = m["metric"] in s["gate"]
+                if gated_only and not gated:
                     continue
-                bound = " ".join(f"{k} {v:g}" for k, v in s["gate"][m["metric"]].items()
-                                 if v is not None)
+                bound = "  gate " + " ".join(f"{k} {v:g}" for k, v in
+                                             s["gate"][m["metric"]].items()
+                                             if v is not None) if gated else ""
                 lines.append(f"    {m['metric']}: median {_fmt(m['median'])} "
                              f"[{_fmt(m['q25'])}, {_fmt(m['q75'])}] "
-                             f"({_fmt(m['min'])}..{_fmt(m['max'])}, n={m['n']})  gate {bound}")
+                             f"({_fmt(m['min'])}..{_fmt(m['max'])}, n={m['n']}){bound}")
     return "\n".join(lines)
 
 

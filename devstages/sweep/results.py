@@ -82,7 +82,9 @@ def finish(runs_dir: Path, finished) -> dict:
         "seed": spec.seed, "status": status, "passed": status == "passed",
         "exit_code": finished.exit_code, "wall_s": finished.wall_s,
         "run_wall_s": summary.get("wall_s") if isinstance(summary, dict) else None,
-        "host": finished.host, "error": error,
+        "host": finished.host, "task_dir": finished.task_dir,
+        "task_attempts": finished.task_attempts,
+        "lost_workers": list(finished.lost_workers), "error": error,
         "failed": summary.get("failed") if isinstance(summary, dict) else None,
         "stages": _stage_rows(summary), "config_sha256": spec.config_sha256,
     }

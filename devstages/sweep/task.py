@@ -81,8 +81,9 @@ def start(task_dir: Path, payload: dict) -> subprocess.Popen:
     lay_out(task_dir, payload)
     log = open(task_dir / "output.log", "wb")
     try:
+        orphan = ["--remove-if-orphaned"] if payload.get("scratch") else []
         return subprocess.Popen(
-            [sys.executable, "-m", "devstages.sweep.worker", str(task_dir)],
+            [sys.executable, "-m", "devstages.sweep.worker", str(task_dir), *orphan],
             cwd=task_dir, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
             env=_child_env(payload), start_new_session=True)
     finally:
@@ -117,7 +118,7 @@ def run_here(task_dir: Path, payload: dict) -> dict:
         stop(process)
         raise
     return {"exit_code": code, "wall_s": round(time.monotonic() - started, 3),
-            "host": socket.gethostname()}
+            "host": socket.gethostname(), "task_dir": str(Path(task_dir).resolve())}
 
 
 def pack(task_dir: Path) -> bytes:
