@@ -197,8 +197,8 @@ def plot_gate_metrics(results: list[dict], grid_keys: list[str], plots_dir: Path
                 if bound.get(key) is not None:
                     ax.axhline(bound[key], color="r", ls="--", lw=0.8)
             ax.tick_params(labelsize=7)
-        fig.suptitle(f"{stage}: {metric} (gate {' '.join(f'{k} {v:g}' for k, v in bound.items() if v is not None)}, red)",
-                     fontsize=9)
+        limits = " ".join(f"{k} {v:g}" for k, v in bound.items() if v is not None)
+        fig.suptitle(f"{stage}: {metric} (gate {limits}, red)", fontsize=9)
         fig.tight_layout()
         path = plots_dir / f"{stage}.{metric}.png"
         fig.savefig(path, dpi=90)
