@@ -30,6 +30,7 @@ def apply_override(tree: Tree, text: str) -> None:
     parts, value = parse_override(text)
     node = tree.data
     path: list = []
+    created: list[tuple] = []
     for depth, part in enumerate(parts):
         last = depth == len(parts) - 1
         if isinstance(node, list):
@@ -52,9 +53,12 @@ def apply_override(tree: Tree, text: str) -> None:
             else:
                 if not isinstance(node.get(part), (dict, list)):
                     node[part] = {}
+                    created.append(tuple(path))
                 node = node[part]
         else:
             raise InputError("--set", format_path(path), "is not a mapping")
+    for made in created:  # a mapping --set created is --set's, whoever holds its parent
+        tree.origin[made] = "--set"
     tree.origin[tuple(path)] = "--set"
     for p in [p for p in tree.origin if p[:len(path)] == tuple(path) and len(p) > len(path)]:
         tree.origin[p] = "--set"
