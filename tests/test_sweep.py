@@ -87,6 +87,9 @@ def test_grid_by_seeds_on_the_local_backend(write_config, fake_registry, tmp_pat
     table = (out / "table.txt").read_text()
     assert "    samples: median" in table and "samples: median" not in text.out
     assert "    score: median" in table and "gate min 0.5" in table
+    # two workers: the first two runs went at once
+    spans = sorted((r["started_unix_s"], r["started_unix_s"] + r["wall_s"]) for r in s["runs"])
+    assert spans[1][0] < spans[0][1]
     # each run was written where its task ran (here, the sweep folder) and moved in place
     assert all(r["task_dir"].endswith(f"{r['run_id']}.partial") and r["task_attempts"] == 1
                for r in s["runs"])

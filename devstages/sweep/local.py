@@ -23,6 +23,7 @@ class Finished:
     task_dir: str | None = None  # where the run's folder was written (on host)
     lost_workers: tuple[str, ...] = ()  # why each try of the task that lost its worker did
     task_attempts: int = 1  # tries of the task (more than one after a lost worker)
+    started_unix_s: float | None = None  # when the (last) try started, on host's clock
 
 
 class LocalBackend:
@@ -31,6 +32,7 @@ class LocalBackend:
     def __init__(self, workers: int | None) -> None:
         self.slots = workers or max(1, os.cpu_count() or 1)
         self._running: dict[str, tuple] = {}
+        self._started_unix_s: dict[str, float] = {}
 
     def describe(self) -> str:
         return f"local, {self.slots} worker(s)"
@@ -42,6 +44,7 @@ class LocalBackend:
     def submit(self, spec, payload: dict, staging: Path) -> None:
         process = task.start(staging, payload)
         self._running[spec.run_id] = (spec, staging, process, time.monotonic())
+        self._started_unix_s[spec.run_id] = time.time()
 
     def wait(self, timeout_s: float) -> list[Finished]:
         deadline = time.monotonic() + timeout_s
@@ -53,7 +56,9 @@ class LocalBackend:
                     del self._running[run_id]
                     done.append(Finished(spec, staging, code,
                                          round(time.monotonic() - started, 3),
-                                         socket.gethostname(), task_dir=str(staging)))
+                                         socket.gethostname(), task_dir=str(staging),
+                                         started_unix_s=round(
+                                             self._started_unix_s.pop(run_id), 3)))
             if done or time.monotonic() >= deadline or not self._running:
                 return done
             time.sleep(0.05)

@@ -129,7 +129,8 @@ class RayBackend:
             task.unpack(result.pop("archive"), staging)
             done.append(Finished(spec, staging, result["exit_code"], result["wall_s"],
                                  result["host"], task_dir=result.get("task_dir"),
-                                 lost_workers=lost, task_attempts=len(lost) + 1))
+                                 lost_workers=lost, task_attempts=len(lost) + 1,
+                                 started_unix_s=result.get("started_unix_s")))
         return done
 
     def stop(self) -> None:

@@ -80,7 +80,8 @@ def finish(runs_dir: Path, finished) -> dict:
     result = {
         "run_id": spec.run_id, "point": spec.point, "point_index": spec.point_index,
         "seed": spec.seed, "status": status, "passed": status == "passed",
-        "exit_code": finished.exit_code, "wall_s": finished.wall_s,
+        "exit_code": finished.exit_code, "started_unix_s": finished.started_unix_s,
+        "wall_s": finished.wall_s,
         "run_wall_s": summary.get("wall_s") if isinstance(summary, dict) else None,
         "host": finished.host, "task_dir": finished.task_dir,
         "task_attempts": finished.task_attempts,

@@ -105,7 +105,7 @@ def stop(process: subprocess.Popen, grace_s: float = STOP_GRACE_S) -> int:
 
 def run_here(task_dir: Path, payload: dict) -> dict:
     """Run the task to its end in task_dir: {exit_code, wall_s, host}."""
-    started = time.monotonic()
+    started, started_unix_s = time.monotonic(), time.time()
     process = start(task_dir, payload)
     try:
         while True:  # short waits: a Ray cancel only interrupts Python between bytecodes
@@ -118,7 +118,8 @@ def run_here(task_dir: Path, payload: dict) -> dict:
         stop(process)
         raise
     return {"exit_code": code, "wall_s": round(time.monotonic() - started, 3),
-            "host": socket.gethostname(), "task_dir": str(Path(task_dir).resolve())}
+            "host": socket.gethostname(), "task_dir": str(Path(task_dir).resolve()),
+            "started_unix_s": round(started_unix_s, 3)}
 
 
 def pack(task_dir: Path) -> bytes:
