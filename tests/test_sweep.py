@@ -333,3 +333,24 @@ def test_a_run_whose_parent_dies_stops_cleanly(write_config, fake_registry, tmp_
     summary = json.loads((folders[False] / "run" / "summary.json").read_text())
     assert summary["status"] == "interrupted"
     assert not folders[True].exists()
+
+
+def test_progress_lines_count_and_estimate_the_time_left(monkeypatch):
+    import io
+
+    from devstages.sweep import driver
+
+    clock = [100.0]
+    monkeypatch.setattr(driver.time, "monotonic", lambda: clock[0])
+    stream = io.StringIO()
+    progress = driver.SweepProgress(10, stream=stream, heartbeat_s=30.0)
+    assert progress.status(0, 2, 0) == "done 0/10, running 2, failed 0; time left unknown"
+    clock[0] += 20.0
+    progress.finished_here = 2  # 2 runs in 20 s: 8 left take 80 s at that rate
+    assert progress.status(2, 2, 1) == "done 2/10, running 2, failed 1; about 80 s left"
+    assert not progress.due()  # a heartbeat line every 30 s without a finished run
+    clock[0] += 580.0  # 2 in 600 s: 2400 s left
+    assert progress.status(2, 2, 1).endswith("about 40 min 00 s left")
+    assert progress.due()
+    progress.line("x")
+    assert not progress.due() and stream.getvalue() == "x\n"
