@@ -188,6 +188,10 @@ def test_interrupted_sweep_resumes_without_redoing_finished_runs(write_config, f
         if len(done) >= 2 and len(started) == 2:
             break
         time.sleep(0.05)
+    # the same command in another terminal meanwhile is refused (it would clear these runs)
+    assert main(args) == 2
+    assert "another devstages sweep is running in this folder" in capsys.readouterr().err
+    assert len(list((out / "runs").glob("*.partial/run/summary.json"))) == 2
     driver.send_signal(signal.SIGINT)
     err = driver.communicate(timeout=60)[1]
     assert driver.returncode == 130, err
@@ -231,6 +235,8 @@ def test_grid_keys_are_checked_before_anything_runs(write_config, fake_registry,
         (["--grid", "seed=1,2"], "--grid: seed: seeds are swept by --seeds N"),
         (["--seeds", "0"], "--seeds: expected at least 1"),
         (["--address", "ray://x:10001"], "--address: only with --backend ray"),
+        (["--set", "stages.learner.params.rate=0.2", "--grid", "stages.learner.params.rate=1,2"],
+         "--grid: stages.learner.params.rate: is also given by --set"),
     ]
     # --seeds N is not optional (as the issue writes it): how many seeds is the sweep's point
     assert main(["sweep", str(path), "--out", str(out)]) == 2

@@ -139,8 +139,32 @@ class Sweep:
                 shutil.rmtree(self.runs_dir / spec.run_id)
 
     # -- the run ----------------------------------------------------------------------------------
+    def _lock(self) -> None:
+        """One invocation per sweep folder: a second one (the same command in another terminal)
+        would clear the first one's unfinished runs as left over."""
+        import fcntl
+
+        self._lock_file = open(self.out_dir / "sweep.lock", "a+")
+        try:
+            fcntl.flock(self._lock_file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self._lock_file.close()
+            self._lock_file = None
+            raise InputError(str(self.out_dir), "--out", "another devstages sweep is running in "
+                             "this folder; wait for it or stop it (Ctrl-C) first") from None
+
     def run(self) -> dict:
         self._check_folder()
+        self._lock_file = None
+        try:
+            if (self.out_dir / "sweep.json").is_file():
+                self._lock()
+            return self._run()
+        finally:
+            if self._lock_file is not None:
+                self._lock_file.close()  # releases the lock
+
+    def _run(self) -> dict:
         self._earlier_results()
         self.started = time.monotonic()
         self.started_utc = dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
@@ -154,6 +178,8 @@ class Sweep:
         backend = self.backend_factory()  # before anything is written: it may be bad input
         self.runs_dir.mkdir(parents=True, exist_ok=True)
         self.write_reports(plots=False)
+        if self._lock_file is None:  # a new sweep folder
+            self._lock()
         self.backend_description = getattr(backend, "describe", lambda: self.backend_name)()
         self.progress.line(f"sweep: {len(self.plan.runs)} run(s) ({len(self.plan.points)} grid "
                            f"point(s) x {len(self.plan.seeds)} seed(s)), {kept} finished "

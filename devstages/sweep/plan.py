@@ -106,6 +106,11 @@ def build_plan(config: Path, seeds: int, grid: Sequence[str] = (),
     if len(set(keys)) != len(keys):
         raise InputError("--grid", next(k for k in keys if keys.count(k) > 1),
                          "the same key is given twice")
+    set_keys = {o.partition("=")[0].strip() for o in overrides}
+    for key in keys:
+        if key in set_keys:
+            raise InputError("--grid", key, "is also given by --set; the grid's values would "
+                             "replace it: drop one")
     base = load_config(config, overrides)
     seed_list = tuple(base.seed + k for k in range(seeds))
     points = list(itertools.product(*(a.values for a in axes)))
