@@ -76,6 +76,7 @@ class LocalBackend:
                 process.kill()
                 process.wait()
         self._running.clear()
+        self._started_unix_s.clear()
 
     def kill(self) -> None:
         """SIGKILL every running run now (a second Ctrl-C): their folders stay unfinished."""
@@ -84,6 +85,7 @@ class LocalBackend:
                 process.kill()
             process.wait()
         self._running.clear()
+        self._started_unix_s.clear()
 
     def close(self) -> None:
         if self._running:
