@@ -63,14 +63,16 @@ def _build_parser() -> argparse.ArgumentParser:
     look.add_argument("--out", type=Path, default=Path("runs/look"))
 
     sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
-    sweep.add_argument("config", type=Path)
+    sweep.add_argument("config", type=Path, metavar="CONFIG")
     sweep.add_argument("--seeds", type=int, required=True, metavar="N",
                        help="seeds per grid point: the config's seed and the N-1 after it")
     sweep.add_argument("--grid", action="append", default=[], metavar="KEY.PATH=v1,v2,...",
                        help="a --set path and its values (YAML typed); repeat for a product")
     sweep.add_argument("--set", dest="overrides", action="append", default=[],
                        metavar="KEY.PATH=VALUE", help="override one value in every run")
-    sweep.add_argument("--backend", choices=("local", "ray"), default="local")
+    sweep.add_argument("--backend", choices=("local", "ray"), default="local",
+                       metavar="local|ray", help="local (the default): a process pool on this "
+                       "machine; ray: each run a Ray task, on --address or a local Ray")
     sweep.add_argument("--workers", type=int, metavar="K",
                        help="runs at once (default: the CPUs of this machine or the cluster)")
     sweep.add_argument("--address", metavar="RAY_ADDRESS",
