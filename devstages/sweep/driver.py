@@ -181,6 +181,7 @@ class Sweep:
         if self._lock_file is None:  # a new sweep folder
             self._lock()
         self.backend_description = getattr(backend, "describe", lambda: self.backend_name)()
+        self.progress.started = time.monotonic()  # the rate of runs, not of Ray's start-up
         self.progress.line(f"sweep: {len(self.plan.runs)} run(s) ({len(self.plan.points)} grid "
                            f"point(s) x {len(self.plan.seeds)} seed(s)), {kept} finished "
                            f"earlier, {len(pending)} to run on {self.backend_description}")
