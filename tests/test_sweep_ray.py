@@ -99,3 +99,37 @@ def test_an_address_nothing_answers_is_one_line(write_config, fake_registry, tmp
     err = capsys.readouterr().err
     assert err.startswith(f"devstages: --address: 127.0.0.1:{port}: nothing answers there")
     assert err.count("\n") == 1 and not out.exists()
+
+
+def test_ctrl_c_stops_a_ray_sweep_cleanly_and_it_resumes(write_config, fake_registry, tmp_path,
+                                                          local_ray, capsys):
+    """A real SIGINT to this process while a Ray task runs: the task is cancelled, the sweep
+    records what finished (exit 130, no traceback), and the same command finishes the rest."""
+    import os
+    import signal
+    import threading
+    import time
+
+    from test_sweep import SLOW
+
+    out = tmp_path / "sweep"
+    args = ["sweep", str(write_config(SLOW)), "--seeds", "1", "--grid",
+            "stages.sleeper.params.messages=1,600", "--backend", "ray", "--out", str(out)]
+
+    def interrupt_once_the_short_run_is_in():
+        deadline = time.monotonic() + 60
+        while not list(out.glob("runs/*/result.json")) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        time.sleep(1.0)  # the long run (6 s) is going
+        os.kill(os.getpid(), signal.SIGINT)
+
+    threading.Thread(target=interrupt_once_the_short_run_is_in, daemon=True).start()
+    assert main(args) == 130
+    err = capsys.readouterr().err
+    assert "sweep interrupted" in err and "Traceback" not in err
+    s = json.loads((out / "sweep.json").read_text())
+    assert s["status"] == "interrupted"
+    assert [r["point"]["stages.sleeper.params.messages"] for r in s["runs"]] == [1]
+    assert main(args) == 0
+    assert "1 finished earlier, 1 to run" in capsys.readouterr().err
+    assert json.loads((out / "sweep.json").read_text())["runs_passed"] == 2
