@@ -20,6 +20,10 @@ class Finished:
     wall_s: float
     host: str
     error: str | None = None  # why there is no exit code
+    task_dir: str | None = None  # where the run's folder was written (on host)
+    lost_workers: tuple[str, ...] = ()  # why each try of the task that lost its worker did
+    task_attempts: int = 1  # tries of the task (more than one after a lost worker)
+    started_unix_s: float | None = None  # when the (last) try started, on host's clock
 
 
 class LocalBackend:
@@ -28,6 +32,7 @@ class LocalBackend:
     def __init__(self, workers: int | None) -> None:
         self.slots = workers or max(1, os.cpu_count() or 1)
         self._running: dict[str, tuple] = {}
+        self._started_unix_s: dict[str, float] = {}
 
     def describe(self) -> str:
         return f"local, {self.slots} worker(s)"
@@ -39,6 +44,7 @@ class LocalBackend:
     def submit(self, spec, payload: dict, staging: Path) -> None:
         process = task.start(staging, payload)
         self._running[spec.run_id] = (spec, staging, process, time.monotonic())
+        self._started_unix_s[spec.run_id] = time.time()
 
     def wait(self, timeout_s: float) -> list[Finished]:
         deadline = time.monotonic() + timeout_s
@@ -50,7 +56,9 @@ class LocalBackend:
                     del self._running[run_id]
                     done.append(Finished(spec, staging, code,
                                          round(time.monotonic() - started, 3),
-                                         socket.gethostname()))
+                                         socket.gethostname(), task_dir=str(staging),
+                                         started_unix_s=round(
+                                             self._started_unix_s.pop(run_id), 3)))
             if done or time.monotonic() >= deadline or not self._running:
                 return done
             time.sleep(0.05)
@@ -68,6 +76,16 @@ class LocalBackend:
                 process.kill()
                 process.wait()
         self._running.clear()
+        self._started_unix_s.clear()
+
+    def kill(self) -> None:
+        """SIGKILL every running run now (a second Ctrl-C): their folders stay unfinished."""
+        for spec, staging, process, started in self._running.values():
+            if process.poll() is None:
+                process.kill()
+            process.wait()
+        self._running.clear()
+        self._started_unix_s.clear()
 
     def close(self) -> None:
         if self._running:
