@@ -154,3 +154,15 @@ def _corrected(frame, x, points_m: np.ndarray) -> np.ndarray:
     fixed = np.stack([coords[:, 0] + x[0], coords[:, 1] + x[1],
                       np.maximum(coords[:, 2] * (1.0 + x[2]) + x[3], 1e-4)], axis=1)
     return frame.point(fixed) + x[4:7]
+
+
+def correction_from_babbling(arm_head_map, marker_chain) -> FixationCorrection:
+    """The correction from the arm-head map's babbled pairs: the head model's believed marker
+    point at each babbled posture, and where the robot's own arm chain puts the marker there.
+    No extra images; any stage holding 3-D points from the head model can refit it (~0.1 s)."""
+    from devstages.perception.reachability import chain_positions
+
+    believed = arm_head_map.frame.point(arm_head_map.head_coords)
+    postures = arm_head_map.synergy.posture(arm_head_map.arm_latents)
+    marker = chain_positions(marker_chain, postures, arm_head_map.synergy.joint_names)
+    return FixationCorrection.fit(arm_head_map.frame, believed, marker)

@@ -28,6 +28,7 @@ from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.reflex_grasp import GraspFamily, touched
 from devstages.core.stage import param
 from devstages.perception.camera import project
+from devstages.perception.head_calibration import correction_from_babbling
 
 
 @dataclass(frozen=True)
@@ -59,6 +60,10 @@ class GraspBenchParams:
                                        "the object (inside the babbled region: the marker rides "
                                        "above the palm); the robot's own arm model then carries "
                                        "the target back down")
+    self_calibration: bool = param(True, help="correct the head model's 3-D estimate of the "
+                                   "object with the fixation correction fitted to the arm-head "
+                                   "map's babbled pairs (as near_space_map does): the visual "
+                                   "servo's targets are placed around it")
     grasp_height_m: float = param(0.01, unit="m",
                                   help="the palm centre aims this far above the object's centre "
                                        "(the tilted jaws' tips clear the table)")
@@ -102,13 +107,14 @@ class Perceived:
     head_coords: np.ndarray
     neck_rad: np.ndarray
     eyes_rad: np.ndarray
-    fixation_m: np.ndarray     # stereo estimate, own head model
+    fixation_m: np.ndarray     # stereo estimate, own head model (head_coords come from it)
     target_m: np.ndarray       # where the map says the hand should go, own arm model frame
     images: int
+    position_m: np.ndarray = None  # best 3-D estimate: fixation_m self-calibrated
     # measured object centroids (left u, v, right u, v) minus where the robot's eye model puts
-    # its fixation point: what the model gets wrong there (a head's eyes sit slightly askew:
-    # 1-3 px of vertical disparity no eye movement removes). Servo targets near the object
-    # are model projections plus this.
+    # position_m: what the model gets wrong there (a head's eyes sit slightly askew: 1-3 px of
+    # vertical disparity no eye movement removes). Servo targets near the object are model
+    # projections plus this.
     image_offset_px: np.ndarray = field(default_factory=lambda: np.zeros(4))
 
 
@@ -136,6 +142,10 @@ class GraspBench:
                                   held=(("shoulder_abduction", params.held_abduction_rad),),
                                   approach_down_rad=params.approach_down_rad)
         self.map = ctx.products.get("arm_head_map")
+        # the head model's 3-D points, corrected by what babbling taught (as the near-space map)
+        self.correction = correction_from_babbling(self.map, self.marker_chain) \
+            if params.self_calibration and self.map is not None and self.map.samples > 0 \
+            else None
         names = params.objects or tuple(
             n for n in world.experimenter.object_names()
             if not world.experimenter.object_spec(n).kinematic)
@@ -200,7 +210,8 @@ class GraspBench:
         if not found:
             return None
         point = fix.fixation_point().point_m
-        offset = self._image_offset_px(world, obs, point)
+        position = self.correction.apply(point) if self.correction is not None else point
+        offset = self._image_offset_px(world, obs, position)
         if self.map is None:  # no map: the robot's own stereo estimate (documented fallback)
             head = np.full(3, np.nan)
             target = point
@@ -210,7 +221,7 @@ class GraspBench:
             query = self.map.frame.coords(point + up)
             target = self.marker_chain.position(self.map.arm_for_head(query)) - up
         return Perceived(colour, head, world.read_joints(NECK), world.read_joints(EYES), point,
-                         target, used, offset)
+                         target, used, position, offset)
 
     @staticmethod
     def _image_offset_px(world, obs, point_m) -> np.ndarray:

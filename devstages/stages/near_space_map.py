@@ -25,8 +25,8 @@ import numpy as np
 from devstages.core.stage import Stage, param
 from devstages.perception.near_space_map import NearSpaceMap
 from devstages.control.gaze_loop import head_model_from_world
-from devstages.perception.head_calibration import FixationCorrection
-from devstages.perception.reachability import babbled_palm_coverage, chain_positions
+from devstages.perception.head_calibration import FixationCorrection, correction_from_babbling
+from devstages.perception.reachability import babbled_palm_coverage
 from devstages.stages import near_space_trials as trials
 from devstages.stages.near_space_calibrate import look_at_own_hand
 from devstages.stages.near_space_explore import NearSpaceMapper
@@ -305,10 +305,7 @@ class NearSpaceMapStage(Stage):
         ahm, world = self.arm_head_map, ctx.world
         if not self.params.self_calibration or ahm.samples == 0 or "arm" not in world.groups:
             return FixationCorrection.identity(ahm.frame)
-        believed = ahm.frame.point(ahm.head_coords)
-        postures = ahm.synergy.posture(ahm.arm_latents)
-        marker = chain_positions(world.chain("hand_marker"), postures, ahm.synergy.joint_names)
-        correction = FixationCorrection.fit(ahm.frame, believed, marker)
+        correction = correction_from_babbling(ahm, world.chain("hand_marker"))
         ctx.log("fixation_correction", correction.as_dict())
         return correction
 

@@ -10,8 +10,8 @@ Each trial, on one randomized placement:
 3. the arm-head map brings the hand to the pre-grasp point (open loop); then uncalibrated visual
    servoing (`devstages.control.broyden`): the hand marker's pixel positions in both eyes y are
    driven to y*, the image position the marker must have when the palm centre is at the target
-   (the object's stereo point and the marker-to-palm offset of the robot's own kinematics,
-   projected through its own eye model, plus what that model got wrong where the object is seen:
+   (the object's stereo point, self-calibrated as in the near-space map, and the marker-to-palm
+   offset of the robot's own kinematics, projected through its own eye model, plus what that model got wrong where the object is seen:
    `Perceived.image_offset_px`). The image Jacobian over the three servo joints starts
    from the `image_jacobian` memory when an earlier trial refined one nearby, else from three
    exploratory moves (or the robot's own model); Broyden refines it every step; the refined
@@ -222,7 +222,7 @@ class VisualGraspStage(Stage):
         axis = f.approach_axis(servo_q)
         if distance_m < 0.0:  # pushing through: horizontally, so the jaws do not dig into the table
             axis = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
-        aim = (seen.fixation_m + np.array([0.0, 0.0, self.params.grasp_height_m])
+        aim = (seen.position_m + np.array([0.0, 0.0, self.params.grasp_height_m])
                - distance_m * axis + offset)
         return np.concatenate([project(aim, eyes[e], world.camera_intrinsics(e))[0][0]
                                for e in ("left", "right")]) + seen.image_offset_px
