@@ -58,6 +58,12 @@ def _build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--verify", action="store_true",
                         help="re-run from the logged config and seed and compare")
 
+    report = sub.add_parser("report", help="write report.html for a run or a sweep folder")
+    report.add_argument("folder", type=Path, metavar="RUN_DIR",
+                        help="a run folder (summary.json) or a sweep folder (sweep.json)")
+    report.add_argument("--out", type=Path, help="where to write it (default "
+                        "RUN_DIR/report.html)")
+
     look = sub.add_parser("look", help="render a scene's eye and overview images")
     look.add_argument("config", type=Path)
     look.add_argument("--out", type=Path, default=Path("runs/look"))
@@ -204,6 +210,13 @@ def cmd_replay(args) -> int:
     return replay.main(args)
 
 
+def cmd_report(args) -> int:
+    from devstages.html_report import write_report
+
+    print(f"report: {write_report(args.folder, args.out)}")
+    return EXIT_OK
+
+
 def cmd_look(args) -> int:
     from devstages.config.loader import load_config
     from devstages.sim.look import look
@@ -267,7 +280,8 @@ def cmd_bench(args) -> int:
 
 
 COMMANDS = {"run": cmd_run, "validate": cmd_validate, "stages": cmd_stages,
-            "replay": cmd_replay, "look": cmd_look, "bench": cmd_bench, "sweep": cmd_sweep}
+            "replay": cmd_replay, "report": cmd_report, "look": cmd_look, "bench": cmd_bench,
+            "sweep": cmd_sweep}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

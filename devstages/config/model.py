@@ -24,6 +24,12 @@ class LogConfig:
     chunk_kib: int = param(1024, min=16, unit="KiB", help="MCAP chunk size")
     compression: str = param("zstd", choices=("zstd", "lz4", "none"),
                              help="MCAP chunk compression")
+    image_format: str = param("png", choices=("png", "raw"),
+                              help="eye images as foxglove.CompressedImage PNG (lossless) or "
+                                   "foxglove.RawImage rgb8")
+    scene_hz: float = param(1.0, min=0.0, unit="Hz",
+                            help="3-D scene snapshots (foxglove.SceneUpdate: robot, table, "
+                                 "objects) per simulated second (0: none)")
 
 
 @dataclass(frozen=True)

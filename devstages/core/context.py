@@ -77,7 +77,8 @@ class RunContext:
         self.recorder.write(f"/{self.label}/{signal}", message, self.time_ns)
 
     def log_images(self, signal: str, images: dict[str, np.ndarray]) -> bool:
-        """Eye images as foxglove.RawImage, at most `log.image_hz` per simulated second."""
+        """Eye images (foxglove.CompressedImage PNG, or RawImage with `log.image_format: raw`)
+        in the eye's camera frame, at most `log.image_hz` per simulated second."""
         rate = self.log_config.image_hz
         if rate <= 0:
             return False
@@ -88,8 +89,27 @@ class RunContext:
             return False
         self._last_image_ns[key] = now
         for eye, image in images.items():
-            self.recorder.image(f"{key}/{eye}", image, now, frame_id=f"{eye}_eye")
+            self.recorder.image(f"{key}/{eye}", image, now, frame_id=self._camera_frame(eye))
         return True
+
+    def _camera_frame(self, eye: str) -> str:
+        cameras = getattr(getattr(self._world, "robot", None), "cameras", None) or {}
+        camera = cameras.get(eye)
+        return getattr(camera, "link", None) or f"{eye}_eye"
+
+    def log_beliefs(self, namespace: str, beliefs: list[dict]) -> None:
+        """What the robot believes, drawn in the 3-D scene beside the truth: a foxglove.SceneUpdate
+        on /<label>/beliefs/<namespace> replacing the namespace's earlier beliefs. Each belief is a
+        dict: `id`, `position_m` (world, 3), optional `shape` (sphere|box|cylinder), `size_m`,
+        `colour` (palette name or rgb 0-1), `label`. Skipped when `log.scene_hz` is 0."""
+        if getattr(self.log_config, "scene_hz", 1.0) <= 0:
+            return
+        from devstages.record.scene import belief_entities, write_scene
+        from devstages.sim.scene_config import COLOURS
+
+        now = self.time_ns
+        write_scene(self.recorder, f"/{self.label}/beliefs/{namespace}",
+                    belief_entities(namespace, beliefs, now, COLOURS), now)
 
     def progress(self, k: int, n: int, **latest: float) -> None:
         """Trial k of n and the latest values of the gate metrics, for the terminal."""

@@ -23,6 +23,7 @@ from devstages.core.context import RunContext, stage_seed
 from devstages.core.products import product_class
 from devstages.core.progress import Progress
 from devstages.core.versions import versions
+from devstages.record.scene import SceneLogger
 from devstages.record.writer import Recorder
 from devstages.stages.registry import stage_class
 
@@ -205,9 +206,11 @@ class Scheduler:
                 }, t_ns, schema_name="devstages.JointState",
                     schema=_schema("JOINT_STATE_SCHEMA"))
             world.on_state(log_state, every_s=1.0 / log.state_hz)
+        scene_log = SceneLogger(recorder, world)
         if log.tf_hz > 0:
-            world.on_state(lambda t_ns: recorder.transforms("/robot/tf", world.link_poses(),
-                                                            t_ns), every_s=1.0 / log.tf_hz)
+            world.on_state(scene_log.tf, every_s=1.0 / log.tf_hz)
+        if log.scene_hz > 0:
+            world.on_state(scene_log.scene, every_s=1.0 / log.scene_hz)
         return world
 
     # -- the run ------------------------------------------------------------------------------------
@@ -225,7 +228,8 @@ class Scheduler:
                        else log_name.replace("run-", "config-").replace(".mcap", ".yaml"))
         (self.out_dir / config_name).write_text(resolved_text)
         recorder = Recorder(self.out_dir / log_name, compression=cfg.log.compression,
-                            chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s)
+                            chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s,
+                            image_format=cfg.log.image_format)
         vers = versions()
         recorder.metadata("devstages.run", {
             "config_name": cfg.name, "seed": str(cfg.seed), "config_yaml": resolved_text,
@@ -295,7 +299,17 @@ class Scheduler:
             save_summary()
             ctx.close()
             recorder.close()
+            self._write_report()
         return summary
+
+    def _write_report(self) -> None:
+        """report.html beside summary.json; a report that cannot be drawn never fails a run."""
+        try:
+            from devstages.html_report import write_report
+
+            write_report(self.out_dir)
+        except Exception as exc:  # noqa: BLE001 - the run's results are already on disk
+            self.progress.message(f"report.html not written: {type(exc).__name__}: {exc}")
 
     def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
                    summary: dict) -> dict:

@@ -16,7 +16,7 @@ import numpy as np
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 
-from devstages.record import schemas
+from devstages.record import images, schemas
 
 COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4,
                "none": CompressionType.NONE}
@@ -65,8 +65,12 @@ class Recorder:
     """Writes one MCAP log. Timestamps are simulated time in nanoseconds."""
 
     def __init__(self, path: Path, *, compression: str = "zstd", chunk_kib: int = 1024,
-                 flush_s: float = 2.0, library: str = "devstages") -> None:
+                 flush_s: float = 2.0, library: str = "devstages",
+                 image_format: str = "png") -> None:
+        if image_format not in images.FORMATS:
+            raise ValueError(f"image_format must be one of {images.FORMATS}, got {image_format!r}")
         self.path = Path(path)
+        self.image_format = image_format
         self._file = open(self.path, "wb")
         self._writer = Writer(self._file, chunk_size=chunk_kib * 1024,
                               compression=COMPRESSION[compression])
@@ -127,9 +131,15 @@ class Recorder:
                    schema=schemas.foxglove_schema(type_name))
 
     def image(self, topic: str, rgb: np.ndarray, t_ns: int, frame_id: str) -> None:
-        """An (H, W, 3) uint8 image as foxglove.RawImage (rgb8)."""
+        """An (H, W, 3) uint8 image: foxglove.CompressedImage (PNG, lossless) by default,
+        foxglove.RawImage (rgb8) with image_format="raw"."""
         rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
         h, w = rgb.shape[:2]
+        if self.image_format == "png":
+            self.write_foxglove(topic, "foxglove.CompressedImage", {
+                "timestamp": stamp(t_ns), "frame_id": frame_id, "format": "png",
+                "data": base64.b64encode(images.encode_png(rgb)).decode("ascii")}, t_ns)
+            return
         self.write_foxglove(topic, "foxglove.RawImage", {
             "timestamp": stamp(t_ns), "frame_id": frame_id, "width": int(w), "height": int(h),
             "encoding": "rgb8", "step": int(w * 3),

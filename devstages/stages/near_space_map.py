@@ -259,6 +259,7 @@ class NearSpaceMapStage(Stage):
                  "hidden_fraction": round(o.hidden_fraction, 3), "reachable": o.reachable}
                 for o in placed]})
             smap = mapper.map_scene(ctx, scene)
+            ctx.log_beliefs("near_space_map", _map_beliefs(smap))
             score = trials._score_scene(placed, smap, p.match_radius_m)
             scores.append(score)
             ctx.log("trial", {"trial": scene, **score})
@@ -276,6 +277,7 @@ class NearSpaceMapStage(Stage):
             world.set_joints("arm", np.array(p.arm_rest_rad))
         world.step(int(round(0.2 / world.dt_s)))
         final = mapper.map_scene(ctx, "configured")
+        ctx.log_beliefs("near_space_map", _map_beliefs(final))
         visible = [n for n in configured if _measure_on_table(world, n)]
         configured_score = trials._score_configured_scene(world, final, visible,
                                                           p.match_radius_m, true_coverage,
@@ -345,3 +347,10 @@ def _measure_on_table(world, name) -> bool:
 def _stage_seed(ctx) -> int:
     from devstages.core.context import stage_seed
     return stage_seed(ctx.run_seed, ctx.stage_index)
+
+
+def _map_beliefs(smap) -> list[dict]:
+    """The map's objects for the log's 3-D scene (ctx.log_beliefs), beside the true objects."""
+    return [{"id": o.id, "position_m": o.position_m, "size_m": o.size_m, "colour": o.colour,
+             "shape": o.shape, "label": f"map {o.id}: {o.colour} {o.shape}"
+             + ("" if o.reachable else " (out of reach)")} for o in smap.objects]

@@ -190,6 +190,8 @@ class RobotPlayer:
                     self.record.decisions[name].append((t, p.goal))
                     ctx.log("decision", {"predictor": name, "goal": p.goal, "t_s": t,
                                          "acting": name == cfg.acting_predictor})
+                    ctx.log_beliefs(f"predicted_goal_{name}", [] if p.goal not in targets else [
+                        {"id": p.goal, "position_m": targets[p.goal], "label": name}])
         self._act(ctx, t, targets)
         self._gaze(q_neck, q_eyes, targets)
         world.step(self.steps_per_control)

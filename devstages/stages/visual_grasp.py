@@ -302,6 +302,9 @@ class VisualGraspStage(Stage):
             ctx.log("servo", {"trial": k, "step": step_index, "phase": phase, "y_px": y.tolist(),
                               "y_target_px": target.tolist(), "error_px": worst,
                               "condition": servo.condition, "touch": world.touch()})
+            if step_index == 0:  # the object's stereo point the servo target is built on
+                ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.fixation_m,
+                                                  "colour": "magenta", "label": f"trial {k}"}])
             if phase == "align":
                 if worst <= p.align_tolerance_px:
                     phase, res["aligned"], res["final_alignment_px"] = "approach", True, worst
