@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from devstages.record.images import decode_image
 from devstages.record.reader import read_log
 from devstages.record.writer import Recorder
 
@@ -30,9 +31,24 @@ def test_round_trip(tmp_path):
     assert trials[3].log_time_ns == 3 * 10**7
     assert log.metadata["devstages.run"]["seed"] == "1"
     assert log.attachments["config.yaml"][1] == b"name: x\n"
-    assert log.topics["/s/images/left"] == "foxglove.RawImage"
+    assert log.topics["/s/images/left"] == "foxglove.CompressedImage"
     img = log.on("/s/images/left")[1].data
-    assert (img["width"], img["height"], img["encoding"]) == (8, 6, "rgb8")
+    assert img["format"] == "png"
+    assert (decode_image(img) == 10).all() and decode_image(img).shape == (6, 8, 3)
+
+
+def test_raw_images_on_request_and_png_is_lossless(tmp_path):
+    rng = np.random.default_rng(0)
+    noisy = rng.integers(0, 256, (48, 64, 3), dtype=np.uint8)  # pixel noise: nothing to blur
+    for fmt, schema in (("raw", "foxglove.RawImage"), ("png", "foxglove.CompressedImage")):
+        rec = Recorder(tmp_path / f"{fmt}.mcap", image_format=fmt)
+        rec.image("/s/eyes/left", noisy, 0, "left_eye_optical")
+        rec.close()
+        log = read_log(tmp_path / f"{fmt}.mcap")
+        assert log.topics["/s/eyes/left"] == schema
+        message = log.on("/s/eyes/left")[0].data
+        assert message["frame_id"] == "left_eye_optical"
+        assert np.array_equal(decode_image(message), noisy)
 
 
 def test_truncated_log_reads_to_last_complete_chunk(tmp_path):

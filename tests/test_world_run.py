@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from devstages.cli import main
+from devstages.record.images import decode_image
 from devstages.record.reader import read_log
 
 CONFIG = """
@@ -39,13 +40,13 @@ def test_log_has_state_poses_and_images(world_run):
     log = read_log(out / "run.mcap")
     assert log.complete
     assert log.topics["/robot/tf"] == "foxglove.FrameTransforms"
-    assert log.topics["/wiggle/eyes/left"] == "foxglove.RawImage"
+    assert log.topics["/wiggle/eyes/left"] == "foxglove.CompressedImage"
     states = log.on("/robot/joint_state")
     assert len(states) >= 15  # 20 Hz over about a simulated second
     arm = next(g for g in states[-1].data["groups"] if g["name"] == "arm")
     assert len(arm["joints"]) == len(arm["position"]) == 6
-    image = log.on("/wiggle/eyes/left")[0].data
-    assert (image["width"], image["height"]) == (64, 48)
+    image = decode_image(log.on("/wiggle/eyes/left")[0].data)
+    assert image.shape == (48, 64, 3)
 
 
 def test_same_seed_same_robot_trajectory(world_run):
