@@ -22,6 +22,10 @@ from devstages.sim.urdf_chain import rpy_matrix
 
 WORLD_FRAME = "world"
 HIDDEN_BELOW_Z_M = -1.0  # objects parked under the floor are not in the scene
+# the tree is for viewing: 0.1 um and 1e-7 in a quaternion are far below what a viewer shows,
+# and rounding off the float noise of composing poses lets a fixed joint's transform repeat
+# byte for byte, so the log's compression removes it
+TF_DECIMALS = 7
 
 
 @dataclass(frozen=True)
@@ -189,11 +193,13 @@ def frame_tree(world) -> list[FrameLink]:
                 parent_frame = prefix + parent
             else:
                 rel, parent_frame = pose, WORLD_FRAME
-            links.append(FrameLink(parent_frame, prefix + name, rel[:3, 3].copy(),
-                                   quat_from_matrix(rel[:3, :3])))
+            links.append(FrameLink(parent_frame, prefix + name,
+                                   np.round(rel[:3, 3], TF_DECIMALS),
+                                   np.round(quat_from_matrix(rel[:3, :3]), TF_DECIMALS)))
     for name, body in world._objects.items():
         pos, orn = c.getBasePositionAndOrientation(body)
-        links.append(FrameLink(WORLD_FRAME, name, np.array(pos), np.array(orn)))
+        links.append(FrameLink(WORLD_FRAME, name, np.round(pos, TF_DECIMALS),
+                               np.round(orn, TF_DECIMALS)))
     return links
 
 

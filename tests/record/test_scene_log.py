@@ -135,3 +135,29 @@ def test_reference_reader_accepts_scene_and_images(scene_run):
                   "/believer/eyes/left"):
         line = next(l for l in done.stdout.splitlines() if f"topic={topic} " in l)
         assert "check=foxglove" in line and "validated=0" not in line, line
+
+
+def test_layout_names_topics_the_log_has(scene_run):
+    from devstages.config.loader import load_config
+    from devstages.record.layout import foxglove_layout, layout_text
+
+    registry.STAGES["believer"] = BelieverStage
+    try:
+        layout = foxglove_layout(load_config(scene_run / "c.yaml"))
+    finally:
+        del registry.STAGES["believer"]
+    log = read_log(scene_run / "run" / "run.mcap")
+    panels = layout["configById"]
+    named = {p["imageMode"]["imageTopic"] for p in panels.values() if "imageMode" in p}
+    named |= {path["value"].split(".")[0] for p in panels.values() for path in p.get("paths", [])}
+    named |= {panels["RosOut!run_log"]["topicToRender"]}
+    named |= set(panels["3D!scene"]["topics"]) - {"/scene/demonstrator"}  # none in this scene
+    assert named and named <= set(log.topics), named - set(log.topics)
+    metrics = log.on("/believer/metrics")[0].data
+    assert all(path["value"].split(".")[1] in metrics
+               for path in panels["Plot!believer_gate"]["paths"])
+    # the shipped layout is this generator's output for the full curriculum
+    shipped = Path(__file__).resolve().parents[2] / "layouts" / "devstages.json"
+    config = Path(__file__).resolve().parents[2] / "configs" / "imitation.yaml"
+    assert shipped.read_text() == layout_text(load_config(config)), \
+        "regenerate: python -m devstages.record.layout configs/imitation.yaml"

@@ -50,8 +50,8 @@ def test_frame_tree_is_the_urdf_tree_and_composes_to_the_link_poses(world):
     assert parents["ball"] == "world"
     composed = _compose(links)
     for name, (position, quat) in world.link_poses().items():
-        assert np.allclose(composed[name][:3, 3], position, atol=1e-9), name
-        assert np.allclose(composed[name][:3, :3], snap.matrix_from_quat(quat), atol=1e-9), name
+        assert np.allclose(composed[name][:3, 3], position, atol=1e-6), name
+        assert np.allclose(composed[name][:3, :3], snap.matrix_from_quat(quat), atol=1e-6), name
 
 
 def test_robot_shapes_are_the_urdf_visuals(world):

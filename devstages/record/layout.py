@@ -1,0 +1,100 @@
+"""A Foxglove layout for a curriculum's logs (layouts/devstages.json is this, for
+configs/imitation.yaml): the 3-D scene (robot, table, objects, the robot's beliefs) beside one
+tab per stage with its two eyes and its gate metrics, and /run/log.
+
+    python -m devstages.record.layout configs/imitation.yaml > layouts/devstages.json
+
+The format is Foxglove's exported layout JSON (configById + a mosaic `layout` tree), importable
+with Layouts -> Import from file.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+SCENE_TOPICS = ("/scene/robot", "/scene/demonstrator", "/scene/table", "/scene/objects")
+# the namespaces stages draw their beliefs in (RunContext.log_beliefs), by registered stage name
+BELIEF_NAMESPACES = {"near_space_map": ("near_space_map",),
+                     "visual_grasp": ("servo_target",),
+                     "imitate_reach": ("predicted_goal_nearest", "predicted_goal_direction")}
+EYES = ("left", "right")
+
+
+def _id(kind: str, *parts: str) -> str:
+    return kind + "!" + "_".join(re.sub(r"[^A-Za-z0-9]+", "_", p) for p in parts)
+
+
+def _split(first, second, direction: str, percent: float) -> dict:
+    return {"first": first, "second": second, "direction": direction,
+            "splitPercentage": percent}
+
+
+def foxglove_layout(cfg) -> dict:
+    """The layout dict for a loaded RunConfig."""
+    from devstages.stages.registry import stage_class
+
+    panels: dict[str, dict] = {}
+    tabs = []
+    belief_topics = []
+    for entry in cfg.stages:
+        cls = stage_class(entry.stage, cfg.stage_table)
+        label = entry.label
+        plot_id = _id("Plot", label, "gate")
+        panels[plot_id] = {
+            "foxglovePanelTitle": f"{label}: gate metrics per attempt",
+            "paths": [{"value": f"/{label}/metrics.{metric}", "enabled": True,
+                       "timestampMethod": "receiveTime", "label": metric}
+                      for metric in entry.gate],
+            "showXAxisLabels": True, "showYAxisLabels": True, "showLegend": True,
+            "legendDisplay": "floating", "showPlotValuesInLegend": True, "isSynced": True,
+            "xAxisVal": "timestamp", "sidebarDimension": 240}
+        tab_layout = plot_id
+        if getattr(cls, "needs_world", True):
+            eye_ids = []
+            for eye in EYES:
+                image_id = _id("Image", label, eye)
+                panels[image_id] = {"foxglovePanelTitle": f"{label}: {eye} eye",
+                                    "imageMode": {"imageTopic": f"/{label}/eyes/{eye}"}}
+                eye_ids.append(image_id)
+            tab_layout = _split(_split(eye_ids[0], eye_ids[1], "row", 50), plot_id, "column",
+                                55)
+        tabs.append({"title": label, "layout": tab_layout})
+        belief_topics += [f"/{label}/beliefs/{ns}"
+                          for ns in BELIEF_NAMESPACES.get(entry.stage, ())]
+    panels["Tab!stages"] = {"activeTabIdx": 0, "tabs": tabs}
+    panels["3D!scene"] = {
+        "foxglovePanelTitle": "scene: truth (solid) and the robot's beliefs (translucent)",
+        "cameraState": {"distance": 1.6, "perspective": True, "phi": 55, "thetaOffset": 200,
+                        "target": [0, 0, 0], "targetOffset": [0.35, 0.0, 0.65],
+                        "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01,
+                        "far": 50},
+        "followMode": "follow-none", "followTf": "world",
+        "scene": {"transforms": {"showLabel": False, "axisScale": 0.3}},
+        "transforms": {},
+        "topics": {topic: {"visible": True}
+                   for topic in ("/robot/tf", *SCENE_TOPICS, *belief_topics)},
+        "layers": {"grid": {"visible": True, "frameLocked": True, "label": "Grid",
+                            "instanceId": "grid", "layerId": "foxglove.Grid", "size": 2,
+                            "divisions": 20, "lineWidth": 1, "color": "#248eff40",
+                            "position": [0, 0, 0], "rotation": [0, 0, 0]}}}
+    panels["RosOut!run_log"] = {"foxglovePanelTitle": "/run/log", "topicToRender": "/run/log",
+                                "searchTerms": [], "minLogLevel": 1}
+    return {
+        "configById": panels, "globalVariables": {}, "userNodes": {},
+        "playbackConfig": {"speed": 1},
+        "layout": _split("3D!scene", _split("Tab!stages", "RosOut!run_log", "column", 72),
+                         "row", 50),
+    }
+
+
+def layout_text(cfg) -> str:
+    return json.dumps(foxglove_layout(cfg), indent=2) + "\n"
+
+
+if __name__ == "__main__":
+    from devstages.config.loader import load_config
+
+    sys.stdout.write(layout_text(load_config(Path(sys.argv[1]))))
