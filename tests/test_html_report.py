@@ -84,7 +84,8 @@ def tiny_run(tmp_path_factory):
 def test_every_run_writes_a_self_contained_report(tiny_run):
     page = (tiny_run / "report.html").read_text()
     assert "<script" not in page and "http://" not in page and "https://" not in page
-    assert page.count("data:image/png;base64,") >= 3  # two gate charts and the stage's plot
+    assert page.count("data:image/svg+xml;base64,") == 2  # the gate chart of each stage
+    assert page.count("data:image/png;base64,") == 1  # the plotter stage's own plot
     summary = json.loads((tiny_run / "summary.json").read_text())
     assert summary["status"] == "failed"
 

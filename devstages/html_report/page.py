@@ -1,4 +1,5 @@
-"""The report's HTML: inline CSS, plots as base64 PNG data URLs, no script, no network."""
+"""The report's HTML: inline CSS, plots as base64 data URLs (the stages' PNGs, our SVG gate charts),
+no script, no network."""
 
 from __future__ import annotations
 
@@ -58,10 +59,10 @@ def _badge(status: str, passed) -> str:
     return f'<span class="badge {kind}" id="run-status">{_e(status)}</span>'
 
 
-def _img(png: bytes, alt: str, css_class: str = "plot") -> str:
-    data = base64.b64encode(png).decode("ascii")
+def _img(image: bytes, alt: str, css_class: str = "plot", media_type: str = "image/png") -> str:
+    data = base64.b64encode(image).decode("ascii")
     return (f'<figure><img class="{css_class}" alt="{_e(alt)}" '
-            f'src="data:image/png;base64,{data}"><figcaption>{_e(alt)}</figcaption></figure>')
+            f'src="data:{media_type};base64,{data}"><figcaption>{_e(alt)}</figcaption></figure>')
 
 
 def _table(headers: list[str], rows: list[list[str]], table_id: str = "",
@@ -126,7 +127,8 @@ def _stage_section(s: dict, plots: list[tuple[str, bytes]]) -> str:
             f"{_e(k)} (<code>{_e(v)}</code>)" for k, v in s["products"].items()) + "</p>")
     chart = gate_chart(s)
     if chart is not None:
-        parts.append(_img(chart, f"{label}: gate metrics per attempt", "plot gate-chart"))
+        parts.append(_img(chart, f"{label}: gate metrics per attempt", "plot gate-chart",
+                          "image/svg+xml"))
     for name, png in plots:
         parts.append(_img(png, name))
     parts.append("</section>")
