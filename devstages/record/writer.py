@@ -107,9 +107,11 @@ class Recorder:
 
     # -- messages -----------------------------------------------------------------------------
     def write(self, topic: str, message: dict, t_ns: int, *, schema_name: str | None = None,
-              schema: dict | bytes | None = None) -> None:
-        """One JSON message; the schema is given, or inferred from the message itself."""
-        cleaned = _finite_or_none(message)
+              schema: dict | bytes | None = None, plain: bool = False) -> None:
+        """One JSON message; the schema is given, or inferred from the message itself.
+        `plain`: the message is built of JSON types only, without None (Foxglove messages we
+        compose), so the cleaning pass is skipped unless a non-finite number turns up."""
+        cleaned = message if plain else _finite_or_none(message)
         if schema is None:
             schema_name = schema_name or "devstages" + topic.replace("/", ".")
             schema = schemas.infer_schema(schema_name, cleaned)
@@ -118,8 +120,11 @@ class Recorder:
         seq = self._sequence.get(topic, 0)
         self._sequence[topic] = seq + 1
         t_ns = int(t_ns)
-        data = json.dumps(cleaned, default=_json_default, separators=(",", ":"),
-                          allow_nan=False).encode()
+        try:
+            data = json.dumps(cleaned, default=_json_default, separators=(",", ":"),
+                              allow_nan=False).encode()
+        except ValueError:  # NaN or inf in a plain message: clean it after all
+            data = encode_json(message)
         self._writer.add_message(channel, log_time=t_ns, publish_time=t_ns, sequence=seq,
                                  data=data)
         self.last_t_ns = max(self.last_t_ns, t_ns)
@@ -128,7 +133,7 @@ class Recorder:
 
     def write_foxglove(self, topic: str, type_name: str, message: dict, t_ns: int) -> None:
         self.write(topic, message, t_ns, schema_name=type_name,
-                   schema=schemas.foxglove_schema(type_name))
+                   schema=schemas.foxglove_schema(type_name), plain=True)
 
     def image(self, topic: str, rgb: np.ndarray, t_ns: int, frame_id: str) -> None:
         """An (H, W, 3) uint8 image: foxglove.CompressedImage (PNG, lossless) by default,
@@ -150,18 +155,6 @@ class Recorder:
         self.write_foxglove("/run/log", "foxglove.Log", {
             "timestamp": stamp(t_ns), "level": levels.get(level, 2), "message": text,
             "name": name, "file": "", "line": 0}, t_ns)
-
-    def transforms(self, topic: str, poses: dict, t_ns: int, parent: str = "world") -> None:
-        """Link poses {name: (position (3,), quaternion xyzw (4,))} as foxglove.FrameTransforms."""
-        items = []
-        for child, (pos, quat) in poses.items():
-            items.append({"timestamp": stamp(t_ns), "parent_frame_id": parent,
-                          "child_frame_id": child,
-                          "translation": {"x": float(pos[0]), "y": float(pos[1]),
-                                          "z": float(pos[2])},
-                          "rotation": {"x": float(quat[0]), "y": float(quat[1]),
-                                       "z": float(quat[2]), "w": float(quat[3])}})
-        self.write_foxglove(topic, "foxglove.FrameTransforms", {"transforms": items}, t_ns)
 
     # -- records outside channels ---------------------------------------------------------------
     def metadata(self, name: str, values: dict[str, str]) -> None:

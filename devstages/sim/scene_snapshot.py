@@ -46,8 +46,8 @@ class FrameLink:
 
     parent: str
     child: str
-    position_m: np.ndarray
-    quat_xyzw: np.ndarray
+    position_m: tuple[float, float, float]
+    quat_xyzw: tuple[float, float, float, float]
 
 
 # ---- quaternions (x, y, z, w) ------------------------------------------------------------------
@@ -153,22 +153,16 @@ def _bodies(world) -> list[tuple[str, int, dict[str, int], Path]]:
     out = [("", world._body, world._link_index, Path(world.robot.urdf_path))]
     demo = world.demonstrator
     if demo is not None:
-        from devstages.sim.demonstrator import ROBOT_DIR
-        from devstages.sim.robot_spec import load_robot_spec
-
-        out.append(("demonstrator/", demo._body, demo._links,
-                    Path(load_robot_spec(ROBOT_DIR).urdf_path)))
+        out.append(("demonstrator/", demo._body, demo._links, _demonstrator_urdf()))
     return out
 
 
-def _link_world_pose(client, body: int, index: int) -> np.ndarray:
-    """World pose of a URDF link frame (pybullet reports the base by its inertial frame)."""
-    if index >= 0:
-        s = client.getLinkState(body, index, computeForwardKinematics=True)
-        return _pose(s[4], s[5])
-    pos, orn = client.getBasePositionAndOrientation(body)
-    info = client.getDynamicsInfo(body, -1)
-    return _pose(pos, orn) @ np.linalg.inv(_pose(info[3], info[4]))
+@lru_cache(maxsize=1)
+def _demonstrator_urdf() -> Path:
+    from devstages.sim.demonstrator import ROBOT_DIR
+    from devstages.sim.robot_spec import load_robot_spec
+
+    return Path(load_robot_spec(ROBOT_DIR).urdf_path)
 
 
 def visible_objects(world) -> list[str]:
@@ -185,22 +179,33 @@ def frame_tree(world) -> list[FrameLink]:
     links = []
     for prefix, body, index, urdf in _bodies(world):
         parents = urdf_parents(urdf)
-        poses = {name: _link_world_pose(c, body, i) for name, i in index.items()}
-        for name, pose in poses.items():
+        poses = {name: _link_world_frame(c, body, i) for name, i in index.items()}
+        for name, (pos, orn) in poses.items():
             parent = parents.get(name)
             if parent in poses:
-                rel = np.linalg.inv(poses[parent]) @ pose
+                pos, orn = c.multiplyTransforms(*c.invertTransform(*poses[parent]), pos, orn)
                 parent_frame = prefix + parent
             else:
-                rel, parent_frame = pose, WORLD_FRAME
-            links.append(FrameLink(parent_frame, prefix + name,
-                                   np.round(rel[:3, 3], TF_DECIMALS),
-                                   np.round(quat_from_matrix(rel[:3, :3]), TF_DECIMALS)))
+                parent_frame = WORLD_FRAME
+            links.append(FrameLink(parent_frame, prefix + name, _rounded(pos), _rounded(orn)))
     for name, body in world._objects.items():
         pos, orn = c.getBasePositionAndOrientation(body)
-        links.append(FrameLink(WORLD_FRAME, name, np.round(pos, TF_DECIMALS),
-                               np.round(orn, TF_DECIMALS)))
+        links.append(FrameLink(WORLD_FRAME, name, _rounded(pos), _rounded(orn)))
     return links
+
+
+def _rounded(values) -> tuple[float, ...]:
+    return tuple(round(float(v), TF_DECIMALS) + 0.0 for v in values)  # + 0.0: no "-0.0"
+
+
+def _link_world_frame(client, body: int, index: int) -> tuple[tuple, tuple]:
+    """(position, quaternion xyzw) of a URDF link frame in the world."""
+    if index >= 0:
+        s = client.getLinkState(body, index, computeForwardKinematics=True)
+        return s[4], s[5]
+    pos, orn = client.getBasePositionAndOrientation(body)
+    info = client.getDynamicsInfo(body, -1)  # the base is reported by its inertial frame
+    return client.multiplyTransforms(pos, orn, *client.invertTransform(info[3], info[4]))
 
 
 def robot_shapes(world) -> dict[str, tuple[Primitive, ...]]:
