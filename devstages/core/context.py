@@ -105,11 +105,10 @@ class RunContext:
         if getattr(self.log_config, "scene_hz", 1.0) <= 0:
             return
         from devstages.record.scene import belief_entities, write_scene
-        from devstages.sim.scene_config import COLOURS
 
         now = self.time_ns
         write_scene(self.recorder, f"/{self.label}/beliefs/{namespace}",
-                    belief_entities(namespace, beliefs, now, COLOURS), now)
+                    belief_entities(namespace, beliefs, now), now)
 
     def progress(self, k: int, n: int, **latest: float) -> None:
         """Trial k of n and the latest values of the gate metrics, for the terminal."""

@@ -87,10 +87,12 @@ class _Belief:
 
 
 def belief_entities(namespace: str, beliefs: Iterable[dict], t_ns: int,
-                    colours: dict[str, tuple[int, int, int]]) -> list[dict]:
+                    colours: dict[str, tuple[int, int, int]] | None = None) -> list[dict]:
     """Entities from plain belief dicts: `id`, `position_m` (3,), optional `shape` (sphere |
     box | cylinder | marker; default sphere), `size_m` (default 0.03), `colour` (a palette
     name or rgba 0-1), `label` (text drawn above it)."""
+    if colours is None:
+        from devstages.sim.scene_config import COLOURS as colours  # the palette, no simulator
     out = []
     for i, b in enumerate(beliefs):
         pos = np.asarray(b["position_m"], dtype=float).reshape(3)
