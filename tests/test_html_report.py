@@ -117,9 +117,12 @@ def test_sweep_folder_report(tiny_run, tmp_path):
     (tmp_path / "sweep.json").write_text(json.dumps(sweep))
     (tmp_path / "plots").mkdir()
     shutil.copy(next((tiny_run / "plots").glob("*.png")), tmp_path / "plots" / "score.png")
+    (tmp_path / "runs" / "p0-s1").mkdir(parents=True)
+    shutil.copy(tiny_run / "report.html", tmp_path / "runs" / "p0-s1" / "report.html")
     assert main(["report", str(tmp_path)]) == 0
     page = (tmp_path / "report.html").read_text()
-    assert "p0-s1" in page and page.count("data:image/png;base64,") == 1
+    assert '<a href="runs/p0-s1/report.html">p0-s1</a>' in page
+    assert page.count("data:image/png;base64,") == 1
 
 
 def _chromium(*args, timeout=90):

@@ -193,6 +193,14 @@ def _point_text(point: dict) -> str:
     return ", ".join(f"{k}={json.dumps(v)}" for k, v in point.items()) or "(no grid)"
 
 
+def _run_link(sweep: SweepData, run_id) -> str:
+    """The run's id, linked to its own report when the run folder has one."""
+    rel = f"runs/{run_id}/report.html"
+    if run_id and (sweep.folder / rel).is_file():
+        return f'<a href="{_e(rel)}">{_e(run_id)}</a>'
+    return _e(run_id)
+
+
 def sweep_page(sweep: SweepData) -> str:
     d = sweep.sweep
     title = f"devstages sweep {d.get('config', '')}"
@@ -225,7 +233,7 @@ def sweep_page(sweep: SweepData) -> str:
                         "gate"], rows, "gates", classes))
     body.append("<h2>runs</h2>" + _table(
         ["run", "point", "seed", "status", "wall s", "stopped at"],
-        [[_td(_e(r.get("run_id"))), _td(_e(_point_text(r.get("point", {})))),
+        [[_td(_run_link(sweep, r.get("run_id"))), _td(_e(_point_text(r.get("point", {})))),
           _td(_e(r.get("seed")), "num"), _td(_verdict(r.get("passed")) + " " + _e(r.get("status"))),
           _td(_num(r.get("wall_s")), "num"),
           _td(_e((r.get("failed") or {}).get("reason", "") or r.get("error") or ""))]
