@@ -16,7 +16,6 @@ import struct
 import zlib
 
 import numpy as np
-from PIL import Image
 
 FORMATS = ("png", "raw")
 SCHEMA_NAMES = {"png": "foxglove.CompressedImage", "raw": "foxglove.RawImage"}
@@ -50,6 +49,8 @@ def decode_image(message: dict) -> np.ndarray:
     """(H, W, 3) uint8 RGB from a logged foxglove.CompressedImage or RawImage (rgb8) message."""
     data = base64.b64decode(message["data"])
     if "format" in message:
+        from PIL import Image  # only readers need it; writing a log does not import it
+
         with Image.open(io.BytesIO(data)) as image:
             return np.asarray(image.convert("RGB"), dtype=np.uint8).copy()
     if message.get("encoding") != "rgb8":
