@@ -55,6 +55,10 @@ def test_grid_by_seeds_on_the_local_backend(write_config, fake_registry, tmp_pat
             r["point"]["stages.learner.params.rate"]
         assert r["stages"][0]["metrics"] == summary["stages"][0]["metrics"]
         assert r["wall_s"] > 0 and r["exit_code"] in (0, 1)
+        assert (folder / "report.html").is_file()
+    # the sweep's own page, linking every run's report
+    page = (out / "report.html").read_text()
+    assert all(f"runs/{r['run_id']}/report.html" in page for r in s["runs"])
     # the same seed, another grid value: the same random draws, a higher score
     assert runs[(0.3, 0)]["stages"][0]["attempts"] <= runs[(0.1, 0)]["stages"][0]["attempts"]
     assert runs[(0.3, 0)]["seed"] == 0 and runs[(0.3, 0)]["stages"][0]["metrics"]["score"] != \

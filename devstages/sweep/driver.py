@@ -6,6 +6,7 @@ an estimate of the time left, and leave a resumable folder on Ctrl-C.
 <out>/sweep.csv    one row per run
 <out>/table.txt    the table per grid point, every metric (the terminal shows the gated ones)
 <out>/plots/       each gate metric against the grid values and across seeds
+<out>/report.html  the tables and plots in one page, linking each run's own report.html
 <out>/runs/<id>/   each run's folder (run.mcap, summary.json, ...) + output.log, sweep-run.yaml,
                    result.json (written last: a folder without it is unfinished)
 """
@@ -272,5 +273,16 @@ class Sweep:
         (self.out_dir / "table.txt").write_text(report.format_table(points) + "\n")
         if plots and ordered:
             report.plot_gate_metrics(ordered, keys, self.out_dir / "plots")
+            self._write_html()
         data["table"] = report.format_table(points, gated_only=True)
         return data
+
+    def _write_html(self) -> None:
+        """report.html of the sweep (its tables and plots, a link to each run's own report); a
+        report that cannot be drawn never fails the sweep: sweep.json is already written."""
+        try:
+            from devstages.html_report import write_report
+
+            write_report(self.out_dir)
+        except Exception as exc:  # noqa: BLE001
+            self.progress.line(f"sweep: report.html not written: {type(exc).__name__}: {exc}")
