@@ -12,6 +12,7 @@ relations from both points of view, and the step is relational or absolute. No g
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass, field
 
@@ -46,6 +47,8 @@ class ObserverParams:
     change_m: float = 0.03
     area_drop: float = 0.75
     touch_px: int = 3  # skin this near an object's blob is handling or covering it
+    touched_variance_scale: float = 4.0  # a blob the skin touches is measured this much less
+    #                                      well (its edge is cut or merged by the hand)
     still_overlap: float = 0.7  # the hand is still while its skin region overlaps the last one
     #                             this much (intersection over union) in both eyes
     stereo_gap_m: float = 0.02
@@ -149,7 +152,8 @@ class TaskObserver:
             if ray is not None and ray.gap_m < 3 * self.p.stereo_gap_m:
                 hand_point = ray.point_m
         self.hand.step(hand_point)
-        pairs = self.tracker.step(measurements, self.hand)
+        pairs = self.tracker.step(measurements, self.hand,
+                                  weigh=self._weigher(pairs_blobs, skins))
         self._prune()
         matched = {t.id: pairs_blobs[i] for t, i in pairs}
         occluded = self._occlusion(matched, skins)
@@ -189,6 +193,25 @@ class TaskObserver:
                     measurements.append((colour, rays[i][j].point_m))
                     pair_blobs.append({"left": left[i], "right": right[j]})
         return measurements, pair_blobs
+
+    def _weigher(self, pair_blobs: list[dict], skins):
+        """How much each measurement is worth to a track. A still object's blob that shrank is
+        a partial view (an arm in front): its centroid, and more so its stereo depth, is off by
+        centimetres, enough to read a velocity, so it is not used; a blob the skin touches is
+        used with a larger variance."""
+        touched: dict[int, bool] = {}
+
+        def weigh(track, i: int) -> float:
+            pair = pair_blobs[i]
+            notes = self.notes.get(track.id)
+            if track.state == STATIC and notes is not None and any(
+                    pair[e].area_px < self.p.area_drop * notes.ref_area.get(e, 0.0)
+                    for e in EYES):
+                return math.inf
+            if i not in touched:
+                touched[i] = any(touches(skins[e], pair[e], self.p.touch_px) for e in EYES)
+            return self.p.touched_variance_scale if touched[i] else 1.0
+        return weigh
 
     def _prune(self) -> None:
         """A track born of a passing artefact (seen a few frames, then long gone) is dropped;

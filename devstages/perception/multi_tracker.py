@@ -8,13 +8,20 @@ holds still (so a hand passing in front does not make it drift), a moving one co
 velocity, one being moved goes with the hand. Measurements are associated to tracks of the same
 colour by the Hungarian method on the distance to the prediction, gated by the filter's own
 uncertainty; a track not seen keeps its identity and coasts (filterpy `update(None)`) however
-long it is hidden, because objects on a table do not vanish, they are covered.
+long it is hidden, because objects on a table do not vanish, they are covered. A track coasting
+on its own velocity slows down (objects on a table stop: friction) and, unseen a few frames, is
+taken to lie still where it went under cover: a velocity read from one biased measurement (an
+object half covered by a passing arm) must not fly the track off the table. The caller may weigh
+each associated measurement (`weigh`): a partial view of an object at rest is seen but not used.
 """
 
 from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+
+import math
+from typing import Callable
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -37,6 +44,9 @@ class TrackerParams:
     static_window: int = 3  # frames over which "static" and "still" are judged
     static_radius_m: float = 0.012  # an object whose positions stay within this is static
     hold_radius_m: float = 0.15  # an object moving this near the hand is being moved
+    coast_velocity_keep: float = 0.5  # a moving track not seen keeps this much of its velocity
+    #                                   per frame (an object on a table slows down)
+    rest_after_misses: int = 3  # a moving track unseen this many frames is taken to lie still
 
 
 def _cv_filter(point_m: np.ndarray, p: TrackerParams) -> KalmanFilter:
@@ -62,6 +72,7 @@ class Track:
     kf: KalmanFilter
     state: str = STATIC
     matched: bool = True  # a measurement was associated this frame
+    measured: bool = True  # ... and used (a partial view may be associated but not used)
     frames_seen: int = 1
     misses: int = 0
     recent_m: deque = field(default_factory=lambda: deque(maxlen=8))
@@ -135,6 +146,8 @@ class MultiObjectTracker:
         elif track.state == BEING_MOVED and not track.matched and hand is not None \
                 and hand.active:
             kf.x[3:, 0] = hand.velocity_m_s  # hidden in the hand: goes where the hand goes
+        elif track.state == MOVING and not track.measured:
+            kf.x[3:, 0] *= self.p.coast_velocity_keep  # unseen and on its own: slowing down
         kf.predict()
         # the velocity a static or coasting track may have stays bounded (a hand's speed)
         sigma_v = np.sqrt(np.diag(kf.P)[3:])
@@ -147,9 +160,12 @@ class MultiObjectTracker:
         return float(np.clip(gate, self.p.gate_min_m, self.p.gate_max_m))
 
     def step(self, measurements: list[tuple[str, np.ndarray]],
-             hand: HandTracker | None = None) -> list[tuple[Track, int]]:
+             hand: HandTracker | None = None,
+             weigh: Callable[[Track, int], float] | None = None) -> list[tuple[Track, int]]:
         """One frame: predict, associate, update, classify. Returns (track, measurement index)
-        for the matched pairs, so the caller can attach what it knows of each measurement."""
+        for the matched pairs, so the caller can attach what it knows of each measurement.
+        `weigh(track, index)` (optional) scales the measurement's variance for that track
+        (1: as good as any; inf: associated, so it starts no track, but not used)."""
         self.frame += 1
         for track in self.tracks:
             self._predict(track, hand)
@@ -186,15 +202,19 @@ class MultiObjectTracker:
         matched = {id(t): i for t, i in pairs}
         for track in self.tracks:
             i = matched.get(id(track))
+            scale = 1.0 if i is None or weigh is None else float(weigh(track, i))
             track.matched = i is not None
+            track.measured = i is not None and math.isfinite(scale)
             if i is None:
-                track.kf.update(None)
                 track.misses += 1
             else:
-                track.kf.update(pts[i].reshape(3, 1))
                 track.misses = 0
                 track.frames_seen += 1
+            if track.measured:
+                track.kf.update(pts[i].reshape(3, 1), R=track.kf.R * scale)
                 track.recent_m.append(pts[i])
+            else:
+                track.kf.update(None)
             self._classify(track, hand)
         self._births([i for i in range(len(pts)) if i not in used], measurements, pts, pairs)
         return pairs
@@ -223,7 +243,10 @@ class MultiObjectTracker:
     def _classify(self, track: Track, hand: HandTracker | None) -> None:
         """static / moving / being moved from the recent measured positions and the hand."""
         p = self.p
-        if not track.matched:
+        if not track.measured:
+            if track.state == MOVING and track.misses >= p.rest_after_misses:
+                track.state = STATIC  # it came to rest under cover
+                track.kf.x[3:, 0] = 0.0
             return  # a covered object keeps its state (and its prediction follows it)
         window = list(track.recent_m)[-p.static_window:]
         if len(window) < p.static_window and track.state == STATIC:
