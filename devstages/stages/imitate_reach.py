@@ -266,7 +266,7 @@ class ImitateReachStage(Stage):
         from devstages.control.ik import nearest_ik
 
         hover = point + np.array([0.0, 0.0, self.params.hover_m])
-        robot_ok = nearest_ik(player.chain, hover, player.rest_posture_rad, restarts=2).reachable
+        robot_ok = nearest_ik(player.model_chain, hover, player.rest_posture_rad, restarts=2).reachable
         return robot_ok and world.demonstrator.can_reach(hover)
 
     # ---- one round ----------------------------------------------------------------------------

@@ -31,6 +31,7 @@ from devstages.control.vite import Vite
 from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
 from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
+from devstages.stages.reach_game_body import blocked_joint, bounded_at
 
 HAND = "hand"  # the partner's hand track
 OWN_HAND = "own_hand_marker"  # the robot's own hand marker, for the visual correction
@@ -38,6 +39,9 @@ ARM = "arm"
 SELF_OCCLUSION_M = 0.2  # targets nearer the robot's own hand than this are not measured
 GAZE_DEADBAND_M = 0.03
 MAX_EYE_ARM_OFFSET_M = 0.1  # a larger eye-arm disagreement is a misdetection  # the gaze moves only when its aim point moved farther than this
+BLOCKED_LAG_RAD = 0.08  # a joint this far from its command when the reach ends is blocked
+BODY_MARGIN_RAD = 0.05  # a learnt body limit stops this short of where the arm was stopped
+MAX_REPLANS = 2  # reaches again after a block at most this often per round
 SKIN_MODEL = dict(max_chroma_distance=0.03, min_brightness_ratio=0.65, max_brightness_ratio=1.15,
                   blur_px=3, min_area_px=3, pick="lowest")
 
@@ -77,6 +81,7 @@ class RobotRecord:
     reach_target_m: np.ndarray | None = None  # the palm's goal as the robot saw it, at the end
     arm_lag_rad: float | None = None  # largest |command - reading| of the arm at the reach's end
     vite_targets: list[tuple[float, str]] = field(default_factory=list)
+    blocked: int = 0  # times the arm was found blocked and the reach planned again
     joint_velocity_rad: list[np.ndarray] = field(default_factory=list)  # per step, while reaching
 
 
@@ -106,7 +111,9 @@ class RobotPlayer:
                                             concentration=cfg.direction_concentration,
                                             memory_s=cfg.direction_memory_s,
                                             decide_probability=cfg.decide_probability)}
-        self.chain = world.chain("hand")
+        self.model_chain = world.chain("hand")  # the arm model as the robot was given it
+        self.chain = self.model_chain  # ... bounded further where the arm meets the body
+        self._rng = rng
         self.reacher = MultimodalReacher(self.chain, cfg.gains, rng=rng)
         q_home = np.asarray(world.home()[ARM], dtype=float)
         rest = nearest_ik(self.chain, np.asarray(cfg.rest_hand_m, float), q_home, rng=rng)
@@ -133,6 +140,7 @@ class RobotPlayer:
         self._hold_since_s: float | None = None
         self._return_vite: Vite | None = None
         self._reach_started_s: float | None = None
+        self._reach_clock_s = 0.0
 
     @property
     def turn_done(self) -> bool:
@@ -270,6 +278,7 @@ class RobotPlayer:
                     self.eye_to_arm_m = None
                     self.reacher.start(world.read_joints(ARM), self._arm_goal(point))
                     self.phase, self.record.reach_start_s = "reach", t
+                    self._reach_clock_s = t
                     self.record.reach_goal = goal
                     self.record.vite_targets.append((t, goal))
                     ctx.log("turn", {"event": "turn_start", "who": "robot", "t_s": t,
@@ -293,8 +302,10 @@ class RobotPlayer:
             settled = self.reacher.error_m < cfg.settle_m and speed < 0.01
             partner_moving = cfg.response == "anticipate" and self.partner.acting \
                 and not self.partner.arrived
-            if (settled and not partner_moving) or t - self.record.reach_start_s > \
-                    cfg.reach_timeout_s:
+            timeout = t - self._reach_clock_s > cfg.reach_timeout_s
+            if (settled and not partner_moving) or timeout:
+                if self._reach_again_if_blocked(ctx, t):
+                    return
                 self.phase, self._hold_since_s = "hold", t
                 self.record.reach_end_s = t
                 self.record.reach_target_m = self.reacher.target.copy()
@@ -312,6 +323,28 @@ class RobotPlayer:
             if float(np.max(np.abs(q - self.rest_posture_rad))) < 0.02:
                 self.phase, self.record.turn_end_s = "done", t
                 ctx.log("turn", {"event": "turn_end", "who": "robot", "t_s": t})
+
+    def _reach_again_if_blocked(self, ctx, t: float) -> bool:
+        """The model says the hand is there; if a joint is far from its command the arm was
+        stopped by the body: learn that limit and reach again from where the arm is."""
+        if self.record.blocked >= MAX_REPLANS:
+            return False
+        q = self.world.read_joints(ARM)
+        block = blocked_joint(self.world.commanded_joints(ARM), q, BLOCKED_LAG_RAD)
+        if block is None:
+            return False
+        self.chain = bounded_at(self.chain, block, BODY_MARGIN_RAD)
+        target = self.reacher.target.copy()
+        self.reacher = MultimodalReacher(self.chain, self.cfg.gains, rng=self._rng)
+        self.reacher.start(q, target)
+        self.record.blocked += 1
+        self._reach_clock_s = t
+        ctx.log("reach_blocked", {"t_s": t, "joint": self.chain.joint_names[block.joint],
+                                  "command_rad": round(block.command_rad, 4),
+                                  "reading_rad": round(block.reading_rad, 4),
+                                  "lower_rad": [round(float(v), 4) for v in self.chain.lower],
+                                  "upper_rad": [round(float(v), 4) for v in self.chain.upper]})
+        return True
 
     # ---- the eyes ------------------------------------------------------------------------------
     def _gaze(self, q_neck, q_eyes, targets: dict) -> None:

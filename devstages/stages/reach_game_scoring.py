@@ -33,7 +33,7 @@ METRICS = ("goal_accuracy", "decision_time_frac",
            "paired_both_right", "paired_only_nearest_right", "paired_only_direction_right",
            "decision_time_gain_frac", "switch_rounds", "switch_followed_rate",
            "reach_success_rate", "reach_error_cm", "reach_start_frac", "started_before_end_rate",
-           "turn_overlap_s", "response_latency_s", "hand_track_error_cm", "rounds",
+           "turn_overlap_s", "response_latency_s", "hand_track_error_cm", "blocked_reaches", "rounds",
            "images_rendered", "rest_reachable")
 
 METRIC_HELP = {
@@ -60,6 +60,8 @@ METRIC_HELP = {
     "turn_overlap_s": "total time both the demonstrator's hand and the robot's palm moved",
     "response_latency_s": "median time from the demonstrator's hand back at rest to the robot's "
                           "palm starting to move",
+    "blocked_reaches": "reaches the robot found blocked by its own body (joints far from their "
+                       "command at the end) and planned again within a learnt joint limit",
     "hand_track_error_cm": "median distance of the robot's hand track from the true hand while "
                            "the demonstrator reaches",
 }
@@ -137,6 +139,7 @@ def score_round(script: RoundScript, trace: Trace, record, params) -> dict:
         out[f"decisions_{name}"] = [{"time_s": round(s, 3), "goal": g} for s, g in decisions]
     out["switch"] = bool(script.switch_to)
     out["arm_lag_rad"] = record.arm_lag_rad
+    out["blocked"] = record.blocked
     out["vite_goals"] = [g for _, g in record.vite_targets]
     out["followed"] = bool(record.vite_targets) and record.vite_targets[-1][1] == script.final_goal
     partner_speed = _speeds(t, trace.partner_hand_m)
@@ -221,6 +224,7 @@ class RoundScores:
         m["turn_overlap_s"] = float(sum(r["overlap_s"] for r in self.rounds))
         m["response_latency_s"] = self._median("latency_s")
         m["hand_track_error_cm"] = 100.0 * self._median("hand_track_error_m")
+        m["blocked_reaches"] = float(sum(r["blocked"] for r in self.rounds))
         m["rounds"] = float(len(self.rounds))
         return m
 

@@ -85,3 +85,43 @@ def test_a_spurious_blob_seen_once_starts_no_track():
             meas.append(("yellow", np.array([0.4, 0.2, 0.65])))
         tracker.step(meas, hand)
     assert [t.colour for t in tracker.tracks] == ["green"]
+
+
+def test_a_biased_partial_view_neither_moves_a_still_object_nor_flies_its_track_away():
+    """pathway_realistic seed 0: an arm in front of a block shrank its blob, the stereo centroid
+    jumped 6 cm, and the track coasted off the table on the velocity it read (a new track was
+    born: an identity switch). A partial view the caller marks as unusable is seen, not used."""
+    tracker, hand = _tracker()
+    block = np.array([0.66, 0.20, 0.60])
+    partial = {3, 4}  # frames whose blob shrank: measured 3 and 6 cm off
+
+    def weigh(track, i):
+        return np.inf if k in partial else 1.0
+
+    for k in range(12):
+        hand.step(np.array([0.5, 0.1 + 0.02 * k, 0.7]))
+        seen = 5 <= k < 9  # then covered for four frames
+        point = block + ([0.03 * (k - 2), 0.0, 0.0] if k in partial else 0.0)
+        meas = [] if seen else [("green", point)]
+        tracker.step(meas, hand, weigh=weigh)
+        track = tracker.tracks[0]
+        assert track.state == STATIC, k
+        assert np.linalg.norm(track.position_m - block) < 0.01, k
+    assert len(tracker.tracks) == 1
+
+
+def test_a_moving_track_unseen_slows_and_comes_to_rest_instead_of_coasting_off():
+    tracker, hand = _tracker()
+    for k in range(6):  # slides away from the hand, then is covered for good
+        hand.step(np.array([0.65, 0.12, 0.72]))
+        tracker.step([("blue", np.array([0.45, -0.1 + 0.03 * k, 0.65]))], hand)
+    assert tracker.tracks[0].state == MOVING
+    last = tracker.tracks[0].position_m.copy()
+    for k in range(30):
+        hand.step(np.array([0.65, 0.12, 0.72]))
+        tracker.step([], hand)
+    track = tracker.tracks[0]
+    assert track.state == STATIC
+    assert np.linalg.norm(track.velocity_m_s) < 1e-9
+    # (1 + 1/2 + 1/4) x 3 cm and then at rest, not 30 frames x 3 cm on
+    assert np.linalg.norm(track.position_m - last) < 0.06
