@@ -2,9 +2,10 @@
 # Level 1, self-awareness: the robot verges its eyes on a target and pursues it, then babbles its
 # arm while foveating its hand and learns the bidirectional arm-head map. Level 2, world
 # awareness: it maps the objects on the table, reaches for them open loop, and grasps them under
-# visual control. Level 3, imitation (watching a task, the reaching-imitation game) is in
-# configs/imitation.yaml, which extends this file: its stages do not yet pass under
-# configs/pathway_realistic.yaml, so they are not yet part of the default job.
+# visual control. Level 3, imitation: it watches the demonstrator across the table move objects
+# around and describes the task by its key points (seed 4.3), then plays the reaching-imitation
+# game in turns: it predicts the goal of the demonstrator's reach and reaches for it too (seed
+# 2.6, section 3). Every stage passes under configs/pathway_realistic.yaml too.
 name: pathway
 seed: 0
 robot: baltazar
@@ -79,4 +80,27 @@ stages:
     gate:
       grasp_success_rate: {min: 0.9}
       grasp_gain_over_open_loop: {min: 0.05}   # better than open loop, paired
+    max_attempts: 1
+  # level 3, imitation (seed 4.3, Figure 9): watch the demonstrator move the objects around (5
+  # demonstrations x 3 moves, ~225 frames each, the hand passing in front of objects), track them
+  # and the hand with Kalman filters, mark the task points online and describe each by the
+  # objects' relations from both sides of the table (the task_description product)
+  - stage: observe_task
+    params: {demonstrations: 5, moves: 3}
+    gate:
+      keyframe_precision: {min: 0.9}
+      keyframe_recall: {min: 0.9}
+      relation_accuracy: {min: 0.95}
+      track_id_switches: {max: 0}
+    max_attempts: 1                   # a retry would only re-measure
+  # the reaching-imitation game (seed 2.6, section 3): 20 randomized demonstrations (layouts,
+  # speeds, curved paths, goal switches); the robot predicts the goal from its eyes, waits for
+  # its turn and reaches for it with the multimodal VITE controller
+  - stage: imitate_reach
+    params: {rounds: 20, predictor: nearest, response: turn}
+    gate:
+      goal_accuracy: {min: 0.95}        # the seed's nearest-target rule, final decisions
+      decision_time_frac: {max: 0.8}    # median final decision / reach duration
+      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+      reach_success_rate: {min: 0.9}    # and its own reach gets there
     max_attempts: 1

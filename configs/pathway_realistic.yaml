@@ -1,4 +1,4 @@
-# configs/pathway.yaml under realistic sensing: noisy encoders, noisy cameras, and a robot whose
+# configs/pathway.yaml (all of Table 1, levels 1-3) under realistic sensing: noisy encoders, noisy cameras, and a robot whose
 # own kinematic model is slightly wrong. The simulator renders and moves the true body; the
 # chains, eye poses and intrinsics the stages compute with (world.chain, world.eye_poses,
 # world.camera_intrinsics) come from an erred copy drawn once per run from the run's seed.

@@ -1,6 +1,6 @@
-# The smoke run of every stage: configs/imitation.yaml (all of Table 1) with few trials, plus the
+# The smoke run of every stage: configs/pathway.yaml (all of Table 1) with few trials, plus the
 # reaching primitive.
-extends: imitation.yaml
+extends: pathway.yaml
 name: quick
 stages:
   - stage: vergence
@@ -42,4 +42,5 @@ stages:
     gate:
       goal_accuracy: {min: 0.75}
       turn_overlap_s: {max: 0.0}
+      reach_success_rate: {min: 0.75}
     max_attempts: 1

@@ -44,12 +44,15 @@ class ImitateReachParams:
     targets: tuple[str, ...] = param(("red_ball", "green_block", "blue_cylinder"),
                                      help="scene objects used as candidate targets (distinct "
                                           "colours); the others are put away")
-    targets_per_round: tuple[int, ...] = param((2, 3), help="(min, max) targets on the table")
+    targets_per_round: tuple[int, ...] = param(
+        (2, 3), help="(min, max) targets on the table (fewer when no layout of more fits the "
+                     "region at min_separation_m)")
     target_region_m: tuple[float, ...] = param(
-        (0.32, 0.38, -0.18, 0.05), unit="m",
-        help="(x_min, x_max, y_min, y_max) where targets are laid out (baltazar's right arm "
-             "reaches the pre-grasp points here without its forearm meeting the table); points "
-             "the robot's arm model or the demonstrator cannot reach are redrawn")
+        (0.32, 0.38, -0.20, 0.0), unit="m",
+        help="(x_min, x_max, y_min, y_max) where targets are laid out: baltazar's right arm "
+             "reaches the pre-grasp points here without its forearm meeting the table, and "
+             "without its upper arm meeting its torso (past y 0.02 m it does: blocked_reaches); "
+             "points the robot's arm model or the demonstrator cannot reach are redrawn")
     min_separation_m: float = param(0.12, min=0.0, unit="m", help="least distance between targets")
     predictor: str = param("nearest", choices=PREDICTORS,
                            help="which goal predictor the robot acts on (both are measured)")

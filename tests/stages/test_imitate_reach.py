@@ -51,7 +51,9 @@ def test_a_switch_of_goal_is_followed_with_continuous_velocity(tmp_path):
         "imitate_reach", {"rounds": 1, "switch_fraction": 1.0, "switch_at_range": [0.55, 0.6],
                           "targets_per_round": [2, 2], "lateral_curvature_range": [0.0, 0.0],
                           "speed_range_m_s": [0.3, 0.3], "response": "anticipate",
-                          "predictor": "direction"},
+                          "predictor": "direction",
+                          # wide apart, the second goal across the body: a late, clear switch
+                          "target_region_m": [0.32, 0.38, -0.18, 0.05]},
         scene=SCENE, seed=1, out_dir=tmp_path, gate=PASS, log=LOG)
     rounds, log = _rounds(result)
     r = rounds[0]
