@@ -39,7 +39,8 @@ ARM = "arm"
 SELF_OCCLUSION_M = 0.2  # targets nearer the robot's own hand than this are not measured
 GAZE_DEADBAND_M = 0.03
 MAX_EYE_ARM_OFFSET_M = 0.1  # a larger eye-arm disagreement is a misdetection  # the gaze moves only when its aim point moved farther than this
-BLOCKED_LAG_RAD = 0.08  # a joint this far from its command when the reach ends is blocked
+BLOCKED_LAG_RAD = 0.05  # a joint this far from its command when the reach ends is blocked
+#                         (a free arm ends within 0.035 rad, encoder noise included)
 BODY_MARGIN_RAD = 0.05  # a learnt body limit stops this short of where the arm was stopped
 MAX_REPLANS = 2  # reaches again after a block at most this often per round
 SKIN_MODEL = dict(max_chroma_distance=0.03, min_brightness_ratio=0.65, max_brightness_ratio=1.15,
