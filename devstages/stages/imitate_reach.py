@@ -44,12 +44,15 @@ class ImitateReachParams:
     targets: tuple[str, ...] = param(("red_ball", "green_block", "blue_cylinder"),
                                      help="scene objects used as candidate targets (distinct "
                                           "colours); the others are put away")
-    targets_per_round: tuple[int, ...] = param((2, 3), help="(min, max) targets on the table")
+    targets_per_round: tuple[int, ...] = param(
+        (2, 3), help="(min, max) targets on the table (fewer when no layout of more fits the "
+                     "region at min_separation_m)")
     target_region_m: tuple[float, ...] = param(
-        (0.32, 0.38, -0.18, 0.05), unit="m",
-        help="(x_min, x_max, y_min, y_max) where targets are laid out (baltazar's right arm "
-             "reaches the pre-grasp points here without its forearm meeting the table); points "
-             "the robot's arm model or the demonstrator cannot reach are redrawn")
+        (0.32, 0.38, -0.20, 0.0), unit="m",
+        help="(x_min, x_max, y_min, y_max) where targets are laid out: baltazar's right arm "
+             "reaches the pre-grasp points here without its forearm meeting the table, and "
+             "without its upper arm meeting its torso (past y 0.02 m it does: blocked_reaches); "
+             "points the robot's arm model or the demonstrator cannot reach are redrawn")
     min_separation_m: float = param(0.12, min=0.0, unit="m", help="least distance between targets")
     predictor: str = param("nearest", choices=PREDICTORS,
                            help="which goal predictor the robot acts on (both are measured)")
@@ -266,7 +269,7 @@ class ImitateReachStage(Stage):
         from devstages.control.ik import nearest_ik
 
         hover = point + np.array([0.0, 0.0, self.params.hover_m])
-        robot_ok = nearest_ik(player.chain, hover, player.rest_posture_rad, restarts=2).reachable
+        robot_ok = nearest_ik(player.model_chain, hover, player.rest_posture_rad, restarts=2).reachable
         return robot_ok and world.demonstrator.can_reach(hover)
 
     # ---- one round ----------------------------------------------------------------------------
