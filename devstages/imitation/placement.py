@@ -1,0 +1,205 @@
+"""Where to put the robot's own objects so that a described task point holds on its side of the
+table (seed 4.3: "the imitation task will proceed in order to have the same spatial relations. In
+case the demonstrator has made a movement and there is no difference in the ordering of objects,
+the robot will mimic the absolute spatial positions").
+
+Plain numpy, no world: a task point's relations (from one viewer of the task description) become
+the *slots* of `relations.ordering_slots` (each pair's left/right and near/far sign, each triple's
+between-ness); a layout of the robot's objects, judged from the robot's own viewpoint, reproduces
+the point when its slots equal them. `plan_step` searches the placement region for where the
+moved object(s) go: every wanted slot true with a safety band (a noisy eye must not judge it a
+coin toss), clear of the other objects, as near as possible to the preferred place (the
+demonstrated move's displacement, carried into the robot's frame).
+
+Which viewer's relations: `viewpoint="demonstrator"` (the default) reproduces the task as the
+demonstrator did it *in its own frame*: "red left of green" for the demonstrator becomes "red
+left of green" for the robot, and a move towards the demonstrator becomes a move towards the
+robot: imitation through the partner's perspective (seed: "establish correspondence between the
+demonstrator perspective and its own (self) viewpoint"). `viewpoint="robot"` copies the scene as
+the robot saw it across the table (an allocentric copy: the demonstrator's left is then its right).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.imitation.relations import (BEHIND, BETWEEN, IN_FRONT_OF, LEFT_OF, RIGHT_OF,
+                                           ROBOT, Viewer, ordering_slots)
+
+VIEWPOINTS = ("demonstrator", "robot")
+KINDS = ("lateral", "depth", "between")
+
+
+def target_slots(relations: list, names: list[str]) -> dict[tuple, str]:
+    """The slots (as `ordering_slots` keys them) that a relation list of one viewer states."""
+    facts = {tuple(r[:2]) + tuple(r[2:]) for r in relations}
+    names = sorted(names)
+    slots: dict[tuple, str] = {}
+    for a, b in itertools.combinations(names, 2):
+        slots[("lateral", a, b)] = ("+" if (a, LEFT_OF, b) in facts else
+                                    "-" if (a, RIGHT_OF, b) in facts else "level")
+        slots[("depth", a, b)] = ("+" if (a, BEHIND, b) in facts else
+                                  "-" if (a, IN_FRONT_OF, b) in facts else "level")
+    for a in names:
+        for b, c in itertools.combinations([n for n in names if n != a], 2):
+            yes = (a, BETWEEN, b, c) in facts or (a, BETWEEN, c, b) in facts
+            slots[("between", a, b, c)] = "yes" if yes else "no"
+    return slots
+
+
+def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds, margin_m: float,
+               band_m: float = 0.0) -> tuple[int, int]:
+    """(slots right, slots judged) of the wanted ones of `kinds`, the layout seen by the robot.
+    With `band_m`, a slot within the band of its threshold counts as wrong (not clear)."""
+    seen = ordering_slots({n: np.asarray(p, float) for n, p in layout_xy.items()}, ROBOT,
+                          margin_m, band_m)
+    right = judged = 0
+    for key, answer in wanted.items():
+        if key[0] not in kinds:
+            continue
+        judged += 1
+        right += int(seen.get(key) == answer)
+    return right, judged
+
+
+def robot_displacement(delta_xy, viewer: Viewer) -> np.ndarray:
+    """A displacement seen in the world frame, carried into the robot's own frame as `viewer`
+    has it: its (lateral, depth) become the robot's (left, away)."""
+    lateral, depth = viewer.coordinates(np.asarray(delta_xy, float)[:2])[0]
+    return np.array([depth, lateral])
+
+
+@dataclass(frozen=True)
+class Region:
+    """Where the robot can put (and pick up) an object: its own side of the table."""
+
+    x_m: tuple[float, float] = (0.24, 0.34)
+    y_m: tuple[float, float] = (-0.28, -0.10)
+    grid_m: float = 0.01
+    cells: tuple = ()  # the reachable grid cells, when known (else the whole rectangle's grid)
+
+    def grid(self) -> np.ndarray:
+        if self.cells:
+            return np.array(self.cells, float)
+        xs = np.arange(self.x_m[0], self.x_m[1] + 1e-9, self.grid_m)
+        ys = np.arange(self.y_m[0], self.y_m[1] + 1e-9, self.grid_m)
+        return np.array([(x, y) for x in xs for y in ys])
+
+    def contains(self, xy) -> bool:
+        return (self.x_m[0] - 1e-9 <= xy[0] <= self.x_m[1] + 1e-9
+                and self.y_m[0] - 1e-9 <= xy[1] <= self.y_m[1] + 1e-9)
+
+
+@dataclass(frozen=True)
+class PlanRules:
+    margin_m: float = 0.03         # the description's relation margin
+    band_m: float = 0.012          # every wanted slot this clear of its threshold
+    min_distance_m: float = 0.085  # between object centres (open jaws, the approach)
+    kinds: tuple[str, ...] = ("lateral", "between")
+
+
+def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
+    for a in movers:
+        for b, q in layout.items():
+            if b != a and np.linalg.norm(layout[a] - q) < rules.min_distance_m:
+                return False
+    return True
+
+
+def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
+              preferred: dict[str, np.ndarray], movers: list[str], region: Region,
+              rules: PlanRules, coarse_grid_m: float = 0.02) -> dict[str, np.ndarray] | None:
+    """New (x, y) for the fewest objects (the `movers` first, then any one, then any two) making
+    every wanted slot hold clearly; None when no placement in the region does."""
+    names = sorted(current)
+    order = list(dict.fromkeys([*movers, *names]))
+    grid = region.grid()
+    n_wanted = sum(1 for k in wanted if k[0] in rules.kinds)
+
+    def ok(layout, moved) -> bool:
+        if not _clear(layout, rules, moved):
+            return False
+        right, _ = reproduced(layout, wanted, rules.kinds, rules.margin_m, rules.band_m)
+        return right == n_wanted
+
+    def cost(layout, moved) -> float:
+        return float(sum(np.linalg.norm(layout[m] - preferred.get(m, current[m])) for m in moved))
+
+    groups = [list(movers)] if movers else []
+    groups += [[n] for n in order if [n] not in groups]
+    groups += [list(pair) for pair in itertools.combinations(order, 2) if list(pair) not in groups]
+    for group in groups:
+        if len(group) > 2:
+            continue
+        cells = grid if len(group) == 1 else _coarse(grid, coarse_grid_m)
+        best, best_cost = None, np.inf
+        for combo in itertools.product(cells, repeat=len(group)):
+            layout = {n: np.asarray(p, float) for n, p in current.items()}
+            for name, cell in zip(group, combo):
+                layout[name] = np.asarray(cell, float)
+            if ok(layout, group):
+                c = cost(layout, group)
+                if c < best_cost:
+                    best, best_cost = {n: layout[n] for n in group}, c
+        if best is not None:
+            return best
+    return None
+
+
+def _partial_ok(layout: dict[str, np.ndarray], wanted: dict[tuple, str], rules: PlanRules) -> bool:
+    """The wanted slots among the objects placed so far hold clearly."""
+    placed = set(layout)
+    sub = {k: v for k, v in wanted.items() if set(k[1:]) <= placed}
+    right, judged = reproduced(layout, sub, rules.kinds, rules.margin_m, rules.band_m)
+    return right == judged
+
+
+def _coarse(cells: np.ndarray, step_m: float) -> np.ndarray:
+    """Every cell on a `step_m` lattice (for the search over two objects at once)."""
+    on = np.all(np.abs(np.round(cells / step_m) * step_m - cells) < 1e-6, axis=1)
+    return cells[on] if on.any() else cells
+
+
+def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple, str],
+                  region: Region, rules: PlanRules, restarts: int = 300) -> dict[str, np.ndarray]:
+    """A random layout of `names` in the region where every wanted slot holds clearly (the
+    experimenter's set-up of the robot's side: the task's first key point). Objects are put one
+    by one on random grid cells that keep the slots among those placed so far."""
+    cells = region.grid()
+    for _ in range(restarts):
+        layout: dict[str, np.ndarray] = {}
+        for n in rng.permutation(sorted(names)):
+            fits = []
+            for cell in cells:
+                trial = {**layout, str(n): cell}
+                if _clear(trial, rules, [str(n)]) and _partial_ok(trial, wanted, rules):
+                    fits.append(cell)
+            if not fits:
+                break
+            layout[str(n)] = np.array(fits[int(rng.integers(len(fits)))], float)
+        if len(layout) == len(names):
+            return layout
+    raise ValueError("no layout of the robot's region makes the first key point hold: widen "
+                     "region_x_m / region_y_m")
+
+
+def correspondence(described: list[dict], own: list[dict]) -> dict[str, int]:
+    """Description object name -> index into `own` (the robot's objects, each with colour and
+    shape): the same colour and shape first, then the same colour, then in order."""
+    out: dict[str, int] = {}
+    free = list(range(len(own)))
+    for test in (lambda d, o: d["colour"] == o["colour"] and d["shape"] == o["shape"],
+                 lambda d, o: d["colour"] == o["colour"],
+                 lambda d, o: True):
+        for d in described:
+            if d["name"] in out:
+                continue
+            for i in free:
+                if test(d, own[i]):
+                    out[d["name"]] = i
+                    free.remove(i)
+                    break
+    return out

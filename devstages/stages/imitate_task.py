@@ -1,0 +1,495 @@
+"""Stage `imitate_task`: imitation of tasks (seed 4.3): "the task is repeated by the robot, using
+the task description and all the modules previously learned"; "the imitation task will proceed
+in order to have the same spatial relations. In case the demonstrator has made a movement and
+there is no difference in the ordering of objects [...], the robot will mimic the absolute
+spatial positions".
+
+Input: the `task_description` product (what the robot understood while watching, not the
+script). Each task, one described demonstration (in turn) on a fresh random layout of the
+robot's own objects on its side of the table, laid out by the experimenter so that the first
+key point holds:
+1. turn-taking: the robot looks at the demonstrator and waits until its eyes see the partner's
+   hand back at rest (`imitate_task_turns`);
+2. it maps its own objects with its eyes (foveation by colour; the arm-head map turns each
+   foveated point into a position in its own arm frame, the learned calibration of seed 4.1);
+   the description's objects correspond to its own by colour and shape (`placement.correspondence`);
+3. for each key point after the first: the relations to reproduce (`viewpoint`'s, judged from
+   the robot's own side), the moved objects and a preferred place (the demonstrated displacement
+   in its own frame); `placement.plan_step` finds where they go;
+4. pick (arm-head map to the vicinity, Broyden visual servoing with the `image_jacobian` memory,
+   reflex grasp: contact and friction) and place (`control.place`: carry, lower, open, retract);
+5. it re-maps its objects and checks the key point's relations itself; a failed check is
+   corrected (`corrections` times) by planning again from what it sees.
+
+Scored with the truth (in `_score*` / `_measure*` only): a key point is reproduced when every
+wanted relation holds among the true positions; a task when all its key points are.
+
+Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/step`
+(outcome), `/<label>/task`, `/<label>/turn`, `/<label>/servo`, `/<label>/eyes/*`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.control.broyden import JacobianMemory
+from devstages.control.gaze_loop import EYES, NECK
+from devstages.control.place import PlaceParams, held_offset, place_held
+from devstages.core.stage import Stage, param
+from devstages.imitation.placement import (KINDS, VIEWPOINTS, PlanRules, Region, correspondence,
+                                           plan_step, reproduced, robot_displacement,
+                                           sample_layout, target_slots)
+from devstages.imitation.relations import Viewer
+from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
+from devstages.stages.visual_grasp import VisualGraspParams, VisualGraspStage
+from devstages.stages.grasp_bench import GraspBench
+
+
+@dataclass(frozen=True)
+class ImitateTaskParams(VisualGraspParams):
+    tasks: int = param(10, min=1, help="randomized tasks: the described demonstrations in turn, "
+                                       "each on a fresh layout of the robot's own objects")
+    compare_open_loop: bool = param(False, help="(unused here) visual_grasp's paired baseline")
+    viewpoint: str = param("demonstrator", choices=VIEWPOINTS,
+                           help="whose relations the robot reproduces in its own frame: the "
+                                "demonstrator's (imitation through its perspective) or its own "
+                                "view of the demonstrator's side (an allocentric copy)")
+    relation_kinds: tuple[str, ...] = param(("lateral", "between"),
+                                            help="relations a key point must reproduce: lateral "
+                                                 "(left of / right of), between (the seed's), "
+                                                 "depth (in front of / behind)")
+    region_x_m: tuple[float, float] = param((0.22, 0.34), unit="m",
+                                            help="the robot's side of the table, forward range "
+                                                 "(cells outside the arm-head map's palm "
+                                                 "coverage are left out)")
+    region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
+                                            help="the robot's side of the table, left range")
+    grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
+    reach_margin_m: float = param(-0.02, unit="m",
+                                  help="a cell is reachable when its palm coverage margin is "
+                                       "above this")
+    band_m: float = param(0.012, min=0.0, max=0.05, unit="m",
+                          help="planned relations are kept this far from the relation margin")
+    min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
+                                  help="least distance between object centres in a plan (the "
+                                       "open jaws, the approach)")
+    corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
+    turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
+    watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
+                                  help="time between two frames while watching the partner")
+    turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
+                                  help="the robot acts anyway after watching this long")
+    look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
+                                         help="where the robot looks while it watches its "
+                                              "partner")
+    carry_up_m: float = param(0.06, min=0.0, unit="m", help="carry height above rest height")
+    retract_m: float = param(0.07, min=0.0, unit="m", help="hand back-out after opening")
+    settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
+
+
+TRUTH_SLOT_BAND_M = 0.0  # truth scoring: the relation as the description states it, no band
+
+
+class ImitateTaskStage(Stage):
+    name = "imitate_task"
+    Params = ImitateTaskParams
+    requires = ("arm_head_map", "task_description")
+    provides = ()
+    default_gate = {"task_success_rate": {"min": 0.8}, "turn_overlap_s": {"max": 0.0}}
+    summary = "reproduce a described task with the robot's own objects: plan, pick, place, check"
+    retry_keeps_learning = True  # the image_jacobian memory carries over
+
+    @classmethod
+    def metric_names(cls, params) -> tuple[str, ...]:
+        return ("task_success_rate", "step_success_rate", "placement_error_cm",
+                "relational_step_success_rate", "absolute_step_success_rate",
+                "initial_point_rate", "self_check_agreement", "depth_relation_rate",
+                "absolute_shift_cm", "pick_success_rate", "place_stay_rate", "corrections_used",
+                "unplanned_steps", "turn_overlap_s", "response_latency_s", "turns_seen_rate",
+                "tasks", "steps", "picks", "images_rendered")
+
+    @classmethod
+    def metric_help(cls):
+        return {
+            "task_success_rate": "tasks whose every key point's wanted relations hold among the "
+                                 "true object positions (truth) after the robot's step",
+            "step_success_rate": "key points after the first reproduced (truth)",
+            "placement_error_cm": "absolute steps: true final position against the true start "
+                                  "plus the robot's planned displacement (median)",
+            "initial_point_rate": "tasks whose first key point held on the set-up layout",
+            "self_check_agreement": "steps where the robot's own visual check agreed with the truth",
+            "depth_relation_rate": "in front of / behind relations (not required unless in "
+                                   "relation_kinds) that hold after the steps",
+            "absolute_shift_cm": "how far an absolute step's plan had to move from the "
+                                 "demonstrated displacement (region, relations, clearance)",
+            "pick_success_rate": "picks after which the object was held off the table (truth)",
+            "place_stay_rate": "placed objects at rest on the table a moment later (truth)",
+            "turn_overlap_s": "time the robot's arm moved while the demonstrator's hand moved",
+            "response_latency_s": "median time from the partner's hand truly at rest to the "
+                                  "robot's first movement",
+            "turns_seen_rate": "tasks where the robot saw the partner's turn end (not timeout)",
+        }
+
+    @classmethod
+    def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
+        problems = []
+        for kind in params.relation_kinds:
+            if kind not in KINDS:
+                problems.append(("relation_kinds", f"'{kind}' is not one of {', '.join(KINDS)}"))
+        for key in ("region_x_m", "region_y_m"):
+            v = getattr(params, key)
+            if len(v) != 2 or v[0] >= v[1]:
+                problems.append((key, f"expected (min, max), got {list(v)}"))
+        if params.turn_taking and scene.demonstrator is None:
+            problems.append(("turn_taking", "the scene has no demonstrator: add `demonstrator: "
+                             "{}` under scene or set turn_taking: false"))
+        if "arm" in robot.groups and len(params.arm_rest_rad) != len(robot.groups["arm"].joints):
+            problems.append(("arm_rest_rad", f"expected {len(robot.groups['arm'].joints)} values"))
+        return problems
+
+    def __init__(self, params, ctx) -> None:
+        super().__init__(params, ctx)
+        self.bench: GraspBench | None = None
+        self.grasper: VisualGraspStage | None = None
+
+    # ---- set-up -------------------------------------------------------------------------------
+    def _prepare(self, ctx) -> None:
+        p = self.params
+        self.bench = GraspBench(p, ctx)
+        self.grasper = VisualGraspStage(p, ctx)
+        self.grasper.bench = self.bench
+        memory = JacobianMemory(p.memory_radius, self.bench.family.servo_joints)
+        earlier = ctx.products.get("image_jacobian")
+        if earlier is not None and len(earlier) and \
+                tuple(earlier.joint_names) == tuple(memory.joint_names):
+            for key, jac in zip(earlier.keys, earlier.jacobians):
+                memory.store(key, jac)
+        self.grasper.memory = memory
+        self.region = self._reachable_region(ctx)
+        self.rules = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
+                               kinds=tuple(p.relation_kinds))
+        self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
+            if p.turn_taking else None
+
+    def _reachable_region(self, ctx) -> Region:
+        """The placement cells the arm-head map's babbled palm coverage includes (what the robot
+        has learned it can reach), at an object's resting height."""
+        p, world, bench = self.params, ctx.world, self.bench
+        full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
+        if bench.map is None:
+            return full
+        top = world.experimenter.table_top_z_m() or 0.0
+        z = top + 0.025 + p.grasp_height_m
+        cells = [tuple(float(v) for v in c) for c in full.grid()
+                 if bench.map.palm_coverage_margin(np.array([c[0], c[1], z]),
+                                                   bench.marker_chain, bench.hand_chain)
+                 > p.reach_margin_m]
+        return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
+
+    def _own_objects(self, ctx, demo: dict) -> list[dict]:
+        """The robot's own objects: its near-space map's (colour, shape), else the colours the
+        description names (it looks for those)."""
+        nsm = ctx.products.get("near_space_map") if self.params.use_near_space_map else None
+        if nsm is not None and len(nsm):
+            own = [{"colour": o.colour, "shape": o.shape} for o in nsm]
+            if {d["colour"] for d in demo["objects"]} <= {o["colour"] for o in own}:
+                return own
+        return [{"colour": d["colour"], "shape": d["shape"]} for d in demo["objects"]]
+
+    def _setup_trial(self, ctx, demo: dict, colours: dict[str, str], rng) -> dict:
+        """The experimenter lays the robot's objects out (first key point holding, random
+        otherwise), hides the rest, robot at home, the demonstrator starts its end of turn."""
+        world, p = ctx.world, self.params
+        names = [d["name"] for d in demo["objects"]]
+        wanted = self._wanted(demo, 0)
+        layout = sample_layout(rng, names, wanted, self.region, self.rules)
+        scene = {}
+        for n in names:
+            scene[n] = next(o for o in world.experimenter.object_names()
+                            if world.experimenter.object_spec(o).colour == colours[n]
+                            and not world.experimenter.object_spec(o).kinematic)
+        for other in world.experimenter.object_names():
+            if other not in scene.values():
+                world.experimenter.hide(other)
+        for group, q in world.home().items():
+            world.set_joints(group, q)
+        world.set_joints("arm", np.array(p.arm_rest_rad))
+        for n, xy in layout.items():
+            world.experimenter.place(scene[n], world.experimenter.resting_position_m(
+                scene[n], float(xy[0]), float(xy[1])), yaw_rad=float(rng.uniform(0, np.pi / 2)))
+        world.step(30)
+        if p.turn_taking:
+            d = world.demonstrator
+            d.stop()
+            d.play(turn_script(world.scene.demonstrator.rest_hand_m, 0.5, 0.15))
+        return scene
+
+    # ---- what to reproduce ---------------------------------------------------------------------
+    def _wanted(self, demo: dict, k: int) -> dict:
+        names = [d["name"] for d in demo["objects"]]
+        return target_slots(demo["task_points"][k]["relations"][self.params.viewpoint], names)
+
+    def _viewer(self, demo: dict) -> Viewer:
+        return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
+
+    def _preferred(self, demo, k, own_xy) -> dict:
+        """Where the moved objects would go if the demonstrated displacement carried over."""
+        before, after = demo["task_points"][k - 1], demo["task_points"][k]
+        out = {}
+        for m in after["moved"]:
+            if m in own_xy and m in before["positions_m"] and m in after["positions_m"]:
+                delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
+                out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
+        return out
+
+    # ---- perception ---------------------------------------------------------------------------
+    def _look_home(self, ctx) -> None:
+        home = ctx.world.home()
+        self.bench.move_head(ctx.world, home[NECK], home[EYES])
+
+    def _map(self, ctx, colours: dict[str, str]) -> dict:
+        """Foveate each of the robot's objects: name -> Perceived (own arm frame) or missing."""
+        self._look_home(ctx)
+        seen = {}
+        for n, colour in colours.items():
+            s = self.bench.perceive(ctx, colour)
+            if s is not None:
+                seen[n] = s
+        return seen
+
+    # ---- one task -------------------------------------------------------------------------------
+    def run(self, ctx, attempt: int) -> dict[str, float]:
+        p = self.params
+        if self.bench is None:
+            self._prepare(ctx)
+        self.bench.images = self.bench.physics_steps = 0
+        if self.watcher is not None:
+            self.watcher.images = 0
+        td = ctx.products["task_description"]
+        demos = [d for d in td.demonstrations if len(d["task_points"]) >= 2
+                 and len(d["objects"]) >= 2]
+        if not demos:
+            raise ValueError("the task description has no demonstration with two key points")
+        tasks = []
+        for t in range(p.tasks):
+            demo = demos[t % len(demos)]
+            tasks.append(self._task(ctx, t, demo))
+            ctx.progress(t + 1, p.tasks, task_success_rate=float(
+                np.mean([x["success"] for x in tasks])))
+        from devstages.stages.imitate_task_plot import plot_tasks
+        plot_tasks(ctx, tasks, self.region)
+        return self._metrics(tasks)
+
+    def _task(self, ctx, t: int, demo: dict) -> dict:
+        p, world = self.params, ctx.world
+        own = self._own_objects(ctx, demo)
+        match = correspondence(demo["objects"], own)
+        colours = {d["name"]: own[match[d["name"]]]["colour"] for d in demo["objects"]}
+        scene = self._setup_trial(ctx, demo, colours, ctx.rng)
+        turn = {"seen_end": False, "t_end_s": None}
+        if self.watcher is not None:
+            turn = self.watcher.watch(ctx, p.turn_timeout_s)
+        t_act = world.time_s
+        seen = self._map(ctx, colours)
+        out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,
+               "initial": self._score_layout(world, scene, self._wanted(demo, 0))}
+        for k in range(1, len(demo["task_points"])):
+            step = self._step(ctx, t, k, demo, scene, colours, seen)
+            seen = step.pop("seen")
+            out["steps"].append(step)
+        out["t_done_s"] = world.time_s
+        out.update(self._measure_turn(world, t_act, out["t_done_s"]))
+        out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
+        ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
+        return out
+
+    def _step(self, ctx, t, k, demo, scene, colours, seen) -> dict:
+        p, world = self.params, ctx.world
+        point = demo["task_points"][k]
+        wanted = self._wanted(demo, k)
+        kinds = tuple(p.relation_kinds)
+        before_true = self._measure_positions(world, scene)
+        res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
+               "planned": False, "picks": [], "corrections": 0}
+        preferred = None
+        for attempt in range(1 + p.corrections):
+            own_xy = {n: s.target_m[:2].copy() for n, s in seen.items()}
+            if len(own_xy) < len(colours):
+                break  # an object not found: nothing to plan with
+            right, judged = reproduced(own_xy, wanted, kinds, 0.03)
+            if attempt > 0 and right == judged:
+                break  # the robot sees the key point holds
+            if preferred is None:
+                preferred = self._preferred(demo, k, own_xy)
+                start_own = {n: v.copy() for n, v in own_xy.items()}
+            movers = [m for m in point["moved"] if m in own_xy]
+            plan = plan_step(own_xy, wanted, preferred, movers, self.region, self.rules)
+            ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+                             "movers": movers, "wanted": _loggable_slots(wanted, kinds),
+                             "seen_m": {n: v.tolist() for n, v in own_xy.items()},
+                             "preferred_m": {n: v.tolist() for n, v in preferred.items()},
+                             "targets_m": {} if plan is None else
+                             {n: v.tolist() for n, v in plan.items()}})
+            if plan is None:
+                break
+            res["planned"] = True
+            res["corrections"] = attempt
+            res["targets_own_m"] = {n: v.tolist() for n, v in plan.items()}
+            for name, xy in plan.items():
+                pick = self._pick_and_place(ctx, scene[name], colours[name], seen[name], xy)
+                res["picks"].append(pick)
+            seen = self._map(ctx, colours)
+        own_xy = {n: s.target_m[:2] for n, s in seen.items()}
+        right, judged = reproduced(own_xy, wanted, kinds, 0.03) if len(own_xy) == len(colours) \
+            else (0, 1)
+        res["self_check"] = bool(right == judged)
+        res.update(self._score_step(world, scene, wanted, point, before_true,
+                                    start_own if preferred is not None else None,
+                                    res.get("targets_own_m"), preferred))
+        ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
+        res["seen"] = seen
+        return res
+
+    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy) -> dict:
+        """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
+        p, world, bench = self.params, ctx.world, self.bench
+        out = {"object": scene_name, "found": False, "touched": False, "held": False}
+        fresh = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
+        if fresh is None:
+            return out
+        out["found"] = True
+        world.command_joints("hand", world.groups["hand"].lower_rad)
+        _, pre, via, _ = bench.grasp_plan(fresh.target_m)
+        bench.reach_pregrasp(ctx, pre, via)
+        self.grasper._blocked = False
+        servo = self.grasper._servo(ctx, 0, fresh, pre, None)
+        out["touched"] = bool(servo["touched"])
+        if servo["touched"]:
+            bench.close_lift_hold(ctx, servo["touch_step"])
+            t = world.touch()
+            out["feels_held"] = min(t.get("fingers", 0.0), t.get("thumb", 0.0)) \
+                > p.touch_threshold_n
+            out["held"] = self._score_held(world, scene_name)
+            q = world.read_joints("arm")
+            offset = held_offset(bench.hand_chain, q, fresh.target_m + np.array([0, 0, p.lift_m]))
+            if out["feels_held"]:
+                goal = np.array([goal_xy[0], goal_xy[1], fresh.target_m[2]])
+                placed = place_held(ctx, bench, goal, offset,
+                                    PlaceParams(carry_up_m=p.carry_up_m, retract_m=p.retract_m))
+                out["solve_error_m"] = placed["solve_error_m"]
+        world.command_joints("hand", world.groups["hand"].lower_rad)
+        bench.reach(ctx, np.array(p.arm_rest_rad))
+        bench._step(world, int(round(p.settle_s / world.dt_s)))
+        out["stays"] = self._score_resting(world, scene_name)
+        return out
+
+    # ---- scoring (truth) -------------------------------------------------------------------------
+    def _measure_positions(self, world, scene: dict) -> dict:
+        return {n: world.truth.object_position(o)[:2].copy() for n, o in scene.items()}
+
+    def _score_layout(self, world, scene, wanted) -> dict:
+        true_xy = self._measure_positions(world, scene)
+        right, judged = reproduced(true_xy, wanted, tuple(self.params.relation_kinds), 0.03,
+                                   TRUTH_SLOT_BAND_M)
+        return {"ok": bool(right == judged), "right": right, "judged": judged,
+                "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
+
+    def _score_held(self, world, scene_name: str) -> bool:
+        top = world.experimenter.table_top_z_m() or 0.0
+        pos = world.truth.object_position(scene_name)
+        return bool(pos[2] - top > 0.05 and len(world.truth.touching(scene_name)) > 0)
+
+    def _score_resting(self, world, scene_name: str) -> bool:
+        """On the table, still, and touched by nothing of the robot's."""
+        top = world.experimenter.table_top_z_m() or 0.0
+        pos = world.truth.object_position(scene_name)
+        return bool(abs(pos[2] - top) < 0.08 and len(world.truth.touching(scene_name)) == 0)
+
+    def _score_step(self, world, scene, wanted, point, before_true, start_own, targets_own,
+                    preferred) -> dict:
+        true_xy = self._measure_positions(world, scene)
+        kinds = tuple(self.params.relation_kinds)
+        right, judged = reproduced(true_xy, wanted, kinds, 0.03, TRUTH_SLOT_BAND_M)
+        d_right, d_judged = reproduced(true_xy, wanted, ("depth",), 0.03, TRUTH_SLOT_BAND_M)
+        out = {"ok": bool(right == judged), "right": right, "judged": judged,
+               "depth_right": d_right, "depth_judged": d_judged,
+               "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
+        if point["step"] == "absolute" and targets_own and start_own is not None:
+            errors, shifts = [], []
+            for n, target in targets_own.items():
+                planned = np.asarray(target) - start_own[n]
+                errors.append(float(np.linalg.norm(true_xy[n] - (before_true[n] + planned))))
+                if n in preferred:
+                    shifts.append(float(np.linalg.norm(np.asarray(target) - preferred[n])))
+            out["placement_error_m"] = float(np.mean(errors))
+            if shifts:
+                out["absolute_shift_m"] = float(np.mean(shifts))
+        return out
+
+    def _measure_turn(self, world, t_act: float, t_done: float) -> dict:
+        """Overlap and latency from the demonstrator's timeline (ground truth)."""
+        if not self.params.turn_taking:
+            return {"overlap_s": 0.0, "latency_s": None}
+        timeline = world.demonstrator.timeline
+        overlap, start, rest_end = 0.0, None, None
+        for e in timeline:
+            if e["event"] == "move_start":
+                start = e["t_s"]
+            elif e["event"] == "move_end" and start is not None:
+                overlap += max(0.0, min(e["t_s"], t_done) - max(start, t_act))
+                if e["t_s"] <= t_done:
+                    rest_end = e["t_s"]
+                start = None
+        if start is not None:  # still moving
+            overlap += max(0.0, t_done - max(start, t_act))
+        return {"overlap_s": float(overlap),
+                "latency_s": None if rest_end is None else float(t_act - rest_end)}
+
+    # ---- metrics ---------------------------------------------------------------------------------
+    def _metrics(self, tasks) -> dict[str, float]:
+        nan = float("nan")
+        steps = [s for t in tasks for s in t["steps"]]
+        picks = [k for s in steps for k in s["picks"]]
+
+        def rate(items, key="ok"):
+            return float(np.mean([bool(i[key]) for i in items])) if items else nan
+
+        absolute = [s for s in steps if s["kind"] == "absolute"]
+        relational = [s for s in steps if s["kind"] != "absolute"]
+        errors = [s["placement_error_m"] for s in absolute if "placement_error_m" in s]
+        shifts = [s["absolute_shift_m"] for s in absolute if "absolute_shift_m" in s]
+        d_judged = sum(s["depth_judged"] for s in steps)
+        latencies = [t["latency_s"] for t in tasks if t.get("latency_s") is not None]
+        images = self.bench.images + (self.watcher.images if self.watcher else 0)
+        return {
+            "task_success_rate": rate(tasks, "success"),
+            "step_success_rate": rate(steps),
+            "placement_error_cm": 100 * float(np.median(errors)) if errors else nan,
+            "relational_step_success_rate": rate(relational),
+            "absolute_step_success_rate": rate(absolute),
+            "initial_point_rate": float(np.mean([t["initial"]["ok"] for t in tasks])),
+            "self_check_agreement": float(np.mean([s["self_check"] == s["ok"] for s in steps]))
+            if steps else nan,
+            "depth_relation_rate": float(sum(s["depth_right"] for s in steps) / d_judged)
+            if d_judged else nan,
+            "absolute_shift_cm": 100 * float(np.median(shifts)) if shifts else nan,
+            "pick_success_rate": rate(picks, "held"),
+            "place_stay_rate": rate(picks, "stays"),
+            "corrections_used": float(sum(s["corrections"] for s in steps)),
+            "unplanned_steps": float(sum(not s["planned"] for s in steps)),
+            "turn_overlap_s": float(sum(t["overlap_s"] for t in tasks)),
+            "response_latency_s": float(np.median(latencies)) if latencies else nan,
+            "turns_seen_rate": float(np.mean([t["turn"]["seen_end"] for t in tasks]))
+            if self.params.turn_taking else nan,
+            "tasks": float(len(tasks)),
+            "steps": float(len(steps)),
+            "picks": float(len(picks)),
+            "images_rendered": float(images),
+        }
+
+
+def _loggable_slots(wanted: dict, kinds) -> list[dict]:
+    return [{"slot": key[0], "objects": list(key[1:]), "answer": answer}
+            for key, answer in sorted(wanted.items()) if key[0] in kinds]
