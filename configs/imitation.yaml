@@ -25,3 +25,14 @@ stages:
       decision_time_frac: {max: 0.8}    # median final decision / reach duration
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
     max_attempts: 1
+  # imitation of tasks (seed 4.3): reproduce each described demonstration with the robot's own
+  # objects on its side of the table (same relations at every key point from the
+  # demonstrator's point of view, the demonstrated displacement for a step that changed no
+  # ordering): pick by visual servoing and reflex grasp, place by carry / lower / open /
+  # retract, check by re-mapping; in turns with the demonstrator
+  - stage: imitate_task
+    params: {tasks: 10}
+    gate:
+      task_success_rate: {min: 0.8}     # every key point's stated relations hold (truth)
+      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+    max_attempts: 1

@@ -43,3 +43,10 @@ stages:
       goal_accuracy: {min: 0.75}
       turn_overlap_s: {max: 0.0}
     max_attempts: 1
+  # imitation of tasks, two tasks (a smoke run: the gate only asks that it ran and took turns)
+  - stage: imitate_task
+    params: {tasks: 2}
+    gate:
+      tasks: {min: 2}
+      turn_overlap_s: {max: 0.0}
+    max_attempts: 1

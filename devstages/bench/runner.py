@@ -20,7 +20,8 @@ from pathlib import Path
 
 AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.self_awareness",
          "devstages.bench.near_space", "devstages.bench.world_awareness",
-         "devstages.bench.imitation", "devstages.bench.task_observation")
+         "devstages.bench.imitation", "devstages.bench.task_observation",
+         "devstages.bench.task_imitation")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 

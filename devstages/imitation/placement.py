@@ -50,6 +50,15 @@ def target_slots(relations: list, names: list[str]) -> dict[tuple, str]:
     return slots
 
 
+ABSENT = ("level", "no")  # the answers that state no relation (side by side, not between)
+
+
+def stated(wanted: dict[tuple, str]) -> dict[tuple, str]:
+    """Only the relations the description states (A left of B, A between B and C): a pair the
+    demonstrator left side by side may be ordered either way on the robot's smaller table."""
+    return {k: v for k, v in wanted.items() if v not in ABSENT}
+
+
 def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds, margin_m: float,
                band_m: float = 0.0) -> tuple[int, int]:
     """(slots right, slots judged) of the wanted ones of `kinds`, the layout seen by the robot.

@@ -38,9 +38,10 @@ from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.place import PlaceParams, held_offset, place_held
 from devstages.core.stage import Stage, param
+from devstages.control.multimodal import ReachingGains
 from devstages.imitation.placement import (KINDS, VIEWPOINTS, PlanRules, Region, correspondence,
                                            plan_step, reproduced, robot_displacement,
-                                           sample_layout, target_slots)
+                                           sample_layout, stated, target_slots)
 from devstages.imitation.relations import Viewer
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
 from devstages.stages.visual_grasp import VisualGraspParams, VisualGraspStage
@@ -86,7 +87,15 @@ class ImitateTaskParams(VisualGraspParams):
                                               "partner")
     carry_up_m: float = param(0.06, min=0.0, unit="m", help="carry height above rest height")
     retract_m: float = param(0.07, min=0.0, unit="m", help="hand back-out after opening")
+    absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
+                                        help="an absolute step counts as reproduced when the "
+                                             "moved object is this near its planned place "
+                                             "(truth) and the relations hold")
     settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
+    transport_speed: float = param(2.0, min=0.5, max=4.0,
+                                   help="VITE gains of the transport moves (lift, carry, lower, "
+                                        "retract, back to rest) over the grasp's: free-space "
+                                        "moves need not creep")
 
 
 TRUTH_SLOT_BAND_M = 0.0  # truth scoring: the relation as the description states it, no band
@@ -104,7 +113,8 @@ class ImitateTaskStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("task_success_rate", "step_success_rate", "placement_error_cm",
-                "relational_step_success_rate", "absolute_step_success_rate",
+                "relational_step_success_rate", "exact_step_success_rate",
+                "absolute_step_success_rate",
                 "initial_point_rate", "self_check_agreement", "depth_relation_rate",
                 "absolute_shift_cm", "pick_success_rate", "place_stay_rate", "corrections_used",
                 "unplanned_steps", "turn_overlap_s", "response_latency_s", "turns_seen_rate",
@@ -118,6 +128,8 @@ class ImitateTaskStage(Stage):
             "step_success_rate": "key points after the first reproduced (truth)",
             "placement_error_cm": "absolute steps: true final position against the true start "
                                   "plus the robot's planned displacement (median)",
+            "exact_step_success_rate": "steps after which also no unstated relation holds (a "
+                                       "pair side by side in the description is side by side)",
             "initial_point_rate": "tasks whose first key point held on the set-up layout",
             "self_check_agreement": "steps where the robot's own visual check agreed with the truth",
             "depth_relation_rate": "in front of / behind relations (not required unless in "
@@ -167,6 +179,11 @@ class ImitateTaskStage(Stage):
             for key, jac in zip(earlier.keys, earlier.jacobians):
                 memory.store(key, jac)
         self.grasper.memory = memory
+        self.grasp_gains = self.bench.gains
+        self.transport_gains = ReachingGains(
+            controller="multimodal", alpha=min(1.0, p.vite_alpha * p.transport_speed),
+            beta=min(1.0, p.vite_beta * p.transport_speed),
+            cartesian_influence=p.cartesian_influence)
         self.region = self._reachable_region(ctx)
         self.rules = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
                                kinds=tuple(p.relation_kinds))
@@ -182,10 +199,18 @@ class ImitateTaskStage(Stage):
             return full
         top = world.experimenter.table_top_z_m() or 0.0
         z = top + 0.025 + p.grasp_height_m
-        cells = [tuple(float(v) for v in c) for c in full.grid()
-                 if bench.map.palm_coverage_margin(np.array([c[0], c[1], z]),
-                                                   bench.marker_chain, bench.hand_chain)
-                 > p.reach_margin_m]
+        lattice = 0.02  # the coverage is smooth: asked on a 2 cm lattice, nearest node per cell
+        margins: dict[tuple, float] = {}
+
+        def margin(c) -> float:
+            node = (round(c[0] / lattice), round(c[1] / lattice))
+            if node not in margins:
+                margins[node] = float(bench.map.palm_coverage_margin(
+                    np.array([node[0] * lattice, node[1] * lattice, z]), bench.marker_chain,
+                    bench.hand_chain))
+            return margins[node]
+
+        cells = [tuple(float(v) for v in c) for c in full.grid() if margin(c) > p.reach_margin_m]
         return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
 
     def _own_objects(self, ctx, demo: dict) -> list[dict]:
@@ -309,6 +334,7 @@ class ImitateTaskStage(Stage):
         p, world = self.params, ctx.world
         point = demo["task_points"][k]
         wanted = self._wanted(demo, k)
+        required = stated(wanted)
         kinds = tuple(p.relation_kinds)
         before_true = self._measure_positions(world, scene)
         res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
@@ -318,7 +344,7 @@ class ImitateTaskStage(Stage):
             own_xy = {n: s.target_m[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
-            right, judged = reproduced(own_xy, wanted, kinds, 0.03)
+            right, judged = reproduced(own_xy, required, kinds, 0.03)
             if attempt > 0 and right == judged:
                 break  # the robot sees the key point holds
             if preferred is None:
@@ -326,6 +352,8 @@ class ImitateTaskStage(Stage):
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
             plan = plan_step(own_xy, wanted, preferred, movers, self.region, self.rules)
+            if plan is None:  # no room for the side-by-side pairs too: the stated relations
+                plan = plan_step(own_xy, required, preferred, movers, self.region, self.rules)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
@@ -342,8 +370,8 @@ class ImitateTaskStage(Stage):
                 res["picks"].append(pick)
             seen = self._map(ctx, colours)
         own_xy = {n: s.target_m[:2] for n, s in seen.items()}
-        right, judged = reproduced(own_xy, wanted, kinds, 0.03) if len(own_xy) == len(colours) \
-            else (0, 1)
+        right, judged = reproduced(own_xy, required, kinds, 0.03) \
+            if len(own_xy) == len(colours) else (0, 1)
         res["self_check"] = bool(right == judged)
         res.update(self._score_step(world, scene, wanted, point, before_true,
                                     start_own if preferred is not None else None,
@@ -368,6 +396,7 @@ class ImitateTaskStage(Stage):
         out["touched"] = bool(servo["touched"])
         if servo["touched"]:
             bench.close_lift_hold(ctx, servo["touch_step"])
+            bench.gains = self.transport_gains
             t = world.touch()
             out["feels_held"] = min(t.get("fingers", 0.0), t.get("thumb", 0.0)) \
                 > p.touch_threshold_n
@@ -380,7 +409,9 @@ class ImitateTaskStage(Stage):
                                     PlaceParams(carry_up_m=p.carry_up_m, retract_m=p.retract_m))
                 out["solve_error_m"] = placed["solve_error_m"]
         world.command_joints("hand", world.groups["hand"].lower_rad)
+        bench.gains = self.transport_gains
         bench.reach(ctx, np.array(p.arm_rest_rad))
+        bench.gains = self.grasp_gains
         bench._step(world, int(round(p.settle_s / world.dt_s)))
         out["stays"] = self._score_resting(world, scene_name)
         return out
@@ -391,7 +422,7 @@ class ImitateTaskStage(Stage):
 
     def _score_layout(self, world, scene, wanted) -> dict:
         true_xy = self._measure_positions(world, scene)
-        right, judged = reproduced(true_xy, wanted, tuple(self.params.relation_kinds), 0.03,
+        right, judged = reproduced(true_xy, stated(wanted), tuple(self.params.relation_kinds), 0.03,
                                    TRUTH_SLOT_BAND_M)
         return {"ok": bool(right == judged), "right": right, "judged": judged,
                 "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
@@ -411,11 +442,15 @@ class ImitateTaskStage(Stage):
                     preferred) -> dict:
         true_xy = self._measure_positions(world, scene)
         kinds = tuple(self.params.relation_kinds)
-        right, judged = reproduced(true_xy, wanted, kinds, 0.03, TRUTH_SLOT_BAND_M)
+        right, judged = reproduced(true_xy, stated(wanted), kinds, 0.03, TRUTH_SLOT_BAND_M)
+        e_right, e_judged = reproduced(true_xy, wanted, kinds, 0.03, TRUTH_SLOT_BAND_M)
         d_right, d_judged = reproduced(true_xy, wanted, ("depth",), 0.03, TRUTH_SLOT_BAND_M)
         out = {"ok": bool(right == judged), "right": right, "judged": judged,
+               "exact": bool(e_right == e_judged),
                "depth_right": d_right, "depth_judged": d_judged,
                "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
+        if point["step"] == "absolute" and not targets_own:
+            out["ok"] = False  # nothing was placed: the absolute position was not mimicked
         if point["step"] == "absolute" and targets_own and start_own is not None:
             errors, shifts = [], []
             for n, target in targets_own.items():
@@ -424,6 +459,8 @@ class ImitateTaskStage(Stage):
                 if n in preferred:
                     shifts.append(float(np.linalg.norm(np.asarray(target) - preferred[n])))
             out["placement_error_m"] = float(np.mean(errors))
+            out["ok"] = bool(out["ok"] and out["placement_error_m"]
+                             <= self.params.absolute_tolerance_m)
             if shifts:
                 out["absolute_shift_m"] = float(np.mean(shifts))
         return out
@@ -454,7 +491,7 @@ class ImitateTaskStage(Stage):
         picks = [k for s in steps for k in s["picks"]]
 
         def rate(items, key="ok"):
-            return float(np.mean([bool(i[key]) for i in items])) if items else nan
+            return float(np.mean([bool(i.get(key, False)) for i in items])) if items else nan
 
         absolute = [s for s in steps if s["kind"] == "absolute"]
         relational = [s for s in steps if s["kind"] != "absolute"]
@@ -468,6 +505,7 @@ class ImitateTaskStage(Stage):
             "step_success_rate": rate(steps),
             "placement_error_cm": 100 * float(np.median(errors)) if errors else nan,
             "relational_step_success_rate": rate(relational),
+            "exact_step_success_rate": rate(steps, "exact"),
             "absolute_step_success_rate": rate(absolute),
             "initial_point_rate": float(np.mean([t["initial"]["ok"] for t in tasks])),
             "self_check_agreement": float(np.mean([s["self_check"] == s["ok"] for s in steps]))
@@ -476,7 +514,7 @@ class ImitateTaskStage(Stage):
             if d_judged else nan,
             "absolute_shift_cm": 100 * float(np.median(shifts)) if shifts else nan,
             "pick_success_rate": rate(picks, "held"),
-            "place_stay_rate": rate(picks, "stays"),
+            "place_stay_rate": rate([k for k in picks if k.get("feels_held")], "stays"),
             "corrections_used": float(sum(s["corrections"] for s in steps)),
             "unplanned_steps": float(sum(not s["planned"] for s in steps)),
             "turn_overlap_s": float(sum(t["overlap_s"] for t in tasks)),

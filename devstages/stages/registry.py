@@ -17,6 +17,7 @@ STAGES: dict[str, str] = {
     "visual_grasp": "devstages.stages.visual_grasp:VisualGraspStage",
     "imitate_reach": "devstages.stages.imitate_reach:ImitateReachStage",
     "observe_task": "devstages.stages.observe_task:ObserveTaskStage",
+    "imitate_task": "devstages.stages.imitate_task:ImitateTaskStage",
 }
 
 # the shipped table, so a listing can tell built-in entries from ones a test or a user adds at

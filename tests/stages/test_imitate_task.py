@@ -1,0 +1,123 @@
+"""Stage `imitate_task`: the placement planner on scripted key points (a swap, an absolute
+step, the demonstrator's viewpoint) and one short scripted task reproduced in the simulator."""
+
+import numpy as np
+import pytest
+
+from devstages.core.testing import run_single_stage
+from devstages.imitation.placement import (PlanRules, Region, correspondence, plan_step,
+                                           reproduced, robot_displacement, sample_layout,
+                                           stated, target_slots)
+from devstages.imitation.relations import ROBOT, across_the_table, describe
+from devstages.imitation.task_description import TaskDescription
+from grasp_fixtures import kinematic_arm_head_map
+
+RULES = PlanRules()
+REGION = Region((0.22, 0.34), (-0.30, -0.02))
+
+
+def _relations(layout, viewer):
+    return [r.as_list() for r in describe({n: np.array(p) for n, p in layout.items()}, viewer,
+                                          0.03)]
+
+
+def test_a_swap_from_a_left_of_b_to_b_left_of_a_is_planned():
+    before = {"A": np.array([0.28, -0.10]), "B": np.array([0.28, -0.22])}
+    wanted = target_slots(_relations({"A": (0.5, -0.2), "B": (0.5, -0.1)}, ROBOT), ["A", "B"])
+    assert wanted[("lateral", "A", "B")] == "-"  # B left of A
+    assert reproduced(before, wanted, RULES.kinds, 0.03) == (0, 1)
+    plan = plan_step(before, wanted, {"A": np.array([0.28, -0.30])}, ["A"], REGION, RULES)
+    assert plan is not None and set(plan) == {"A"}
+    after = {**before, **plan}
+    assert reproduced(after, wanted, RULES.kinds, 0.03, RULES.band_m) == (1, 1)
+    assert np.linalg.norm(after["A"] - after["B"]) >= RULES.min_distance_m
+
+
+def test_an_absolute_step_keeps_the_relations_and_the_displacement():
+    start = {"A": np.array([0.26, -0.08]), "B": np.array([0.30, -0.25])}
+    wanted = target_slots(_relations(start, ROBOT), ["A", "B"])
+    preferred = {"A": start["A"] + np.array([0.03, -0.04])}
+    plan = plan_step(start, wanted, preferred, ["A"], REGION, RULES)
+    assert plan is not None
+    assert np.linalg.norm(plan["A"] - preferred["A"]) <= 0.011  # the grid's half-diagonal
+    assert reproduced({**start, **plan}, wanted, RULES.kinds, 0.03) == (1, 1)
+
+
+def test_the_demonstrators_left_becomes_the_robots_left():
+    demo = across_the_table()
+    # the demonstrator moves an object to its left: towards the robot's -y
+    assert np.allclose(robot_displacement([0.0, -0.05], demo), [0.0, 0.05])
+    assert np.allclose(robot_displacement([0.0, -0.05], ROBOT), [0.0, -0.05])
+    # and one away from the demonstrator (towards the robot) goes away from the robot
+    assert np.allclose(robot_displacement([-0.04, 0.0], demo), [0.04, 0.0])
+    layout = {"A": (0.5, -0.2), "B": (0.5, 0.0)}  # A on the demonstrator's left
+    wanted = target_slots(_relations(layout, demo), ["A", "B"])
+    assert stated(wanted) == {("lateral", "A", "B"): "+"}  # so A left of B for the robot too
+
+
+def test_a_set_up_layout_makes_the_first_key_point_hold_and_objects_correspond():
+    wanted = target_slots(_relations({"A": (0.5, -0.2), "B": (0.5, 0.0), "C": (0.45, 0.2)},
+                                     across_the_table()), ["A", "B", "C"])
+    layout = sample_layout(np.random.default_rng(3), ["A", "B", "C"], wanted, REGION, RULES)
+    right, judged = reproduced(layout, stated(wanted), RULES.kinds, 0.03, RULES.band_m)
+    assert right == judged > 0
+    own = [{"colour": "green", "shape": "box"}, {"colour": "red", "shape": "sphere"}]
+    described = [{"name": "red sphere", "colour": "red", "shape": "sphere"},
+                 {"name": "blue box", "colour": "blue", "shape": "box"}]
+    assert correspondence(described, own) == {"red sphere": 1, "blue box": 0}
+
+
+# ---- one scripted task in the simulator ---------------------------------------------------------
+SCENE = {"table": True, "image": {"width_px": 96, "height_px": 72},
+         "objects": [{"name": "ball", "shape": "sphere", "colour": "red", "size_m": 0.05,
+                      "position_m": [0.3, -0.15, 0.0]},
+                     {"name": "block", "shape": "box", "colour": "green", "size_m": 0.04,
+                      "position_m": [0.3, -0.25, 0.0]}],
+         "demonstrator": {"shoulder_m": [0.80, 0.0, 0.85], "rest_hand_m": [0.62, 0.0, 0.72]}}
+
+
+def _swap_description() -> TaskDescription:
+    """Demonstrator's view: red left of green, then green left of red (a swap), then an
+    absolute move of the red ball 4 cm towards the demonstrator (no ordering changed)."""
+    demo = across_the_table()
+    layouts = [{"red sphere": (0.48, -0.12), "green box": (0.48, 0.04)},
+               {"red sphere": (0.48, 0.16), "green box": (0.48, 0.04)},
+               {"red sphere": (0.52, 0.16), "green box": (0.48, 0.04)}]
+    points = []
+    for k, layout in enumerate(layouts):
+        points.append({"index": k, "frame": k, "time_s": float(k),
+                       "step": ("initial", "relational", "absolute")[k],
+                       "moved": [] if k == 0 else ["red sphere"],
+                       "positions_m": {n: [x, y, 0.655] for n, (x, y) in layout.items()},
+                       "relations": {v.name: _relations(layout, v) for v in (demo, ROBOT)},
+                       "absolute_m": {}})
+    return TaskDescription([{
+        "viewers": {"robot": 0.0, "demonstrator": demo.yaw_rad}, "margin_m": 0.03, "frames": 3,
+        "objects": [{"name": "red sphere", "colour": "red", "shape": "sphere", "track": 0},
+                    {"name": "green box", "colour": "green", "shape": "box", "track": 1}],
+        "task_points": points}])
+
+
+@pytest.fixture(scope="module")
+def swap_run(tmp_path_factory):
+    products = {"arm_head_map": kinematic_arm_head_map(samples=300),
+                "task_description": _swap_description()}
+    return run_single_stage("imitate_task", {"tasks": 1, "align_tolerance_px": 1.0},
+                            scene=SCENE, out_dir=tmp_path_factory.mktemp("imitate_task"),
+                            products=products, gate={"tasks": {"min": 1}})
+
+
+def test_a_scripted_swap_and_absolute_step_are_reproduced(swap_run):
+    m = swap_run.metrics
+    assert m["tasks"] == 1 and m["steps"] == 2 and m["initial_point_rate"] == 1.0
+    assert m["pick_success_rate"] == 1.0 and m["place_stay_rate"] == 1.0
+    assert m["relational_step_success_rate"] == 1.0   # the swap holds (truth)
+    assert m["placement_error_cm"] < 3.0               # the absolute step lands near its plan
+    assert m["self_check_agreement"] == 1.0            # its own re-mapping agreed
+    assert (swap_run.out_dir / "plots" / "imitate_task_tasks.png").exists()
+
+
+def test_the_robot_waits_for_the_partners_turn(swap_run):
+    m = swap_run.metrics
+    assert m["turns_seen_rate"] == 1.0 and m["turn_overlap_s"] == 0.0
+    assert 0.0 < m["response_latency_s"] < 2.0
