@@ -70,6 +70,22 @@ TINY = {
                              {"name": "green_block", "shape": "box", "colour": "green",
                               "size_m": 0.04, "position_m": [0.38, 0.02, 0.0]}]},
                          gate={"demonstrations": {"min": 0}}),
+    # a scripted task description (a swap and an absolute move) and the kinematic arm-head map
+    "imitate_task": dict(params={"tasks": 1},
+                         scene={"demonstrator": {"shoulder_m": [0.80, 0.0, 0.85],
+                                                 "rest_hand_m": [0.62, 0.0, 0.72]},
+                                "objects": [
+                                    {"name": "red_ball", "shape": "sphere", "colour": "red",
+                                     "size_m": 0.05, "position_m": [0.3, -0.12, 0.0]},
+                                    {"name": "green_block", "shape": "box", "colour": "green",
+                                     "size_m": 0.04, "position_m": [0.3, -0.22, 0.0]},
+                                    {"name": "blue_cylinder", "shape": "cylinder",
+                                     "colour": "blue", "size_m": 0.04, "height_m": 0.06,
+                                     "position_m": [0.26, -0.05, 0.0]}]},
+                         products=lambda: {**_grasp_products(), "task_description": __import__(
+                             "devstages.bench.task_imitation", fromlist=["x"]
+                         ).scripted_description()},
+                         gate={"tasks": {"min": 0}}),
 }
 
 
