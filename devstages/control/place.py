@@ -23,9 +23,10 @@ import numpy as np
 @dataclass(frozen=True)
 class PlaceParams:
     carry_up_m: float = 0.06       # the object is carried this far above its resting height
-    drop_m: float = 0.004          # the palm stops this far above the resting height (no press)
-    retract_m: float = 0.07        # back along the hand axis after opening
-    retract_up_m: float = 0.04     # and up
+    drop_m: float = 0.006          # the object is let go this far above its resting height (a
+    #                                lower aim pressed tall objects into the table: they tipped)
+    retract_m: float = 0.03        # back along the hand axis after opening (off the object)
+    retract_up_m: float = 0.08     # then straight up, clear of the objects, before going to rest
     open_s: float = 0.35           # time for the jaws to open
 
 
@@ -58,7 +59,8 @@ def place_held(ctx, bench, object_goal_m, offset_hand, params: PlaceParams = Pla
     world.command_joints("hand", world.groups["hand"].lower_rad)
     bench._step(world, int(round(params.open_s / world.dt_s)))
     axis = f.approach_axis(down)
-    back, _ = f.solve(f.hand_position(down) - params.retract_m * axis
-                      + np.array([0.0, 0.0, params.retract_up_m]), down)
+    back, _ = f.solve(f.hand_position(down) - params.retract_m * axis, down)
     bench.reach(ctx, f.posture(back))
+    up, _ = f.solve(f.hand_position(back) + np.array([0.0, 0.0, params.retract_up_m]), back)
+    bench.reach(ctx, f.posture(up))
     return {"solve_error_m": float(err), "touch_after_open": dict(world.touch())}

@@ -61,10 +61,11 @@ class ImitateTaskParams(VisualGraspParams):
                                             help="relations a key point must reproduce: lateral "
                                                  "(left of / right of), between (the seed's), "
                                                  "depth (in front of / behind)")
-    region_x_m: tuple[float, float] = param((0.22, 0.34), unit="m",
+    region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
                                             help="the robot's side of the table, forward range "
                                                  "(cells outside the arm-head map's palm "
-                                                 "coverage are left out)")
+                                                 "coverage are left out; nearer than 25 cm the "
+                                                 "forearm sweeps over objects and knocks them)")
     region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
                                             help="the robot's side of the table, left range")
     grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
@@ -78,7 +79,7 @@ class ImitateTaskParams(VisualGraspParams):
                                        "open jaws, the approach)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
-    watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
+    watch_period_s: float = param(0.15, min=0.02, max=0.5, unit="s",
                                   help="time between two frames while watching the partner")
     turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
                                   help="the robot acts anyway after watching this long")
@@ -86,7 +87,7 @@ class ImitateTaskParams(VisualGraspParams):
                                          help="where the robot looks while it watches its "
                                               "partner")
     carry_up_m: float = param(0.06, min=0.0, unit="m", help="carry height above rest height")
-    retract_m: float = param(0.07, min=0.0, unit="m", help="hand back-out after opening")
+    retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
     absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
                                         help="an absolute step counts as reproduced when the "
                                              "moved object is this near its planned place "
@@ -384,9 +385,10 @@ class ImitateTaskStage(Stage):
         """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
         p, world, bench = self.params, ctx.world, self.bench
         out = {"object": scene_name, "found": False, "touched": False, "held": False}
-        fresh = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
-        if fresh is None:
-            return out
+        # the object has not moved since the robot mapped it: the head goes back to the posture
+        # that foveated it, and the map's estimate serves the grasp (no second foveation)
+        bench.move_head(world, seen.neck_rad, seen.eyes_rad)
+        fresh = seen
         out["found"] = True
         world.command_joints("hand", world.groups["hand"].lower_rad)
         _, pre, via, _ = bench.grasp_plan(fresh.target_m)
