@@ -79,7 +79,7 @@ class ImitateTaskParams(VisualGraspParams):
                                        "open jaws, the approach)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
-    watch_period_s: float = param(0.15, min=0.02, max=0.5, unit="s",
+    watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
                                   help="time between two frames while watching the partner")
     turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
                                   help="the robot acts anyway after watching this long")
@@ -313,7 +313,11 @@ class ImitateTaskStage(Stage):
         own = self._own_objects(ctx, demo)
         match = correspondence(demo["objects"], own)
         colours = {d["name"]: own[match[d["name"]]]["colour"] for d in demo["objects"]}
-        scene = self._setup_trial(ctx, demo, colours, ctx.rng)
+        try:
+            scene = self._setup_trial(ctx, demo, colours, ctx.rng)
+        except ValueError as problem:  # no layout of the robot's side makes the first point hold
+            ctx.log("task", {"task": t, "laid_out": False, "problem": str(problem)})
+            return self._unlaid(t, demo)
         turn = {"seen_end": False, "t_end_s": None}
         if self.watcher is not None:
             turn = self.watcher.watch(ctx, p.turn_timeout_s)
@@ -330,6 +334,17 @@ class ImitateTaskStage(Stage):
         out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
         ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
         return out
+
+    @staticmethod
+    def _unlaid(t: int, demo: dict) -> dict:
+        """A task the experimenter could not lay out on the robot's side: failed, every step."""
+        steps = [{"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
+                  "planned": False, "picks": [], "corrections": 0, "ok": False, "exact": False,
+                  "self_check": False, "depth_right": 0, "depth_judged": 0}
+                 for k, point in enumerate(demo["task_points"]) if k > 0]
+        return {"task": t, "steps": steps, "turn": {"seen_end": False}, "overlap_s": 0.0,
+                "latency_s": None, "initial": {"ok": False}, "success": False,
+                "laid_out": False}
 
     def _step(self, ctx, t, k, demo, scene, colours, seen) -> dict:
         p, world = self.params, ctx.world
@@ -385,10 +400,11 @@ class ImitateTaskStage(Stage):
         """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
         p, world, bench = self.params, ctx.world, self.bench
         out = {"object": scene_name, "found": False, "touched": False, "held": False}
-        # the object has not moved since the robot mapped it: the head goes back to the posture
-        # that foveated it, and the map's estimate serves the grasp (no second foveation)
-        bench.move_head(world, seen.neck_rad, seen.eyes_rad)
-        fresh = seen
+        # foveate it again from where the map saw it: the servo needs the head where it is
+        # fixating the object now (a head sent back to an old reading is off by the encoder noise)
+        fresh = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
+        if fresh is None:
+            return out
         out["found"] = True
         world.command_joints("hand", world.groups["hand"].lower_rad)
         _, pre, via, _ = bench.grasp_plan(fresh.target_m)
@@ -468,21 +484,24 @@ class ImitateTaskStage(Stage):
         return out
 
     def _measure_turn(self, world, t_act: float, t_done: float) -> dict:
-        """Overlap and latency from the demonstrator's timeline (ground truth)."""
+        """Overlap and latency from the demonstrator's timeline (ground truth), with the reach
+        game's notion of moving: the hand faster than MOVING_M_S (a min-jerk movement's
+        imperceptible tail does not count)."""
         if not self.params.turn_taking:
             return {"overlap_s": 0.0, "latency_s": None}
-        timeline = world.demonstrator.timeline
         overlap, start, rest_end = 0.0, None, None
-        for e in timeline:
+        for e in world.demonstrator.timeline:
             if e["event"] == "move_start":
-                start = e["t_s"]
+                start = e
             elif e["event"] == "move_end" and start is not None:
-                overlap += max(0.0, min(e["t_s"], t_done) - max(start, t_act))
-                if e["t_s"] <= t_done:
-                    rest_end = e["t_s"]
+                lo, hi = _moving_interval(start["t_s"], e["t_s"], start.get("hand_m"),
+                                          e.get("hand_m"))
+                overlap += max(0.0, min(hi, t_done) - max(lo, t_act))
+                if hi <= t_act + 1e-9 or lo < t_act:
+                    rest_end = hi
                 start = None
-        if start is not None:  # still moving
-            overlap += max(0.0, t_done - max(start, t_act))
+        if start is not None:  # still moving when the robot's turn ended
+            overlap += max(0.0, t_done - max(start["t_s"], t_act))
         return {"overlap_s": float(overlap),
                 "latency_s": None if rest_end is None else float(t_act - rest_end)}
 
@@ -528,6 +547,22 @@ class ImitateTaskStage(Stage):
             "picks": float(len(picks)),
             "images_rendered": float(images),
         }
+
+
+def _moving_interval(t0: float, t1: float, p0, p1) -> tuple[float, float]:
+    """The part of a min-jerk movement from p0 to p1 (t0..t1) faster than MOVING_M_S."""
+    from devstages.stages.reach_game_scoring import MOVING_M_S
+
+    duration = t1 - t0
+    if p0 is None or p1 is None or duration <= 0:
+        return t0, t1
+    distance = float(np.linalg.norm(np.subtract(p1, p0)))
+    tau = np.linspace(0.0, 1.0, 2001)
+    speed = distance / duration * 30 * tau ** 2 * (1 - tau) ** 2
+    fast = np.nonzero(speed > MOVING_M_S)[0]
+    if not len(fast):
+        return t0, t0
+    return t0 + tau[fast[0]] * duration, t0 + tau[fast[-1]] * duration
 
 
 def _loggable_slots(wanted: dict, kinds) -> list[dict]:

@@ -111,14 +111,11 @@ def test_a_scripted_swap_is_reproduced_and_checked(swap_run):
     m = swap_run.metrics
     assert m["tasks"] == 1 and m["steps"] == 2 and m["initial_point_rate"] == 1.0
     assert m["relational_step_success_rate"] == 1.0   # B left of A now holds (truth)
-    assert m["picks"] >= 2 and m["pick_success_rate"] >= 0.5
+    assert m["picks"] >= 2 and m["pick_success_rate"] == 1.0 and m["place_stay_rate"] == 1.0
     assert m["self_check_agreement"] == 1.0            # its own re-mapping agreed with the truth
     assert (swap_run.out_dir / "plots" / "imitate_task_tasks.png").exists()
 
 
-@pytest.mark.xfail(reason="the second pick of the ball (right after placing it) slips about half "
-                          "the time: the absolute step is then not placed (h13 report)",
-                   strict=False)
 def test_an_absolute_step_lands_near_its_plan(swap_run):
     m = swap_run.metrics
     assert m["absolute_step_success_rate"] == 1.0
