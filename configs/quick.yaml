@@ -44,10 +44,3 @@ stages:
       turn_overlap_s: {max: 0.0}
       reach_success_rate: {min: 0.75}
     max_attempts: 1
-  # imitation of tasks, two tasks (a smoke run: the gate only asks that it ran and took turns)
-  - stage: imitate_task
-    params: {tasks: 2}
-    gate:
-      tasks: {min: 2}
-      turn_overlap_s: {max: 0.0}
-    max_attempts: 1
