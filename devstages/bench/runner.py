@@ -48,6 +48,8 @@ def curriculum_figures(config: Path) -> dict[str, float]:
         figures[f"{cfg.name}_log_MB_per_sim_min"] = log_bytes / 1e6 / (sim_s / 60.0)
     for s in summary["stages"]:
         figures[f"{cfg.name}_stage_{s['name']}_wall_s"] = s["wall_s"]
+        if "cpu_s" in s:
+            figures[f"{cfg.name}_stage_{s['name']}_cpu_s"] = s["cpu_s"]
         images = (s.get("metrics") or {}).get("images_rendered")
         if images is not None:
             figures[f"{cfg.name}_stage_{s['name']}_stereo_pairs"] = float(images)

@@ -327,6 +327,7 @@ class Scheduler:
                                   name=entry.label)
         summary["stages"].append(record)
         stage_started = time.monotonic()
+        stage_cpu_started = time.process_time()  # beside wall time: a shared machine inflates it
         ctx.begin(entry.label, entry.stage, index, 1)
         ctx.provided = {}
         ctx.set_gate(entry.gate)
@@ -348,7 +349,8 @@ class Scheduler:
             record.update(attempts=attempt, metrics={k: _json_number(v)
                                                      for k, v in metrics.items()},
                           gate=gate_detail, passed=passed,
-                          wall_s=round(time.monotonic() - stage_started, 3))
+                          wall_s=round(time.monotonic() - stage_started, 3),
+                          cpu_s=round(time.process_time() - stage_cpu_started, 3))
             record["attempt_history"].append({
                 "attempt": attempt, "passed": passed, "metrics": record["metrics"],
                 "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
