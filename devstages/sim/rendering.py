@@ -43,10 +43,20 @@ PIXEL_SHIFT = (0.5, 0.5)
 def render(client, view: list[float], projection: list[float], width_px: int,
            height_px: int) -> np.ndarray:
     """(H, W, 3) uint8 RGB; no shadows, no segmentation mask (both cost time)."""
-    _, _, rgba, _, _ = client.getCameraImage(
+    return render_with_segmentation(client, view, projection, width_px, height_px,
+                                    segmentation=False)[0]
+
+
+def render_with_segmentation(client, view: list[float], projection: list[float], width_px: int,
+                             height_px: int, *, segmentation: bool = True):
+    """(RGB (H, W, 3) uint8, body id per pixel (H, W) int64 or None) from one render."""
+    flags = 0 if segmentation else client.ER_NO_SEGMENTATION_MASK
+    _, _, rgba, _, seg = client.getCameraImage(
         width_px, height_px, viewMatrix=view, projectionMatrix=projection, shadow=0,
-        renderer=client.ER_TINY_RENDERER, flags=client.ER_NO_SEGMENTATION_MASK)
-    return np.asarray(rgba, dtype=np.uint8).reshape(height_px, width_px, 4)[:, :, :3].copy()
+        renderer=client.ER_TINY_RENDERER, flags=flags)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(height_px, width_px, 4)[:, :, :3].copy()
+    ids = np.asarray(seg, dtype=np.int64).reshape(height_px, width_px) if segmentation else None
+    return rgb, ids
 
 
 def add_pixel_noise(image: np.ndarray, std: float, rng: np.random.Generator) -> np.ndarray:

@@ -14,6 +14,29 @@ class Truth:
     def __init__(self, world) -> None:
         self._world = world
         self._without_demonstrator: dict = {}  # eye -> (scene key, segmentation)
+        self.wants_eye_segmentation = False  # set by the first occlusion query
+        self._eye_segmentation: dict = {}  # eye -> (scene key, body ids of the last eye image)
+
+    def remember_eye_segmentation(self, eye: str, ids: np.ndarray) -> None:
+        self._eye_segmentation[eye] = (self._scene_key(eye), ids)
+
+    def _scene_key(self, eye: str) -> np.ndarray:
+        """What a segmentation depends on: the eye's pose, every object's and the demonstrator's
+        links' poses (an image of this state shows the same body ids)."""
+        w, c = self._world, self._world._client
+        parts = [self.eye_pose(eye).ravel()]
+        parts += [np.array(c.getBasePositionAndOrientation(b)[0]) for b in w._objects.values()]
+        if w.demonstrator is not None:
+            parts += [np.asarray(p[0], float) for p in w.demonstrator.link_poses().values()]
+        return np.concatenate(parts)
+
+    def _segmentation_with_demonstrator(self, eye: str, intr) -> np.ndarray:
+        remembered = self._eye_segmentation.get(eye)
+        if remembered is not None:
+            key = self._scene_key(eye)
+            if remembered[0].shape == key.shape and np.max(np.abs(remembered[0] - key)) < 1e-9:
+                return remembered[1]
+        return _segmentation(self._world, eye, intr)
 
     def object_position(self, name: str) -> np.ndarray:
         w = self._world
@@ -94,6 +117,7 @@ class Truth:
         demo = w.demonstrator
         if demo is None:
             return out
+        self.wants_eye_segmentation = True
         c = w._client
         arm = _demonstrator_arm_points(demo)
         for eye in eyes or w.eyes:
@@ -101,7 +125,7 @@ class Truth:
                 continue  # no part of the arm is between this eye and any object: no renders
             intr = self.camera_intrinsics(eye) if hasattr(self, "camera_intrinsics") else \
                 w.camera_intrinsics(eye)
-            seg_with = _segmentation(w, eye, intr)
+            seg_with = self._segmentation_with_demonstrator(eye, intr)
             # the scene without the demonstrator changes only when an object or the eye moves
             key = np.concatenate([self.eye_pose(eye).ravel()] + [
                 np.array(c.getBasePositionAndOrientation(b)[0]) for b in names])

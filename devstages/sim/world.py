@@ -340,8 +340,14 @@ class World:
 
     def _render_eye(self, eye: str) -> np.ndarray:
         intr = self._intrinsics[eye]
-        image = rendering.render(self._client, rendering.view_matrix(self._true_eye_pose(eye)),
-                                 self._projection[eye], intr.width_px, intr.height_px)
+        # scoring that needs the body ids of what the eyes saw (truth.demonstrator_occlusion)
+        # asks for them once; they then come from the same render, for the state it showed
+        want_ids = self.truth.wants_eye_segmentation
+        image, ids = rendering.render_with_segmentation(
+            self._client, rendering.view_matrix(self._true_eye_pose(eye)), self._projection[eye],
+            intr.width_px, intr.height_px, segmentation=want_ids)
+        if want_ids:
+            self.truth.remember_eye_segmentation(eye, ids)
         return rendering.add_pixel_noise(image, self.scene.pixel_noise_std, self._pixel_rng)
 
     def render_overview(self) -> np.ndarray:

@@ -140,3 +140,35 @@ def test_the_demonstrator_is_away_until_it_has_something_to_show():
                            world.scene.demonstrator.rest_hand_m, atol=0.01)
         world.reset(0)
         assert not demo.present
+
+
+def test_occlusion_from_the_eye_render_equals_its_own_renders():
+    """truth.demonstrator_occlusion takes the body ids of the demonstrator-covered view from the
+    eye render of the same state (one render fewer per eye and frame): the fractions must be
+    what separate segmentation renders give, and a stale eye render must not be used."""
+    script = [DemoStepConfig(action="pick", object="red_ball"),
+              DemoStepConfig(action="place", position_m=(0.5, -0.1)),
+              DemoStepConfig(action="rest")]
+    with World.open(_scene(script), BALTAZAR, seed=0) as world:
+        truth = world.truth
+        truth.demonstrator_occlusion()  # the first query asks eye renders for their body ids
+        covered = 0
+        while world.demonstrator.busy and world.time_s < 20:
+            world.step(24)
+            world.render_eyes()
+            for eye in world.eyes:  # this state's eye render is the one used
+                ids = truth._segmentation_with_demonstrator(eye, truth.camera_intrinsics(eye))
+                assert ids is truth._eye_segmentation[eye][1]
+            reused = truth.demonstrator_occlusion()
+            truth._eye_segmentation.clear()
+            rendered = truth.demonstrator_occlusion()
+            assert reused == rendered
+            covered += any(v > 0 for v in rendered.values())
+        assert covered > 0  # the hand did pass in front of an object
+        world.render_eyes()
+        body = world._objects["blue_block"]
+        pos, orn = world._client.getBasePositionAndOrientation(body)
+        world._client.resetBasePositionAndOrientation(body, [pos[0] + 0.05, pos[1], pos[2]], orn)
+        for eye in world.eyes:  # the scene has moved since: a fresh render
+            ids = truth._segmentation_with_demonstrator(eye, truth.camera_intrinsics(eye))
+            assert ids is not truth._eye_segmentation[eye][1]
