@@ -304,7 +304,7 @@ class VisualGraspStage(Stage):
                               "y_target_px": target.tolist(), "error_px": worst,
                               "condition": servo.condition, "touch": world.touch()})
             if step_index == 0:  # the object's stereo point the servo target is built on
-                ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.fixation_m,
+                ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.position_m,
                                                   "colour": "magenta", "label": f"trial {k}"}])
             if phase == "align":
                 if worst <= p.align_tolerance_px:
