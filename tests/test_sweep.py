@@ -164,7 +164,11 @@ stages:
 """
 
 DRIVER = """
+import signal
 import sys
+# a shell's background job (CI run with '&') inherits SIGINT ignored: this test stands for a
+# terminal's Ctrl-C, so it gets the default handler back
+signal.signal(signal.SIGINT, signal.default_int_handler)
 sys.path.insert(0, {tests!r})
 import fake_stages
 from devstages.stages import registry
@@ -179,12 +183,11 @@ def test_interrupted_sweep_resumes_without_redoing_finished_runs(write_config, f
     out = tmp_path / "sweep"
     path = write_config(SLOW)
     args = ["sweep", str(path), "--seeds", "2", "--grid",
-            "stages.sleeper.params.messages=1,1200", "--workers", "2", "--out", str(out)]
+            "stages.sleeper.params.messages=1,400", "--workers", "2", "--out", str(out)]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     driver = subprocess.Popen([sys.executable, "-c", DRIVER.format(tests=str(TESTS)), *args],
                               cwd=tmp_path, env=env, stderr=subprocess.PIPE, text=True)
-    # Ctrl-C once the two short runs are done and the two long ones (12 s each: margin for a
-    # loaded machine) have started
+    # Ctrl-C once the two short runs are done and the two long ones (4 s each) have started
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         done = list((out / "runs").glob("*/result.json")) if (out / "runs").is_dir() else []

@@ -114,17 +114,23 @@ def test_ctrl_c_stops_a_ray_sweep_cleanly_and_it_resumes(write_config, fake_regi
 
     out = tmp_path / "sweep"
     args = ["sweep", str(write_config(SLOW)), "--seeds", "1", "--grid",
-            "stages.sleeper.params.messages=1,2000", "--backend", "ray", "--out", str(out)]
+            "stages.sleeper.params.messages=1,600", "--backend", "ray", "--out", str(out)]
 
     def interrupt_once_the_short_run_is_in():
         deadline = time.monotonic() + 60
         while not list(out.glob("runs/*/result.json")) and time.monotonic() < deadline:
             time.sleep(0.05)
-        time.sleep(1.0)  # the long run (20 s: margin for a loaded machine) is going
+        time.sleep(1.0)  # the long run (6 s) is going
         os.kill(os.getpid(), signal.SIGINT)
 
+    # a shell's background job (CI run with '&') inherits SIGINT ignored: this test stands for a
+    # terminal's Ctrl-C, so it gets the default handler back while it runs
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     threading.Thread(target=interrupt_once_the_short_run_is_in, daemon=True).start()
-    assert main(args) == 130
+    try:
+        assert main(args) == 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
     err = capsys.readouterr().err
     assert "sweep interrupted" in err and "Traceback" not in err
     s = json.loads((out / "sweep.json").read_text())
