@@ -27,6 +27,8 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from scipy.optimize import linear_sum_assignment
 
+from devstages.perception.tracker import constant_velocity_filter
+
 STATIC, MOVING, BEING_MOVED = "static", "moving", "being_moved"
 MOTION_STATES = (STATIC, MOVING, BEING_MOVED)
 
@@ -50,17 +52,8 @@ class TrackerParams:
 
 
 def _cv_filter(point_m: np.ndarray, p: TrackerParams) -> KalmanFilter:
-    dt = p.dt_s
-    kf = KalmanFilter(dim_x=6, dim_z=3)
-    kf.F = np.eye(6)
-    kf.F[:3, 3:] = dt * np.eye(3)
-    kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])
-    kf.R = p.measurement_std_m ** 2 * np.eye(3)
-    block = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * p.accel_std_m_s2 ** 2
-    kf.Q = np.kron(block, np.eye(3))
-    kf.x = np.concatenate([point_m, np.zeros(3)]).reshape(6, 1)
-    kf.P = np.diag([p.measurement_std_m ** 2] * 3 + [0.05 ** 2] * 3)
-    return kf
+    return constant_velocity_filter(point_m, p.dt_s, p.measurement_std_m, p.accel_std_m_s2,
+                                    velocity_std_m_s=0.05)
 
 
 @dataclass

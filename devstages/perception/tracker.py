@@ -10,6 +10,23 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 
 
+def constant_velocity_filter(point_m, dt_s: float, measurement_std_m: float,
+                             accel_std_m_s2: float, velocity_std_m_s: float) -> KalmanFilter:
+    """A 3-D constant-velocity Kalman filter (state: position xyz, velocity xyz) started at rest
+    at `point_m`; white-acceleration process noise."""
+    dt = float(dt_s)
+    kf = KalmanFilter(dim_x=6, dim_z=3)
+    kf.F = np.eye(6)
+    kf.F[:3, 3:] = dt * np.eye(3)
+    kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])
+    kf.R = measurement_std_m ** 2 * np.eye(3)
+    block = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * accel_std_m_s2 ** 2
+    kf.Q = np.kron(block, np.eye(3))
+    kf.x = np.concatenate([np.asarray(point_m, float), np.zeros(3)]).reshape(6, 1)
+    kf.P = np.diag([measurement_std_m ** 2] * 3 + [velocity_std_m_s ** 2] * 3)
+    return kf
+
+
 class PointTracker:
     """Tracks one point; a measurement farther than `reset_jump_m` from the prediction restarts it
     (a new trial's target is not the old target moving)."""
@@ -24,18 +41,8 @@ class PointTracker:
         self.misses = 0
 
     def _new_filter(self, point_m: np.ndarray) -> KalmanFilter:
-        dt = self.dt_s
-        kf = KalmanFilter(dim_x=6, dim_z=3)
-        kf.F = np.eye(6)
-        kf.F[:3, 3:] = dt * np.eye(3)
-        kf.H = np.hstack([np.eye(3), np.zeros((3, 3))])
-        kf.R = self.measurement_std_m ** 2 * np.eye(3)
-        q = self.accel_std_m_s2 ** 2
-        block = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * q
-        kf.Q = np.kron(block, np.eye(3))  # state order: position xyz, velocity xyz
-        kf.x = np.concatenate([point_m, np.zeros(3)]).reshape(6, 1)
-        kf.P = np.diag([self.measurement_std_m ** 2] * 3 + [0.3 ** 2] * 3)
-        return kf
+        return constant_velocity_filter(point_m, self.dt_s, self.measurement_std_m,
+                                        self.accel_std_m_s2, velocity_std_m_s=0.3)
 
     def reset(self) -> None:
         self.kf = None
