@@ -17,6 +17,11 @@ class Truth:
         self.wants_eye_segmentation = False  # set by the first occlusion query
         self._eye_segmentation: dict = {}  # eye -> (scene key, body ids of the last eye image)
 
+    def stop_eye_segmentation(self) -> None:
+        """Eye renders stop keeping body ids until an occlusion query asks again."""
+        self.wants_eye_segmentation = False
+        self._eye_segmentation.clear()
+
     def remember_eye_segmentation(self, eye: str, ids: np.ndarray) -> None:
         self._eye_segmentation[eye] = (self._scene_key(eye), ids)
 

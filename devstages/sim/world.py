@@ -198,6 +198,7 @@ class World:
         """Robot to home, objects re-placed (seeded jitter); the clock keeps running."""
         self._seed_rngs(int(seed))
         self._place_all()
+        self.truth.stop_eye_segmentation()  # a later stage's renders owe the scoring nothing
 
     # ---- time --------------------------------------------------------------------------------
     @property
