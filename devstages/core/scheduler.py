@@ -303,13 +303,10 @@ class Scheduler:
         return summary
 
     def _write_report(self) -> None:
-        """report.html beside summary.json; a report that cannot be drawn never fails a run."""
-        try:
-            from devstages.html_report import write_report
+        """report.html beside summary.json."""
+        from devstages.html_report import write_report_after
 
-            write_report(self.out_dir)
-        except Exception as exc:  # noqa: BLE001 - the run's results are already on disk
-            self.progress.message(f"report.html not written: {type(exc).__name__}: {exc}")
+        write_report_after(self.out_dir, self.progress.message)
 
     def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
                    summary: dict) -> dict:

@@ -29,3 +29,12 @@ def write_report(folder: Path, out: Path | None = None) -> Path:
     tmp.write_text(html, encoding="utf-8")
     tmp.replace(target)
     return target
+
+
+def write_report_after(folder: Path, say) -> None:
+    """write_report at the end of a run or a sweep, whose results are already on disk: a report
+    that cannot be drawn is one line through `say`, never a failed run."""
+    try:
+        write_report(folder)
+    except Exception as exc:  # noqa: BLE001
+        say(f"report.html not written: {type(exc).__name__}: {exc}")

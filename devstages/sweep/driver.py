@@ -278,11 +278,7 @@ class Sweep:
         return data
 
     def _write_html(self) -> None:
-        """report.html of the sweep (its tables and plots, a link to each run's own report); a
-        report that cannot be drawn never fails the sweep: sweep.json is already written."""
-        try:
-            from devstages.html_report import write_report
+        """report.html of the sweep (its tables and plots, a link to each run's own report)."""
+        from devstages.html_report import write_report_after
 
-            write_report(self.out_dir)
-        except Exception as exc:  # noqa: BLE001
-            self.progress.line(f"sweep: report.html not written: {type(exc).__name__}: {exc}")
+        write_report_after(self.out_dir, lambda text: self.progress.line(f"sweep: {text}"))
