@@ -21,7 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from devstages.perception.segmentation import components, palette_masks
+from devstages.perception.segmentation import components
 
 _DEPTHS_M = 1.0 / np.linspace(1.0 / 0.12, 1.0 / 3.0, 200)  # near to far, even in disparity
 
@@ -50,13 +50,10 @@ class VerticalAlignment:
         """The geometry with the learned offset (the model's mapping, corrected)."""
         return replace(geometry, right_offset_px=(0.0, self.offset_px))
 
-    def observe(self, images: dict, geometry, palette: dict, *,
-                max_chroma_distance: float = 0.08) -> None:
-        """Fold in one stereo pair (`geometry`: the head model at the pair's joint readings)."""
-        masks = {eye: palette_masks(images[eye], palette,
-                                    max_chroma_distance=max_chroma_distance)
-                 for eye in ("left", "right")}
-        for colour in palette:
+    def observe(self, masks: dict, geometry) -> None:
+        """Fold in one stereo pair: its colour masks {eye: {colour: mask}}
+        (`stereo_objects.eye_masks`) and `geometry`, the head model at its joint readings."""
+        for colour in masks["left"]:
             left = components(masks["left"][colour], colour, min_area_px=self.min_area_px)
             right = components(masks["right"][colour], colour, min_area_px=self.min_area_px)
             if len(left) != 1 or len(right) != 1 or left[0].touches_border \

@@ -59,14 +59,21 @@ class DetectorParams:
     disparity: DisparityParams = DisparityParams()
 
 
+def eye_masks(images: dict[str, np.ndarray], palette: dict[str, tuple[int, int, int]],
+              params: DetectorParams = DetectorParams()) -> dict[str, dict[str, np.ndarray]]:
+    """{eye: {colour: mask}} of a stereo pair, as `detect` segments it."""
+    return {eye: palette_masks(images[eye], palette,
+                               max_chroma_distance=params.max_chroma_distance)
+            for eye in ("left", "right")}
+
+
 def detect(images: dict[str, np.ndarray], geometry: StereoGeometry, channels: ChannelSet,
            palette: dict[str, tuple[int, int, int]],
-           params: DetectorParams = DetectorParams()) -> list[StereoObject]:
-    """Every object of a palette colour seen by both eyes."""
-    masks_l = palette_masks(images["left"], palette,
-                            max_chroma_distance=params.max_chroma_distance)
-    masks_r = palette_masks(images["right"], palette,
-                            max_chroma_distance=params.max_chroma_distance)
+           params: DetectorParams = DetectorParams(), *, masks=None) -> list[StereoObject]:
+    """Every object of a palette colour seen by both eyes (`masks`: the pair's `eye_masks`,
+    when the caller has them already)."""
+    masks = masks if masks is not None else eye_masks(images, palette, params)
+    masks_l, masks_r = masks["left"], masks["right"]
     out = []
     for colour in palette:
         others = np.any([m for c, m in masks_l.items() if c != colour], axis=0)
@@ -82,8 +89,8 @@ def detect_colour(images: dict[str, np.ndarray], geometry: StereoGeometry, chann
                   near_left_px=None, radius_px: float = np.inf) -> list[StereoObject]:
     """`detect` for one colour only, and only for left regions within `radius_px` of
     `near_left_px` (cheaper; used while foveating one object)."""
-    ml = palette_masks(images["left"], palette, max_chroma_distance=params.max_chroma_distance)
-    mr = palette_masks(images["right"], palette, max_chroma_distance=params.max_chroma_distance)
+    masks = eye_masks(images, palette, params)
+    ml, mr = masks["left"], masks["right"]
     regions = []
     others = np.any([m for c, m in ml.items() if c != colour], axis=0)
     for region in bridged_components(ml[colour], others, colour, min_area_px=params.min_area_px):

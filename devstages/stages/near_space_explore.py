@@ -36,7 +36,7 @@ from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.shape import classify_shape
 from devstages.perception.stereo_alignment import VerticalAlignment
 from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
-    detect_colour
+    detect_colour, eye_masks
 
 
 @dataclass(eq=False)
@@ -190,18 +190,20 @@ class NearSpaceMapper:
         for i, point in enumerate(self.gaze_points()):
             self._saccade(point)
             images, geometry, q_neck, q_eyes = self._look()
-            seen = detect(images, geometry, self.channels, self.palette, self.detector)
-            self.alignment.observe(images, geometry, self.palette)
-            glances.append([images, geometry, q_neck, q_eyes, seen])
+            masks = eye_masks(images, self.palette, self.detector)
+            seen = detect(images, geometry, self.channels, self.palette, self.detector,
+                          masks=masks)
+            self.alignment.observe(masks, geometry)
+            glances.append([images, masks, geometry, q_neck, q_eyes, seen])
             ctx.log_images("eyes", images)
         for glance in glances:  # a glance seen before the alignment was learned: see it again
-            images, geometry = glance[0], glance[1]
+            images, masks, geometry = glance[:3]
             if abs(geometry.right_offset_px[1] - self.alignment.offset_px) > 0.5:
-                glance[1] = self.alignment.apply(geometry)
-                glance[4] = detect(images, glance[1], self.channels, self.palette,
-                                   self.detector)
+                glance[2] = self.alignment.apply(geometry)
+                glance[5] = detect(images, glance[2], self.channels, self.palette,
+                                   self.detector, masks=masks)
         detections, necks = [], []
-        for i, (_, _, q_neck, q_eyes, seen) in enumerate(glances):
+        for i, (*_, q_neck, q_eyes, seen) in enumerate(glances):
             detections.extend(seen)
             necks.extend([q_neck] * len(seen))
             ctx.log("detections", {"trial": trial, "phase": "explore", "glance": i,

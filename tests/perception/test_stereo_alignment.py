@@ -6,7 +6,7 @@ import numpy as np
 
 from devstages.control.gaze import fixation_error_px
 from devstages.perception.stereo_alignment import VerticalAlignment
-from devstages.perception.stereo_objects import detect
+from devstages.perception.stereo_objects import detect, eye_masks
 
 from tests.perception.test_disparity import CHANNELS, INTR, PALETTE, RED, _pair
 
@@ -30,7 +30,7 @@ def test_learned_vertical_offset_removes_the_disparity_ghosts():
     alignment = VerticalAlignment()
     for _ in range(4):
         images, geometry = _glance(rng)
-        alignment.observe(images, geometry, PALETTE)
+        alignment.observe(eye_masks(images, PALETTE), geometry)
     assert abs(alignment.offset_px - SHIFT_PX) < 0.3
     raw_counts, aligned_counts = [], []
     for _ in range(4):
@@ -47,7 +47,7 @@ def test_no_offset_is_learned_from_an_aligned_head():
     for _ in range(4):
         balls = [(np.array([rng.uniform(-0.06, 0.06), 0.0, rng.uniform(0.25, 0.4)]), 0.025, RED)]
         images, geometry = _pair(balls, fixate=[0.0, 0.0, 0.3])
-        alignment.observe(images, geometry, PALETTE)
+        alignment.observe(eye_masks(images, PALETTE), geometry)
     assert alignment.samples == 4
     assert abs(alignment.offset_px) < 0.3
 
