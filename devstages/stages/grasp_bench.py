@@ -224,9 +224,13 @@ class GraspBench:
                          target, used, position, offset)
 
     @staticmethod
-    def _image_offset_px(world, obs, point_m) -> np.ndarray:
-        eyes = world.eye_poses({NECK: world.commanded_joints(NECK),
+    def eye_model(world) -> dict:
+        """The robot's own eye poses at the head posture it commanded (no encoder noise)."""
+        return world.eye_poses({NECK: world.commanded_joints(NECK),
                                 EYES: world.commanded_joints(EYES)})
+
+    def _image_offset_px(self, world, obs, point_m) -> np.ndarray:
+        eyes = self.eye_model(world)
         out = []
         for eye in ("left", "right"):
             model_px = project(point_m, eyes[eye], world.camera_intrinsics(eye))[0][0]

@@ -31,7 +31,6 @@ import numpy as np
 
 from devstages.control.broyden import (LAWS, BroydenServo, JacobianMemory, condition_number,
                                        exploratory_jacobian)
-from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.reflex_grasp import touched
 from devstages.core.stage import Stage, param
 from devstages.perception.blobs import find_blob
@@ -208,11 +207,6 @@ class VisualGraspStage(Stage):
         return out
 
     # ---- the servo loop ---------------------------------------------------------------------------
-    def _eye_model(self, world):
-        """The robot's own eye poses at the head posture it commanded (no encoder noise)."""
-        return world.eye_poses({NECK: world.commanded_joints(NECK),
-                                EYES: world.commanded_joints(EYES)})
-
     def _desired_px(self, world, eyes, seen, servo_q, distance_m) -> np.ndarray:
         """y*: where the marker must appear for the palm centre to be `distance_m` back along the
         hand axis from the object (own kinematics for the marker-to-palm offset)."""
@@ -267,7 +261,7 @@ class VisualGraspStage(Stage):
 
     def _servo(self, ctx, k, seen, pre, frames) -> dict:
         p, world, bench = self.params, ctx.world, self.bench
-        eyes = self._eye_model(world)
+        eyes = self.bench.eye_model(world)
         theta = np.array(pre, dtype=float)
         res = {"touched": False, "touch_step": -1, "aligned": False, "servo_steps": 0,
                "servo_errors": [], "explored": False}
