@@ -26,7 +26,7 @@ from devstages.imitation.task_description import ABSOLUTE, INITIAL, RELATIONAL
 from devstages.imitation.task_points import FrameCues, TaskPoint, TaskPointDetector
 from devstages.perception.camera import Intrinsics
 from devstages.perception.multi_tracker import HandTracker, MultiObjectTracker, STATIC, \
-    TrackerParams
+    StereoView, TrackerParams
 from devstages.perception.scene_blobs import (NO_EVIDENCE, ColourBlob, ShapeEvidence,
                                               classify_shape, hand_point_px, mask_overlap,
                                               merge_blobs,
@@ -153,7 +153,9 @@ class TaskObserver:
                 hand_point = ray.point_m
         self.hand.step(hand_point)
         pairs = self.tracker.step(measurements, self.hand,
-                                  weigh=self._weigher(pairs_blobs, skins))
+                                  weigh=self._weigher(pairs_blobs, skins),
+                                  view=StereoView(eye_poses["left"][:3, 3],
+                                                  eye_poses["right"][:3, 3]))
         self._prune()
         matched = {t.id: pairs_blobs[i] for t, i in pairs}
         occluded = self._occlusion(matched, skins)

@@ -13,6 +13,13 @@ on its own velocity slows down (objects on a table stop: friction) and, unseen a
 taken to lie still where it went under cover: a velocity read from one biased measurement (an
 object half covered by a passing arm) must not fly the track off the table. The caller may weigh
 each associated measurement (`weigh`): a partial view of an object at rest is seen but not used.
+
+Stillness is judged the way the measurements were made (`StereoView`): a point triangulated from
+two eyes is sharp across its line of sight and about sqrt(2) range / baseline times vaguer along
+it (0.5-1.3 cm std at 0.5-0.7 m from 128x96 eyes under pixel noise, against 1 mm across), so the
+spread of a still object's points along the line of sight is discounted by that ratio before it
+is compared with `static_radius_m`; judged in plain metres, depth jitter alone read one frame in
+ten as motion and broke the all-static run a task point needs.
 """
 
 from __future__ import annotations
@@ -51,6 +58,46 @@ class TrackerParams:
     rest_after_misses: int = 3  # a moving track unseen this many frames is taken to lie still
 
 
+@dataclass(frozen=True)
+class StereoView:
+    """Where a frame's measurements were triangulated from: the two eyes' centres. Depth error
+    over lateral error of a stereo point at range r is about sqrt(2) r / baseline (pixel noise in
+    both eyes adds in the disparity)."""
+
+    left_m: np.ndarray
+    right_m: np.ndarray
+
+    @property
+    def centre_m(self) -> np.ndarray:
+        return 0.5 * (np.asarray(self.left_m, float) + np.asarray(self.right_m, float))
+
+    @property
+    def baseline_m(self) -> float:
+        return float(np.linalg.norm(np.asarray(self.left_m, float) -
+                                    np.asarray(self.right_m, float)))
+
+    def depth_ratio(self, point_m: np.ndarray) -> float:
+        if self.baseline_m <= 0:
+            return 1.0
+        return max(1.0, math.sqrt(2.0) * float(np.linalg.norm(point_m - self.centre_m))
+                   / self.baseline_m)
+
+    def lateral(self, points) -> np.ndarray:
+        """The points with their spread along the mean line of sight scaled down by the depth
+        ratio: what is left is as precise in every direction as the lateral measurement."""
+        pts = np.asarray(list(points), dtype=float)
+        if len(pts) == 0:
+            return pts
+        mean = pts.mean(axis=0)
+        sight = mean - self.centre_m
+        norm = float(np.linalg.norm(sight))
+        if norm <= 0:
+            return pts
+        sight /= norm
+        along = (pts - mean) @ sight
+        return pts - np.outer(along * (1.0 - 1.0 / self.depth_ratio(mean)), sight)
+
+
 def _cv_filter(point_m: np.ndarray, p: TrackerParams) -> KalmanFilter:
     return constant_velocity_filter(point_m, p.dt_s, p.measurement_std_m, p.accel_std_m_s2,
                                     velocity_std_m_s=0.05)
@@ -69,6 +116,7 @@ class Track:
     frames_seen: int = 1
     misses: int = 0
     recent_m: deque = field(default_factory=lambda: deque(maxlen=8))
+    view: "StereoView | None" = None  # the eyes of the last measurement used
     info: dict = field(default_factory=dict)  # per-frame extras the observer attaches
 
     @property
@@ -154,11 +202,14 @@ class MultiObjectTracker:
 
     def step(self, measurements: list[tuple[str, np.ndarray]],
              hand: HandTracker | None = None,
-             weigh: Callable[[Track, int], float] | None = None) -> list[tuple[Track, int]]:
+             weigh: Callable[[Track, int], float] | None = None,
+             view: StereoView | None = None) -> list[tuple[Track, int]]:
         """One frame: predict, associate, update, classify. Returns (track, measurement index)
         for the matched pairs, so the caller can attach what it knows of each measurement.
         `weigh(track, index)` (optional) scales the measurement's variance for that track
-        (1: as good as any; inf: associated, so it starts no track, but not used)."""
+        (1: as good as any; inf: associated, so it starts no track, but not used). `view`
+        (optional): the eyes the measurements were triangulated from (see StereoView); without
+        it stillness is judged in plain metres."""
         self.frame += 1
         for track in self.tracks:
             self._predict(track, hand)
@@ -206,6 +257,7 @@ class MultiObjectTracker:
             if track.measured:
                 track.kf.update(pts[i].reshape(3, 1), R=track.kf.R * scale)
                 track.recent_m.append(pts[i])
+                track.view = view
             else:
                 track.kf.update(None)
             self._classify(track, hand)
@@ -244,6 +296,8 @@ class MultiObjectTracker:
         window = list(track.recent_m)[-p.static_window:]
         if len(window) < p.static_window and track.state == STATIC:
             return
+        if track.view is not None:
+            window = track.view.lateral(window)
         if spread_m(window) <= p.static_radius_m:
             track.state = STATIC
             return

@@ -4,7 +4,7 @@ occlusion, a carried object hidden in the hand follows the hand, motion states a
 import numpy as np
 
 from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
-                                                MultiObjectTracker, TrackerParams)
+                                                MultiObjectTracker, StereoView, TrackerParams)
 
 DT = 0.0875
 
@@ -125,3 +125,46 @@ def test_a_moving_track_unseen_slows_and_comes_to_rest_instead_of_coasting_off()
     assert np.linalg.norm(track.velocity_m_s) < 1e-9
     # (1 + 1/2 + 1/4) x 3 cm and then at rest, not 30 frames x 3 cm on
     assert np.linalg.norm(track.position_m - last) < 0.06
+
+
+# the robot's eyes as observe_task holds them (centres 7 cm apart, 0.25 m above the table top)
+EYES = StereoView(np.array([0.05, 0.035, 0.90]), np.array([0.05, -0.035, 0.90]))
+
+
+def _stereo_jitter(point, rng, along_std_m=0.009, across_std_m=0.001):
+    """A triangulated point: centimetre depth noise along its line of sight, millimetres across
+    (what 128x96 eyes measured under pixel noise 8, pathway_realistic seed 3)."""
+    sight = (point - EYES.centre_m) / np.linalg.norm(point - EYES.centre_m)
+    noise = rng.normal(0.0, across_std_m, 3)
+    noise -= (noise @ sight) * sight
+    return point + noise + rng.normal(0.0, along_std_m) * sight
+
+
+def _static_frames(view, path, seed=3):
+    tracker, hand = _tracker()
+    rng = np.random.default_rng(seed)
+    states = []
+    for point in path:
+        hand.step(np.array([0.65, 0.12, 0.72]))  # at rest, away
+        tracker.step([("red", _stereo_jitter(point, rng))], hand, view=view)
+        states.append(tracker.tracks[0].state)
+    assert len(tracker.tracks) == 1
+    return np.array([s == STATIC for s in states])
+
+
+def test_stereo_depth_jitter_does_not_make_a_still_object_move():
+    """pathway_realistic seed 3 missed 3 of 20 key frames: a still ball's stereo depth
+    jittered ~1 cm, its 3-frame spread passed the 1.2 cm static radius one frame in ten, and
+    "all objects static" never held the three frames a task point needs. Judged across the
+    line of sight (depth discounted by the stereo ratio), it is still in every frame."""
+    still = [np.array([0.50, 0.10, 0.65])] * 120
+    assert _static_frames(EYES, still).all()
+    assert _static_frames(None, still).mean() < 0.95  # in plain metres: the failure
+
+
+def test_an_object_carried_across_the_line_of_sight_is_not_still():
+    """The discount is along the line of sight only: an object lifted and carried at 15 cm/s
+    (the demonstrator's hand is faster) is never judged static while it moves."""
+    path = [np.array([0.50, 0.10 - 0.013 * k, 0.65 + 0.004 * k]) for k in range(20)]
+    static = _static_frames(EYES, path)
+    assert not static[3:].any()
