@@ -72,6 +72,11 @@ class ObserveTaskParams:
     min_state_s: float = param(0.5, min=0.0, max=10.0, unit="s",
                                help="a true task state held at least this long must be found "
                                     "(shorter ones may be, uncounted)")
+    head_reads: int = param(120, min=1, max=10000,
+                            help="joint readings of the still head averaged (one per physics "
+                                 "step) before the first demonstration; every frame adds one. "
+                                 "Stereo depth is the vergence angle: one reading's encoder "
+                                 "noise (0.01 rad) alone moves a point 0.6 m away by ~7 cm")
     max_demo_s: float = param(60.0, min=1.0, max=600.0, unit="s",
                               help="a demonstration longer than this is cut (a stuck script)")
 
@@ -175,6 +180,12 @@ class ObserveTaskStage(Stage):
         world.command_joints(NECK, q_neck)
         world.command_joints(EYES, q_eyes)
         world.step(int(round(1.5 / world.dt_s)))  # let the motors get there
+        # the head is held still for the whole stage: its readings are averaged over all of it,
+        # starting with a short still look before the first demonstration
+        self._head = _StillHead({g: len(world.groups[g].joint_names) for g in (NECK, EYES)})
+        for _ in range(p.head_reads):
+            world.step(1)
+            self._head.add({g: world.read_joints(g) for g in (NECK, EYES)})
         self._ready = True
 
     def _setup_trial(self, world, rng) -> object:
@@ -240,16 +251,11 @@ class ObserveTaskStage(Stage):
         world, p = ctx.world, self.params
         names = self._names(world)
         truth, seen, key_images = [], [], []
-        joint_sum = {g: np.zeros(len(world.groups[g].joint_names)) for g in (NECK, EYES)}
-        reads = 0
         start = world.time_s
         cache: dict = {}
         while world.demonstrator.busy and world.time_s - start < p.max_demo_s:
             # the head is held still: averaging its readings filters the encoder noise
-            reads += 1
-            for g in joint_sum:
-                joint_sum[g] += world.read_joints(g)
-            joints = {g: s / reads for g, s in joint_sum.items()}
+            joints = self._head.add({g: world.read_joints(g) for g in (NECK, EYES)})
             images = world.render_eyes()
             frame = observer.observe(images, world.eye_poses(joints))
             truth.append(self._measure_frame(world, names, cache))
@@ -284,6 +290,23 @@ class ObserveTaskStage(Stage):
     def _score_shapes(self, world, observer: TaskObserver, names: dict[int, str]) -> list[bool]:
         return [observer.shape_of(i) == world.experimenter.object_spec(n).shape
                 for i, n in names.items()]
+
+
+class _StillHead:
+    """Running mean of a head's joint readings while it is held still (encoder noise filter)."""
+
+    def __init__(self, sizes: dict[str, int]) -> None:
+        self.sums = {g: np.zeros(n) for g, n in sizes.items()}
+        self.reads = 0
+
+    def add(self, readings: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        self.reads += 1
+        for g, q in readings.items():
+            self.sums[g] += q
+        return self.mean()
+
+    def mean(self) -> dict[str, np.ndarray]:
+        return {g: s / max(self.reads, 1) for g, s in self.sums.items()}
 
 
 def _ratio(a: float, b: float) -> float:

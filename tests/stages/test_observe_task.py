@@ -111,3 +111,22 @@ def test_the_gate_fails_when_task_points_are_missed(tmp_path):
     assert not result.passed
     assert result.metrics["keyframe_recall"] == 0.0
     assert result.metrics["task_points_true"] >= 2
+
+
+def test_the_still_head_is_read_through_the_encoder_noise():
+    """Stereo depth is the vergence angle: with encoder noise 0.01 rad, a demonstration that
+    began from one head reading put its first key point's objects 6-20 cm off and its first
+    relations wrong (noise-extreme seed 0: relation_accuracy 0.83). The head is held still for
+    the whole stage, so its readings are averaged from before the first demonstration on."""
+    from devstages.control.gaze_loop import EYES, NECK
+    scene = SceneConfig(objects=OBJECTS, demonstrator=DemonstratorConfig(),
+                        encoder_noise_rad=0.01)
+    with World.open(scene, BALTAZAR, seed=0) as world:
+        ctx = _Ctx(world)
+        stage = ObserveTaskStage(ObserveTaskParams(), ctx)
+        stage._prepare(ctx)
+        truth = world.truth.joint_state()
+        for group in (NECK, EYES):
+            true_q = truth[group]
+            # 120 readings: std 0.0009 rad, against 0.01 for one
+            assert np.abs(stage._head.mean()[group] - true_q).max() < 0.003, group
