@@ -45,7 +45,8 @@ from devstages.imitation.placement import (KINDS, VIEWPOINTS, PlanRules, Region,
 from devstages.imitation.relations import Viewer
 from devstages.stages.imitate_task_scoring import TaskScoring
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
-from devstages.stages.visual_grasp import VisualGraspParams, VisualGraspStage
+from devstages.stages.grasp_servo import VisualServo
+from devstages.stages.visual_grasp import VisualGraspParams
 from devstages.stages.grasp_bench import GraspBench
 
 
@@ -163,21 +164,19 @@ class ImitateTaskStage(TaskScoring, Stage):
     def __init__(self, params, ctx) -> None:
         super().__init__(params, ctx)
         self.bench: GraspBench | None = None
-        self.grasper: VisualGraspStage | None = None
+        self.servo: VisualServo | None = None
 
     # ---- set-up -------------------------------------------------------------------------------
     def _prepare(self, ctx) -> None:
         p = self.params
         self.bench = GraspBench(p, ctx)
-        self.grasper = VisualGraspStage(p, ctx)
-        self.grasper.bench = self.bench
         memory = JacobianMemory(p.memory_radius, self.bench.family.servo_joints)
         earlier = ctx.products.get("image_jacobian")
         if earlier is not None and len(earlier) and \
                 tuple(earlier.joint_names) == tuple(memory.joint_names):
             for key, jac in zip(earlier.keys, earlier.jacobians):
                 memory.store(key, jac)
-        self.grasper.memory = memory
+        self.servo = VisualServo(p, self.bench, memory)
         self.grasp_gains = self.bench.gains
         self.transport_gains = ReachingGains(
             controller="multimodal", alpha=min(1.0, p.vite_alpha * p.transport_speed),
@@ -407,8 +406,7 @@ class ImitateTaskStage(TaskScoring, Stage):
         world.command_joints("hand", world.groups["hand"].lower_rad)
         _, pre, via, _ = bench.grasp_plan(fresh.target_m)
         bench.reach_pregrasp(ctx, pre, via)
-        self.grasper._blocked = False
-        servo = self.grasper._servo(ctx, 0, fresh, pre, None)
+        servo = self.servo.run(ctx, 0, fresh, pre)
         out["touched"] = bool(servo["touched"])
         if servo["touched"]:
             bench.close_lift_hold(ctx, servo["touch_step"])

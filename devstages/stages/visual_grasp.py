@@ -29,13 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from devstages.control.broyden import (LAWS, BroydenServo, JacobianMemory, condition_number,
-                                       exploratory_jacobian)
-from devstages.control.reflex_grasp import touched
+from devstages.control.broyden import LAWS, JacobianMemory
 from devstages.core.stage import Stage, param
-from devstages.perception.blobs import find_blob
-from devstages.perception.camera import project
 from devstages.stages.grasp_bench import GraspBench, GraspBenchParams
+from devstages.stages.grasp_servo import VisualServo
 from devstages.stages.reach import ReachStage
 
 
@@ -74,16 +71,6 @@ class VisualGraspParams(GraspBenchParams):
                                        help="a refined Jacobian more ill-conditioned than this is "
                                             "not kept in the image_jacobian memory")
     move_timeout_s: float = param(0.4, min=0.02, unit="s", help="time allowed for a servo move")
-
-
-def _blob_uv(images, colour_rgb) -> np.ndarray | None:
-    uv = []
-    for eye in ("left", "right"):
-        blob = find_blob(images[eye], colour_rgb)
-        if blob is None:
-            return None
-        uv.append(blob.centroid_px)
-    return np.concatenate(uv)
 
 
 class VisualGraspStage(Stage):
@@ -140,6 +127,7 @@ class VisualGraspStage(Stage):
         super().__init__(params, ctx)
         self.bench: GraspBench | None = None
         self.memory: JacobianMemory | None = None
+        self.servo: VisualServo | None = None
 
     # ---- one trial --------------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
@@ -147,6 +135,7 @@ class VisualGraspStage(Stage):
         if self.bench is None:
             self.bench = GraspBench(p, ctx)
             self.memory = JacobianMemory(p.memory_radius, self.bench.family.servo_joints)
+            self.servo = VisualServo(p, self.bench, self.memory)
         bench = self.bench
         bench.images = bench.physics_steps = 0
         placements = bench.placements(ctx.rng)
@@ -193,8 +182,7 @@ class VisualGraspStage(Stage):
         bench.reach_pregrasp(ctx, pre, via)
         if frames is not None:
             frames.append(("open-loop reach", world.render_eyes()["left"]))
-        self._blocked = False
-        servo = self._servo(ctx, k, seen, pre, frames)
+        servo = self.servo.run(ctx, k, seen, pre, frames)
         out.update(servo)
         if servo["touched"]:
             out.update(bench.close_lift_hold(ctx, servo["touch_step"]))
@@ -205,141 +193,6 @@ class VisualGraspStage(Stage):
             self.strip = frames
         ctx.log("trial", {key: v for key, v in out.items() if key != "servo_errors"})
         return out
-
-    # ---- the servo loop ---------------------------------------------------------------------------
-    def _desired_px(self, world, eyes, seen, servo_q, distance_m) -> np.ndarray:
-        """y*: where the marker must appear for the palm centre to be `distance_m` back along the
-        hand axis from the object (own kinematics for the marker-to-palm offset)."""
-        f, bench = self.bench.family, self.bench
-        q = f.posture(servo_q)
-        offset = bench.marker_chain.position(q) - bench.hand_chain.position(q)
-        axis = f.approach_axis(servo_q)
-        if distance_m < 0.0:  # pushing through: horizontally, so the jaws do not dig into the table
-            axis = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
-        aim = (seen.position_m + np.array([0.0, 0.0, self.params.grasp_height_m])
-               - distance_m * axis + offset)
-        return np.concatenate([project(aim, eyes[e], world.camera_intrinsics(e))[0][0]
-                               for e in ("left", "right")]) + seen.image_offset_px
-
-    def _model_jacobian(self, world, eyes, servo_q) -> np.ndarray:
-        f, h = self.bench.family, 1e-3
-        def marker_px(s):
-            m = self.bench.marker_chain.position(f.posture(s))
-            return np.concatenate([project(m, eyes[e], world.camera_intrinsics(e))[0][0]
-                                   for e in ("left", "right")])
-        base = marker_px(servo_q)
-        cols = [(marker_px(servo_q + h * np.eye(3)[i]) - base) / h for i in range(3)]
-        f.posture(servo_q)
-        return np.stack(cols, axis=1)
-
-    def _look(self, ctx) -> tuple[np.ndarray | None, dict]:
-        images = ctx.world.render_eyes()
-        self.bench.images += 1
-        ctx.log_images("eyes", images)
-        return _blob_uv(images, self.bench.colours["magenta"]), images
-
-    def _move(self, ctx, servo_q) -> tuple[bool, int]:
-        """Command a servo posture and wait until the joints stop; (touched, touch step)."""
-        world, bench, p = ctx.world, self.bench, self.params
-        q = bench.family.posture(servo_q)
-        self._blocked = False
-        world.command_joints("arm", q)
-        for k in range(max(1, int(round(p.move_timeout_s / (6 * world.dt_s))))):
-            bench._step(world, 6)
-            if touched(world.touch(), p.touch_threshold_n):
-                world.command_joints("arm", world.read_joints("arm"))
-                return True, bench.physics_steps
-            # settled: the joints stopped (velocity readings carry no encoder noise here, and
-            # a noisy position reading would keep a tolerance test waiting for the timeout)
-            if k >= 2 and np.max(np.abs(world.read_joint_velocities("arm"))) < 0.02:
-                # stopped short of the command: something the touch pads do not cover (the
-                # palm's edge, the wrist) holds the arm; the joints feel it
-                self._blocked = bool(np.max(np.abs(world.read_joints("arm") - q))
-                                     > p.blocked_rad)
-                break
-        return False, -1
-
-    def _servo(self, ctx, k, seen, pre, frames) -> dict:
-        p, world, bench = self.params, ctx.world, self.bench
-        eyes = self.bench.eye_model(world)
-        theta = np.array(pre, dtype=float)
-        res = {"touched": False, "touch_step": -1, "aligned": False, "servo_steps": 0,
-               "servo_errors": [], "explored": False}
-        y, _ = self._look(ctx)
-        if y is None:
-            return res
-        jac = self.memory.recall(seen.head_coords) if p.memory_radius > 0 else None
-        if jac is None and p.initial_jacobian == "model":
-            jac = self._model_jacobian(world, eyes, theta)
-        if jac is None:  # three exploratory moves, one per servo joint
-            moves, responses = [], []
-            for i in range(3):
-                step = p.explore_step_rad * np.eye(3)[i]
-                hit, _ = self._move(ctx, theta + step)
-                y_new, _ = self._look(ctx)
-                res["servo_steps"] += 1
-                if y_new is None or hit:
-                    return res
-                moves.append(step)
-                responses.append(y_new - y)
-                theta, y = theta + step, y_new
-            jac = exploratory_jacobian(moves, responses)
-            res["explored"] = True
-        servo = BroydenServo(jac, alpha=p.broyden_alpha, law=p.law, gain=p.gain,
-                             speed=p.linear_speed_rad, max_step=p.max_step_rad)
-        distance, phase, blocked_steps = p.pregrasp_distance_m, "align", 0
-        lower, upper = bench.family.servo_lower(), bench.family.servo_upper()
-        for step_index in range(p.max_servo_steps + p.max_approach_steps):
-            target = self._desired_px(world, eyes, seen, theta, distance)
-            error = target - y
-            worst = float(np.max(np.abs(error)))
-            res["servo_errors"].append(worst)
-            ctx.log("servo", {"trial": k, "step": step_index, "phase": phase, "y_px": y.tolist(),
-                              "y_target_px": target.tolist(), "error_px": worst,
-                              "condition": servo.condition, "touch": world.touch()})
-            if step_index == 0:  # the object's stereo point the servo target is built on
-                ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.position_m,
-                                                  "colour": "magenta", "label": f"trial {k}"}])
-            if phase == "align":
-                if worst <= p.align_tolerance_px:
-                    phase, res["aligned"], res["final_alignment_px"] = "approach", True, worst
-                    if frames is not None:
-                        frames.append(("aligned", world.render_eyes()["left"]))
-                elif res["servo_steps"] >= p.max_servo_steps:
-                    res["final_alignment_px"] = worst
-                    break
-                else:
-                    res["servo_steps"] += 1
-            if phase == "approach":
-                distance = max(distance - p.approach_step_m, -p.push_through_m)
-                error = self._desired_px(world, eyes, seen, theta, distance) - y
-            theta_new = np.clip(theta + servo.command(error), lower, upper)
-            hit, when = self._move(ctx, theta_new)
-            blocked_steps = blocked_steps + 1 if (phase == "approach" and self._blocked) else 0
-            if not hit and blocked_steps >= 2:  # held twice in the approach: contact felt
-                hit, when = True, bench.physics_steps
-                res["touched_by"] = "blocked"
-            if hit:
-                res.update(touched=True, touch_step=when)
-                if frames is not None:
-                    frames.append(("touch", world.render_eyes()["left"]))
-                break
-            y_new, _ = self._look(ctx)
-            if y_new is None:  # the marker was not seen (pixel noise, the object in front): look again
-                y_new, _ = self._look(ctx)
-            if y_new is None:
-                break
-            dtheta = theta_new - theta
-            # a blocked move (the arm did not get there) says nothing about J: skip it
-            arrived = np.max(np.abs(world.read_joints("arm")
-                                    - bench.family.posture(theta_new))) < 0.03
-            if arrived and np.linalg.norm(dtheta) >= p.min_update_rad:
-                servo.observe(dtheta, y_new - y)
-            theta, y = theta_new, y_new
-        res["condition"] = condition_number(servo.jacobian)
-        if res["condition"] <= p.max_store_condition:
-            self.memory.store(seen.head_coords, servo.jacobian)
-        return res
 
     # ---- metrics ----------------------------------------------------------------------------------
     def _metrics(self, results) -> dict[str, float]:
