@@ -111,7 +111,8 @@ def _default_run_dir(name: str) -> Path:
 def cmd_run(args) -> int:
     from devstages.config.loader import load_config
     from devstages.core.progress import Progress
-    from devstages.core.scheduler import Scheduler, load_resume
+    from devstages.core.resume import load_resume
+    from devstages.core.scheduler import Scheduler
     from devstages.report import final_table
 
     overrides = list(args.overrides)

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from devstages.config.errors import InputError
-from devstages.core.scheduler import decode_event
+from devstages.core.events import decode_event
 from devstages.record.reader import LogContents, LogReadError, read_log
 
 

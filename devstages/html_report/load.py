@@ -89,7 +89,7 @@ def _read_events(run: RunData) -> None:
     """The timeline from the run's logs (events and log lines); a damaged log is noted, the
     report is still written from the summary."""
     from devstages.config.errors import InputError as _Bad
-    from devstages.core.scheduler import decode_event
+    from devstages.core.events import decode_event
     from devstages.replay import read_logs
 
     try:
