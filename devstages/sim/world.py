@@ -24,35 +24,13 @@ from devstages.sim import rendering
 from devstages.sim.demonstrator import Demonstrator
 from devstages.sim.experimenter import Experimenter
 from devstages.sim.model_error import erred_intrinsics, erred_joints, model_error_rng
+from devstages.sim.robot_body import Motor, joint_groups, load_robot_body
 from devstages.sim.robot_spec import RobotSpec, load_robot_spec
 from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table, check_object,
                                          object_placement_m, resolve_table)
 from devstages.sim.scene_config import SceneConfig
 from devstages.sim.truth import Truth
 from devstages.sim.urdf_chain import build_chain, parse_joints
-
-
-@dataclass(frozen=True)
-class JointGroup:
-    name: str
-    joint_names: tuple[str, ...]
-    lower_rad: np.ndarray
-    upper_rad: np.ndarray
-    max_velocity_rad_s: np.ndarray
-
-
-@dataclass
-class _Motor:
-    """Speed-limited position servo: the setpoint walks to the target at max velocity."""
-
-    indices: list[int]
-    target: np.ndarray
-    setpoint: np.ndarray
-    max_velocity: np.ndarray
-    max_force: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    settled: bool = False  # setpoint at target and already sent: nothing to resend
 
 
 @dataclass
@@ -92,45 +70,14 @@ class World:
         self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
                                                  robot.table_near_edge_x_m)
         self._table = add_table(c, self.table) if self.table is not None else None
-        # self-collision on: the arm cannot pass through the torso or the head. Links joined by a
-        # joint are excluded (they touch at the joint by construction); robots/make_urdfs.py keeps
-        # every other pair apart at home and over the hand's travel
-        self._body = c.loadURDF(str(robot.urdf_path), basePosition=list(robot.base_position_m),
-                                useFixedBase=True,
-                                flags=(c.URDF_USE_INERTIA_FROM_FILE | c.URDF_USE_SELF_COLLISION
-                                       | c.URDF_USE_SELF_COLLISION_EXCLUDE_PARENT))
-        self._joint_index: dict[str, int] = {}
-        self._link_index: dict[str, int] = {}
-        base_name = c.getBodyInfo(self._body)[0].decode()
-        self._link_index[base_name] = -1
-        for i in range(c.getNumJoints(self._body)):
-            info = c.getJointInfo(self._body, i)
-            self._joint_index[info[1].decode()] = i
-            self._link_index[info[12].decode()] = i
-            # friction for grasping (FACTS.md recipe); disable pybullet's default velocity motors
-            c.changeDynamics(self._body, i, lateralFriction=1.0)
-            if info[2] != c.JOINT_FIXED:
-                c.setJointMotorControl2(self._body, i, c.VELOCITY_CONTROL, force=0)
+        self._body, self._joint_index, self._link_index = load_robot_body(c, robot)
         self._urdf_joints = parse_joints(robot.urdf_path)
         base_pose = np.eye(4)
         base_pose[:3, 3] = robot.base_position_m
         self._base_pose = base_pose
         self._chains: dict[str, KinematicChain] = {}  # the robot's own (possibly erred) model
         self._true_chains: dict[str, KinematicChain] = {}  # the simulated body (truth only)
-        self.groups: dict[str, JointGroup] = {}
-        self._motors: dict[str, _Motor] = {}
-        for name, g in robot.groups.items():
-            missing = [j for j in g.joints if j not in self._joint_index]
-            if missing:
-                raise ValueError(f"{robot.name}: group {name!r} names unknown joints {missing}")
-            idx = [self._joint_index[j] for j in g.joints]
-            lower = np.array([c.getJointInfo(self._body, i)[8] for i in idx])
-            upper = np.array([c.getJointInfo(self._body, i)[9] for i in idx])
-            vmax = np.array(g.max_velocity_rad_s)
-            self.groups[name] = JointGroup(name, g.joints, lower, upper, vmax)
-            home = np.array(robot.home[name], dtype=float)
-            self._motors[name] = _Motor(idx, home.copy(), home.copy(), vmax,
-                                        np.array(g.max_force), lower, upper)
+        self.groups, self._motors = joint_groups(c, self._body, robot, self._joint_index)
         self._intrinsics: dict[str, Intrinsics] = {}
         for eye, cam in robot.cameras.items():
             o = scene.image
@@ -217,19 +164,7 @@ class World:
         c = self._client
         for _ in range(int(n)):
             for motor in self._motors.values():
-                if motor.settled:
-                    continue  # pybullet keeps the last motor command
-                delta = np.clip(motor.target - motor.setpoint, -motor.max_velocity * self.dt_s,
-                                motor.max_velocity * self.dt_s)
-                motor.setpoint = motor.setpoint + delta
-                c.setJointMotorControlArray(
-                    self._body, motor.indices, c.POSITION_CONTROL,
-                    targetPositions=motor.setpoint.tolist(),
-                    targetVelocities=(delta / self.dt_s).tolist(),
-                    forces=motor.max_force.tolist(),
-                    positionGains=[0.3] * len(motor.indices),
-                    velocityGains=[1.0] * len(motor.indices))
-                motor.settled = not delta.any()
+                motor.advance(c, self._body, self.dt_s)
             if self.demonstrator is not None:
                 self.demonstrator.advance(self.dt_s)
             c.stepSimulation()
@@ -247,7 +182,7 @@ class World:
         self._callbacks.append(_StateCallback(callback, period, self.time_ns))
 
     # ---- joints ------------------------------------------------------------------------------
-    def _group(self, group: str) -> _Motor:
+    def _group(self, group: str) -> Motor:
         try:
             return self._motors[group]
         except KeyError:
