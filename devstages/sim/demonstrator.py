@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from devstages.sim.demo_script import GoalReach, WaitForRobot, _Segment, min_jerk  # noqa: F401
+from devstages.sim.demonstrator_arm import DemonstratorArm
 from devstages.sim.robot_spec import load_robot_spec
 from devstages.sim.scene_builder import object_half_height_m
 from devstages.sim.scene_config import DemoStepConfig, DemonstratorConfig
@@ -30,8 +31,6 @@ ROBOT_DIR = Path(__file__).resolve().parents[2] / "robots" / "demonstrator"
 APPROACH_M = 0.08  # height above an object before descending onto it
 LIFT_M = 0.10  # carrying height of an object's bottom above the table
 GRASP_S = 0.25  # time to "close the hand" (a pause before the object moves)
-HAND_PITCH_RAD = 2.0  # hand direction from hanging: pointing forward and down
-HAND_CENTRE_OFFSET_M = (0.03, -0.08)  # wrist -> hand centre in the hand frame (URDF)
 SLEEVE_RGBA = (0.2, 0.3, 0.45, 1.0)  # the shirt's colour (URDF material "shirt")
 AWAY_M = (60.0, 0.0, -5.0)  # where the demonstrator is while away (out of every view)
 
@@ -64,8 +63,7 @@ class Demonstrator:
         # is one blob of skin colour (a bare forearm would pull its centroid 5-7 cm back)
         if "demo_forearm" in self._links:
             c.changeVisualShape(self._body, self._links["demo_forearm"], rgbaColor=SLEEVE_RGBA)
-        self._upper_m = 0.28
-        self._fore_m = 0.25  # elbow to wrist (URDF)
+        self._arm = DemonstratorArm(self._shoulder_m)
         self._queue: list[_Segment] = []
         self._pending_steps: list = []  # DemoStepConfig | GoalReach | WaitForRobot
         self.timeline: list[dict] = []  # GROUND TRUTH (metrics only): movement starts and ends
@@ -176,10 +174,7 @@ class Demonstrator:
 
     def can_reach(self, hand_m, margin_m: float = 0.01) -> bool:
         """Whether the hand can be put at `hand_m` (the arm's two links reach it with margin)."""
-        r, z = self._planar(np.asarray(hand_m, dtype=float))
-        reach = math.hypot(r, z)
-        return abs(self._upper_m - self._fore_m) + margin_m <= reach <= \
-            self._upper_m + self._fore_m - margin_m
+        return self._arm.can_reach(hand_m, margin_m)
 
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         out = {}
@@ -374,32 +369,8 @@ class Demonstrator:
     def _apply_hand(self, hand_m: np.ndarray) -> None:
         """Joint angles set directly, and motors told to hold them through the next step."""
         for name, q in zip(("demo_shoulder_yaw", "demo_shoulder_pitch", "demo_elbow",
-                            "demo_wrist"), self._ik(hand_m)):
+                            "demo_wrist"), self._arm.ik(hand_m)):
             index = self._joints[name]
             self._c.resetJointState(self._body, index, float(q), 0.0)
             self._c.setJointMotorControl2(self._body, index, self._c.POSITION_CONTROL,
                                           targetPosition=float(q), force=500.0)
-
-    def _planar(self, hand_m: np.ndarray) -> tuple[float, float]:
-        """The wrist's (horizontal, vertical) offset from the shoulder for a hand at `hand_m`."""
-        d_world = np.asarray(hand_m, dtype=float) - self._shoulder_m
-        c, s = math.cos(HAND_PITCH_RAD), math.sin(HAND_PITCH_RAD)
-        hx, hz = HAND_CENTRE_OFFSET_M
-        return (math.hypot(d_world[0], d_world[1]) - (c * hx - s * hz),
-                d_world[2] - (s * hx + c * hz))
-
-    def _ik(self, hand_m: np.ndarray) -> tuple[float, float, float, float]:
-        """Closed form: yaw towards the target, hand held at a fixed pitch (forward-down), the
-        wrist placed behind the hand centre, then a planar two-link pitch/elbow (elbow below)."""
-        d_world = np.asarray(hand_m, dtype=float) - self._shoulder_m
-        d = np.array([-d_world[0], -d_world[1], d_world[2]])  # into the facing -x frame
-        yaw = math.atan2(d[1], d[0]) if abs(d[0]) + abs(d[1]) > 1e-9 else 0.0
-        r, z = self._planar(hand_m)
-        l1, l2 = self._upper_m, self._fore_m
-        reach = min(max(math.hypot(r, z), abs(l1 - l2) + 1e-6), l1 + l2 - 1e-6)
-        cos_inner = (l1 * l1 + l2 * l2 - reach * reach) / (2 * l1 * l2)
-        elbow = math.pi - math.acos(min(max(cos_inner, -1.0), 1.0))
-        phi = math.atan2(r, -z)  # angle of the wrist from hanging straight down
-        pitch = phi - math.atan2(l2 * math.sin(elbow), l1 + l2 * math.cos(elbow))
-        wrist = HAND_PITCH_RAD - pitch - elbow
-        return yaw, pitch, elbow, wrist
