@@ -294,9 +294,10 @@ class GraspBench:
             self._step(world, int(round(0.1 / world.dt_s)))  # let the servos catch up
         return move
 
-    def close_lift_hold(self, ctx, touch_step: int) -> dict:
+    def close_lift_hold(self, ctx, touch_step: int, *, lift_empty: bool = True) -> dict:
         """The reflex: close (counting physics steps from first touch until both jaws squeeze),
-        lift with the robot's own kinematics, hold."""
+        lift with the robot's own kinematics, hold. With `lift_empty` False, a hand whose jaws
+        closed without both pressing on something (it felt the grasp fail) does not lift."""
         world, p = ctx.world, self.p
         world.command_joints("hand", world.groups["hand"].upper_rad)
         close_steps = -1
@@ -308,12 +309,33 @@ class GraspBench:
                 break
         self._step(world, 24)
         ctx.log("touch", {"phase": "closed", **world.touch()})
+        if not lift_empty and close_steps < 0 and not self.feels_held(world):
+            return {"touch_to_close_steps": close_steps, "lifted_hand": False}
         q = world.read_joints("arm")
         servo = self.family.servo_of(q)
         lift, _ = self.family.solve(self.family.hand_position(servo) + np.array([0, 0, p.lift_m]),
                                     servo)
         self.reach(ctx, self.family.posture(lift))
-        return {"touch_to_close_steps": close_steps}
+        return {"touch_to_close_steps": close_steps, "lifted_hand": True}
+
+    def feels_held(self, world) -> bool:
+        """The robot's own verdict on a grasp, after the lift: both jaws still press on something
+        (the touch sensors; nothing but the object can be between them up in the air)."""
+        t = world.touch()
+        return min(t.get("fingers", 0.0), t.get("thumb", 0.0)) > self.p.touch_threshold_n
+
+    def withdraw(self, ctx, up_m: float) -> None:
+        """After a grasp the hand felt fail: open it, raise it `up_m` from where it is (clear of
+        the object), and return the arm to its rest posture, out of the eyes' view."""
+        world = ctx.world
+        world.command_joints("hand", world.groups["hand"].lower_rad)
+        self._step(world, int(round(0.3 / world.dt_s)))
+        servo = self.family.servo_of(world.read_joints("arm"))
+        if up_m > 0.0:
+            up, _ = self.family.solve(self.family.hand_position(servo)
+                                      + np.array([0.0, 0.0, up_m]), servo)
+            self.reach(ctx, self.family.posture(up))
+        self.reach(ctx, np.array(self.p.arm_rest_rad))
 
     # ---- scoring (truth allowed) ----------------------------------------------------------------
     def _score_reach(self, world, start_m) -> float:

@@ -168,3 +168,47 @@ class VisualServo:
         if res["condition"] <= p.max_store_condition:
             self.memory.store(seen.head_coords, servo.jacobian)
         return res
+
+    def grasp(self, ctx, k, seen, attempts: int = 1, frames=None) -> dict:
+        """Reach the pre-grasp point (the arm-head map), servo, reflex; after a grasp the hand
+        felt fail (no touch, jaws that closed on nothing, or nothing between them after the lift)
+        withdraw, foveate the object again (it may have rolled) and restart, up to `attempts`
+        grasps: the seed's infant "restarts the grasp". Returns the first servo's figures, the
+        first close's, and `attempts`, `grasp_touched` (the last grasp touched and lifted
+        something: what to score) and `held_felt`."""
+        bench, world = self.bench, ctx.world
+        out: dict = {}
+        touched_now = held = False
+        for attempt in range(attempts):
+            last = attempt + 1 == attempts
+            _, pre, via, _ = bench.grasp_plan(seen.target_m)
+            bench.reach_pregrasp(ctx, pre, via)
+            if frames is not None and attempt == 0:
+                frames.append(("open-loop reach", world.render_eyes()["left"]))
+            servo = self.run(ctx, k, seen, pre, frames if attempt == 0 else None)
+            if attempt == 0:  # the servo figures are those of the placement's first approach
+                out.update(servo)
+            else:
+                out["servo_errors"] = out["servo_errors"] + servo["servo_errors"]
+            touched_now, lifted_hand = bool(servo["touched"]), False
+            if touched_now:
+                closed = bench.close_lift_hold(ctx, servo["touch_step"], lift_empty=last)
+                if attempt == 0:
+                    out.update(closed)
+                lifted_hand = closed["lifted_hand"]
+            held = lifted_hand and bench.feels_held(world)
+            ctx.log("attempt", {"trial": k, "attempt": attempt + 1, "touched": touched_now,
+                                "touched_by": servo.get("touched_by", "touch" if touched_now
+                                                        else "none"),
+                                "aligned": bool(servo["aligned"]), "held_felt": held,
+                                "touch": world.touch()})
+            if held or last:
+                touched_now = touched_now and lifted_hand
+                break
+            bench.withdraw(ctx, 0.0 if lifted_hand else bench.p.via_height_m)
+            seen = bench.perceive(ctx, seen.colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
+            if seen is None:  # out of sight now (rolled away): nothing more to try
+                touched_now = False
+                break
+        out.update(attempts=attempt + 1, grasp_touched=touched_now, held_felt=held)
+        return out

@@ -17,10 +17,16 @@ Each trial, on one randomized placement:
    exploratory moves (or the robot's own model); Broyden refines it every step; the refined
    Jacobian is stored back. Aligned at the pre-grasp point, the target slides forward along the
    hand axis (still servoed) until the touch sensors fire;
-4. reflex: close, lift, hold; success = the object stays >= 5 cm up for 1 s, held by friction.
+4. reflex: close, lift, hold; success = the object stays >= 5 cm up for 1 s, held by friction;
+5. restart: a grasp the hand itself felt fail (no touch at the end of the approach, jaws that
+   closed on nothing, or nothing between them after the lift) is restarted, up to
+   `grasp_attempts` grasps: withdraw to rest, foveate the object again where it now lies, plan
+   and servo again. The seed's infant "restart[s] the grasp quite often"; the open-loop baseline
+   gets the same restarts, and the first grasps' rates are reported beside.
 
 Logged: `/<label>/servo` (every servo step: phase, y, y*, error, Jacobian condition number,
-touch), `/<label>/touch`, `/<label>/trial`, `/<label>/eyes/*` images.
+touch), `/<label>/touch`, `/<label>/attempt` (each grasp: touched, how, felt held),
+`/<label>/trial`, `/<label>/eyes/*` images.
 """
 
 from __future__ import annotations
@@ -71,6 +77,11 @@ class VisualGraspParams(GraspBenchParams):
                                        help="a refined Jacobian more ill-conditioned than this is "
                                             "not kept in the image_jacobian memory")
     move_timeout_s: float = param(0.4, min=0.02, unit="s", help="time allowed for a servo move")
+    grasp_attempts: int = param(3, min=1,
+                                help="grasps per placement: after one the hand feels fail (no "
+                                     "touch, or the jaws hold nothing after the lift) the robot "
+                                     "withdraws, finds the object again and restarts; the "
+                                     "open-loop baseline gets as many")
 
 
 class VisualGraspStage(Stage):
@@ -86,6 +97,8 @@ class VisualGraspStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("grasp_success_rate", "open_loop_success_rate", "grasp_gain_over_open_loop",
+                "grasp_first_attempt_success_rate", "open_loop_first_attempt_success_rate",
+                "grasp_attempts_mean", "open_loop_attempts_mean",
                 "open_loop_reach_error_cm", "open_loop_reach_error_max_cm",
                 "open_loop_reach_success_rate", "servo_steps_median",
                 "servo_steps_first_vs_last", "servo_steps_explored_median",
@@ -97,9 +110,17 @@ class VisualGraspStage(Stage):
     def metric_help(cls):
         return {
             "grasp_success_rate": "trials whose object rose >= success_rise_m and stayed up for "
-                                  "hold_s (truth), visually servoed",
-            "open_loop_success_rate": "the same, open-loop reach + reflex, same placements",
+                                  "hold_s (truth) after at most grasp_attempts visually "
+                                  "servoed grasps",
+            "open_loop_success_rate": "the same, open-loop reach + reflex, same placements and "
+                                      "restarts",
             "grasp_gain_over_open_loop": "grasp_success_rate - open_loop_success_rate (paired)",
+            "grasp_first_attempt_success_rate": "trials lifted by the first visually servoed "
+                                                "grasp (no restart)",
+            "open_loop_first_attempt_success_rate": "the same, open loop",
+            "grasp_attempts_mean": "grasps per placement (restarts after a grasp the hand "
+                                   "felt fail; cap grasp_attempts)",
+            "open_loop_attempts_mean": "the same, open loop",
             "open_loop_reach_error_cm": "median palm-to-aim distance of the open-loop reach",
             "open_loop_reach_error_max_cm": "largest open-loop miss (the workspace's hard end)",
             "open_loop_reach_success_rate": "open-loop reaches within success_tolerance_m",
@@ -157,42 +178,62 @@ class VisualGraspStage(Stage):
         colour = world.experimenter.object_spec(name).colour
         seen = bench.perceive(ctx, colour)
         out = {"trial": k, "object": name, "found": seen is not None, "lifted": False,
-               "open_loop_lifted": False, "servo_errors": []}
+               "open_loop_lifted": False, "servo_errors": [], "attempts": 0,
+               "open_loop_attempts": 0}
         frames = [] if not self.strip else None
         if seen is None:
             ctx.log("trial", out)
             return out
         if frames is not None:
             frames.append(("foveated", world.render_eyes()["left"]))
-        grasp, pre, via, axis = bench.grasp_plan(seen.target_m)
+        first = seen
         if p.compare_open_loop:  # the same approach, pushing through as far, without vision
-            horizontal = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
-            push, _ = bench.family.solve(bench.family.hand_position(grasp)
-                                         + p.push_through_m * horizontal, grasp)
-            bench.reach_pregrasp(ctx, pre, via)
-            move = bench.reach(ctx, bench.family.posture(grasp), reflex=True)
-            out["open_loop_reach_error_m"] = bench._score_reach(world, start)
-            if not move.touched:
-                move = bench.reach(ctx, bench.family.posture(push), reflex=True)
-            if move.touched:
-                bench.close_lift_hold(ctx, move.touch_step)
+            for attempt in range(p.grasp_attempts):
+                out["open_loop_attempts"] = attempt + 1
+                last = attempt + 1 == p.grasp_attempts
+                lifted_hand = self._open_loop_attempt(ctx, seen, start,
+                                                      out if attempt == 0 else {}, last)
+                if last or (lifted_hand and bench.feels_held(world)):
+                    break
+                bench.withdraw(ctx, 0.0 if lifted_hand else p.via_height_m)
+                seen = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
+                if seen is None:
+                    lifted_hand = False
+                    break
+            if lifted_hand:
                 out["open_loop_lifted"] = bench._score_hold(world, name, start)["lifted"]
+            out["open_loop_first_lifted"] = bool(out["open_loop_lifted"]
+                                                 and out["open_loop_attempts"] == 1)
             start = bench._setup_trial(world, name, x, y)  # the same placement again
-            bench.move_head(world, seen.neck_rad, seen.eyes_rad)
-        bench.reach_pregrasp(ctx, pre, via)
-        if frames is not None:
-            frames.append(("open-loop reach", world.render_eyes()["left"]))
-        servo = self.servo.run(ctx, k, seen, pre, frames)
-        out.update(servo)
-        if servo["touched"]:
-            out.update(bench.close_lift_hold(ctx, servo["touch_step"]))
+            bench.move_head(world, first.neck_rad, first.eyes_rad)
+        grasp = self.servo.grasp(ctx, k, first, p.grasp_attempts, frames)
+        out.update(grasp)
+        if grasp["grasp_touched"]:
             if frames is not None:
                 frames.append(("lifted", world.render_eyes()["left"]))
             out.update(bench._score_hold(world, name, start))
-        if frames is not None and out["lifted"]:
+        out["first_lifted"] = bool(out["lifted"] and out["attempts"] == 1)
+        if frames is not None and out["first_lifted"]:
             self.strip = frames
         ctx.log("trial", {key: v for key, v in out.items() if key != "servo_errors"})
         return out
+
+    def _open_loop_attempt(self, ctx, seen, start, out: dict, last: bool) -> bool:
+        """The open-loop reach + reflex: on touch, close and lift (not lifting jaws that closed
+        on nothing unless it is the `last` attempt). Returns whether the hand lifted."""
+        p, bench, world = self.params, self.bench, ctx.world
+        grasp, pre, via, axis = bench.grasp_plan(seen.target_m)
+        horizontal = np.array([axis[0], axis[1], 0.0]) / max(np.hypot(axis[0], axis[1]), 1e-9)
+        push, _ = bench.family.solve(bench.family.hand_position(grasp)
+                                     + p.push_through_m * horizontal, grasp)
+        bench.reach_pregrasp(ctx, pre, via)
+        move = bench.reach(ctx, bench.family.posture(grasp), reflex=True)
+        out["open_loop_reach_error_m"] = bench._score_reach(world, start)
+        if not move.touched:
+            move = bench.reach(ctx, bench.family.posture(push), reflex=True)
+        if not move.touched:
+            return False
+        return bench.close_lift_hold(ctx, move.touch_step, lift_empty=last)["lifted_hand"]
 
     # ---- metrics ----------------------------------------------------------------------------------
     def _metrics(self, results) -> dict[str, float]:
@@ -200,6 +241,9 @@ class VisualGraspStage(Stage):
         n = max(len(results), 1)
         lifted = np.array([r["lifted"] for r in results], float)
         ol = np.array([r["open_loop_lifted"] for r in results], float)
+        first = np.array([r.get("first_lifted", False) for r in results], float)
+        ol_first = np.array([r.get("open_loop_first_lifted", False) for r in results], float)
+        tried = [r for r in results if r["found"]]
         ol_err = np.array([r["open_loop_reach_error_m"] for r in results
                            if "open_loop_reach_error_m" in r])
         steps = np.array([r["servo_steps"] for r in results if "servo_steps" in r], float)
@@ -218,6 +262,13 @@ class VisualGraspStage(Stage):
             "open_loop_success_rate": float(ol.sum() / n) if p.compare_open_loop else nan,
             "grasp_gain_over_open_loop": float((lifted.sum() - ol.sum()) / n)
             if p.compare_open_loop else nan,
+            "grasp_first_attempt_success_rate": float(first.sum() / n),
+            "open_loop_first_attempt_success_rate": float(ol_first.sum() / n)
+            if p.compare_open_loop else nan,
+            "grasp_attempts_mean": float(np.mean([r["attempts"] for r in tried]))
+            if tried else nan,
+            "open_loop_attempts_mean": float(np.mean([r["open_loop_attempts"] for r in tried]))
+            if tried and p.compare_open_loop else nan,
             "open_loop_reach_error_cm": 100 * float(np.median(ol_err)) if len(ol_err) else nan,
             "open_loop_reach_error_max_cm": 100 * float(np.max(ol_err)) if len(ol_err) else nan,
             "open_loop_reach_success_rate": float(np.sum(ol_err <= p.success_tolerance_m) / n)

@@ -45,10 +45,36 @@ def test_a_block_at_a_fixed_place_is_grasped_on_touch_and_lifted():
         assert move.touched                              # the reflex fired during the approach
         out = bench.close_lift_hold(ctx, move.touch_step)
         assert 0 < out["touch_to_close_steps"] < 120
+        assert out["lifted_hand"] and bench.feels_held(world)  # the jaws feel it up there
         held = bench._score_hold(world, "block", start)
         assert held["lifted"] and held["min_rise_m"] > 0.05, held
         assert world._client.getNumConstraints() == 0   # friction, never a weld
-        # let go: it falls back to the table
+        # let go: it falls back to the table, and the hand feels it gone
         world.command_joints("hand", world.groups["hand"].lower_rad)
         world.step(240)
         assert world.truth.object_position("block")[2] < start[2] + 0.01
+        assert not bench.feels_held(world)
+
+
+def test_a_grasp_that_closes_on_nothing_is_felt_and_not_lifted():
+    """Jaws closed 12 cm beside the block: no squeeze, so (lift_empty False) no lift; withdraw
+    takes the open hand back to rest without moving the block."""
+    scene = SceneConfig(image=ImageConfig(width_px=64, height_px=48), objects=(
+        ObjectConfig(name="block", shape="box", colour="green", size_m=0.04,
+                     position_m=(0.30, -0.18, 0.0)),))
+    with World.open(scene, BALTAZAR, seed=0) as world:
+        ctx = _ctx(world)
+        bench = GraspBench(GraspBenchParams(), ctx)
+        start = bench._setup_trial(world, "block", 0.30, -0.18)
+        grasp, pre, via, _ = bench.grasp_plan(start + np.array([0.0, -0.12, 0.0]))
+        bench.reach_pregrasp(ctx, pre, via)
+        bench.reach(ctx, bench.family.posture(grasp))
+        hand_z = world.truth.hand_position()[2]
+        out = bench.close_lift_hold(ctx, bench.physics_steps, lift_empty=False)
+        assert out == {"touch_to_close_steps": -1, "lifted_hand": False}
+        assert not bench.feels_held(world)
+        assert abs(world.truth.hand_position()[2] - hand_z) < 0.01  # it did not lift
+        bench.withdraw(ctx, 0.06)
+        rest = np.array(GraspBenchParams().arm_rest_rad)
+        assert np.max(np.abs(world.read_joints("arm") - rest)) < 0.1
+        assert np.linalg.norm(world.truth.object_position("block") - start) < 0.005

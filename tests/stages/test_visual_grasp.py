@@ -48,10 +48,23 @@ def test_visual_grasp_lifts_and_keeps_its_jacobians(tmp_path, products):
 
 def test_the_gate_fails_when_the_servo_cannot_align(tmp_path, products):
     """One servo step allowed: the exploratory moves use it up, nothing aligns, no grasp."""
-    params = {**SMALL, "trials": 2, "max_servo_steps": 1, "compare_open_loop": False}
+    params = {**SMALL, "trials": 2, "max_servo_steps": 1, "compare_open_loop": False,
+              "grasp_attempts": 1}
     r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products)
     assert not r.passed
     assert r.metrics["grasp_success_rate"] == 0.0 and r.metrics["aligned_rate"] == 0.0
+
+
+def test_a_grasp_the_hand_felt_fail_is_restarted(tmp_path, products):
+    """The same starved servo, two grasps allowed: the first approach explores and never
+    touches (the hand feels no contact), the restart recalls the Jacobian just explored and
+    grasps. What the restarts add is measured apart from the first grasps."""
+    params = {**SMALL, "trials": 2, "max_servo_steps": 1, "compare_open_loop": False,
+              "grasp_attempts": 2}
+    r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products)
+    m = r.metrics
+    assert m["grasp_first_attempt_success_rate"] == 0.0 and m["aligned_rate"] == 0.0
+    assert m["grasp_success_rate"] >= 0.5 and m["grasp_attempts_mean"] == 2.0, m
 
 
 def test_reach_uses_the_reachable_objects_of_a_near_space_map(tmp_path, products):
