@@ -201,6 +201,8 @@ class VisualServo:
                                 "touched_by": servo.get("touched_by", "touch" if touched_now
                                                         else "none"),
                                 "aligned": bool(servo["aligned"]), "held_felt": held,
+                                "servo_steps": servo["servo_steps"],
+                                "object_belief_m": np.asarray(seen.position_m).tolist(),
                                 "touch": world.touch()})
             if held or last:
                 touched_now = touched_now and lifted_hand

@@ -100,7 +100,7 @@ class VisualGraspStage(Stage):
                 "grasp_first_attempt_success_rate", "open_loop_first_attempt_success_rate",
                 "grasp_attempts_mean", "open_loop_attempts_mean",
                 "open_loop_reach_error_cm", "open_loop_reach_error_max_cm",
-                "open_loop_reach_success_rate", "servo_steps_median",
+                "open_loop_reach_success_rate", "object_belief_error_cm", "servo_steps_median",
                 "servo_steps_first_vs_last", "servo_steps_explored_median",
                 "servo_steps_recalled_median", "final_alignment_px", "touch_to_close_steps",
                 "aligned_rate", "found_rate", "jacobians_stored", "trials", "images_rendered",
@@ -124,6 +124,8 @@ class VisualGraspStage(Stage):
             "open_loop_reach_error_cm": "median palm-to-aim distance of the open-loop reach",
             "open_loop_reach_error_max_cm": "largest open-loop miss (the workspace's hard end)",
             "open_loop_reach_success_rate": "open-loop reaches within success_tolerance_m",
+            "object_belief_error_cm": "median distance of the robot's self-calibrated 3-D point "
+                                      "of the object (the servo targets' base) from its centre",
             "servo_steps_median": "servo steps (exploratory moves included) to align at the "
                                   "pre-grasp point",
             "servo_steps_first_vs_last": "mean servo steps of the first quarter of the trials "
@@ -187,6 +189,7 @@ class VisualGraspStage(Stage):
         if frames is not None:
             frames.append(("foveated", world.render_eyes()["left"]))
         first = seen
+        out["object_belief_error_m"] = self._score_belief(world, name, seen)
         if p.compare_open_loop:  # the same approach, pushing through as far, without vision
             for attempt in range(p.grasp_attempts):
                 out["open_loop_attempts"] = attempt + 1
@@ -235,6 +238,13 @@ class VisualGraspStage(Stage):
             return False
         return bench.close_lift_hold(ctx, move.touch_step, lift_empty=last)["lifted_hand"]
 
+    @staticmethod
+    def _score_belief(world, name: str, seen) -> float:
+        """The robot's 3-D point of the object (self-calibrated stereo, what the servo's targets
+        are built on) against its true centre."""
+        return float(np.linalg.norm(np.asarray(seen.position_m)
+                                    - world.truth.object_position(name)))
+
     # ---- metrics ----------------------------------------------------------------------------------
     def _metrics(self, results) -> dict[str, float]:
         p = self.params
@@ -247,6 +257,7 @@ class VisualGraspStage(Stage):
         ol_err = np.array([r["open_loop_reach_error_m"] for r in results
                            if "open_loop_reach_error_m" in r])
         steps = np.array([r["servo_steps"] for r in results if "servo_steps" in r], float)
+        belief = [r["object_belief_error_m"] for r in results if "object_belief_error_m" in r]
         aligned = [r.get("final_alignment_px") for r in results if r.get("aligned")]
         close = [r["touch_to_close_steps"] for r in results
                  if r.get("touch_to_close_steps", -1) >= 0]
@@ -273,6 +284,7 @@ class VisualGraspStage(Stage):
             "open_loop_reach_error_max_cm": 100 * float(np.max(ol_err)) if len(ol_err) else nan,
             "open_loop_reach_success_rate": float(np.sum(ol_err <= p.success_tolerance_m) / n)
             if len(ol_err) else nan,
+            "object_belief_error_cm": 100 * float(np.median(belief)) if belief else nan,
             "servo_steps_median": float(np.median(steps)) if len(steps) else nan,
             "servo_steps_first_vs_last": first_last,
             "servo_steps_explored_median": float(np.median(explored)) if explored else nan,
