@@ -84,9 +84,11 @@ class VisualServo:
                 break
         return False, -1
 
-    def run(self, ctx, k, seen, pre, frames=None) -> dict:
+    def run(self, ctx, k, seen, pre, frames=None, *, recall: bool = True) -> dict:
         """Align the hand marker with y* at the pre-grasp point, then slide the target forward
-        until touch (or a blocked approach); refine and store the Jacobian."""
+        until touch (or a blocked approach); refine the Jacobian, and store it if it aligned the
+        hand (a Jacobian that never brought the marker to y* would mislead the trials that recall
+        it). `recall` False: do not start from the memory (explore, or the model)."""
         p, world, bench = self.params, ctx.world, self.bench
         self._blocked = False
         eyes = self.bench.eye_model(world)
@@ -96,7 +98,7 @@ class VisualServo:
         y, _ = self._look(ctx)
         if y is None:
             return res
-        jac = self.memory.recall(seen.head_coords) if p.memory_radius > 0 else None
+        jac = self.memory.recall(seen.head_coords) if p.memory_radius > 0 and recall else None
         if jac is None and p.initial_jacobian == "model":
             jac = self._model_jacobian(world, eyes, theta)
         if jac is None:  # three exploratory moves, one per servo joint
@@ -165,7 +167,7 @@ class VisualServo:
                 servo.observe(dtheta, y_new - y)
             theta, y = theta_new, y_new
         res["condition"] = condition_number(servo.jacobian)
-        if res["condition"] <= p.max_store_condition:
+        if res["aligned"] and res["condition"] <= p.max_store_condition:
             self.memory.store(seen.head_coords, servo.jacobian)
         return res
 
@@ -179,13 +181,15 @@ class VisualServo:
         bench, world = self.bench, ctx.world
         out: dict = {}
         touched_now = held = False
+        recall = True
         for attempt in range(attempts):
             last = attempt + 1 == attempts
             _, pre, via, _ = bench.grasp_plan(seen.target_m)
             bench.reach_pregrasp(ctx, pre, via)
             if frames is not None and attempt == 0:
                 frames.append(("open-loop reach", world.render_eyes()["left"]))
-            servo = self.run(ctx, k, seen, pre, frames if attempt == 0 else None)
+            servo = self.run(ctx, k, seen, pre, frames if attempt == 0 else None, recall=recall)
+            recall = bool(servo["aligned"])  # a restart after a servo that never aligned explores
             if attempt == 0:  # the servo figures are those of the placement's first approach
                 out.update(servo)
             else:

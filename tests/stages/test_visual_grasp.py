@@ -55,16 +55,32 @@ def test_the_gate_fails_when_the_servo_cannot_align(tmp_path, products):
     assert r.metrics["grasp_success_rate"] == 0.0 and r.metrics["aligned_rate"] == 0.0
 
 
-def test_a_grasp_the_hand_felt_fail_is_restarted(tmp_path, products):
-    """The same starved servo, two grasps allowed: the first approach explores and never
-    touches (the hand feels no contact), the restart recalls the Jacobian just explored and
-    grasps. What the restarts add is measured apart from the first grasps."""
-    params = {**SMALL, "trials": 2, "max_servo_steps": 1, "compare_open_loop": False,
-              "grasp_attempts": 2}
-    r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products)
+def test_a_grasp_the_hand_felt_fail_is_restarted(tmp_path, products, monkeypatch):
+    """The first approach of each placement misses (the servo gives up without a touch): the
+    hand feels nothing, withdraws, the eyes find the object again and the restart grasps it.
+    What the restarts add is measured apart from the first grasps."""
+    from devstages.stages.grasp_servo import VisualServo
+
+    real, calls = VisualServo.run, []
+
+    def first_misses(self, ctx, k, seen, pre, frames=None, **kw):
+        calls.append(k)
+        if calls.count(k) == 1:
+            return {"touched": False, "touch_step": -1, "aligned": False, "servo_steps": 0,
+                    "servo_errors": [], "explored": False}
+        return real(self, ctx, k, seen, pre, frames, **kw)
+
+    monkeypatch.setattr(VisualServo, "run", first_misses)
+    params = {**SMALL, "trials": 1, "compare_open_loop": False}
+    once = run_single_stage("visual_grasp", {**params, "grasp_attempts": 1}, scene=SCENE,
+                            out_dir=tmp_path / "once", products=products)
+    assert once.metrics["grasp_success_rate"] == 0.0
+    calls.clear()
+    r = run_single_stage("visual_grasp", {**params, "grasp_attempts": 2}, scene=SCENE,
+                         out_dir=tmp_path / "twice", products=products)
     m = r.metrics
-    assert m["grasp_first_attempt_success_rate"] == 0.0 and m["aligned_rate"] == 0.0
-    assert m["grasp_success_rate"] >= 0.5 and m["grasp_attempts_mean"] == 2.0, m
+    assert m["grasp_first_attempt_success_rate"] == 0.0 and m["grasp_attempts_mean"] == 2.0
+    assert m["grasp_success_rate"] == 1.0, m
 
 
 def test_reach_uses_the_reachable_objects_of_a_near_space_map(tmp_path, products):
