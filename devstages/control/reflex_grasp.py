@@ -54,14 +54,34 @@ class GraspFamily:
         # the hand points along its -z axis; z of that axis = -sin(down); jaws close along local y
         return np.array([rot[2, 2] - np.sin(self.approach_down_rad), rot[2, 1]])
 
+    # wrist starts tried, in order, when the warm start does not converge
+    WRIST_STARTS = ((0.0, 0.0), (0.8, -0.8), (-0.8, -0.8), (0.8, 0.8), (-0.8, 0.8))
+
     def posture(self, servo) -> np.ndarray:
-        """The full arm posture for servo-joint values (wrist solved, warm-started)."""
+        """The full arm posture for servo-joint values (wrist solved, warm-started). A warm start
+        that does not converge (a wrist driven against its limit, a local minimum with the hand
+        pointing elsewhere) is not kept: the solve restarts from fixed starts, so one bad posture
+        cannot carry over to every later one."""
         q = np.zeros(len(self.joint_names))
         q[self.servo_idx] = np.clip(servo, self.servo_lower(), self.servo_upper())
         for i, v in self.held_idx:
             q[i] = v
-        wrist = self._wrist.copy()
+        best, best_r = None, np.inf
+        for start in (self._wrist,) + self.WRIST_STARTS:
+            wrist, r = self._solve_wrist(q, np.array(start, dtype=float))
+            if r < best_r:
+                best, best_r = wrist, r
+            if r < 1e-5:
+                break
+        q[self.wrist_idx] = best
+        if best_r < 1e-5:
+            self._wrist = best
+        return q
+
+    def _solve_wrist(self, q, wrist) -> tuple[np.ndarray, float]:
+        """Gauss-Newton on the two wrist joints; (wrist, residual norm). q is modified."""
         lo, hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
+        wrist = np.clip(wrist, lo, hi)
         for _ in range(12):
             q[self.wrist_idx] = wrist
             r = self._orientation_residual(q)
@@ -75,8 +95,7 @@ class GraspFamily:
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
             wrist = np.clip(wrist + np.clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
-        self._wrist = wrist
-        return q
+        return wrist, float(np.linalg.norm(self._orientation_residual(q)))
 
     def hand_position(self, servo) -> np.ndarray:
         return self.hand_chain.position(self.posture(servo))

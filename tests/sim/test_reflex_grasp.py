@@ -28,6 +28,12 @@ def test_grasp_family_keeps_the_orientation_and_solves_positions():
         assert np.isclose(axis[2], -np.sin(family.approach_down_rad), atol=1e-4)
         q = family.posture(servo)
         assert np.all(q >= family.lower - 1e-9) and np.all(q <= family.upper + 1e-9)
+        # a warm start stuck against the wrist's limit (a residual of 0.9 before the fix, kept
+        # and carried into every later posture) is not kept: the same posture comes back
+        for stuck in ((-1.5, 0.0), (-1.5, -1.0)):
+            family._wrist = np.array(stuck)
+            assert np.allclose(family.posture(servo), q, atol=1e-4)
+            assert np.abs(family._orientation_residual(family.posture(servo))).max() < 1e-5
 
 
 def test_a_block_at_a_fixed_place_is_grasped_on_touch_and_lifted():
