@@ -46,18 +46,24 @@ def palm_goal(family, object_goal_m, offset_hand, servo_start, iterations: int =
     return servo, err
 
 
-def place_held(ctx, bench, object_goal_m, offset_hand, params: PlaceParams = PlaceParams()) -> dict:
+def place_held(ctx, bench, object_goal_m, offset_hand, params: PlaceParams = PlaceParams(),
+               measure=None) -> dict:
     """Carry, lower, open, retract. `bench` is the grasp workbench (its family and VITE reach).
-    Returns what the robot felt: whether the jaws still touched something after opening."""
+    Returns what the robot felt: whether the jaws still touched something after opening.
+    `measure(phase)` (optional, the stage's metric hook) is called after each phase."""
     world, f = ctx.world, bench.family
+    measure = measure or (lambda phase: None)
     goal = np.asarray(object_goal_m, float) + np.array([0.0, 0.0, params.drop_m])
     here = f.servo_of(world.read_joints("arm"))
     above, _ = palm_goal(f, goal + np.array([0.0, 0.0, params.carry_up_m]), offset_hand, here)
     bench.reach(ctx, f.posture(above))
+    measure("carried")
     down, err = palm_goal(f, goal, offset_hand, above)
     bench.reach(ctx, f.posture(down))
+    measure("lowered")
     world.command_joints("hand", world.groups["hand"].lower_rad)
     bench._step(world, int(round(params.open_s / world.dt_s)))
+    measure("opened")
     axis = f.approach_axis(down)
     back, _ = f.solve(f.hand_position(down) - params.retract_m * axis, down)
     bench.reach(ctx, f.posture(back))

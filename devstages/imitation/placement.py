@@ -103,17 +103,69 @@ class Region:
 
 
 @dataclass(frozen=True)
+class Clearance:
+    """Where a neighbour's centre must not be for the hand to pick an object or put it down, in
+    the frame of the grasp's approach at the object (`a` along its horizontal direction, `s` to
+    its side): beside it the open jaws and the palm (|s| < side_m, -near_behind_m < a <
+    ahead_m), behind it the wrist and the way in from the pre-grasp point behind-above
+    (|s| < trail_side_m, a > -trail_m). The approach direction changes over the table (the
+    hand points from the shoulder outwards): `yaw_nodes` ((x, y, yaw_rad), ...) samples it."""
+
+    side_m: float = 0.085
+    ahead_m: float = 0.055
+    near_behind_m: float = 0.07
+    trail_m: float = 0.165
+    trail_side_m: float = 0.055
+    yaw_nodes: tuple = ()
+    lattice_m: float = 0.02  # the nodes' spacing (a lookup rounds to it)
+
+    def __post_init__(self) -> None:
+        table = {(round(x / self.lattice_m), round(y / self.lattice_m)): float(yaw)
+                 for x, y, yaw in self.yaw_nodes}
+        object.__setattr__(self, "_table", table)
+
+    def yaw(self, xy) -> float:
+        if not self.yaw_nodes:
+            return 0.0
+        key = (round(float(xy[0]) / self.lattice_m), round(float(xy[1]) / self.lattice_m))
+        if key in self._table:
+            return self._table[key]
+        nodes = np.asarray(self.yaw_nodes, float)
+        i = int(np.argmin(np.sum((nodes[:, :2] - np.asarray(xy, float)[:2]) ** 2, axis=1)))
+        return float(nodes[i, 2])
+
+    def blocks(self, obj_xy, other_xy, yaw_rad: float | None = None) -> bool:
+        """Whether a neighbour at other_xy is in the way of the hand at obj_xy."""
+        yaw = self.yaw(obj_xy) if yaw_rad is None else yaw_rad
+        d = np.asarray(other_xy, float)[:2] - np.asarray(obj_xy, float)[:2]
+        a = d[0] * np.cos(yaw) + d[1] * np.sin(yaw)
+        s = abs(-d[0] * np.sin(yaw) + d[1] * np.cos(yaw))
+        if -self.near_behind_m < a < self.ahead_m and s < self.side_m:
+            return True
+        return -self.trail_m < a <= -self.near_behind_m and s < self.trail_side_m
+
+
+@dataclass(frozen=True)
 class PlanRules:
     margin_m: float = 0.03         # the description's relation margin
     band_m: float = 0.012          # every wanted slot this clear of its threshold
     min_distance_m: float = 0.085  # between object centres (open jaws, the approach)
     kinds: tuple[str, ...] = ("lateral", "between")
+    clearance: Clearance | None = None  # the hand's keep-out (else min_distance_m all round)
 
 
 def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
+    """Each mover clear of every other object: neither in the other's way when the hand picks
+    or puts it down."""
+    c = rules.clearance
     for a in movers:
         for b, q in layout.items():
-            if b != a and np.linalg.norm(layout[a] - q) < rules.min_distance_m:
+            if b == a:
+                continue
+            if c is None:
+                if np.linalg.norm(layout[a] - q) < rules.min_distance_m:
+                    return False
+            elif c.blocks(layout[a], q) or c.blocks(q, layout[a]):
                 return False
     return True
 
@@ -122,7 +174,9 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
               preferred: dict[str, np.ndarray], movers: list[str], region: Region,
               rules: PlanRules, coarse_grid_m: float = 0.02) -> dict[str, np.ndarray] | None:
     """New (x, y) for the fewest objects (the `movers` first, then any one, then any two) making
-    every wanted slot hold clearly; None when no placement in the region does."""
+    every wanted slot hold clearly; None when no placement in the region does. The returned
+    dict is in the order the objects are to be moved (each put down clear of the others where
+    they are then)."""
     names = sorted(current)
     order = list(dict.fromkeys([*movers, *names]))
     grid = region.grid()
@@ -149,12 +203,34 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
             layout = {n: np.asarray(p, float) for n, p in current.items()}
             for name, cell in zip(group, combo):
                 layout[name] = np.asarray(cell, float)
-            if ok(layout, group):
-                c = cost(layout, group)
-                if c < best_cost:
-                    best, best_cost = {n: layout[n] for n in group}, c
+            if not ok(layout, group):
+                continue
+            c = cost(layout, group)
+            if c >= best_cost:
+                continue
+            order = _feasible_order(current, layout, group, rules)
+            if order is not None:
+                best, best_cost = {n: layout[n] for n in order}, c
         if best is not None:
             return best
+    return None
+
+
+def _feasible_order(current: dict[str, np.ndarray], final: dict[str, np.ndarray], group,
+                    rules: PlanRules) -> list[str] | None:
+    """An order in which the objects of `group` can be moved one at a time so that each is put
+    down clear of where the others are at that moment (the first must not land on the second's
+    old place); None if no order is."""
+    for order in itertools.permutations(group):
+        layout = {n: np.asarray(p, float) for n, p in current.items()}
+        fine = True
+        for name in order:
+            layout[name] = final[name]
+            if not _clear(layout, rules, [name]):
+                fine = False
+                break
+        if fine:
+            return list(order)
     return None
 
 

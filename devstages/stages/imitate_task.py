@@ -30,78 +30,26 @@ Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<labe
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
-from devstages.control.place import PlaceParams, held_offset, place_held
-from devstages.core.stage import Stage, param
 from devstages.control.multimodal import ReachingGains
-from devstages.imitation.placement import (KINDS, VIEWPOINTS, PlanRules, Region, correspondence,
-                                           plan_step, reproduced, robot_displacement,
-                                           sample_layout, stated, target_slots)
+from devstages.core.stage import Stage
+from devstages.imitation.placement import (KINDS, Clearance, PlanRules, correspondence, plan_step,
+                                           reproduced, robot_displacement, sample_layout, stated,
+                                           target_slots)
 from devstages.imitation.relations import Viewer
+from devstages.stages.imitate_task_params import ImitateTaskParams
+from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
+from devstages.stages.imitate_task_region import NODE_M, ReachableRegion
 from devstages.stages.imitate_task_scoring import TaskScoring
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
 from devstages.stages.grasp_servo import VisualServo
-from devstages.stages.visual_grasp import VisualGraspParams
 from devstages.stages.grasp_bench import GraspBench
 
 
-@dataclass(frozen=True)
-class ImitateTaskParams(VisualGraspParams):
-    tasks: int = param(10, min=1, help="randomized tasks: the described demonstrations in turn, "
-                                       "each on a fresh layout of the robot's own objects")
-    compare_open_loop: bool = param(False, help="(unused here) visual_grasp's paired baseline")
-    viewpoint: str = param("demonstrator", choices=VIEWPOINTS,
-                           help="whose relations the robot reproduces in its own frame: the "
-                                "demonstrator's (imitation through its perspective) or its own "
-                                "view of the demonstrator's side (an allocentric copy)")
-    relation_kinds: tuple[str, ...] = param(("lateral", "between"),
-                                            help="relations a key point must reproduce: lateral "
-                                                 "(left of / right of), between (the seed's), "
-                                                 "depth (in front of / behind)")
-    region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
-                                            help="the robot's side of the table, forward range "
-                                                 "(cells outside the arm-head map's palm "
-                                                 "coverage are left out; nearer than 25 cm the "
-                                                 "forearm sweeps over objects and knocks them)")
-    region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
-                                            help="the robot's side of the table, left range")
-    grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
-    reach_margin_m: float = param(-0.02, unit="m",
-                                  help="a cell is reachable when its palm coverage margin is "
-                                       "above this")
-    band_m: float = param(0.012, min=0.0, max=0.05, unit="m",
-                          help="planned relations are kept this far from the relation margin")
-    min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
-                                  help="least distance between object centres in a plan (the "
-                                       "open jaws, the approach)")
-    corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
-    turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
-    watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
-                                  help="time between two frames while watching the partner")
-    turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
-                                  help="the robot acts anyway after watching this long")
-    look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
-                                         help="where the robot looks while it watches its "
-                                              "partner")
-    carry_up_m: float = param(0.06, min=0.0, unit="m", help="carry height above rest height")
-    retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
-    absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
-                                        help="an absolute step counts as reproduced when the "
-                                             "moved object is this near its planned place "
-                                             "(truth) and the relations hold")
-    settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
-    transport_speed: float = param(2.0, min=0.5, max=4.0,
-                                   help="VITE gains of the transport moves (lift, carry, lower, "
-                                        "retract, back to rest) over the grasp's: free-space "
-                                        "moves need not creep")
-
-
-class ImitateTaskStage(TaskScoring, Stage):
+class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
     name = "imitate_task"
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
@@ -176,40 +124,22 @@ class ImitateTaskStage(TaskScoring, Stage):
                 tuple(earlier.joint_names) == tuple(memory.joint_names):
             for key, jac in zip(earlier.keys, earlier.jacobians):
                 memory.store(key, jac)
-        self.servo = VisualServo(p, self.bench, memory)
+        self.memory = DeferredMemory(memory)
+        self.servo = VisualServo(p, self.bench, self.memory)
         self.grasp_gains = self.bench.gains
         self.transport_gains = ReachingGains(
             controller="multimodal", alpha=min(1.0, p.vite_alpha * p.transport_speed),
             beta=min(1.0, p.vite_beta * p.transport_speed),
             cartesian_influence=p.cartesian_influence)
         self.region = self._reachable_region(ctx)
+        side, ahead, behind, trail, trail_side = p.keep_out_m
+        nodes = tuple((i * NODE_M, j * NODE_M, yaw) for (i, j), (_, yaw) in self._nodes.items())
+        clearance = Clearance(side, ahead, behind, trail, trail_side, yaw_nodes=nodes) \
+            if p.hand_clearance else None
         self.rules = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
-                               kinds=tuple(p.relation_kinds))
+                               kinds=tuple(p.relation_kinds), clearance=clearance)
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
-
-    def _reachable_region(self, ctx) -> Region:
-        """The placement cells the arm-head map's babbled palm coverage includes (what the robot
-        has learned it can reach), at an object's resting height."""
-        p, world, bench = self.params, ctx.world, self.bench
-        full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
-        if bench.map is None:
-            return full
-        top = world.experimenter.table_top_z_m() or 0.0
-        z = top + 0.025 + p.grasp_height_m
-        lattice = 0.02  # the coverage is smooth: asked on a 2 cm lattice, nearest node per cell
-        margins: dict[tuple, float] = {}
-
-        def margin(c) -> float:
-            node = (round(c[0] / lattice), round(c[1] / lattice))
-            if node not in margins:
-                margins[node] = float(bench.map.palm_coverage_margin(
-                    np.array([node[0] * lattice, node[1] * lattice, z]), bench.marker_chain,
-                    bench.hand_chain))
-            return margins[node]
-
-        cells = [tuple(float(v) for v in c) for c in full.grid() if margin(c) > p.reach_margin_m]
-        return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
 
     def _own_objects(self, ctx, demo: dict) -> list[dict]:
         """The robot's own objects: its near-space map's (colour, shape), else the colours the
@@ -228,7 +158,7 @@ class ImitateTaskStage(TaskScoring, Stage):
         names = [d["name"] for d in demo["objects"]]
         wanted = self._wanted(demo, 0)
         layout = sample_layout(rng, names, wanted, self.region, self.rules)
-        scene = {}
+        scene = self._scene = {}
         for n in names:
             scene[n] = next(o for o in world.experimenter.object_names()
                             if world.experimenter.object_spec(o).colour == colours[n]
@@ -354,7 +284,7 @@ class ImitateTaskStage(TaskScoring, Stage):
                "planned": False, "picks": [], "corrections": 0}
         preferred = None
         for attempt in range(1 + p.corrections):
-            own_xy = {n: s.target_m[:2].copy() for n, s in seen.items()}
+            own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
             right, judged = reproduced(own_xy, required, kinds, 0.03)
@@ -382,7 +312,7 @@ class ImitateTaskStage(TaskScoring, Stage):
                 pick = self._pick_and_place(ctx, scene[name], colours[name], seen[name], xy)
                 res["picks"].append(pick)
             seen = self._map(ctx, colours)
-        own_xy = {n: s.target_m[:2] for n, s in seen.items()}
+        own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         right, judged = reproduced(own_xy, required, kinds, 0.03) \
             if len(own_xy) == len(colours) else (0, 1)
         res["self_check"] = bool(right == judged)
@@ -392,43 +322,6 @@ class ImitateTaskStage(TaskScoring, Stage):
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
-
-    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy) -> dict:
-        """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
-        p, world, bench = self.params, ctx.world, self.bench
-        out = {"object": scene_name, "found": False, "touched": False, "held": False}
-        # foveate it again from where the map saw it: the servo needs the head where it is
-        # fixating the object now (a head sent back to an old reading is off by the encoder noise)
-        fresh = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
-        if fresh is None:
-            return out
-        out["found"] = True
-        world.command_joints("hand", world.groups["hand"].lower_rad)
-        _, pre, via, _ = bench.grasp_plan(fresh.target_m)
-        bench.reach_pregrasp(ctx, pre, via)
-        servo = self.servo.run(ctx, 0, fresh, pre)
-        out["touched"] = bool(servo["touched"])
-        if servo["touched"]:
-            bench.close_lift_hold(ctx, servo["touch_step"])
-            bench.gains = self.transport_gains
-            t = world.touch()
-            out["feels_held"] = min(t.get("fingers", 0.0), t.get("thumb", 0.0)) \
-                > p.touch_threshold_n
-            out["held"] = self._score_held(world, scene_name)
-            q = world.read_joints("arm")
-            offset = held_offset(bench.hand_chain, q, fresh.target_m + np.array([0, 0, p.lift_m]))
-            if out["feels_held"]:
-                goal = np.array([goal_xy[0], goal_xy[1], fresh.target_m[2]])
-                placed = place_held(ctx, bench, goal, offset,
-                                    PlaceParams(carry_up_m=p.carry_up_m, retract_m=p.retract_m))
-                out["solve_error_m"] = placed["solve_error_m"]
-        world.command_joints("hand", world.groups["hand"].lower_rad)
-        bench.gains = self.transport_gains
-        bench.reach(ctx, np.array(p.arm_rest_rad))
-        bench.gains = self.grasp_gains
-        bench._step(world, int(round(p.settle_s / world.dt_s)))
-        out["stays"] = self._score_resting(world, scene_name)
-        return out
 
 
 def _loggable_slots(wanted: dict, kinds) -> list[dict]:

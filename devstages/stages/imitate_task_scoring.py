@@ -18,6 +18,23 @@ class TaskScoring:
     def _measure_positions(self, world, scene: dict) -> dict:
         return {n: world.truth.object_position(o)[:2].copy() for n, o in scene.items()}
 
+    def _measure_object(self, world, scene_name: str) -> dict:
+        """Where the object truly is and how far it leans (rad between its axis and the vertical),
+        and which robot links touch it: the pick-and-place diagnosis."""
+        pose = world.truth.object_pose(scene_name)
+        tilt = float(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
+        return {"xyz_m": pose[:3, 3].tolist(), "tilt_rad": tilt,
+                "touching": sorted(world.truth.touching(scene_name))}
+
+    def _measure_touch(self, world, scene_name: str, scene: dict) -> dict:
+        """At the reflex: the true palm centre against the object, and which objects the robot
+        touches (the pick diagnosis)."""
+        palm = world.truth.hand_position()
+        obj = world.truth.object_position(scene_name)
+        others = {n: sorted(world.truth.touching(o)) for n, o in scene.items()}
+        return {"palm_minus_object_m": (palm - obj).tolist(),
+                "touching": {n: v for n, v in others.items() if v}}
+
     def _score_layout(self, world, scene, wanted) -> dict:
         true_xy = self._measure_positions(world, scene)
         right, judged = reproduced(true_xy, stated(wanted), tuple(self.params.relation_kinds), 0.03,

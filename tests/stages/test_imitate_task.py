@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 
 from devstages.core.testing import run_single_stage
-from devstages.imitation.placement import (PlanRules, Region, correspondence, plan_step,
-                                           reproduced, robot_displacement, sample_layout,
-                                           stated, target_slots)
+from devstages.imitation.placement import (Clearance, PlanRules, Region, correspondence,
+                                           plan_step, reproduced, robot_displacement,
+                                           sample_layout, stated, target_slots)
 from devstages.imitation.relations import ROBOT, across_the_table, describe
 from devstages.imitation.task_description import TaskDescription
+from devstages.stages.imitate_task_pick import DeferredMemory
 from grasp_fixtures import kinematic_arm_head_map
 
 RULES = PlanRules()
@@ -65,6 +66,69 @@ def test_a_set_up_layout_makes_the_first_key_point_hold_and_objects_correspond()
     described = [{"name": "red sphere", "colour": "red", "shape": "sphere"},
                  {"name": "blue box", "colour": "blue", "shape": "box"}]
     assert correspondence(described, own) == {"red sphere": 1, "blue box": 0}
+
+
+def test_two_moves_are_ordered_so_the_first_does_not_land_on_the_seconds_place():
+    """A pair plan is executed one object at a time: the first must be put down clear of where
+    the second still is (else the hand knocks it away)."""
+    current = {"A": np.array([0.28, -0.20]), "B": np.array([0.28, -0.10])}
+    final = {"A": np.array([0.28, -0.10]), "B": np.array([0.28, -0.20])}  # a swap
+    from devstages.imitation.placement import _feasible_order
+    assert _feasible_order(current, final, ["A", "B"], RULES) is None  # no order is clear
+    final = {"A": np.array([0.28, -0.10]), "B": np.array([0.28, -0.30])}
+    assert _feasible_order(current, final, ["A", "B"], RULES) == ["B", "A"]
+    wanted = target_slots(_relations({"A": (0.5, -0.05), "B": (0.5, -0.2), "C": (0.5, 0.1)},
+                                     ROBOT), ["A", "B", "C"])
+    start = {"A": np.array([0.26, -0.30]), "B": np.array([0.26, -0.04]),
+             "C": np.array([0.26, -0.17])}
+    plan = plan_step(start, wanted, {}, ["A"], REGION, RULES)
+    assert plan is not None
+    layout = dict(start)
+    for name, xy in plan.items():  # in the plan's order, every put-down is clear
+        layout[name] = xy
+        others = [q for n, q in layout.items() if n != name]
+        assert all(np.linalg.norm(xy - q) >= RULES.min_distance_m for q in others)
+    right, judged = reproduced(layout, wanted, RULES.kinds, 0.03)
+    assert right == judged > 0
+
+
+def test_the_hands_keep_out_follows_the_approach_direction():
+    """Beside the object (across the approach) the open jaws and the palm need room; far ahead
+    of it (beyond the jaw tips) a neighbour is out of the way; the frame turns with the yaw."""
+    c = Clearance(side_m=0.085, ahead_m=0.05, near_behind_m=0.065, trail_m=0.065,
+                  trail_side_m=0.05, yaw_nodes=((0.28, -0.2, 0.0), (0.28, -0.04, np.pi / 4)))
+    obj = np.array([0.28, -0.2])
+    assert c.blocks(obj, obj + [0.0, 0.07])        # beside: in the open jaws' way
+    assert not c.blocks(obj, obj + [0.0, 0.09])    # beyond the palm's side
+    assert not c.blocks(obj, obj + [0.06, 0.0])    # ahead, beyond the jaw tips
+    assert c.blocks(obj, obj + [-0.05, 0.0])       # behind: under the palm
+    turned = np.array([0.28, -0.04])               # there the hand points 45 deg to the left
+    assert not c.blocks(turned, turned + 0.06 * np.array([np.cos(np.pi / 4), np.sin(np.pi / 4)]))
+    assert c.blocks(turned, turned + [0.06, 0.0])  # straight ahead is beside the jaws there
+
+
+def test_a_jacobian_is_remembered_only_after_a_grasp_that_held():
+    stored = []
+
+    class Memory:
+        def __len__(self):
+            return len(stored)
+
+        def recall(self, key):
+            return None
+
+        def store(self, key, jacobian):
+            stored.append(key)
+
+    memory = DeferredMemory(Memory())
+    memory.store([1, 2, 3], np.eye(4, 3))
+    assert stored == []
+    memory.discard()  # the grasp did not hold
+    memory.commit()
+    assert stored == []
+    memory.store([1, 2, 3], np.eye(4, 3))
+    memory.commit()  # it held
+    assert len(stored) == 1
 
 
 # ---- one scripted task in the simulator ---------------------------------------------------------
@@ -126,3 +190,17 @@ def test_the_robot_waits_for_the_partners_turn(swap_run):
     m = swap_run.metrics
     assert m["turns_seen_rate"] == 1.0 and m["turn_overlap_s"] == 0.0
     assert 0.0 < m["response_latency_s"] < 2.0
+
+
+def test_the_gate_fails_when_the_robot_cannot_hold_an_object(tmp_path):
+    """The same scripted task with touch sensors that never feel a grasp (an absurd threshold):
+    nothing is carried, the swap is not reproduced, the default gate fails."""
+    products = {"arm_head_map": kinematic_arm_head_map(samples=300),
+                "task_description": _swap_description()}
+    run = run_single_stage("imitate_task", {"tasks": 1, "align_tolerance_px": 1.0,
+                                            "touch_threshold_n": 1e6, "pick_retries": 0,
+                                            "corrections": 0, "turn_taking": False},
+                           scene=SCENE, out_dir=tmp_path, products=products)
+    assert not run.passed
+    assert run.metrics["task_success_rate"] == 0.0
+    assert run.metrics["pick_success_rate"] == 0.0

@@ -1,0 +1,74 @@
+"""Parameters of stage `imitate_task` (imitation of tasks, seed 4.3): the visual grasp's plus
+what the robot reproduces, where it may put objects, how it picks, carries and puts them down,
+and the game of turns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from devstages.core.stage import param
+from devstages.imitation.placement import VIEWPOINTS
+from devstages.stages.visual_grasp import VisualGraspParams
+
+@dataclass(frozen=True)
+class ImitateTaskParams(VisualGraspParams):
+    tasks: int = param(10, min=1, help="randomized tasks: the described demonstrations in turn, "
+                                       "each on a fresh layout of the robot's own objects")
+    compare_open_loop: bool = param(False, help="(unused here) visual_grasp's paired baseline")
+    viewpoint: str = param("demonstrator", choices=VIEWPOINTS,
+                           help="whose relations the robot reproduces in its own frame: the "
+                                "demonstrator's (imitation through its perspective) or its own "
+                                "view of the demonstrator's side (an allocentric copy)")
+    relation_kinds: tuple[str, ...] = param(("lateral", "between"),
+                                            help="relations a key point must reproduce: lateral "
+                                                 "(left of / right of), between (the seed's), "
+                                                 "depth (in front of / behind)")
+    region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
+                                            help="the robot's side of the table, forward range "
+                                                 "(cells outside the arm-head map's palm "
+                                                 "coverage are left out; nearer than 25 cm the "
+                                                 "forearm sweeps over objects and knocks them)")
+    region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
+                                            help="the robot's side of the table, left range")
+    grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
+    reach_margin_m: float = param(-0.02, unit="m",
+                                  help="a cell is reachable when its palm coverage margin is "
+                                       "above this")
+    band_m: float = param(0.012, min=0.0, max=0.05, unit="m",
+                          help="planned relations are kept this far from the relation margin")
+    min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
+                                  help="least distance between object centres in a plan when "
+                                       "hand_clearance is off (the open jaws, the approach)")
+    hand_clearance: bool = param(True, help="plan with the hand's keep-out in the frame of each "
+                                            "object's approach (the open jaws and palm beside "
+                                            "it, the wrist's way in behind it) instead of "
+                                            "min_distance_m all round")
+    keep_out_m: tuple[float, ...] = param(
+        (0.085, 0.05, 0.065, 0.065, 0.05), unit="m",
+        help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
+             "of it, behind it; then the trail behind it (length, side)")
+    corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
+    pick_retries: int = param(1, min=0, max=5,
+                              help="grasps tried again when the touch sensors say the object is "
+                                   "not held (both jaws must press)")
+    turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
+    watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
+                                  help="time between two frames while watching the partner")
+    turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
+                                  help="the robot acts anyway after watching this long")
+    look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
+                                         help="where the robot looks while it watches its "
+                                              "partner")
+    carry_up_m: float = param(0.09, min=0.0, unit="m",
+                              help="carry height above rest height: the carried object and the "
+                                   "hanging jaws clear a 6 cm cylinder on the way")
+    retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
+    absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
+                                        help="an absolute step counts as reproduced when the "
+                                             "moved object is this near its planned place "
+                                             "(truth) and the relations hold")
+    settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
+    transport_speed: float = param(2.0, min=0.5, max=4.0,
+                                   help="VITE gains of the transport moves (lift, carry, lower, "
+                                        "retract, back to rest) over the grasp's: free-space "
+                                        "moves need not creep")

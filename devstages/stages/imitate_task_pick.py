@@ -1,0 +1,143 @@
+"""Pick and place for `imitate_task`: find the object with the eyes, grasp it (arm-head map to
+the vicinity, Broyden visual servoing, reflex grasp: contact and friction), feel whether it is
+held, try again if not, and put it down where the plan says (`control.place`).
+
+Where the robot believes an object is: `Perceived.position_m`, the fixation point corrected by
+what babbling taught (the near-space map's estimate, ~1 cm under realistic sensing). The
+arm-head map's own estimate (`target_m`) is as good only inside the map's coverage: on the far
+side of the robot's table (x > 0.30 m on baltazar) it stays where the babbled postures end.
+
+A pick that the touch sensors say did not hold (both jaws must press) is let go and tried again
+from a fresh look (`pick_retries`): the infant's "restart the grasp". The servo's refined image
+Jacobian is remembered only after a grasp that held, so one that went wrong (a neighbour touched,
+the table scraped) does not mislead the next servo near there.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from devstages.control.place import PlaceParams, held_offset, place_held
+
+
+class DeferredMemory:
+    """The servo's Jacobian memory with its `store` held back until `commit` (after a grasp the
+    touch sensors say holds): a servo that ended on a neighbour or on the table refined a
+    Jacobian for a movement that went wrong."""
+
+    def __init__(self, memory) -> None:
+        self.memory = memory
+        self.pending: list[tuple] = []
+
+    def __len__(self) -> int:
+        return len(self.memory)
+
+    def recall(self, key):
+        return self.memory.recall(key)
+
+    def store(self, key, jacobian) -> None:
+        self.pending.append((np.array(key, float), np.array(jacobian, float)))
+
+    def commit(self) -> None:
+        for key, jac in self.pending:
+            self.memory.store(key, jac)
+        self.pending = []
+
+    def discard(self) -> None:
+        self.pending = []
+
+
+def believed_position(seen) -> np.ndarray:
+    """The robot's best 3-D estimate of a perceived object (own arm frame)."""
+    return np.asarray(seen.position_m if seen.position_m is not None else seen.target_m, float)
+
+
+def feels_held(touch: dict[str, float], threshold_n: float) -> bool:
+    """Both jaws press on something: the object is between them."""
+    return min(touch.get("fingers", 0.0), touch.get("thumb", 0.0)) > threshold_n
+
+
+class PickAndPlace:
+    """Mixed into ImitateTaskStage (uses self.params, self.bench, self.servo, self.memory,
+    self.transport_gains, self.grasp_gains, self.reachable and the `_measure*` functions)."""
+
+    def _pick(self, ctx, scene_name, colour, seen, out) -> tuple[object | None, np.ndarray | None]:
+        """Grasp until the touch says held (or the retries run out); (perceived, held offset in
+        the palm's frame) when held, else (None, None)."""
+        p, world, bench = self.params, ctx.world, self.bench
+        out["attempts"] = []
+        for attempt in range(1 + p.pick_retries):
+            # foveate it again from where the eyes last saw it: the servo needs the head where
+            # it is fixating the object now (a head sent back to an old reading is off by the
+            # encoder noise), and a failed grasp may have pushed it
+            fresh = bench.perceive(ctx, colour, neck=seen.neck_rad, eyes=seen.eyes_rad)
+            if fresh is None:
+                break
+            where = believed_position(fresh)
+            if not self.reachable(where):  # fallen off, or pushed out of the robot's reach
+                out["out_of_reach"] = True
+                break
+            out["found"] = True
+            seen = fresh
+            world.command_joints("hand", world.groups["hand"].lower_rad)
+            _, pre, via, _ = bench.grasp_plan(where)
+            bench.reach_pregrasp(ctx, pre, via)
+            servo = self.servo.run(ctx, 0, fresh, pre)
+            record = {k: servo.get(k) for k in ("touched", "aligned", "touched_by",
+                                                "final_alignment_px", "servo_steps")}
+            record["at_touch"] = self._measure_touch(world, scene_name, self._scene)
+            out["attempts"].append(record)
+            if servo["touched"]:
+                out["touched"] = True
+                bench.close_lift_hold(ctx, servo["touch_step"])
+                record["felt"] = dict(world.touch())
+                if feels_held(record["felt"], p.touch_threshold_n):
+                    self.memory.commit()
+                    q = world.read_joints("arm")
+                    lifted = where + np.array([0.0, 0.0, p.lift_m])
+                    return fresh, held_offset(bench.hand_chain, q, lifted)
+            self.memory.discard()
+            self._let_go(ctx)
+        return None, None
+
+    def _let_go(self, ctx) -> None:
+        """After a grasp that did not hold: open, up out of the objects, back to rest."""
+        p, world, bench = self.params, ctx.world, self.bench
+        world.command_joints("hand", world.groups["hand"].lower_rad)
+        bench._step(world, int(round(0.2 / world.dt_s)))
+        f = bench.family
+        here = f.servo_of(world.read_joints("arm"))
+        up, _ = f.solve(f.hand_position(here) + np.array([0.0, 0.0, p.via_height_m]), here)
+        bench.gains = self.transport_gains
+        bench.reach(ctx, f.posture(up))
+        bench.reach(ctx, np.array(p.arm_rest_rad))
+        bench.gains = self.grasp_gains
+
+    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy) -> dict:
+        """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
+        p, world, bench = self.params, ctx.world, self.bench
+        out = {"object": scene_name, "found": False, "touched": False, "held": False,
+               "feels_held": False, "goal_xy": [float(v) for v in goal_xy],
+               "phases": {"before": self._measure_object(world, scene_name)}}
+        fresh, offset = self._pick(ctx, scene_name, colour, seen, out)
+        if fresh is not None:
+            out["feels_held"] = True
+            out["held"] = self._score_held(world, scene_name)
+            out["phases"]["lifted"] = self._measure_object(world, scene_name)
+            bench.gains = self.transport_gains
+            where = believed_position(fresh)
+            goal = np.array([goal_xy[0], goal_xy[1], where[2]])
+            placed = place_held(
+                ctx, bench, goal, offset,
+                PlaceParams(carry_up_m=p.carry_up_m, retract_m=p.retract_m),
+                measure=lambda phase: out["phases"].__setitem__(
+                    phase, self._measure_object(world, scene_name)))
+            out["solve_error_m"] = placed["solve_error_m"]
+        world.command_joints("hand", world.groups["hand"].lower_rad)
+        bench.gains = self.transport_gains
+        bench.reach(ctx, np.array(p.arm_rest_rad))
+        bench.gains = self.grasp_gains
+        bench._step(world, int(round(p.settle_s / world.dt_s)))
+        out["stays"] = self._score_resting(world, scene_name)
+        out["phases"]["settled"] = self._measure_object(world, scene_name)
+        return out

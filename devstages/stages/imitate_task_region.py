@@ -1,0 +1,78 @@
+"""Where the robot of `imitate_task` can put its objects and pick them up again: the placement
+cells inside the arm-head map's babbled palm coverage (where its eyes' estimates are calibrated)
+whose grasp and carry postures its own arm model solves, and the direction the hand approaches
+from at each (for the hand's keep-out around an object, `placement.Clearance`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from devstages.imitation.placement import Region
+
+NODE_M = 0.02  # lattice of the reachability and approach-direction look-ups (smooth over the table)
+
+
+class ReachableRegion:
+    """Mixed into ImitateTaskStage (uses self.params, self.bench)."""
+
+    def _reachable_region(self, ctx) -> Region:
+        """The placement cells the robot can reach: inside the arm-head map's babbled palm
+        coverage (where its eyes' estimates are calibrated) and where its own arm model puts the
+        grasp and the carry postures (an object's resting height, and carry_up_m above)."""
+        p, world = self.params, ctx.world
+        full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
+        self._table_z_m = world.experimenter.table_top_z_m() or 0.0
+        self._margins: dict[tuple, float] = {}
+        self._nodes = self._posture_nodes(full)
+        cells = [tuple(float(v) for v in c) for c in full.grid()
+                 if self._nodes.get(self._node(c), (False,))[0]
+                 and (self.bench.map is None or self._palm_margin(c) > p.reach_margin_m)]
+        return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
+
+    @staticmethod
+    def _node(xy) -> tuple[int, int]:
+        return (round(float(xy[0]) / NODE_M), round(float(xy[1]) / NODE_M))
+
+    def _posture_nodes(self, region: Region) -> dict[tuple, tuple[bool, float]]:
+        """(solvable, approach yaw) on a NODE_M lattice over the region, own kinematics: the palm
+        over an object's centre (grasp_height_m up) and carry_up_m above that."""
+        p, f = self.params, self.bench.family
+        z = self._table_z_m + 0.025 + p.grasp_height_m
+        xs = np.arange(round(region.x_m[0] / NODE_M), round(region.x_m[1] / NODE_M) + 1)
+        ys = np.arange(round(region.y_m[0] / NODE_M), round(region.y_m[1] / NODE_M) + 1)
+        out, row_start = {}, f.servo_of(self.bench.family_start())
+        for i in xs:
+            warm = row_start
+            for j in ys:
+                xy = (i * NODE_M, j * NODE_M)
+                low, e_low = f.solve(np.array([*xy, z]), warm, iterations=15, tolerance_m=1e-3)
+                high, e_high = f.solve(np.array([*xy, z + p.carry_up_m]), low, iterations=15,
+                                       tolerance_m=1e-3)
+                axis = f.approach_axis(low)
+                out[(int(i), int(j))] = (max(e_low, e_high) < 0.005,
+                                         float(np.arctan2(axis[1], axis[0])))
+                warm = low
+                if j == ys[0]:
+                    row_start = low
+        return out
+
+    def _palm_margin(self, xy) -> float:
+        """The arm-head map's palm coverage margin over (x, y) at a grasp's palm height, asked on
+        a 2 cm lattice (the coverage is smooth), nearest node."""
+        lattice = 0.02
+        node = (round(xy[0] / lattice), round(xy[1] / lattice))
+        if node not in self._margins:
+            z = self._table_z_m + 0.025 + self.params.grasp_height_m
+            self._margins[node] = float(self.bench.map.palm_coverage_margin(
+                np.array([node[0] * lattice, node[1] * lattice, z]), self.bench.marker_chain,
+                self.bench.hand_chain))
+        return self._margins[node]
+
+    def reachable(self, where_m) -> bool:
+        """An object the robot can try to pick: on its table (not fallen off) and inside what
+        its arm-head map covers, with the region's slack."""
+        if abs(where_m[2] - self._table_z_m) > 0.1:
+            return False
+        if self.bench.map is None:
+            return self.region.contains(where_m[:2])
+        return self._palm_margin(where_m[:2]) > self.params.reach_margin_m - 0.02
