@@ -288,3 +288,26 @@ def correspondence(described: list[dict], own: list[dict]) -> dict[str, int]:
                     free.remove(i)
                     break
     return out
+
+
+def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: Region,
+             rules: PlanRules, rng: np.random.Generator, samples: int = 40
+             ) -> dict[str, np.ndarray] | None:
+    """The last resort when no one or two objects can be moved: a new place for every object (a
+    layout as the experimenter's set-up draws them), the one of `samples` draws whose objects
+    move least in total and can be put down one after the other, in that order."""
+    names = sorted(current)
+    best, best_cost = None, np.inf
+    for _ in range(samples):
+        try:
+            layout = sample_layout(rng, names, wanted, region, rules, restarts=20)
+        except ValueError:
+            return None
+        moved = [n for n in names if np.linalg.norm(layout[n] - current[n]) > 1e-6]
+        c = float(sum(np.linalg.norm(layout[n] - current[n]) for n in moved))
+        if c >= best_cost:
+            continue
+        order = _feasible_order(current, layout, moved, rules)
+        if order is not None:
+            best, best_cost = {n: layout[n] for n in order}, c
+    return best

@@ -36,9 +36,9 @@ from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.multimodal import ReachingGains
 from devstages.core.stage import Stage
-from devstages.imitation.placement import (KINDS, Clearance, PlanRules, correspondence, plan_step,
-                                           reproduced, robot_displacement, sample_layout, stated,
-                                           target_slots)
+from devstages.imitation.placement import (KINDS, Clearance, PlanRules, correspondence, plan_all,
+                                           plan_step, reproduced, robot_displacement,
+                                           sample_layout, stated, target_slots)
 from devstages.imitation.relations import Viewer
 from devstages.stages.imitate_task_params import ImitateTaskParams
 from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
@@ -297,6 +297,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             plan = plan_step(own_xy, wanted, preferred, movers, self.region, self.rules)
             if plan is None:  # no room for the side-by-side pairs too: the stated relations
                 plan = plan_step(own_xy, required, preferred, movers, self.region, self.rules)
+            if plan is None and p.move_all:  # every object to a new place
+                plan = plan_all(own_xy, required, self.region, self.rules, ctx.rng)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},

@@ -39,7 +39,7 @@ class ImitateTaskParams(VisualGraspParams):
     min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
                                   help="least distance between object centres in a plan when "
                                        "hand_clearance is off (the open jaws, the approach)")
-    hand_clearance: bool = param(True, help="plan with the hand's keep-out in the frame of each "
+    hand_clearance: bool = param(False, help="plan with the hand's keep-out in the frame of each "
                                             "object's approach (the open jaws and palm beside "
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
@@ -47,6 +47,8 @@ class ImitateTaskParams(VisualGraspParams):
         (0.085, 0.05, 0.065, 0.065, 0.05), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
              "of it, behind it; then the trail behind it (length, side)")
+    move_all: bool = param(False, help="when no one or two objects can be moved to make a key "
+                                       "point hold, move every object (more picks)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "
