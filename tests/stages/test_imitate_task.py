@@ -6,7 +6,7 @@ import pytest
 
 from devstages.core.testing import run_single_stage
 from devstages.imitation.placement import (Clearance, PlanRules, Region, correspondence,
-                                           plan_step, reproduced, robot_displacement,
+                                           plan_all, plan_step, reproduced, robot_displacement,
                                            sample_layout, stated, target_slots)
 from devstages.imitation.relations import ROBOT, across_the_table, describe
 from devstages.imitation.task_description import TaskDescription
@@ -90,6 +90,24 @@ def test_two_moves_are_ordered_so_the_first_does_not_land_on_the_seconds_place()
         assert all(np.linalg.norm(xy - q) >= RULES.min_distance_m for q in others)
     right, judged = reproduced(layout, wanted, RULES.kinds, 0.03)
     assert right == judged > 0
+
+
+def test_a_row_reversed_needs_every_object_moved_and_plan_all_orders_the_moves():
+    wanted = stated(target_slots(_relations({"A": (0.5, -0.25), "B": (0.5, -0.15),
+                                             "C": (0.5, -0.05)}, ROBOT), ["A", "B", "C"]))
+    start = {"A": np.array([0.30, -0.04]), "B": np.array([0.30, -0.16]),
+             "C": np.array([0.30, -0.28])}
+    region = Region((0.25, 0.34), (-0.30, -0.02))  # the stage's default side of the table
+    assert plan_step(start, wanted, {}, ["A"], region, RULES) is None  # two moves cannot
+    plan = plan_all(start, wanted, region, RULES, np.random.default_rng(0))
+    assert plan is not None and set(plan) == {"A", "B", "C"}
+    layout = dict(start)
+    for name, xy in plan.items():
+        layout[name] = xy
+        assert all(np.linalg.norm(xy - q) >= RULES.min_distance_m
+                   for n, q in layout.items() if n != name)
+    right, judged = reproduced(layout, wanted, RULES.kinds, 0.03)
+    assert right == judged == len(wanted)
 
 
 def test_the_hands_keep_out_follows_the_approach_direction():
