@@ -47,7 +47,7 @@ class ImitateTaskParams(VisualGraspParams):
         (0.085, 0.05, 0.065, 0.065, 0.05), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
              "of it, behind it; then the trail behind it (length, side)")
-    move_all: bool = param(False, help="when no one or two objects can be moved to make a key "
+    move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
