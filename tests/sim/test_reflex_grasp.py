@@ -36,11 +36,13 @@ def test_grasp_family_keeps_the_orientation_and_solves_positions():
             assert np.abs(family._orientation_residual(family.posture(servo))).max() < 1e-5
 
 
+BLOCK_SCENE = SceneConfig(image=ImageConfig(width_px=64, height_px=48), objects=(
+    ObjectConfig(name="block", shape="box", colour="green", size_m=0.04,
+                 position_m=(0.30, -0.18, 0.0)),))
+
+
 def test_a_block_at_a_fixed_place_is_grasped_on_touch_and_lifted():
-    scene = SceneConfig(image=ImageConfig(width_px=64, height_px=48), objects=(
-        ObjectConfig(name="block", shape="box", colour="green", size_m=0.04,
-                     position_m=(0.30, -0.18, 0.0)),))
-    with World.open(scene, BALTAZAR, seed=0) as world:
+    with World.open(BLOCK_SCENE, BALTAZAR, seed=0) as world:
         ctx = _ctx(world)
         bench = GraspBench(GraspBenchParams(), ctx)
         start = bench._setup_trial(world, "block", 0.30, -0.18)
@@ -65,10 +67,7 @@ def test_a_block_at_a_fixed_place_is_grasped_on_touch_and_lifted():
 def test_a_grasp_that_closes_on_nothing_is_felt_and_not_lifted():
     """Jaws closed 12 cm beside the block: no squeeze, so (lift_empty False) no lift; withdraw
     takes the open hand back to rest without moving the block."""
-    scene = SceneConfig(image=ImageConfig(width_px=64, height_px=48), objects=(
-        ObjectConfig(name="block", shape="box", colour="green", size_m=0.04,
-                     position_m=(0.30, -0.18, 0.0)),))
-    with World.open(scene, BALTAZAR, seed=0) as world:
+    with World.open(BLOCK_SCENE, BALTAZAR, seed=0) as world:
         ctx = _ctx(world)
         bench = GraspBench(GraspBenchParams(), ctx)
         start = bench._setup_trial(world, "block", 0.30, -0.18)
