@@ -5,9 +5,9 @@
 # visual control. Level 3, imitation: it watches the demonstrator across the table move objects
 # around and describes the task by its key points (seed 4.3), then plays the reaching-imitation
 # game in turns: it predicts the goal of the demonstrator's reach and reaches for it too (seed
-# 2.6, section 3). Reproducing a watched task is configs/imitate_task.yaml (it fails its gate
-# yet). Under configs/pathway_realistic.yaml every stage passed on seeds 0, 1, 2 and 4; visual grasp
-# fails on seed 5 (17/20) and observe_task on seed 3 (recall 0.85): see the README.
+# 2.6, section 3). Reproducing a watched task is configs/imitate_task.yaml (it passes its gate
+# on some seeds only). Under configs/pathway_realistic.yaml and configs/pathway_noisiest.yaml:
+# see the README's "Realistic sensing" for the seeds measured.
 name: pathway
 seed: 0
 robot: baltazar
