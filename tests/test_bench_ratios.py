@@ -4,9 +4,11 @@ from devstages.bench.runner import DEFAULT_CURRICULA, noise_ratios
 
 
 def test_realistic_profile_is_benched_and_its_cost_is_a_ratio():
-    assert "pathway_realistic.yaml" in DEFAULT_CURRICULA
+    assert {"pathway_realistic.yaml", "pathway_noisiest.yaml"} <= set(DEFAULT_CURRICULA)
     ratios = noise_ratios({"pathway_run_wall_s": 40.0, "pathway_realistic_run_wall_s": 60.0,
                            "pathway_run_cpu_s": 30.0, "pathway_realistic_run_cpu_s": 36.0})
     assert ratios == {"pathway_realistic_over_pathway_wall_ratio": 1.5,
                       "pathway_realistic_over_pathway_cpu_ratio": 1.2}
     assert noise_ratios({"pathway_run_wall_s": 40.0}) == {}
+    assert noise_ratios({"pathway_run_cpu_s": 30.0, "pathway_noisiest_run_cpu_s": 45.0}) == \
+        {"pathway_noisiest_over_pathway_cpu_ratio": 1.5}

@@ -1,8 +1,9 @@
 """`devstages bench`: figures that matter, measured, printed as a table (never asserted in tests).
 
-It times whole runs of configs/quick.yaml, configs/pathway.yaml and configs/pathway_realistic.yaml
-(the same pathway under encoder and pixel noise and an erred self-model; the issue allows noise
-at most 2x the clean time, so the ratio is reported), each of their stages (wall and CPU time,
+It times whole runs of configs/quick.yaml, configs/pathway.yaml, configs/pathway_realistic.yaml
+(the same pathway under encoder and pixel noise and an erred self-model) and
+configs/pathway_noisiest.yaml (the top of the noise range: the issue allows noise at most 2x the
+clean time, so both ratios are reported), each of their stages (wall and CPU time,
 stereo pairs rendered), their log sizes, and asks each
 area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
 """
@@ -57,7 +58,7 @@ def curriculum_figures(config: Path) -> dict[str, float]:
 
 
 # (noisy curriculum, its clean counterpart): the noisy one's cost is reported as a ratio
-NOISE_PAIRS = (("pathway_realistic", "pathway"),)
+NOISE_PAIRS = (("pathway_realistic", "pathway"), ("pathway_noisiest", "pathway"))
 
 
 def noise_ratios(figures: dict[str, float]) -> dict[str, float]:
@@ -78,7 +79,8 @@ def _sim_seconds(log: Path) -> float:
     return events[-1].log_time_ns / 1e9 if events else 0.0
 
 
-DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml")
+DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml",
+                     "pathway_noisiest.yaml")
 
 
 def collect(config: Path | None) -> dict[str, float]:
