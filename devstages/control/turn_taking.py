@@ -53,6 +53,7 @@ class PartnerWatcher:
     _window: list[tuple[float, np.ndarray]] = field(default_factory=list)
     _arrival_m: np.ndarray | None = None
     _sight: np.ndarray | None = None  # unit line of sight to the hand (None: plain distances)
+    _rest_weight: float | None = None  # the along-sight weight while learning the rest place
 
     def reset(self) -> None:
         self.phase = "unknown"
@@ -62,18 +63,26 @@ class PartnerWatcher:
         self._window = []
         self._arrival_m = None
         self._sight = None
+        self._rest_weight = None
 
-    def _distance(self, a: np.ndarray, b: np.ndarray) -> float:
+    def _distance(self, a: np.ndarray, b: np.ndarray, weight: float | None = None) -> float:
         """|a - b| with its along-sight part weighted by `depth_weight` (plain without a view)."""
         d = np.asarray(a, float) - np.asarray(b, float)
         if self._sight is None:
             return float(np.linalg.norm(d))
         along = float(d @ self._sight)
         across = d - along * self._sight
-        return float(np.sqrt(across @ across + (self.depth_weight * along) ** 2))
+        w = self.depth_weight if weight is None else weight
+        return float(np.sqrt(across @ across + (w * along) ** 2))
 
     def _still(self, t_s: float, hand: np.ndarray) -> bool:
-        """Stillness from positions, not from the (noisier) velocity estimate."""
+        """Stillness from positions, not from the (noisier) velocity estimate. While the rest
+        place is learnt or refreshed (nothing moves then but the stereo noise), the along-sight
+        part is weighed as the eyes' baseline says it errs, when that is less than
+        `depth_weight`: under 0.01 rad encoders and 10 grey levels a resting hand 0.65 m away
+        jumps 10-15 cm in depth from frame to frame, was never still at 0.25, and the rest place
+        was learnt at the first goal. Once the partner acts, `depth_weight` again: a hand coming
+        home along the sight must not look still."""
         self._window.append((float(t_s), hand))
         while len(self._window) > 1 and t_s - self._window[1][0] >= self.still_s:
             self._window.pop(0)  # keep one sample at least still_s old
@@ -81,7 +90,8 @@ class PartnerWatcher:
             return False
         points = np.array([p for _, p in self._window])
         centre = points.mean(axis=0)
-        spread = np.sqrt(np.mean([self._distance(p, centre) ** 2 for p in points]))
+        weight = self._rest_weight if self.phase in ("unknown", "rest") else None
+        spread = np.sqrt(np.mean([self._distance(p, centre, weight) ** 2 for p in points]))
         return float(spread) <= self.still_radius_m
 
     def _plain_spread(self) -> float:
@@ -91,9 +101,11 @@ class PartnerWatcher:
         return float(np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1))))
 
     def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True,
-               view_from_m=None) -> str | None:
+               view_from_m=None, baseline_m: float | None = None) -> str | None:
         """One observation of the hand (the robot's estimate); returns the event it caused.
-        `view_from_m`: where the eyes are (the robot's model), to discount stereo depth."""
+        `view_from_m`: where the eyes are (the robot's model), to discount stereo depth;
+        `baseline_m`: the distance between the eyes (stereo depth errs range/baseline times
+        more than the direction)."""
         if hand_m is None:
             return None
         hand = np.asarray(hand_m, dtype=float)
@@ -101,6 +113,8 @@ class PartnerWatcher:
             sight = hand - np.asarray(view_from_m, dtype=float)
             norm = float(np.linalg.norm(sight))
             self._sight = sight / norm if norm > 1e-6 else None
+            self._rest_weight = min(self.depth_weight, float(baseline_m) / (np.sqrt(2.0) * norm)) \
+                if baseline_m and norm > 1e-6 else None
         still = self._still(t_s, hand)
         settled_m = np.mean([p for _, p in self._window], axis=0)  # mean of the still window
         away = self.rest_m is not None and self._distance(hand, self.rest_m) > self.leave_m

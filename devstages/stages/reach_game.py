@@ -174,8 +174,9 @@ class RobotPlayer:
         if hand.active:
             left, right = self.head.eye_poses(q_neck, q_eyes)
             eyes_m = 0.5 * (left[:3, 3] + right[:3, 3])  # stereo errs along the sight from here
-            event = self.partner.update(t, hand.position_m, hand.velocity_m_s, hand.seen,
-                                        view_from_m=eyes_m)
+            event = self.partner.update(
+                t, hand.position_m, hand.velocity_m_s, hand.seen, view_from_m=eyes_m,
+                baseline_m=float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
         own_turn = self.phase != "watch"  # looking at its own goal, not at the partner
         if event == "turn_start" and not own_turn:
             self.partner_turn_seen = True

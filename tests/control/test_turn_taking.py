@@ -77,6 +77,27 @@ def test_depth_jitter_along_the_sight_is_discounted_given_the_eyes():
     assert [e for _, e in turn.events] == ["turn_start", "arrived", "turn_end"]
 
 
+def test_a_rest_in_the_noisiest_depth_is_learnt_as_the_eyes_baseline_says():
+    """Under 0.01 rad encoders and 10 grey levels a resting hand's depth jumps by ~10 cm (std;
+    pathway_noisiest seed 3) and the robot sees it rest for a moment only before the reach. With
+    the fixed along-sight weight it is often not still there: the rest place was learnt at the
+    goal and every later turn misread (goal accuracy 0.3). Learnt with the weight the eyes'
+    baseline gives, each of ten turns starts from rest, during the reach's first half."""
+    seen_from_rest = {"fixed": 0, "baseline": 0}
+    for seed in range(10):
+        path = ([REST] * 8 + _segment(REST, GOAL, 1.2) + [GOAL] * 12 + _segment(GOAL, REST, 1.2)
+                + [REST] * 20)
+        path = _depth_jitter(path, 0.12, np.random.default_rng(seed))
+        for name, extra in (("fixed", {}), ("baseline", {"baseline_m": 0.07})):
+            watcher = PartnerWatcher()
+            for k, p in enumerate(path):
+                watcher.update(k * DT, p, view_from_m=EYES, **extra)
+            first_t, first = watcher.events[0] if watcher.events else (None, None)
+            seen_from_rest[name] += first == "turn_start" and 0.4 < first_t < 1.6
+    assert seen_from_rest["baseline"] == 10
+    assert seen_from_rest["fixed"] <= 7
+
+
 def test_policy_waits_for_the_turn_or_anticipates():
     watcher = PartnerWatcher()
     watcher.phase = "acting"
