@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -202,3 +203,18 @@ class ExitStage(Stage):
 
 
 TABLE["exiter"] = ExitStage
+
+
+@contextmanager
+def registered_stages(stages: dict):
+    """Stages added to the registry for the block only (for module-scoped fixtures, which
+    cannot use the function-scoped monkeypatch)."""
+    from devstages.stages import registry
+
+    saved = dict(registry.STAGES)
+    registry.STAGES.update(stages)
+    try:
+        yield registry.STAGES
+    finally:
+        registry.STAGES.clear()
+        registry.STAGES.update(saved)

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from devstages.cli import main
-from devstages.stages import registry
-from fake_stages import TABLE, LearnerStage
+from fake_stages import TABLE, LearnerStage, registered_stages
 
 CONFIG = """
 name: tiny
@@ -71,13 +70,8 @@ class PlotterStage(LearnerStage):
 def tiny_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     (tmp / "c.yaml").write_text(CONFIG)
-    saved = dict(registry.STAGES)
-    registry.STAGES.update(TABLE, plotter=PlotterStage)
-    try:
+    with registered_stages({**TABLE, "plotter": PlotterStage}):
         assert main(["run", str(tmp / "c.yaml"), "--out", str(tmp / "run"), "--quiet"]) == 1
-    finally:
-        registry.STAGES.clear()
-        registry.STAGES.update(saved)
     return tmp / "run"
 
 

@@ -14,8 +14,7 @@ import pytest
 from devstages.cli import main
 from devstages.record.images import decode_image
 from devstages.record.reader import read_log
-from devstages.stages import registry
-from fake_stages import WiggleStage
+from fake_stages import WiggleStage, registered_stages
 
 MCAPCHECK = Path(__file__).resolve().parents[3] / "shared" / "tools" / "mcapcheck" / "mcapcheck"
 CONFIG = """
@@ -54,15 +53,10 @@ class BelieverStage(WiggleStage):
 def scene_run(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("scene")
     (tmp / "c.yaml").write_text(CONFIG)
-    saved = dict(registry.STAGES)
-    registry.STAGES["believer"] = BelieverStage
-    try:
+    with registered_stages({"believer": BelieverStage}):
         assert main(["run", str(tmp / "c.yaml"), "--out", str(tmp / "run"), "--quiet"]) == 0
         assert main(["run", str(tmp / "c.yaml"), "--out", str(tmp / "raw"), "--quiet",
                      "--set", "log.image_format=raw"]) == 0
-    finally:
-        registry.STAGES.clear()
-        registry.STAGES.update(saved)
     return tmp
 
 
@@ -142,11 +136,8 @@ def test_layout_names_topics_the_log_has(scene_run):
     from devstages.config.loader import load_config
     from devstages.record.layout import foxglove_layout, layout_text
 
-    registry.STAGES["believer"] = BelieverStage
-    try:
+    with registered_stages({"believer": BelieverStage}):
         layout = foxglove_layout(load_config(scene_run / "c.yaml"))
-    finally:
-        del registry.STAGES["believer"]
     log = read_log(scene_run / "run" / "run.mcap")
     panels = layout["configById"]
     named = {p["imageMode"]["imageTopic"] for p in panels.values() if "imageMode" in p}
