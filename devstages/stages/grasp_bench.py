@@ -324,12 +324,12 @@ class GraspBench:
         t = world.touch()
         return min(t.get("fingers", 0.0), t.get("thumb", 0.0)) > self.p.touch_threshold_n
 
-    def withdraw(self, ctx, up_m: float) -> None:
-        """After a grasp the hand felt fail: open it, raise it `up_m` from where it is (clear of
-        the object), and return the arm to its rest posture, out of the eyes' view."""
+    def withdraw(self, ctx, up_m: float, open_s: float = 0.3) -> None:
+        """After a grasp the hand felt fail: open it (for `open_s`), raise it `up_m` from where it
+        is (clear of the object), and return the arm to its rest posture, out of the eyes' view."""
         world = ctx.world
         world.command_joints("hand", world.groups["hand"].lower_rad)
-        self._step(world, int(round(0.3 / world.dt_s)))
+        self._step(world, int(round(open_s / world.dt_s)))
         servo = self.family.servo_of(world.read_joints("arm"))
         if up_m > 0.0:
             up, _ = self.family.solve(self.family.hand_position(servo)

@@ -52,11 +52,6 @@ def believed_position(seen) -> np.ndarray:
     return np.asarray(seen.position_m if seen.position_m is not None else seen.target_m, float)
 
 
-def feels_held(touch: dict[str, float], threshold_n: float) -> bool:
-    """Both jaws press on something: the object is between them."""
-    return min(touch.get("fingers", 0.0), touch.get("thumb", 0.0)) > threshold_n
-
-
 class PickAndPlace:
     """Mixed into ImitateTaskStage (uses self.params, self.bench, self.servo, self.memory,
     self.transport_gains, self.grasp_gains, self.reachable and the `_measure*` functions)."""
@@ -91,7 +86,7 @@ class PickAndPlace:
                 out["touched"] = True
                 bench.close_lift_hold(ctx, servo["touch_step"])
                 record["felt"] = dict(world.touch())
-                if feels_held(record["felt"], p.touch_threshold_n):
+                if bench.feels_held(world):
                     self.memory.commit()
                     q = world.read_joints("arm")
                     lifted = where + np.array([0.0, 0.0, p.lift_m])
@@ -102,16 +97,9 @@ class PickAndPlace:
 
     def _let_go(self, ctx) -> None:
         """After a grasp that did not hold: open, up out of the objects, back to rest."""
-        p, world, bench = self.params, ctx.world, self.bench
-        world.command_joints("hand", world.groups["hand"].lower_rad)
-        bench._step(world, int(round(0.2 / world.dt_s)))
-        f = bench.family
-        here = f.servo_of(world.read_joints("arm"))
-        up, _ = f.solve(f.hand_position(here) + np.array([0.0, 0.0, p.via_height_m]), here)
-        bench.gains = self.transport_gains
-        bench.reach(ctx, f.posture(up))
-        bench.reach(ctx, np.array(p.arm_rest_rad))
-        bench.gains = self.grasp_gains
+        self.bench.gains = self.transport_gains
+        self.bench.withdraw(ctx, self.params.via_height_m, open_s=0.2)
+        self.bench.gains = self.grasp_gains
 
     def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy) -> dict:
         """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
