@@ -34,6 +34,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from devstages.perception.multi_tracker import StereoView
+
 RESPONSES = ("turn", "anticipate")
 
 
@@ -101,20 +103,22 @@ class PartnerWatcher:
         return float(np.sqrt(np.mean(np.sum((points - points.mean(axis=0)) ** 2, axis=1))))
 
     def update(self, t_s: float, hand_m, hand_velocity_m_s=None, seen: bool = True,
-               view_from_m=None, baseline_m: float | None = None) -> str | None:
+               view_from_m=None, stereo: StereoView | None = None) -> str | None:
         """One observation of the hand (the robot's estimate); returns the event it caused.
         `view_from_m`: where the eyes are (the robot's model), to discount stereo depth;
-        `baseline_m`: the distance between the eyes (stereo depth errs range/baseline times
-        more than the direction)."""
+        `stereo`: both eyes (instead of `view_from_m`), so that the rest place is learnt with
+        the along-sight part weighed by the stereo depth/lateral error ratio."""
         if hand_m is None:
             return None
         hand = np.asarray(hand_m, dtype=float)
+        if stereo is not None:
+            view_from_m = stereo.centre_m
         if view_from_m is not None:
             sight = hand - np.asarray(view_from_m, dtype=float)
             norm = float(np.linalg.norm(sight))
             self._sight = sight / norm if norm > 1e-6 else None
-            self._rest_weight = min(self.depth_weight, float(baseline_m) / (np.sqrt(2.0) * norm)) \
-                if baseline_m and norm > 1e-6 else None
+            self._rest_weight = min(self.depth_weight, 1.0 / stereo.depth_ratio(hand)) \
+                if stereo is not None and norm > 1e-6 else None
         still = self._still(t_s, hand)
         settled_m = np.mean([p for _, p in self._window], axis=0)  # mean of the still window
         away = self.rest_m is not None and self._distance(hand, self.rest_m) > self.leave_m

@@ -29,6 +29,7 @@ from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
 from devstages.control.vite import Vite
 from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
+from devstages.perception.multi_tracker import StereoView
 from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
 from devstages.stages.reach_game_body import blocked_joint, bounded_at
@@ -173,10 +174,9 @@ class RobotPlayer:
         event = None
         if hand.active:
             left, right = self.head.eye_poses(q_neck, q_eyes)
-            eyes_m = 0.5 * (left[:3, 3] + right[:3, 3])  # stereo errs along the sight from here
             event = self.partner.update(
-                t, hand.position_m, hand.velocity_m_s, hand.seen, view_from_m=eyes_m,
-                baseline_m=float(np.linalg.norm(left[:3, 3] - right[:3, 3])))
+                t, hand.position_m, hand.velocity_m_s, hand.seen,
+                stereo=StereoView(left[:3, 3], right[:3, 3]))
         own_turn = self.phase != "watch"  # looking at its own goal, not at the partner
         if event == "turn_start" and not own_turn:
             self.partner_turn_seen = True

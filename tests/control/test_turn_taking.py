@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
+from devstages.perception.multi_tracker import StereoView
 from devstages.sim.demonstrator import min_jerk
 
 DT = 0.05
@@ -88,10 +89,11 @@ def test_a_rest_in_the_noisiest_depth_is_learnt_as_the_eyes_baseline_says():
         path = ([REST] * 8 + _segment(REST, GOAL, 1.2) + [GOAL] * 12 + _segment(GOAL, REST, 1.2)
                 + [REST] * 20)
         path = _depth_jitter(path, 0.12, np.random.default_rng(seed))
-        for name, extra in (("fixed", {}), ("baseline", {"baseline_m": 0.07})):
+        eyes = StereoView(EYES - [0.0, 0.035, 0.0], EYES + [0.0, 0.035, 0.0])  # 7 cm apart
+        for name, extra in (("fixed", {"view_from_m": EYES}), ("baseline", {"stereo": eyes})):
             watcher = PartnerWatcher()
             for k, p in enumerate(path):
-                watcher.update(k * DT, p, view_from_m=EYES, **extra)
+                watcher.update(k * DT, p, **extra)
             first_t, first = watcher.events[0] if watcher.events else (None, None)
             seen_from_rest[name] += first == "turn_start" and 0.4 < first_t < 1.6
     assert seen_from_rest["baseline"] == 10
