@@ -6,21 +6,36 @@ The world layer builds a chain from the URDF (joint origins and axes); tests can
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
+_IDENTITY_3 = np.eye(3)
+_IDENTITY_4 = np.eye(4)
 
-def rotation_about_axis(axis: np.ndarray, angle_rad: float) -> np.ndarray:
-    """Rodrigues' formula: 3x3 rotation of `angle_rad` about the unit vector `axis`."""
+
+def cross_product_matrix(axis: np.ndarray) -> np.ndarray:
+    """K with K @ v = axis x v (Rodrigues' formula uses K and K @ K)."""
     x, y, z = axis
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def rotation_about_axis(axis: np.ndarray, angle_rad: float, cross=None) -> np.ndarray:
+    """Rodrigues' formula: 3x3 rotation of `angle_rad` about the unit vector `axis`.
+    `cross`, the pair (K, K @ K) of the axis, may be given precomputed (same result)."""
+    k, kk = cross if cross is not None else _cross_pair(axis)
     c, s = np.cos(angle_rad), np.sin(angle_rad)
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+    return _IDENTITY_3 + s * k + (1.0 - c) * kk
+
+
+def _cross_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    k = cross_product_matrix(axis)
+    return k, k @ k
 
 
 def homogeneous(rotation: np.ndarray | None = None, translation=None) -> np.ndarray:
     """4x4 transform from a 3x3 rotation and a translation (either may be omitted)."""
-    t = np.eye(4)
+    t = _IDENTITY_4.copy()
     if rotation is not None:
         t[:3, :3] = rotation
     if translation is not None:
@@ -50,6 +65,12 @@ class KinematicChain:
     def n_joints(self) -> int:
         return len(self.joint_names)
 
+    @cached_property
+    def _axis_cross_pairs(self) -> tuple:
+        """Each joint axis's (K, K @ K), computed once: forward kinematics is the hot path of
+        the grasp stages' wrist solves, and these depend on the axis only."""
+        return tuple(_cross_pair(axis) for axis in self.joint_axes)
+
     def joint_frames(self, q) -> list[np.ndarray]:
         """World poses of each joint frame after it moved, followed by the tip pose."""
         q = np.asarray(q, dtype=float)
@@ -57,13 +78,13 @@ class KinematicChain:
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
         frames = []
         pose = self.base_pose
-        for origin, axis, is_prismatic, qi in zip(self.joint_origins, self.joint_axes,
-                                                   self.prismatic, q):
+        for origin, axis, cross, is_prismatic, qi in zip(
+                self.joint_origins, self.joint_axes, self._axis_cross_pairs, self.prismatic, q):
             pose = pose @ origin
             if is_prismatic:
                 motion = homogeneous(translation=axis * qi)
             else:
-                motion = homogeneous(rotation_about_axis(axis, qi))
+                motion = homogeneous(rotation_about_axis(axis, qi, cross))
             pose = pose @ motion
             frames.append(pose)
         frames.append(pose @ self.tip_offset)
