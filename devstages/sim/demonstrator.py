@@ -189,6 +189,8 @@ class Demonstrator:
 
     # ---- stepping ----------------------------------------------------------------------------
     def advance(self, dt_s: float) -> None:
+        if not self._present:
+            return  # away and idle (play() seats it first): enter() re-poses the arm
         while not self._queue and self._pending_steps:
             self._queue.extend(self._expand(self._pending_steps.pop(0)))
         if not self._queue:
