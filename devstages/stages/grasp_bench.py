@@ -182,6 +182,18 @@ class GraspBench:
         world.step(n)
         self.physics_steps += n
 
+    def step_feeling(self, world, n: int) -> bool:
+        """Up to n physics steps, the touch sensors read after every one; stops at (and returns
+        True on) the first step a sensor fires. A 50 g ball the palm meets at a few cm/s is
+        kicked away within a few steps of the first touch (4 N on the palm for one step, gone
+        two steps later): read only every few steps, the touch is missed and the ball rolls off
+        while the hand, feeling nothing, servos on to where it was."""
+        for _ in range(n):
+            self._step(world, 1)
+            if touched(world.touch(), self.p.touch_threshold_n):
+                return True
+        return False
+
     # ---- perception ---------------------------------------------------------------------------
     def fixator(self, world, colour: str) -> Fixator:
         if colour not in self.fixators:
@@ -280,10 +292,13 @@ class GraspBench:
         move = Movement()
         for k in range(p.max_reach_steps):
             world.command_joints("arm", reacher.step())
-            self._step(world, n)
+            before = self.physics_steps
+            felt = reflex and self.step_feeling(world, n)
+            if not reflex:
+                self._step(world, n)
             move.steps += 1
-            move.physics_steps += n
-            if reflex and touched(world.touch(), p.touch_threshold_n):
+            move.physics_steps += self.physics_steps - before
+            if felt:
                 move.touched, move.touch_step = True, self.physics_steps
                 world.command_joints("arm", world.read_joints("arm"))
                 break

@@ -9,7 +9,6 @@ import numpy as np
 
 from devstages.control.broyden import (BroydenServo, JacobianMemory, condition_number,
                                        exploratory_jacobian)
-from devstages.control.reflex_grasp import touched
 from devstages.perception.blobs import find_blob
 from devstages.perception.camera import project
 
@@ -70,8 +69,7 @@ class VisualServo:
         self._blocked = False
         world.command_joints("arm", q)
         for k in range(max(1, int(round(p.move_timeout_s / (6 * world.dt_s))))):
-            bench._step(world, 6)
-            if touched(world.touch(), p.touch_threshold_n):
+            if bench.step_feeling(world, 6):
                 world.command_joints("arm", world.read_joints("arm"))
                 return True, bench.physics_steps
             # settled: the joints stopped (velocity readings carry no encoder noise here, and
