@@ -146,8 +146,12 @@ class StereoTracks:
 
     def __init__(self, head, control_period_s: float, models: dict[str, ColourModel], *,
                  moving: tuple[str, ...] = (), occlusion_area_frac: float = 0.8,
-                 max_coast_steps: int = 6, max_occluded_steps: int = 60) -> None:
+                 max_coast_steps: int = 6, max_occluded_steps: int = 60,
+                 correct_m=None) -> None:
         self.head = head
+        # a learnt map from the head model's 3-D point to where it really is (e.g. the fixation
+        # correction fitted to the arm-head map's babbling); None: the head model's point as is
+        self.correct_m = correct_m
         self.occlusion_area_frac = occlusion_area_frac
         self.max_coast_steps = max_coast_steps
         self.max_occluded_steps = max_occluded_steps
@@ -186,7 +190,8 @@ class StereoTracks:
                 ray_point = self.head.triangulate(blobs["left"].centroid_px,
                                                   blobs["right"].centroid_px, q_neck, q_eyes)
                 if not ray_point.degenerate:
-                    point = ray_point.point_m
+                    point = ray_point.point_m if self.correct_m is None else \
+                        np.asarray(self.correct_m(ray_point.point_m), float)
                 # a thing at rest that looks much smaller where it was is partly hidden (its
                 # centroid is then off by centimetres); far from there it has been moved, and a
                 # moving thing changes size with its distance: neither is an occlusion

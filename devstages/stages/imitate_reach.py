@@ -104,6 +104,11 @@ class ImitateReachParams:
     hand_feedback: bool = param(True, help="correct the reach by where the eyes see the hand "
                                            "marker against where the arm model puts it (cancels "
                                            "head and arm model errors near the target)")
+    self_calibration: bool = param(True, help="correct every stereo point (targets, hands) "
+                                   "with the fixation correction fitted to the arm-head map's "
+                                   "babbled pairs, as near_space_map and the grasp stages do "
+                                   "(needs the arm_head_map product; without it, the head "
+                                   "model's points as they are)")
     hold_s: float = param(0.3, min=0.0, unit="s", help="the palm stays at the goal this long")
     neck_gain: float = param(0.2, min=0.0, max=1.0, help="neck's share of a gaze shift per step")
     gaze_target_weight: float = param(0.35, min=0.0, max=1.0,
@@ -185,7 +190,19 @@ class ImitateReachStage(Stage):
             turn_gap_s=p.turn_gap_s)
         marker = COLOURS[HAND_MARKER_COLOUR] if "hand_marker" in world.robot.tips else None
         return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng,
-                           marker_rgb=marker)
+                           marker_rgb=marker, correction=self._correction(ctx))
+
+    def _correction(self, ctx):
+        """What babbling taught about the head model (None: no arm-head map to learn from)."""
+        from devstages.perception.head_calibration import correction_from_babbling
+
+        ahm = ctx.products.get("arm_head_map")
+        if not self.params.self_calibration or ahm is None or ahm.samples == 0 or \
+                "hand_marker" not in ctx.world.robot.tips:
+            return None
+        correction = correction_from_babbling(ahm, ctx.world.chain("hand_marker"))
+        ctx.log("fixation_correction", correction.as_dict())
+        return correction
 
     def run(self, ctx, attempt: int) -> dict[str, float]:
         p, world = self.params, ctx.world

@@ -89,7 +89,7 @@ class RobotRecord:
 
 class RobotPlayer:
     def __init__(self, world, cfg: PlayerConfig, target_colours: dict[str, tuple], skin_rgb,
-                 rng: np.random.Generator, marker_rgb=None) -> None:
+                 rng: np.random.Generator, marker_rgb=None, correction=None) -> None:
         self.world = world
         self.cfg = cfg
         self.head = head_model_from_world(world)
@@ -100,7 +100,11 @@ class RobotPlayer:
         if marker_rgb is not None:
             models[OWN_HAND] = ColourModel(tuple(marker_rgb))
         self.target_names = tuple(target_colours)
-        self.tracks = StereoTracks(self.head, self.dt_s, models, moving=(HAND, OWN_HAND))
+        # every stereo point through the self-calibration babbling taught (the head model alone
+        # puts the table's targets ~8 % of their distance off: 4-6 cm)
+        self.correction = correction
+        self.tracks = StereoTracks(self.head, self.dt_s, models, moving=(HAND, OWN_HAND),
+                                   correct_m=None if correction is None else correction.apply)
         self.marker_chain = world.chain("hand_marker") if marker_rgb is not None else None
         self.eye_to_arm_m: np.ndarray | None = None  # learnt offset, eyes' frame -> arm model
         self.partner = PartnerWatcher()
