@@ -5,7 +5,9 @@ Each round the experimenter lays out 2-3 candidate targets (distinct colours) on
 between the robot and the demonstrator, where both can reach them, and the demonstrator reaches
 for one: at its own speed, on a path that may bow sideways, and in some rounds heading first for
 one target and then switching to another. The robot sees only its eye images (`reach_game`): it
-tracks the partner's hand and the targets in 3-D, predicts the goal with both predictors on the
+tracks the partner's hand and the targets in 3-D (every stereo point through the fixation
+correction its babbling taught, `self_calibration`: the head model alone puts the targets 4-6 cm
+off under pathway_realistic), predicts the goal with both predictors on the
 same tracks (the seed's nearest-target rule and a direction-of-motion posterior; `predictor`
 chooses which one acts), and reaches for the predicted target with the multimodal VITE
 controller, the palm to `hover_m` above it (the demonstrator's own pre-grasp height). With
