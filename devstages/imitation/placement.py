@@ -172,12 +172,15 @@ def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
 
 def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
               preferred: dict[str, np.ndarray], movers: list[str], region: Region,
-              rules: PlanRules, coarse_grid_m: float = 0.02) -> dict[str, np.ndarray] | None:
+              rules: PlanRules, coarse_grid_m: float = 0.02,
+              fixed: tuple[str, ...] = ()) -> dict[str, np.ndarray] | None:
     """New (x, y) for the fewest objects (the `movers` first, then any one, then any two) making
     every wanted slot hold clearly; None when no placement in the region does. The returned
     dict is in the order the objects are to be moved (each put down clear of the others where
-    they are then)."""
-    names = sorted(current)
+    they are then). Objects in `fixed` stay where they are (a pick of them failed: the hand
+    cannot get at them there until a neighbour is moved)."""
+    names = [n for n in sorted(current) if n not in fixed]
+    movers = [m for m in movers if m not in fixed]
     order = list(dict.fromkeys([*movers, *names]))
     grid = region.grid()
     n_wanted = sum(1 for k in wanted if k[0] in rules.kinds)
@@ -252,19 +255,22 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
                   region: Region, rules: PlanRules, restarts: int = 300) -> dict[str, np.ndarray]:
     """A random layout of `names` in the region where every wanted slot holds clearly (the
     experimenter's set-up of the robot's side: the task's first key point). Objects are put one
-    by one on random grid cells that keep the slots among those placed so far."""
+    by one on random grid cells that keep the slots among those placed so far: the first that
+    fits of the cells in a random order (a uniform draw among the fitting ones, without testing
+    them all)."""
     cells = region.grid()
     for _ in range(restarts):
         layout: dict[str, np.ndarray] = {}
         for n in rng.permutation(sorted(names)):
-            fits = []
-            for cell in cells:
-                trial = {**layout, str(n): cell}
+            placed = None
+            for i in rng.permutation(len(cells)):
+                trial = {**layout, str(n): cells[i]}
                 if _clear(trial, rules, [str(n)]) and _partial_ok(trial, wanted, rules):
-                    fits.append(cell)
-            if not fits:
+                    placed = cells[i]
+                    break
+            if placed is None:
                 break
-            layout[str(n)] = np.array(fits[int(rng.integers(len(fits)))], float)
+            layout[str(n)] = np.array(placed, float)
         if len(layout) == len(names):
             return layout
     raise ValueError("no layout of the robot's region makes the first key point hold: widen "
