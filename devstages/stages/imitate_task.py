@@ -30,6 +30,8 @@ Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<labe
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from devstages.control.broyden import JacobianMemory
@@ -134,10 +136,19 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         self.region = self._reachable_region(ctx)
         side, ahead, behind, trail, trail_side = p.keep_out_m
         nodes = tuple((i * NODE_M, j * NODE_M, yaw) for (i, j), (_, yaw) in self._nodes.items())
-        clearance = Clearance(side, ahead, behind, trail, trail_side, yaw_nodes=nodes) \
-            if p.hand_clearance else None
-        self.rules = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
-                               kinds=tuple(p.relation_kinds), clearance=clearance)
+        plain = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
+                          kinds=tuple(p.relation_kinds))
+        # from the most room for the hand to the least: the keep-out with the wrist's way in
+        # behind the object, without it (the jaws and palm beside it only), then the plain
+        # spacing; a plan (and the experimenter's layout) takes the first set that has one
+        self.rule_sets = [plain]
+        if p.hand_clearance:
+            self.rule_sets = [
+                replace(plain, clearance=Clearance(side, ahead, behind, trail, trail_side,
+                                                   yaw_nodes=nodes)),
+                replace(plain, clearance=Clearance(side, ahead, behind, behind, trail_side,
+                                                   yaw_nodes=nodes))]
+        self.rules = self.rule_sets[0]
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -157,7 +168,14 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         world, p = ctx.world, self.params
         names = [d["name"] for d in demo["objects"]]
         wanted = self._wanted(demo, 0)
-        layout = sample_layout(rng, names, wanted, self.region, self.rules)
+        layout = None
+        for rules in self.rule_sets:
+            try:
+                layout = sample_layout(rng, names, wanted, self.region, rules)
+                break
+            except ValueError:
+                if rules is self.rule_sets[-1]:
+                    raise
         scene = self._scene = {}
         for n in names:
             scene[n] = next(o for o in world.experimenter.object_names()
@@ -196,6 +214,25 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                 delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
                 out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
         return out
+
+    def _plan(self, ctx, own_xy, wanted, required, preferred, movers,
+              fixed: tuple[str, ...] = ()) -> dict | None:
+        """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
+        slots (side-by-side pairs too), else only the stated relations; then, with move_all,
+        every object to a new place. `fixed`: objects the hand failed to pick where they are
+        (a repair moves the others)."""
+        for rules in self.rule_sets:
+            for slots in (wanted, required):
+                plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
+                                 fixed=fixed)
+                if plan is not None:
+                    return plan
+        if self.params.move_all and not fixed:
+            for rules in (self.rule_sets[0], self.rule_sets[-1]):
+                plan = plan_all(own_xy, required, self.region, rules, ctx.rng)
+                if plan is not None:
+                    return plan
+        return None
 
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
@@ -283,6 +320,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
                "planned": False, "picks": [], "corrections": 0}
         preferred = None
+        failed: set[str] = set()  # objects the hand touched but did not hold this step
         for attempt in range(1 + p.corrections):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
@@ -294,11 +332,9 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                 preferred = self._preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
-            plan = plan_step(own_xy, wanted, preferred, movers, self.region, self.rules)
-            if plan is None:  # no room for the side-by-side pairs too: the stated relations
-                plan = plan_step(own_xy, required, preferred, movers, self.region, self.rules)
-            if plan is None and p.move_all:  # every object to a new place
-                plan = plan_all(own_xy, required, self.region, self.rules, ctx.rng)
+            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, tuple(failed))
+            if plan is None and failed:  # nothing else to move: try those picks again
+                plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
@@ -313,6 +349,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             for name, xy in plan.items():
                 pick = self._pick_and_place(ctx, scene[name], colours[name], seen[name], xy)
                 res["picks"].append(pick)
+                if pick["touched"] and not pick["feels_held"]:
+                    failed.add(name)  # the jaws closed on nothing: something is in the way
             seen = self._map(ctx, colours)
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         right, judged = reproduced(own_xy, required, kinds, 0.03) \

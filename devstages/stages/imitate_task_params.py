@@ -38,15 +38,18 @@ class ImitateTaskParams(VisualGraspParams):
                           help="planned relations are kept this far from the relation margin")
     min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
                                   help="least distance between object centres in a plan when "
-                                       "hand_clearance is off (the open jaws, the approach)")
-    hand_clearance: bool = param(False, help="plan with the hand's keep-out in the frame of each "
+                                       "hand_clearance is off or no plan keeps the hand's "
+                                       "keep-out (the open jaws, the approach)")
+    hand_clearance: bool = param(True, help="plan with the hand's keep-out in the frame of each "
                                             "object's approach (the open jaws and palm beside "
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
     keep_out_m: tuple[float, ...] = param(
-        (0.085, 0.05, 0.065, 0.065, 0.05), unit="m",
+        (0.085, 0.05, 0.065, 0.11, 0.05), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it; then the trail behind it (length, side)")
+             "of it, behind it; then the trail behind it (length, side): the wrist's way in "
+             "from the pre-grasp point. Where no plan keeps it, the keep-out without the trail, "
+             "then min_distance_m all round")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
@@ -61,9 +64,11 @@ class ImitateTaskParams(VisualGraspParams):
     look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
                                          help="where the robot looks while it watches its "
                                               "partner")
-    carry_up_m: float = param(0.09, min=0.0, unit="m",
-                              help="carry height above rest height: the carried object and the "
-                                   "hanging jaws clear a 6 cm cylinder on the way")
+    carry_up_m: float = param(0.14, min=0.0, unit="m",
+                              help="carry height above rest height: the carried object, the "
+                                   "hanging jaws and the forearm clear a 6 cm cylinder on the "
+                                   "way (at 0.09 m the forearm knocked standing cylinders over "
+                                   "when the carry crossed them)")
     retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
     absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
                                         help="an absolute step counts as reproduced when the "
