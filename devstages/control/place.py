@@ -69,4 +69,5 @@ def place_held(ctx, bench, object_goal_m, offset_hand, params: PlaceParams = Pla
     bench.reach(ctx, f.posture(back))
     up, _ = f.solve(f.hand_position(back) + np.array([0.0, 0.0, params.retract_up_m]), back)
     bench.reach(ctx, f.posture(up))
+    measure("retracted")
     return {"solve_error_m": float(err), "touch_after_open": dict(world.touch())}

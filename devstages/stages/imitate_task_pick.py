@@ -76,7 +76,12 @@ class PickAndPlace:
             seen = fresh
             world.command_joints("hand", world.groups["hand"].lower_rad)
             _, pre, via, _ = bench.grasp_plan(where)
-            bench.reach_pregrasp(ctx, pre, via)
+            # over the via point in free space at the transport's pace, then down to the
+            # pre-grasp point beside the objects at the grasp's
+            bench.gains = self.transport_gains
+            bench.reach(ctx, bench.family.posture(via))
+            bench.gains = self.grasp_gains
+            bench.reach(ctx, bench.family.posture(pre))
             servo = self.servo.run(ctx, 0, fresh, pre)
             record = {k: servo.get(k) for k in ("touched", "aligned", "touched_by",
                                                 "final_alignment_px", "servo_steps")}
@@ -93,6 +98,7 @@ class PickAndPlace:
                     return fresh, held_offset(bench.hand_chain, q, lifted)
             self.memory.discard()
             self._let_go(ctx)
+            record["after_let_go"] = self._measure_object(world, scene_name)
         return None, None
 
     def _let_go(self, ctx) -> None:
@@ -128,4 +134,5 @@ class PickAndPlace:
         bench._step(world, int(round(p.settle_s / world.dt_s)))
         out["stays"] = self._score_resting(world, scene_name)
         out["phases"]["settled"] = self._measure_object(world, scene_name)
+        ctx.log("pick", out)
         return out

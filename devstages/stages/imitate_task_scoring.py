@@ -23,8 +23,10 @@ class TaskScoring:
         and which robot links touch it: the pick-and-place diagnosis."""
         pose = world.truth.object_pose(scene_name)
         tilt = float(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
+        others = {o: world.truth.object_position(o)[:2].round(4).tolist()
+                  for o in getattr(self, "_scene", {}).values() if o != scene_name}
         return {"xyz_m": pose[:3, 3].tolist(), "tilt_rad": tilt,
-                "touching": sorted(world.truth.touching(scene_name))}
+                "touching": sorted(world.truth.touching(scene_name)), "others_xy_m": others}
 
     def _measure_touch(self, world, scene_name: str, scene: dict) -> dict:
         """At the reflex: the true palm centre against the object, and which objects the robot
