@@ -15,17 +15,24 @@ key point holds:
    the description's objects correspond to its own by colour and shape (`placement.correspondence`);
 3. for each key point after the first: the relations to reproduce (`viewpoint`'s, judged from
    the robot's own side), the moved objects and a preferred place (the demonstrated displacement
-   in its own frame); `placement.plan_step` finds where they go;
+   in its own frame); `placement.plan_step` finds where they go, clear of the hand's keep-out
+   in the frame of each object's approach (`Clearance`: the open jaws and palm beside it, the
+   wrist's way in behind it; without that trail where no plan keeps it);
 4. pick (arm-head map to the vicinity, Broyden visual servoing with the `image_jacobian` memory,
-   reflex grasp: contact and friction) and place (`control.place`: carry, lower, open, retract);
+   reflex grasp: contact and friction) and place (`control.place`: carry high, lower, open,
+   retract);
 5. it re-maps its objects and checks the key point's relations itself; a failed check is
-   corrected (`corrections` times) by planning again from what it sees.
+   corrected (`corrections` times) by planning again from what it sees, leaving where they are
+   the objects whose grasp the jaws felt close on nothing (something was in the way: a repair
+   moves the others).
 
 Scored with the truth (in `_score*` / `_measure*` only): a key point is reproduced when every
 wanted relation holds among the true positions; a task when all its key points are.
 
-Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/step`
-(outcome), `/<label>/task`, `/<label>/turn`, `/<label>/servo`, `/<label>/eyes/*`.
+Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/pick` (each
+pick and place with the truth diagnosis of every phase: the object's pose and contacts, the
+neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/turn`,
+`/<label>/servo`, `/<label>/eyes/*`.
 """
 
 from __future__ import annotations
