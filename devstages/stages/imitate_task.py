@@ -150,11 +150,9 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         # spacing; a plan (and the experimenter's layout) takes the first set that has one
         self.rule_sets = [plain]
         if p.hand_clearance:
-            self.rule_sets = [
-                replace(plain, clearance=Clearance(side, ahead, behind, trail, trail_side,
-                                                   yaw_nodes=nodes)),
-                replace(plain, clearance=Clearance(side, ahead, behind, behind, trail_side,
-                                                   yaw_nodes=nodes))]
+            trails = (trail, 0.5 * (trail + behind), behind) if trail > behind else (behind,)
+            self.rule_sets = [replace(plain, clearance=Clearance(
+                side, ahead, behind, length, trail_side, yaw_nodes=nodes)) for length in trails]
         self.rules = self.rule_sets[0]
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
@@ -291,7 +289,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             return self._unlaid(t, demo)
         turn = {"seen_end": False, "t_end_s": None}
         if self.watcher is not None:
-            turn = self.watcher.watch(ctx, p.turn_timeout_s)
+            turn = self.watcher.watch(ctx, p.turn_timeout_s, p.turn_confirm_s)
         t_act = world.time_s
         seen = self._map(ctx, colours)
         out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,

@@ -45,11 +45,11 @@ class ImitateTaskParams(VisualGraspParams):
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
     keep_out_m: tuple[float, ...] = param(
-        (0.085, 0.05, 0.065, 0.11, 0.05), unit="m",
+        (0.085, 0.05, 0.065, 0.165, 0.055), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it; then the trail behind it (length, side): the wrist's way in "
-             "from the pre-grasp point. Where no plan keeps it, the keep-out without the trail, "
-             "then min_distance_m all round")
+             "of it, behind it; then the trail behind it (length, side): the wrist's and the "
+             "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
+             "as long beyond `behind`, then none")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
@@ -59,6 +59,10 @@ class ImitateTaskParams(VisualGraspParams):
     turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
     watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
                                   help="time between two frames while watching the partner")
+    turn_confirm_s: float = param(0.4, min=0.0, max=2.0, unit="s",
+                                  help="the partner's hand must be seen to stay at rest this "
+                                       "long after its turn is seen to end (realistic seed 21: "
+                                       "the end was seen 0.28 s before the hand stopped)")
     turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
                                   help="the robot acts anyway after watching this long")
     look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",

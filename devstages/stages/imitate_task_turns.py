@@ -56,13 +56,16 @@ class TurnWatcher:
         world.command_joints(EYES, q_eyes)
         world.step(int(round(0.4 / world.dt_s)))
 
-    def watch(self, ctx, timeout_s: float) -> dict:
-        """Frames until the partner's turn is seen to end; {seen_end, t_end_s, frames}."""
+    def watch(self, ctx, timeout_s: float, confirm_s: float = 0.0) -> dict:
+        """Frames until the partner's turn is seen to end and the hand is seen to stay at rest
+        for `confirm_s` more (a hand judged back at rest while it still glides into place:
+        under realistic sensing the rest place is wider, so the end of a min-jerk return
+        already looks like rest); {seen_end, t_end_s, frames}."""
         world = self.world
         self.look_at_partner()
         self.tracks.new_scene()
         start = world.time_s
-        started = False
+        started, ended_at = False, None
         out = {"seen_end": False, "t_end_s": None, "frames": 0}
         while world.time_s - start < timeout_s:
             q_neck, q_eyes = self.filtered.read()
@@ -79,9 +82,12 @@ class TurnWatcher:
             ctx.log_images("eyes", images)
             if event is not None:
                 ctx.log("turn", {"event": event, "who": "partner", "t_s": world.time_s})
-            started = started or event == "turn_start"
+            if event == "turn_start":
+                started, ended_at = True, None  # (moving again: not over yet)
             if started and event == "turn_end":
-                out.update(seen_end=True, t_end_s=float(world.time_s))
+                ended_at = float(world.time_s)
+            if ended_at is not None and world.time_s - ended_at >= confirm_s - 1e-9:
+                out.update(seen_end=True, t_end_s=ended_at)
                 break
             world.step(self.steps)
         return out
