@@ -297,13 +297,15 @@ def correspondence(described: list[dict], own: list[dict]) -> dict[str, int]:
 
 
 def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: Region,
-             rules: PlanRules, rng: np.random.Generator, samples: int = 40
-             ) -> dict[str, np.ndarray] | None:
+             rules: PlanRules, rng: np.random.Generator, samples: int = 40,
+             park: bool = False) -> dict[str, np.ndarray] | list | None:
     """The last resort when no one or two objects can be moved: a new place for every object (a
     layout as the experimenter's set-up draws them), the one of `samples` draws whose objects
-    move least in total and can be put down one after the other, in that order."""
+    move least in total and can be put down one after the other, in that order. With `park`,
+    when no draw can be reached one move per object: the moves (name, xy) of the first draw
+    that can with one object put aside first (`_parked_moves`)."""
     names = sorted(current)
-    best, best_cost = None, np.inf
+    best, best_cost, parked = None, np.inf, None
     for _ in range(samples):
         try:
             layout = sample_layout(rng, names, wanted, region, rules, restarts=20)
@@ -316,4 +318,30 @@ def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: R
         order = _feasible_order(current, layout, moved, rules)
         if order is not None:
             best, best_cost = {n: layout[n] for n in order}, c
-    return best
+        elif park and best is None and parked is None:
+            parked = _parked_moves(current, layout, moved, region, rules)
+    return best if best is not None else parked
+
+
+def _parked_moves(current: dict[str, np.ndarray], final: dict[str, np.ndarray], moved,
+                  region: Region, rules: PlanRules, candidates: int = 24
+                  ) -> list[tuple[str, np.ndarray]] | None:
+    """Moves reaching `final` when no order of single moves does (a row reversed on a side of
+    the table too small to pass one object by another): one object is first put aside on a
+    free cell (the nearest to it that is clear of the others where they are then), then every
+    object goes to its place one at a time. The cells tried (`candidates` of them) are those
+    farthest from every other object, where it is and where it goes. None if no such cell and
+    order exists."""
+    cells = region.grid()
+    for name in moved:
+        others = np.array([q for n, q in current.items() if n != name]
+                          + [q for n, q in final.items() if n != name], float)
+        room = np.min(np.linalg.norm(cells[:, None, :] - others[None, :, :], axis=2), axis=1)
+        for i in np.argsort(-room)[:candidates]:
+            aside = {**current, name: cells[i]}
+            if not _clear(aside, rules, [name]):
+                continue
+            order = _feasible_order(aside, final, moved, rules)
+            if order is not None:
+                return [(name, np.asarray(cells[i], float))] + [(n, final[n]) for n in order]
+    return None

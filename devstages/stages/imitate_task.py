@@ -234,7 +234,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                     return plan
         if self.params.move_all and not fixed:
             for rules in (self.rule_sets[0], self.rule_sets[-1]):
-                plan = plan_all(own_xy, required, self.region, rules, ctx.rng)
+                plan = plan_all(own_xy, required, self.region, rules, ctx.rng,
+                                park=self.params.park)
                 if plan is not None:
                     return plan
         return None
@@ -345,14 +346,22 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
                              "targets_m": {} if plan is None else
-                             {n: v.tolist() for n, v in plan.items()}})
+                             {n: np.asarray(v).tolist() for n, v in _moves(plan)},
+                             "moves_m": [] if plan is None else
+                             [[n, np.asarray(v).tolist()] for n, v in _moves(plan)]})
             if plan is None:
                 break
             res["planned"] = True
             res["corrections"] = attempt
-            res["targets_own_m"] = {n: v.tolist() for n, v in plan.items()}
-            for name, xy in plan.items():
-                pick = self._pick_and_place(ctx, scene[name], colours[name], seen[name], xy)
+            res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
+            moved: set[str] = set()
+            for name, xy in _moves(plan):
+                where = seen[name]
+                if name in moved:  # put aside a moment ago: find it there
+                    self._look_home(ctx)
+                    where = self.bench.perceive(ctx, colours[name]) or where
+                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy)
+                moved.add(name)
                 res["picks"].append(pick)
                 if pick["touched"] and not pick["feels_held"]:
                     failed.add(name)  # the jaws closed on nothing: something is in the way
@@ -367,6 +376,11 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
+
+
+def _moves(plan) -> list[tuple[str, np.ndarray]]:
+    """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""
+    return list(plan.items()) if isinstance(plan, dict) else list(plan)
 
 
 def _loggable_slots(wanted: dict, kinds) -> list[dict]:

@@ -52,6 +52,9 @@ class ImitateTaskParams(VisualGraspParams):
              "as long beyond `behind`, then none")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
+    park: bool = param(True, help="when moving every object cannot reach the key point one "
+                                  "move per object (a row reversed on the robot's small side "
+                                  "of the table), put one object aside first (one more pick)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "

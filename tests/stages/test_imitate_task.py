@@ -125,6 +125,57 @@ def test_the_hands_keep_out_follows_the_approach_direction():
     assert c.blocks(turned, turned + [0.06, 0.0])  # straight ahead is beside the jaws there
 
 
+def test_the_wrists_way_in_behind_the_object_is_kept_clear_too():
+    """With the trail (the pre-grasp point and the wrist behind the object) a neighbour 9 cm
+    straight behind is in the way; without it (trail = near_behind) it is not."""
+    obj = np.array([0.30, -0.15])
+    behind = obj + [-0.09, 0.0]
+    with_trail = Clearance(0.085, 0.05, 0.065, 0.11, 0.05, yaw_nodes=((0.30, -0.15, 0.0),))
+    no_trail = Clearance(0.085, 0.05, 0.065, 0.065, 0.05, yaw_nodes=((0.30, -0.15, 0.0),))
+    assert with_trail.blocks(obj, behind) and not no_trail.blocks(obj, behind)
+    assert not with_trail.blocks(obj, obj + [-0.12, 0.0])  # beyond the trail
+
+
+def test_a_repair_leaves_an_object_the_hand_could_not_pick_where_it_is():
+    """A pick of A failed (the jaws closed on nothing): the re-plan keeps A fixed and moves B
+    instead, when that also makes the key point hold."""
+    start = {"A": np.array([0.28, -0.10]), "B": np.array([0.28, -0.22])}
+    wanted = target_slots(_relations({"A": (0.5, -0.2), "B": (0.5, -0.1)}, ROBOT), ["A", "B"])
+    plan = plan_step(start, wanted, {}, ["A"], REGION, RULES)
+    assert plan is not None and set(plan) == {"A"}
+    repair = plan_step(start, wanted, {}, ["A"], REGION, RULES, fixed=("A",))
+    assert repair is not None and set(repair) == {"B"}
+    assert reproduced({**start, **repair}, wanted, RULES.kinds, 0.03, RULES.band_m) == (1, 1)
+    # nothing can move when every object is fixed
+    assert plan_step(start, wanted, {}, ["A"], REGION, RULES, fixed=("A", "B")) is None
+
+
+def test_a_reversed_row_with_no_room_to_pass_puts_one_object_aside_first():
+    """Three objects to reverse (blue left of green left of red) under the hand's keep-out with
+    the forearm's trail: no order of one move per object gets there; with `park` one object is
+    put aside first, and every move lands clear of the others where they are then."""
+    start = {"red sphere": np.array([0.256, -0.088]), "green box": np.array([0.267, -0.278]),
+             "blue cylinder": np.array([0.294, -0.186])}
+    wanted = {("lateral", "blue cylinder", "green box"): "+",
+              ("lateral", "blue cylinder", "red sphere"): "+",
+              ("lateral", "green box", "red sphere"): "+",
+              ("between", "green box", "blue cylinder", "red sphere"): "yes"}
+    region = Region((0.25, 0.34), (-0.30, -0.02))
+    rules = PlanRules(clearance=Clearance(0.085, 0.05, 0.065, 0.165, 0.055,
+                                          yaw_nodes=((0.3, -0.15, 0.3),)))
+    assert plan_all(start, wanted, region, rules, np.random.default_rng(0)) is None
+    moves = plan_all(start, wanted, region, rules, np.random.default_rng(0), park=True)
+    assert isinstance(moves, list) and len(moves) == 4
+    assert moves[0][0] == moves[-1][0]  # the one put aside goes to its place last
+    layout = dict(start)
+    for name, xy in moves:
+        layout[name] = np.asarray(xy)
+        assert all(not rules.clearance.blocks(layout[name], q)
+                   and not rules.clearance.blocks(q, layout[name])
+                   for n, q in layout.items() if n != name)
+    assert reproduced(layout, wanted, rules.kinds, 0.03, rules.band_m) == (4, 4)
+
+
 def test_a_jacobian_is_remembered_only_after_a_grasp_that_held():
     stored = []
 
