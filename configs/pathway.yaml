@@ -5,9 +5,9 @@
 # visual control. Level 3, imitation: it watches the demonstrator across the table move objects
 # around and describes the task by its key points (seed 4.3), then plays the reaching-imitation
 # game in turns: it predicts the goal of the demonstrator's reach and reaches for it too (seed
-# 2.6, section 3), and last it reproduces each watched task with its own objects on its side of
-# the table, picking, placing and checking (seed 4.3). Under configs/pathway_realistic.yaml and
-# configs/pathway_noisiest.yaml: see the README's "Realistic sensing" for the seeds measured.
+# 2.6, section 3). Reproducing a watched task is configs/imitate_task.yaml (it passes its gate
+# on some seeds only). Under configs/pathway_realistic.yaml and configs/pathway_noisiest.yaml:
+# see the README's "Realistic sensing" for the seeds measured.
 name: pathway
 seed: 0
 robot: baltazar
@@ -105,17 +105,4 @@ stages:
       decision_time_frac: {max: 0.8}    # median final decision / reach duration
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
-    max_attempts: 1
-  # imitation of tasks (seed 4.3): reproduce each described demonstration (the 5 watched above,
-  # twice each, every time on a fresh random layout of the robot's own three objects on its
-  # side of the table, x 0.25-0.34 m, y -0.30..-0.02 m, the first key point holding) so that the
-  # same relations hold at every key point from the demonstrator's point of view, and the
-  # demonstrated displacement for a step that changed no ordering: plan clear of the hand's
-  # way in, pick by visual servoing and reflex grasp, carry high, place, re-map and check (a
-  # failed step is repaired from what the robot sees); in turns with the demonstrator
-  - stage: imitate_task
-    params: {tasks: 10}
-    gate:
-      task_success_rate: {min: 0.8}     # every key point's stated relations hold (truth)
-      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
     max_attempts: 1

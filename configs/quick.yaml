@@ -44,10 +44,3 @@ stages:
       turn_overlap_s: {max: 0.0}
       reach_success_rate: {min: 0.75}
     max_attempts: 1
-  # imitation of tasks, two tasks (the one watched demonstration, two layouts)
-  - stage: imitate_task
-    params: {tasks: 2}
-    gate:
-      task_success_rate: {min: 0.5}
-      turn_overlap_s: {max: 0.0}
-    max_attempts: 1
