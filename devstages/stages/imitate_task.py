@@ -15,20 +15,29 @@ key point holds:
    the description's objects correspond to its own by colour and shape (`placement.correspondence`);
 3. for each key point after the first: the relations to reproduce (`viewpoint`'s, judged from
    the robot's own side), the moved objects and a preferred place (the demonstrated displacement
-   in its own frame); `placement.plan_step` finds where they go;
+   in its own frame); `placement.plan_step` finds where they go, clear of the hand's keep-out
+   in the frame of each object's approach (`Clearance`: the open jaws and palm beside it, the
+   wrist's way in behind it; without that trail where no plan keeps it);
 4. pick (arm-head map to the vicinity, Broyden visual servoing with the `image_jacobian` memory,
-   reflex grasp: contact and friction) and place (`control.place`: carry, lower, open, retract);
+   reflex grasp: contact and friction) and place (`control.place`: carry high, lower, open,
+   retract);
 5. it re-maps its objects and checks the key point's relations itself; a failed check is
-   corrected (`corrections` times) by planning again from what it sees.
+   corrected (`corrections` times) by planning again from what it sees, leaving where they are
+   the objects whose grasp the jaws felt close on nothing (something was in the way: a repair
+   moves the others).
 
 Scored with the truth (in `_score*` / `_measure*` only): a key point is reproduced when every
 wanted relation holds among the true positions; a task when all its key points are.
 
-Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/step`
-(outcome), `/<label>/task`, `/<label>/turn`, `/<label>/servo`, `/<label>/eyes/*`.
+Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/pick` (each
+pick and place with the truth diagnosis of every phase: the object's pose and contacts, the
+neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/turn`,
+`/<label>/servo`, `/<label>/eyes/*`.
 """
 
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -134,10 +143,17 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         self.region = self._reachable_region(ctx)
         side, ahead, behind, trail, trail_side = p.keep_out_m
         nodes = tuple((i * NODE_M, j * NODE_M, yaw) for (i, j), (_, yaw) in self._nodes.items())
-        clearance = Clearance(side, ahead, behind, trail, trail_side, yaw_nodes=nodes) \
-            if p.hand_clearance else None
-        self.rules = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
-                               kinds=tuple(p.relation_kinds), clearance=clearance)
+        plain = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
+                          kinds=tuple(p.relation_kinds))
+        # from the most room for the hand to the least: the keep-out with the wrist's way in
+        # behind the object, without it (the jaws and palm beside it only), then the plain
+        # spacing; a plan (and the experimenter's layout) takes the first set that has one
+        self.rule_sets = [plain]
+        if p.hand_clearance:
+            trails = (trail, 0.5 * (trail + behind), behind) if trail > behind else (behind,)
+            self.rule_sets = [replace(plain, clearance=Clearance(
+                side, ahead, behind, length, trail_side, yaw_nodes=nodes)) for length in trails]
+        self.rules = self.rule_sets[0]
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -157,7 +173,14 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         world, p = ctx.world, self.params
         names = [d["name"] for d in demo["objects"]]
         wanted = self._wanted(demo, 0)
-        layout = sample_layout(rng, names, wanted, self.region, self.rules)
+        layout = None
+        for rules in self.rule_sets:
+            try:
+                layout = sample_layout(rng, names, wanted, self.region, rules)
+                break
+            except ValueError:
+                if rules is self.rule_sets[-1]:
+                    raise
         scene = self._scene = {}
         for n in names:
             scene[n] = next(o for o in world.experimenter.object_names()
@@ -196,6 +219,26 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                 delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
                 out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
         return out
+
+    def _plan(self, ctx, own_xy, wanted, required, preferred, movers,
+              fixed: tuple[str, ...] = ()) -> dict | None:
+        """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
+        slots (side-by-side pairs too), else only the stated relations; then, with move_all,
+        every object to a new place. `fixed`: objects the hand failed to pick where they are
+        (a repair moves the others)."""
+        for rules in self.rule_sets:
+            for slots in (wanted, required):
+                plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
+                                 fixed=fixed)
+                if plan is not None:
+                    return plan
+        if self.params.move_all and not fixed:
+            for rules in (self.rule_sets[0], self.rule_sets[-1]):
+                plan = plan_all(own_xy, required, self.region, rules, ctx.rng,
+                                park=self.params.park)
+                if plan is not None:
+                    return plan
+        return None
 
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
@@ -247,7 +290,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             return self._unlaid(t, demo)
         turn = {"seen_end": False, "t_end_s": None}
         if self.watcher is not None:
-            turn = self.watcher.watch(ctx, p.turn_timeout_s)
+            turn = self.watcher.watch(ctx, p.turn_timeout_s, p.turn_confirm_s)
         t_act = world.time_s
         seen = self._map(ctx, colours)
         out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,
@@ -283,6 +326,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
                "planned": False, "picks": [], "corrections": 0}
         preferred = None
+        failed: set[str] = set()  # objects the hand touched but did not hold this step
         for attempt in range(1 + p.corrections):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
@@ -294,25 +338,33 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                 preferred = self._preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
-            plan = plan_step(own_xy, wanted, preferred, movers, self.region, self.rules)
-            if plan is None:  # no room for the side-by-side pairs too: the stated relations
-                plan = plan_step(own_xy, required, preferred, movers, self.region, self.rules)
-            if plan is None and p.move_all:  # every object to a new place
-                plan = plan_all(own_xy, required, self.region, self.rules, ctx.rng)
+            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, tuple(failed))
+            if plan is None and failed:  # nothing else to move: try those picks again
+                plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
                              "targets_m": {} if plan is None else
-                             {n: v.tolist() for n, v in plan.items()}})
+                             {n: np.asarray(v).tolist() for n, v in _moves(plan)},
+                             "moves_m": [] if plan is None else
+                             [[n, np.asarray(v).tolist()] for n, v in _moves(plan)]})
             if plan is None:
                 break
             res["planned"] = True
             res["corrections"] = attempt
-            res["targets_own_m"] = {n: v.tolist() for n, v in plan.items()}
-            for name, xy in plan.items():
-                pick = self._pick_and_place(ctx, scene[name], colours[name], seen[name], xy)
+            res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
+            moved: set[str] = set()
+            for name, xy in _moves(plan):
+                where = seen[name]
+                if name in moved:  # put aside a moment ago: find it there
+                    self._look_home(ctx)
+                    where = self.bench.perceive(ctx, colours[name]) or where
+                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy)
+                moved.add(name)
                 res["picks"].append(pick)
+                if pick["touched"] and not pick["feels_held"]:
+                    failed.add(name)  # the jaws closed on nothing: something is in the way
             seen = self._map(ctx, colours)
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         right, judged = reproduced(own_xy, required, kinds, 0.03) \
@@ -324,6 +376,11 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
+
+
+def _moves(plan) -> list[tuple[str, np.ndarray]]:
+    """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""
+    return list(plan.items()) if isinstance(plan, dict) else list(plan)
 
 
 def _loggable_slots(wanted: dict, kinds) -> list[dict]:

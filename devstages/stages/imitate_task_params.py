@@ -38,17 +38,23 @@ class ImitateTaskParams(VisualGraspParams):
                           help="planned relations are kept this far from the relation margin")
     min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
                                   help="least distance between object centres in a plan when "
-                                       "hand_clearance is off (the open jaws, the approach)")
-    hand_clearance: bool = param(False, help="plan with the hand's keep-out in the frame of each "
+                                       "hand_clearance is off or no plan keeps the hand's "
+                                       "keep-out (the open jaws, the approach)")
+    hand_clearance: bool = param(True, help="plan with the hand's keep-out in the frame of each "
                                             "object's approach (the open jaws and palm beside "
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
     keep_out_m: tuple[float, ...] = param(
-        (0.085, 0.05, 0.065, 0.065, 0.05), unit="m",
+        (0.085, 0.05, 0.065, 0.165, 0.055), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it; then the trail behind it (length, side)")
+             "of it, behind it; then the trail behind it (length, side): the wrist's and the "
+             "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
+             "as long beyond `behind`, then none")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
+    park: bool = param(True, help="when moving every object cannot reach the key point one "
+                                  "move per object (a row reversed on the robot's small side "
+                                  "of the table), put one object aside first (one more pick)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "
@@ -56,14 +62,20 @@ class ImitateTaskParams(VisualGraspParams):
     turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")
     watch_period_s: float = param(0.1, min=0.02, max=0.5, unit="s",
                                   help="time between two frames while watching the partner")
+    turn_confirm_s: float = param(0.4, min=0.0, max=2.0, unit="s",
+                                  help="the partner's hand must be seen to stay at rest this "
+                                       "long after its turn is seen to end (realistic seed 21: "
+                                       "the end was seen 0.28 s before the hand stopped)")
     turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
                                   help="the robot acts anyway after watching this long")
     look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
                                          help="where the robot looks while it watches its "
                                               "partner")
-    carry_up_m: float = param(0.09, min=0.0, unit="m",
-                              help="carry height above rest height: the carried object and the "
-                                   "hanging jaws clear a 6 cm cylinder on the way")
+    carry_up_m: float = param(0.14, min=0.0, unit="m",
+                              help="carry height above rest height: the carried object, the "
+                                   "hanging jaws and the forearm clear a 6 cm cylinder on the "
+                                   "way (at 0.09 m the forearm knocked standing cylinders over "
+                                   "when the carry crossed them)")
     retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
     absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
                                         help="an absolute step counts as reproduced when the "
