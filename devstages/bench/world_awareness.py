@@ -24,28 +24,34 @@ SCENE = {"table": True, "objects": [
      "height_m": 0.06, "position_m": [0.34, 0.15, 0.0]}]}
 
 
+def table_synergy(arm):
+    """The 3-parameter synergy over the right half of the table (TABLE_SYNERGY) on the arm
+    group `arm`: flexion, rotation and elbow span their ranges, the wrist keeps the palm's pitch."""
+    from devstages.learning.arm_head_map import ArmSynergy
+
+    names = arm.joint_names
+    centre, matrix = np.zeros(len(names)), np.zeros((len(names), 3))
+    centre[names.index("shoulder_abduction")] = TABLE_SYNERGY["abduction"]
+    for k, joint in enumerate(("shoulder_flexion", "shoulder_rotation", "elbow")):
+        i = names.index(joint)
+        lo, hi = TABLE_SYNERGY["lower"][k], TABLE_SYNERGY["upper"][k]
+        centre[i], matrix[i, k] = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    sf, el, w = (names.index(j) for j in ("shoulder_flexion", "elbow", "wrist_flexion"))
+    centre[w] = TABLE_SYNERGY["pitch"] - centre[sf] - centre[el]
+    matrix[w] = -(matrix[sf] + matrix[el])
+    return ArmSynergy(names, centre, matrix, np.asarray(arm.lower_rad), np.asarray(arm.upper_rad))
+
+
 def kinematic_arm_head_map(samples: int = 400, seed: int = 0):
     """An arm-head map filled from the robot's own chains as babbling would fill it (marker
     fixated from the home eye midpoint), over a synergy covering the right half of the table.
     For benches and tests only: a stage learns its map by babbling."""
-    from devstages.learning.arm_head_map import ArmHeadMap, ArmSynergy, FixationFrame
+    from devstages.learning.arm_head_map import ArmHeadMap, FixationFrame
     from devstages.sim.scene_config import SceneConfig
     from devstages.sim.world import World
 
     with World.open(SceneConfig(), BALTAZAR, seed=0) as world:
-        arm = world.groups["arm"]
-        names = arm.joint_names
-        centre, matrix = np.zeros(len(names)), np.zeros((len(names), 3))
-        centre[names.index("shoulder_abduction")] = TABLE_SYNERGY["abduction"]
-        for k, joint in enumerate(("shoulder_flexion", "shoulder_rotation", "elbow")):
-            i = names.index(joint)
-            lo, hi = TABLE_SYNERGY["lower"][k], TABLE_SYNERGY["upper"][k]
-            centre[i], matrix[i, k] = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        sf, el, w = (names.index(j) for j in ("shoulder_flexion", "elbow", "wrist_flexion"))
-        centre[w] = TABLE_SYNERGY["pitch"] - centre[sf] - centre[el]
-        matrix[w] = -(matrix[sf] + matrix[el])
-        synergy = ArmSynergy(names, centre, matrix, np.asarray(arm.lower_rad),
-                             np.asarray(arm.upper_rad))
+        synergy = table_synergy(world.groups["arm"])
         eyes = world.eye_poses()
         left, right = eyes["left"][:3, 3], eyes["right"][:3, 3]
         frame = FixationFrame(tuple(0.5 * (left + right)), float(np.linalg.norm(left - right)))

@@ -26,9 +26,9 @@ PARAMS = {"rounds": 3, "switch_fraction": 0.0, "targets_per_round": [2, 2]}
 
 
 def _babbled_map_under_model_error(tmp_path, samples: int = 300):
-    from devstages.bench.world_awareness import TABLE_SYNERGY
+    from devstages.bench.world_awareness import table_synergy
     from devstages.config.loader import load_config
-    from devstages.learning.arm_head_map import ArmHeadMap, ArmSynergy, FixationFrame
+    from devstages.learning.arm_head_map import ArmHeadMap, FixationFrame
     from devstages.perception.stereo import triangulate
     from devstages.sim.world import World
 
@@ -37,19 +37,7 @@ def _babbled_map_under_model_error(tmp_path, samples: int = 300):
                                     "stages": [{"stage": "imitate_reach"}]}))
     cfg = load_config(path)
     with World.open(cfg.scene, cfg.robot_dir, seed=0) as world:
-        arm = world.groups["arm"]
-        names = arm.joint_names
-        centre, matrix = np.zeros(len(names)), np.zeros((len(names), 3))
-        centre[names.index("shoulder_abduction")] = TABLE_SYNERGY["abduction"]
-        for k, joint in enumerate(("shoulder_flexion", "shoulder_rotation", "elbow")):
-            i = names.index(joint)
-            lo, hi = TABLE_SYNERGY["lower"][k], TABLE_SYNERGY["upper"][k]
-            centre[i], matrix[i, k] = 0.5 * (lo + hi), 0.5 * (hi - lo)
-        sf, el, w = (names.index(j) for j in ("shoulder_flexion", "elbow", "wrist_flexion"))
-        centre[w] = TABLE_SYNERGY["pitch"] - centre[sf] - centre[el]
-        matrix[w] = -(matrix[sf] + matrix[el])
-        synergy = ArmSynergy(names, centre, matrix, np.asarray(arm.lower_rad),
-                             np.asarray(arm.upper_rad))
+        synergy = table_synergy(world.groups["arm"])
         model_eyes = world.eye_poses()  # the robot's own (erred) eye poses at home
         left, right = model_eyes["left"][:3, 3], model_eyes["right"][:3, 3]
         frame = FixationFrame(tuple(0.5 * (left + right)), float(np.linalg.norm(left - right)))
