@@ -57,6 +57,11 @@ class NearSpaceMapParams:
                                       help="share of objects the experimenter puts where the "
                                            "arm truly reaches (the rest fall where they fall)")
     min_gap_m: float = param(0.01, min=0.0, unit="m", help="least gap between two objects")
+    reachable_borderline_m: float = param(
+        0.01, min=0.0, unit="m", help="scoring: an object whose centre lies this close to the "
+        "edge of the true babbled region counts as judged right either way (its in/out answer "
+        "is decided by localisation error, which localization_error_cm already measures); "
+        "reachable_accuracy_strict counts it too")
     match_radius_m: float = param(0.05, min=0.005, unit="m",
                                   help="scoring: a mapped object further from a true one of "
                                        "its colour is a false detection")
@@ -177,7 +182,8 @@ class NearSpaceMapStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("detection_recall", "detection_precision", "localization_error_cm",
-                "localization_error_p90_cm", "reachable_accuracy", "shape_accuracy",
+                "localization_error_p90_cm", "reachable_accuracy", "reachable_accuracy_strict",
+                "reachable_borderline_objects", "shape_accuracy",
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
                 "images_rendered", "images_per_object", "calibration_residual_cm",
@@ -193,7 +199,12 @@ class NearSpaceMapStage(Stage):
             "localization_error_cm": "mean 3-D distance, mapped estimate to true centre",
             "localization_error_p90_cm": "90th percentile of the same",
             "reachable_accuracy": "matched objects classified reachable exactly when the true "
-                                  "object lies in the true babbled region",
+                                  "object lies in the true babbled region (either answer is "
+                                  "right within reachable_borderline_m of its edge)",
+            "reachable_accuracy_strict": "the same with no borderline: every matched object "
+                                         "counts",
+            "reachable_borderline_objects": "matched objects within reachable_borderline_m of "
+                                            "the region's edge",
             "shape_accuracy": "matched objects given their true shape (not gated)",
             "size_error_cm": "mean |estimated - true| size (diameter or edge)",
             "objects_total": "true objects over all scenes",
@@ -263,7 +274,7 @@ class NearSpaceMapStage(Stage):
             score = trials._score_scene(placed, smap, p.match_radius_m)
             scores.append(score)
             ctx.log("trial", {"trial": scene, **score})
-            pooled = trials.pooled_metrics(scores)
+            pooled = trials.pooled_metrics(scores, p.reachable_borderline_m)
             ctx.progress(scene + 1, p.scenes, detection_recall=pooled["detection_recall"],
                          localization_error_cm=pooled["localization_error_cm"])
         for name in self.pool:
@@ -285,8 +296,8 @@ class NearSpaceMapStage(Stage):
         ctx.log("trial", {"trial": "configured", **configured_score})
         ctx.provide("near_space_map", final)
         self._plot(ctx, final, scores)
-        metrics = trials.pooled_metrics(scores) if scores else \
-            trials.pooled_metrics([configured_score])
+        metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \
+            trials.pooled_metrics([configured_score], p.reachable_borderline_m)
         images = mapper.images_rendered - images_before
         metrics.update({
             "scenes": float(p.scenes),
@@ -315,7 +326,8 @@ class NearSpaceMapStage(Stage):
     def _setup_trial_truth(world, placed, true_coverage, lift_m) -> None:
         trials._setup_trial_hidden_fractions(world, placed)
         for obj in placed:
-            obj.reachable = trials._score_reachable(true_coverage, obj.position_m, lift_m)
+            obj.reach_margin_m = trials._score_reach_margin(true_coverage, obj.position_m, lift_m)
+            obj.reachable = obj.reach_margin_m > 0.0
 
     def _plot(self, ctx, final: NearSpaceMap, scores) -> None:
         from devstages.stages.near_space_plot import plot_map

@@ -34,6 +34,7 @@ class PlacedObject:
     behind: str | None  # placed behind this object (from the eyes)
     hidden_fraction: float = 0.0
     reachable: bool = False
+    reach_margin_m: float = math.nan  # how far inside (> 0) or outside the true babbled region
 
 
 def _radius_m(spec) -> float:
@@ -166,6 +167,7 @@ def _score_scene(placed: list[PlacedObject], mapped, match_radius_m: float) -> d
         t, m = placed[i], mapped.objects[j]
         matches.append({"true": t.name, "colour": t.colour, "error_cm": 100.0 * cost[i, j],
                         "reach_true": t.reachable, "reach_mapped": m.reachable,
+                        "reach_margin_cm": 100.0 * t.reach_margin_m,
                         "shape_true": t.shape, "shape_mapped": m.shape,
                         "size_true_m": t.size_m, "size_mapped_m": m.size_m,
                         "hidden_fraction": t.hidden_fraction,
@@ -186,17 +188,33 @@ def _score_configured_scene(world, smap, names, match_radius_m, true_coverage, l
     for name in names:
         spec = world.experimenter.object_spec(name)
         pos = np.asarray(world.truth.object_position(name), float)
+        margin = _score_reach_margin(true_coverage, pos, lift_m)
         placed.append(PlacedObject(name, spec.colour, spec.shape, spec.size_m, pos, None,
-                                   reachable=_score_reachable(true_coverage, pos, lift_m)))
+                                   reachable=margin > 0.0, reach_margin_m=margin))
     return _score_scene(placed, smap, match_radius_m)
 
 
 def _score_reachable(true_coverage: Coverage, centre_m, lift_m: float) -> bool:
     """Truly reachable: the palm's babbled region covers the object's centre raised by lift_m."""
-    return bool(true_coverage.contains(np.asarray(centre_m, float) + [0.0, 0.0, lift_m]))
+    return _score_reach_margin(true_coverage, centre_m, lift_m) > 0.0
 
 
-def pooled_metrics(scores: list[dict]) -> dict[str, float]:
+def _score_reach_margin(true_coverage: Coverage, centre_m, lift_m: float) -> float:
+    """How far (m) the object's centre raised by lift_m lies inside (> 0) the true babbled
+    region, or outside it (< 0)."""
+    return float(true_coverage.margin_m(np.asarray(centre_m, float) + [0.0, 0.0, lift_m]))
+
+
+def _reach_judged_right(match: dict, borderline_m: float) -> bool:
+    """Right when the robot's in/out answer is the truth's, or when the object lies within
+    borderline_m of the region's edge: there a localisation error smaller than the gate's
+    flips the answer, so a hard in/out score would measure that error a second time."""
+    if match["reach_true"] == match["reach_mapped"]:
+        return True
+    return abs(match.get("reach_margin_cm", math.inf)) < 100.0 * borderline_m
+
+
+def pooled_metrics(scores: list[dict], borderline_m: float = 0.0) -> dict[str, float]:
     true = sum(s["true"] for s in scores)
     mapped = sum(s["mapped"] for s in scores)
     tp = sum(s["tp"] for s in scores)
@@ -208,8 +226,12 @@ def pooled_metrics(scores: list[dict]) -> dict[str, float]:
         "detection_precision": tp / mapped if mapped else (1.0 if true == 0 else 0.0),
         "localization_error_cm": float(errors.mean()) if len(errors) else nan,
         "localization_error_p90_cm": float(np.percentile(errors, 90)) if len(errors) else nan,
-        "reachable_accuracy": float(np.mean([m["reach_true"] == m["reach_mapped"]
+        "reachable_accuracy": float(np.mean([_reach_judged_right(m, borderline_m)
                                              for m in matches])) if matches else nan,
+        "reachable_accuracy_strict": float(np.mean([m["reach_true"] == m["reach_mapped"]
+                                                    for m in matches])) if matches else nan,
+        "reachable_borderline_objects": float(sum(
+            abs(m.get("reach_margin_cm", math.inf)) < 100.0 * borderline_m for m in matches)),
         "shape_accuracy": float(np.mean([m["shape_true"] == m["shape_mapped"]
                                          for m in matches])) if matches else nan,
         "size_error_cm": float(np.mean([abs(m["size_true_m"] - m["size_mapped_m"]) * 100
