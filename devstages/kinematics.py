@@ -14,23 +14,20 @@ _IDENTITY_3 = np.eye(3)
 _IDENTITY_4 = np.eye(4)
 
 
-def cross_product_matrix(axis: np.ndarray) -> np.ndarray:
-    """K with K @ v = axis x v (Rodrigues' formula uses K and K @ K)."""
+def rodrigues_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K, K @ K) of a unit axis, K @ v = axis x v: all Rodrigues' formula needs of the axis,
+    so chains compute it once per joint."""
     x, y, z = axis
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+    return k, k @ k
 
 
 def rotation_about_axis(axis: np.ndarray, angle_rad: float, cross=None) -> np.ndarray:
     """Rodrigues' formula: 3x3 rotation of `angle_rad` about the unit vector `axis`.
-    `cross`, the pair (K, K @ K) of the axis, may be given precomputed (same result)."""
-    k, kk = cross if cross is not None else _cross_pair(axis)
+    `cross`, the axis's `rodrigues_pair`, may be given precomputed (same result)."""
+    k, kk = cross if cross is not None else rodrigues_pair(axis)
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     return _IDENTITY_3 + s * k + (1.0 - c) * kk
-
-
-def _cross_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    k = cross_product_matrix(axis)
-    return k, k @ k
 
 
 def homogeneous(rotation: np.ndarray | None = None, translation=None) -> np.ndarray:
@@ -69,7 +66,7 @@ class KinematicChain:
     def _axis_cross_pairs(self) -> tuple:
         """Each joint axis's (K, K @ K), computed once: forward kinematics is the hot path of
         the grasp stages' wrist solves, and these depend on the axis only."""
-        return tuple(_cross_pair(axis) for axis in self.joint_axes)
+        return tuple(rodrigues_pair(axis) for axis in self.joint_axes)
 
     def joint_frames(self, q) -> list[np.ndarray]:
         """World poses of each joint frame after it moved, followed by the tip pose."""

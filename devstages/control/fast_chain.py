@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from devstages.kinematics import rodrigues_pair
+
 
 class CachedChain:
     """Wraps a KinematicChain-like object (`joint_origins`, `joint_axes`, `prismatic`, `lower`,
@@ -28,10 +30,7 @@ class CachedChain:
         self._origin_t = origins[:, :3, 3].copy()
         self._axes = np.asarray(chain.joint_axes, dtype=float)
         self._prismatic = tuple(bool(p) for p in chain.prismatic)
-        self._k = []
-        for x, y, z in self._axes:
-            k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-            self._k.append((k, k @ k))
+        self._k = [rodrigues_pair(axis) for axis in self._axes]
         base = np.asarray(chain.base_pose, dtype=float)
         self._base_r, self._base_t = base[:3, :3].copy(), base[:3, 3].copy()
         tip = np.asarray(chain.tip_offset, dtype=float)

@@ -205,13 +205,16 @@ def _score_reach_margin(true_coverage: Coverage, centre_m, lift_m: float) -> flo
     return float(true_coverage.margin_m(np.asarray(centre_m, float) + [0.0, 0.0, lift_m]))
 
 
-def _reach_judged_right(match: dict, borderline_m: float) -> bool:
-    """Right when the robot's in/out answer is the truth's, or when the object lies within
-    borderline_m of the region's edge: there a localisation error smaller than the gate's
-    flips the answer, so a hard in/out score would measure that error a second time."""
-    if match["reach_true"] == match["reach_mapped"]:
-        return True
+def _reach_borderline(match: dict, borderline_m: float) -> bool:
+    """The object lies within borderline_m of the true babbled region's edge: there a
+    localisation error smaller than the gate's flips the in/out answer, so a hard score would
+    measure that error a second time."""
     return abs(match.get("reach_margin_cm", math.inf)) < 100.0 * borderline_m
+
+
+def _reach_judged_right(match: dict, borderline_m: float) -> bool:
+    """The robot's in/out answer is the truth's, or the object is borderline."""
+    return match["reach_true"] == match["reach_mapped"] or _reach_borderline(match, borderline_m)
 
 
 def pooled_metrics(scores: list[dict], borderline_m: float = 0.0) -> dict[str, float]:
@@ -230,8 +233,8 @@ def pooled_metrics(scores: list[dict], borderline_m: float = 0.0) -> dict[str, f
                                              for m in matches])) if matches else nan,
         "reachable_accuracy_strict": float(np.mean([m["reach_true"] == m["reach_mapped"]
                                                     for m in matches])) if matches else nan,
-        "reachable_borderline_objects": float(sum(
-            abs(m.get("reach_margin_cm", math.inf)) < 100.0 * borderline_m for m in matches)),
+        "reachable_borderline_objects": float(sum(_reach_borderline(m, borderline_m)
+                                                  for m in matches)),
         "shape_accuracy": float(np.mean([m["shape_true"] == m["shape_mapped"]
                                          for m in matches])) if matches else nan,
         "size_error_cm": float(np.mean([abs(m["size_true_m"] - m["size_mapped_m"]) * 100
