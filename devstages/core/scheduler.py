@@ -83,6 +83,11 @@ class Scheduler:
             world.on_state(scene_log.tf, every_s=1.0 / log.tf_hz)
         if log.scene_hz > 0:
             world.on_state(scene_log.scene, every_s=1.0 / log.scene_hz)
+        if self.resume is not None:
+            # the stages to run start at the time they started at in the run being resumed
+            ends = [r["world_steps_end"] for r in self.resume.passed if "world_steps_end" in r]
+            if ends:
+                world.continue_clock(ends[-1])
         return world
 
     # -- the run ------------------------------------------------------------------------------------
@@ -250,6 +255,8 @@ class Scheduler:
             summary["failed"] = {"stage": entry.label, "metric": metric, "value": info["value"],
                                  "threshold": threshold, "attempts": record["attempts"],
                                  "reason": "; ".join(failures)}
+        if ctx.world_is_open:  # where a resume of this run sets the clock (continue_clock)
+            record["world_steps_end"] = ctx.world.steps_done
         event("stage_end", stage=entry.label, stage_name=entry.stage, passed=record["passed"],
               metrics=record["metrics"], wall_s=record["wall_s"])
         save_summary()

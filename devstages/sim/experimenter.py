@@ -66,19 +66,16 @@ class Experimenter:
     # ---- appended for the near-space map trials (random colours from a pool of objects) ----
     def recolour(self, name: str, colour: str) -> None:
         """Paint an object a named palette colour (scene_config.COLOURS) for a trial; the scene
-        config keeps its colour (`restore_colour` puts it back; world.reset does not)."""
+        config keeps its colour (`restore_colour` or world.reset puts it back)."""
         from devstages.sim.scene_builder import rgba
         w = self._world
         body = w._objects[self._check(name)]
         w._client.changeVisualShape(body, -1, rgbaColor=list(rgba(colour)))
-        if not hasattr(w, "_painted"):
-            w._painted = {}
         w._painted[name] = colour
 
     def painted_colour(self, name: str) -> str:
         """The colour the object shows now (its configured one unless recoloured)."""
-        return getattr(self._world, "_painted", {}).get(self._check(name),
-                                                        self.object_spec(name).colour)
+        return self._world._painted.get(self._check(name), self.object_spec(name).colour)
 
     def restore_colour(self, name: str) -> None:
         """Back to the colour the scene config gives it."""

@@ -50,6 +50,7 @@ class World:
         with c_output_silenced():
             self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         try:
+            self._run_seed = int(seed)
             self._build(scene, robot, seed, gui)
         except BaseException:
             self.close()
@@ -102,12 +103,22 @@ class World:
             check_object(spec)
             self._objects[spec.name] = add_object(c, spec, (0.0, 0.0, -10.0))
         self._hidden: set[str] = set()
+        self._painted: dict[str, str] = {}  # objects recoloured for a trial (experimenter)
         self._callbacks: list[_StateCallback] = []
-        self.experimenter = Experimenter(self)
-        self.truth = Truth(self)
-        self.demonstrator = None
-        if scene.demonstrator is not None:
-            self.demonstrator = Demonstrator(self, scene.demonstrator)
+        # on a rebuild (reset) the same objects on the new simulation: whoever holds
+        # world.demonstrator, world.truth or world.experimenter holds a live one
+        parts = getattr(self, "_parts", None)
+        if parts is None:
+            self.experimenter, self.truth = Experimenter(self), Truth(self)
+            self.demonstrator = None
+            if scene.demonstrator is not None:
+                self.demonstrator = Demonstrator(self, scene.demonstrator)
+            self._parts = (self.experimenter, self.truth, self.demonstrator)
+        else:
+            for part in parts[:2]:
+                part.__init__(self)
+            if parts[2] is not None:
+                parts[2].__init__(self, scene.demonstrator)
         self._seed_rngs(seed)
         self._place_all()
 
@@ -142,10 +153,32 @@ class World:
             self.demonstrator.reset()
 
     def reset(self, seed: int) -> None:
-        """Robot to home, objects re-placed (seeded jitter); the clock keeps running."""
+        """A fresh simulation of the same scene: robot at home, objects re-placed (seeded
+        jitter), objects in their configured colours, the noise streams drawn from `seed`; the
+        clock and the state callbacks carry on. Rebuilt, not teleported back: Bullet keeps
+        state a teleport does not clear (contact caches, sleeping bodies), so a stage after a
+        reset would depend on what ran before it, and a resumed stage would not repeat the one
+        of the run from scratch (quick.yaml: 29 of 287 metrics differed)."""
+        steps, callbacks = self._steps, self._callbacks
+        self._build(self.scene, self.robot, self._run_seed, self._gui)
+        self._steps, self._callbacks = steps, callbacks
         self._seed_rngs(int(seed))
         self._place_all()
-        self.truth.stop_eye_segmentation()  # a later stage's renders owe the scoring nothing
+
+    @property
+    def steps_done(self) -> int:
+        """Physics steps since the world opened (the clock, in steps)."""
+        return self._steps
+
+    def continue_clock(self, steps_done: int) -> None:
+        """Set the clock to where an earlier run's world stopped (resume: the stages after it
+        then start at the time they started at in the run from scratch, and the logs follow on
+        in time). Only forward, only before any step."""
+        if self._steps != 0 or steps_done < 0:
+            raise ValueError("the clock can only be set forward on a world that has not stepped")
+        self._steps = int(steps_done)
+        for cb in self._callbacks:
+            cb.next_ns = self.time_ns
 
     # ---- time --------------------------------------------------------------------------------
     @property
