@@ -93,8 +93,10 @@ def _build_parser() -> argparse.ArgumentParser:
     bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
     bench.add_argument("--config", type=Path, default=None,
-                       help="curriculum to time (default: configs/quick.yaml and "
-                       "configs/pathway.yaml)")
+                       help="curriculum to time (default: configs/quick.yaml, pathway.yaml, "
+                       "pathway_realistic.yaml and pathway_noisiest.yaml)")
+    bench.add_argument("--curricula-only", action="store_true",
+                       help="time only the curricula, not each layer's own figures (minutes less)")
     return parser
 
 

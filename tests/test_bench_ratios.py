@@ -1,5 +1,7 @@
 """The bench reports what noise costs as a ratio to the clean pathway (figures, not timings)."""
 
+from pathlib import Path
+
 from devstages.bench.runner import DEFAULT_CURRICULA, noise_ratios
 
 
@@ -12,3 +14,15 @@ def test_realistic_profile_is_benched_and_its_cost_is_a_ratio():
     assert noise_ratios({"pathway_run_wall_s": 40.0}) == {}
     assert noise_ratios({"pathway_run_cpu_s": 30.0, "pathway_noisiest_run_cpu_s": 45.0}) == \
         {"pathway_noisiest_over_pathway_cpu_ratio": 1.5}
+
+
+def test_curricula_only_skips_the_layers_figures(monkeypatch):
+    from devstages.bench import runner
+
+    timed, asked = [], []
+    monkeypatch.setattr(runner, "curriculum_figures",
+                        lambda path: timed.append(path) or {"pathway_cpu_s": 1.0})
+    monkeypatch.setattr(runner.importlib, "import_module", lambda name: asked.append(name))
+    figures = runner.collect(Path("configs/pathway.yaml"), areas=False)
+    assert timed == [Path("configs/pathway.yaml")] and asked == []
+    assert figures["pathway_cpu_s"] == 1.0

@@ -83,13 +83,13 @@ DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml",
                      "pathway_noisiest.yaml")
 
 
-def collect(config: Path | None) -> dict[str, float]:
+def collect(config: Path | None, areas: bool = True) -> dict[str, float]:
     figures: dict[str, float] = {}
     configs = [config] if config else [REPO_ROOT / "configs" / name for name in DEFAULT_CURRICULA]
     for path in configs:
         figures.update(curriculum_figures(path))
     figures.update(noise_ratios(figures))
-    for module_name in AREAS:
+    for module_name in AREAS if areas else ():
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError:
@@ -101,7 +101,7 @@ def collect(config: Path | None) -> dict[str, float]:
 
 
 def main(args) -> int:
-    figures = collect(args.config)
+    figures = collect(args.config, areas=not getattr(args, "curricula_only", False))
     machine = {"python": platform.python_version(), "cpus": os.cpu_count(),
                "machine": platform.machine()}
     width = max(len(k) for k in figures)
