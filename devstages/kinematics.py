@@ -68,24 +68,51 @@ class KinematicChain:
         the grasp stages' wrist solves, and these depend on the axis only."""
         return tuple(rodrigues_pair(axis) for axis in self.joint_axes)
 
-    def joint_frames(self, q) -> list[np.ndarray]:
-        """World poses of each joint frame after it moved, followed by the tip pose."""
+    def _moved(self, pose: np.ndarray, i: int, qi) -> np.ndarray:
+        """`pose` (the frame before joint i) carried through joint i's origin and motion."""
+        pose = pose @ self.joint_origins[i]
+        if self.prismatic[i]:
+            motion = homogeneous(translation=self.joint_axes[i] * qi)
+        else:
+            motion = homogeneous(rotation_about_axis(self.joint_axes[i], qi,
+                                                     self._axis_cross_pairs[i]))
+        return pose @ motion
+
+    def _check(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
+        return q
+
+    def joint_frames(self, q) -> list[np.ndarray]:
+        """World poses of each joint frame after it moved, followed by the tip pose."""
+        q = self._check(q)
         frames = []
         pose = self.base_pose
-        for origin, axis, cross, is_prismatic, qi in zip(
-                self.joint_origins, self.joint_axes, self._axis_cross_pairs, self.prismatic, q):
-            pose = pose @ origin
-            if is_prismatic:
-                motion = homogeneous(translation=axis * qi)
-            else:
-                motion = homogeneous(rotation_about_axis(axis, qi, cross))
-            pose = pose @ motion
+        for i in range(self.n_joints):
+            pose = self._moved(pose, i, q[i])
             frames.append(pose)
         frames.append(pose @ self.tip_offset)
         return frames
+
+    def prefix_pose(self, q, joints: int) -> np.ndarray:
+        """World pose of the frame after the first `joints` joints moved (the base for 0): what
+        `pose_after` continues from. A solve that varies only later joints (the grasp's wrist)
+        computes it once."""
+        q = self._check(q)
+        pose = self.base_pose
+        for i in range(joints):
+            pose = self._moved(pose, i, q[i])
+        return pose
+
+    def pose_after(self, prefix: np.ndarray, joints: int, q) -> np.ndarray:
+        """4x4 world <- tip from `prefix_pose(q, joints)`: the same products in the same order
+        as `pose`, so equal to `pose(q)` bit for bit (only q[joints:] is read)."""
+        q = self._check(q)
+        pose = prefix
+        for i in range(joints, self.n_joints):
+            pose = self._moved(pose, i, q[i])
+        return pose @ self.tip_offset
 
     def pose(self, q) -> np.ndarray:
         """4x4 world <- tip."""

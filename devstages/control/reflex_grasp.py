@@ -38,6 +38,7 @@ class GraspFamily:
         self.lower = np.asarray(self.hand_chain.lower, dtype=float)
         self.upper = np.asarray(self.hand_chain.upper, dtype=float)
         self._wrist = np.zeros(2)
+        self._last_pose_q, self._last_pose = None, None  # the wrist solve's last evaluation
 
     # ---- postures ------------------------------------------------------------------------------
     def servo_lower(self) -> np.ndarray:
@@ -49,8 +50,8 @@ class GraspFamily:
     def servo_of(self, q) -> np.ndarray:
         return np.asarray(q, dtype=float)[self.servo_idx].copy()
 
-    def _orientation_residual(self, q) -> np.ndarray:
-        rot = self.hand_chain.pose(q)[:3, :3]
+    def _orientation_residual(self, q, pose_of=None) -> np.ndarray:
+        rot = (pose_of or self.hand_chain.pose)(q)[:3, :3]
         # the hand points along its -z axis; z of that axis = -sin(down); jaws close along local y
         return np.array([rot[2, 2] - np.sin(self.approach_down_rad), rot[2, 1]])
 
@@ -62,13 +63,18 @@ class GraspFamily:
         that does not converge (a wrist driven against its limit, a local minimum with the hand
         pointing elsewhere) is not kept: the solve restarts from fixed starts, so one bad posture
         cannot carry over to every later one."""
+        return self.posture_pose(servo)[0]
+
+    def posture_pose(self, servo) -> tuple[np.ndarray, np.ndarray]:
+        """(posture, the hand's 4x4 pose there): `posture` and the pose it was solved to."""
         q = np.zeros(len(self.joint_names))
         q[self.servo_idx] = np.clip(servo, self.servo_lower(), self.servo_upper())
         for i, v in self.held_idx:
             q[i] = v
+        pose_of = self._wrist_pose_function(q)
         best, best_r = None, np.inf
         for start in (self._wrist,) + self.WRIST_STARTS:
-            wrist, r = self._solve_wrist(q, np.array(start, dtype=float))
+            wrist, r = self._solve_wrist(q, np.array(start, dtype=float), pose_of)
             if r < best_r:
                 best, best_r = wrist, r
             if r < 1e-5:
@@ -76,33 +82,53 @@ class GraspFamily:
         q[self.wrist_idx] = best
         if best_r < 1e-5:
             self._wrist = best
-        return q
+        pose = self._last_pose if np.array_equal(self._last_pose_q, q) else pose_of(q)
+        return q, pose
 
-    def _solve_wrist(self, q, wrist) -> tuple[np.ndarray, float]:
+    def _wrist_pose_function(self, q):
+        """The hand pose as a function of the posture, for postures that differ from q in the
+        wrist only: the joints before the wrist are carried once (the chain's `prefix_pose`, bit
+        for bit the same pose), and the last pose is kept for the posture's own position."""
+        chain = self.hand_chain
+        first = min(self.wrist_idx)
+        if hasattr(chain, "prefix_pose"):  # the joints before the first wrist joint are fixed
+            prefix = chain.prefix_pose(q, first)
+            def pose_of(qq):
+                pose = chain.pose_after(prefix, first, qq)
+                self._last_pose_q, self._last_pose = qq.copy(), pose
+                return pose
+        else:
+            def pose_of(qq):
+                pose = chain.pose(qq)
+                self._last_pose_q, self._last_pose = qq.copy(), pose
+                return pose
+        return pose_of
+
+    def _solve_wrist(self, q, wrist, pose_of=None) -> tuple[np.ndarray, float]:
         """Gauss-Newton on the two wrist joints; (wrist, residual norm). q is modified."""
         lo, hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
         wrist = np.clip(wrist, lo, hi)
         for _ in range(12):
             q[self.wrist_idx] = wrist
-            r = self._orientation_residual(q)
+            r = self._orientation_residual(q, pose_of)
             if np.linalg.norm(r) < 1e-7:
                 break
             jac = np.empty((2, 2))
             for k in range(2):
                 dq = q.copy()
                 dq[self.wrist_idx[k]] += 1e-5
-                jac[:, k] = (self._orientation_residual(dq) - r) / 1e-5
+                jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
             wrist = np.clip(wrist + np.clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
-        return wrist, float(np.linalg.norm(self._orientation_residual(q)))
+        return wrist, float(np.linalg.norm(self._orientation_residual(q, pose_of)))
 
     def hand_position(self, servo) -> np.ndarray:
-        return self.hand_chain.position(self.posture(servo))
+        return self.posture_pose(servo)[1][:3, 3].copy()
 
     def approach_axis(self, servo) -> np.ndarray:
         """Unit vector the hand points along (the approach direction), own model."""
-        return -self.hand_chain.pose(self.posture(servo))[:3, 2]
+        return -self.posture_pose(servo)[1][:3, 2]
 
     def solve(self, target_m, servo_start, *, iterations: int = 40,
               tolerance_m: float = 2e-4) -> tuple[np.ndarray, float]:

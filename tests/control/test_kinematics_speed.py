@@ -1,0 +1,97 @@
+"""The speed-ups of the forward kinematics and of the grasp's wrist solve compute the same numbers
+as the plain computations, bit for bit (they only skip repeated work)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from devstages.control.reflex_grasp import GraspFamily
+from devstages.kinematics import KinematicChain, homogeneous, rotation_about_axis
+from devstages.sim.robot_spec import load_robot_spec
+from devstages.sim.urdf_chain import build_chain, parse_joints
+
+BALTAZAR = Path(__file__).resolve().parents[2] / "robots" / "baltazar"
+
+
+def _random_chain(prismatic_last: bool) -> KinematicChain:
+    rng = np.random.default_rng(3)
+    n = 5
+    origins = []
+    for _ in range(n):
+        axis = rng.normal(size=3)
+        origins.append(homogeneous(rotation_about_axis(axis / np.linalg.norm(axis),
+                                                       rng.uniform(-1, 1)), rng.normal(0, 0.1, 3)))
+    axes = rng.normal(size=(n, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    return KinematicChain(
+        joint_names=tuple(f"j{i}" for i in range(n)), joint_origins=np.array(origins),
+        joint_axes=axes, prismatic=(False,) * (n - 1) + (prismatic_last,),
+        lower=-np.ones(n), upper=np.ones(n),
+        base_pose=homogeneous(rotation_about_axis(np.array([0, 0, 1.0]), 0.3), [0.1, 0, 0.5]),
+        tip_offset=homogeneous(translation=[0.05, 0.0, 0.02]))
+
+
+def _reference_frames(chain, q):
+    """The forward pass as it was written before the speed-up."""
+    frames, pose = [], chain.base_pose
+    for origin, axis, is_prismatic, qi in zip(chain.joint_origins, chain.joint_axes,
+                                              chain.prismatic, np.asarray(q, float)):
+        pose = pose @ origin
+        motion = homogeneous(translation=axis * qi) if is_prismatic else \
+            homogeneous(rotation_about_axis(axis, qi))
+        pose = pose @ motion
+        frames.append(pose)
+    frames.append(pose @ chain.tip_offset)
+    return frames
+
+
+@pytest.mark.parametrize("prismatic_last", [False, True])
+def test_a_pose_continued_from_a_prefix_is_the_pose_bit_for_bit(prismatic_last):
+    chain = _random_chain(prismatic_last)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        q = rng.uniform(-1, 1, chain.n_joints)
+        for got, want in zip(chain.joint_frames(q), _reference_frames(chain, q)):
+            assert np.array_equal(got, want)
+        for k in range(chain.n_joints + 1):
+            prefix = chain.prefix_pose(q, k)
+            assert np.array_equal(chain.pose_after(prefix, k, q), chain.pose(q))
+            other = q.copy()
+            other[k:] = rng.uniform(-1, 1, chain.n_joints - k)  # the prefix holds for these too
+            assert np.array_equal(chain.pose_after(prefix, k, other), chain.pose(other))
+
+
+class _PlainChain:
+    """Only what a KinematicChain-like hand chain must offer: the family falls back to whole
+    forward passes (the computation before the prefix speed-up)."""
+
+    def __init__(self, chain) -> None:
+        self._chain, self.lower, self.upper = chain, chain.lower, chain.upper
+
+    def pose(self, q):
+        return self._chain.pose(q)
+
+    def position(self, q):
+        return self._chain.position(q)
+
+
+def test_the_wrist_solve_on_a_cached_prefix_equals_the_plain_solve_bit_for_bit():
+    spec = load_robot_spec(BALTAZAR)
+    base = np.eye(4)
+    base[:3, 3] = spec.base_position_m
+    chain = build_chain(parse_joints(spec.urdf_path), spec.tips["hand"], base)
+    names = spec.groups["arm"].joints
+    fast, plain = GraspFamily(chain, names), GraspFamily(_PlainChain(chain), names)
+    rng = np.random.default_rng(1)
+    servo = np.array((0.8, -0.3, 1.0))
+    for k in range(12):
+        target = [rng.uniform(0.22, 0.36), rng.uniform(-0.3, -0.05), rng.uniform(0.64, 0.75)]
+        got, want = fast.solve(target, servo), plain.solve(target, servo)
+        assert np.array_equal(got[0], want[0]) and got[1] == want[1]
+        servo = got[0]
+        for f in (fast.posture, fast.hand_position, fast.approach_axis, fast.jacobian_m):
+            assert np.array_equal(f(servo), getattr(plain, f.__name__)(servo)), f.__name__
+        assert np.array_equal(fast._wrist, plain._wrist)
+        if k % 4 == 3:  # a warm start stuck at the wrist's limit: the restarts agree too
+            fast._wrist = plain._wrist = np.array([-1.5, 0.0])
