@@ -84,16 +84,31 @@ class KinematicChain:
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
         return q
 
-    def joint_frames(self, q) -> list[np.ndarray]:
-        """World poses of each joint frame after it moved, followed by the tip pose."""
+    @cached_property
+    def _last(self) -> list:
+        """[q bytes, frames] of the last forward pass: a reaching step asks for the Jacobian at
+        the posture whose hand position the step before computed."""
+        return [None, None]
+
+    def _frames(self, q) -> list[np.ndarray]:
+        """joint_frames, shared with the last call's result (read only)."""
         q = self._check(q)
+        key = q.tobytes()
+        last = self._last
+        if key == last[0]:
+            return last[1]
         frames = []
         pose = self.base_pose
         for i in range(self.n_joints):
             pose = self._moved(pose, i, q[i])
             frames.append(pose)
         frames.append(pose @ self.tip_offset)
+        last[0], last[1] = key, frames
         return frames
+
+    def joint_frames(self, q) -> list[np.ndarray]:
+        """World poses of each joint frame after it moved, followed by the tip pose."""
+        return [frame.copy() for frame in self._frames(q)]
 
     def prefix_pose(self, q, joints: int) -> np.ndarray:
         """World pose of the frame after the first `joints` joints moved (the base for 0): what
@@ -116,23 +131,27 @@ class KinematicChain:
 
     def pose(self, q) -> np.ndarray:
         """4x4 world <- tip."""
-        return self.joint_frames(q)[-1]
+        return self._frames(q)[-1].copy()
 
     def position(self, q) -> np.ndarray:
         """Tip position in the world frame (m)."""
-        return self.pose(q)[:3, 3].copy()
+        return self._frames(q)[-1][:3, 3].copy()
 
     def jacobian(self, q) -> np.ndarray:
         """(3, n) position Jacobian d(tip position)/dq in the world frame."""
-        frames = self.joint_frames(q)
+        frames = self._frames(q)
         tip = frames[-1][:3, 3]
         jac = np.zeros((3, self.n_joints))
         for i, (frame, is_prismatic) in enumerate(zip(frames[:-1], self.prismatic)):
             axis_world = frame[:3, :3] @ self.joint_axes[i]
             if is_prismatic:
                 jac[:, i] = axis_world
-            else:
-                jac[:, i] = np.cross(axis_world, tip - frame[:3, 3])
+            else:  # axis x lever, written out as np.cross computes it (a tenth of its cost)
+                ax, ay, az = axis_world.tolist()
+                rx, ry, rz = (tip - frame[:3, 3]).tolist()
+                jac[0, i] = ay * rz - az * ry
+                jac[1, i] = az * rx - ax * rz
+                jac[2, i] = ax * ry - ay * rx
         return jac
 
     def clip(self, q) -> np.ndarray:

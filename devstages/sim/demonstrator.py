@@ -33,6 +33,7 @@ LIFT_M = 0.10  # carrying height of an object's bottom above the table
 GRASP_S = 0.25  # time to "close the hand" (a pause before the object moves)
 SLEEVE_RGBA = (0.2, 0.3, 0.45, 1.0)  # the shirt's colour (URDF material "shirt")
 AWAY_M = (60.0, 0.0, -5.0)  # where the demonstrator is while away (out of every view)
+ARM_JOINTS = ("demo_shoulder_yaw", "demo_shoulder_pitch", "demo_elbow", "demo_wrist")  # ik's order
 
 
 class Demonstrator:
@@ -64,6 +65,8 @@ class Demonstrator:
         if "demo_forearm" in self._links:
             c.changeVisualShape(self._body, self._links["demo_forearm"], rgbaColor=SLEEVE_RGBA)
         self._arm = DemonstratorArm(self._shoulder_m)
+        self._arm_joints = [self._joints[name] for name in ARM_JOINTS]
+        self._posed_key, self._posed_q = None, None  # the hand last posed and its joint angles
         self._queue: list[_Segment] = []
         self._pending_steps: list = []  # DemoStepConfig | GoalReach | WaitForRobot
         self.timeline: list[dict] = []  # GROUND TRUTH (metrics only): movement starts and ends
@@ -369,10 +372,15 @@ class Demonstrator:
 
     # ---- inverse kinematics ------------------------------------------------------------------
     def _apply_hand(self, hand_m: np.ndarray) -> None:
-        """Joint angles set directly, and motors told to hold them through the next step."""
-        for name, q in zip(("demo_shoulder_yaw", "demo_shoulder_pitch", "demo_elbow",
-                            "demo_wrist"), self._arm.ik(hand_m)):
-            index = self._joints[name]
-            self._c.resetJointState(self._body, index, float(q), 0.0)
-            self._c.setJointMotorControl2(self._body, index, self._c.POSITION_CONTROL,
-                                          targetPosition=float(q), force=500.0)
+        """Joint angles set directly, and motors told to hold them through the next step (one
+        batched call each: the per-joint calls were a tenth of a level-3 physics step)."""
+        key = np.asarray(hand_m, dtype=float).tobytes()
+        if key != self._posed_key:  # the closed-form IK of an unchanged hand is unchanged
+            self._posed_key = key
+            self._posed_q = [float(q) for q in self._arm.ik(hand_m)]
+        q = self._posed_q
+        self._c.resetJointStatesMultiDof(self._body, self._arm_joints,
+                                         targetValues=[[v] for v in q],
+                                         targetVelocities=[[0.0]] * len(q))
+        self._c.setJointMotorControlArray(self._body, self._arm_joints, self._c.POSITION_CONTROL,
+                                          targetPositions=q, forces=[500.0] * len(q))

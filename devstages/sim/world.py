@@ -1,7 +1,7 @@
 """The simulated world: the only door to pybullet (contract: docs/ARCHITECTURE.md).
 
 Stages see numpy arrays and names; body ids stay in here. Each World owns its own
-BulletClient, so several worlds can coexist in one process.
+BulletClient (sim/client.py), so several worlds can coexist in one process.
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from devstages.sim.quiet import c_output_silenced
 
 with c_output_silenced():
     import pybullet
-    from pybullet_utils.bullet_client import BulletClient
 
 from devstages.kinematics import KinematicChain
 from devstages.perception.camera import Intrinsics
 from devstages.sim import rendering
+from devstages.sim.client import CachedClient
 from devstages.sim.demonstrator import Demonstrator
 from devstages.sim.experimenter import Experimenter
 from devstages.sim.model_error import erred_intrinsics, erred_joints, model_error_rng
@@ -48,7 +48,7 @@ class World:
         self.robot = robot
         self._gui = gui
         with c_output_silenced():
-            self._client = BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+            self._client = CachedClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
         try:
             self._build(scene, robot, seed, gui)
         except BaseException:

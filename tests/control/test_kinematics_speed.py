@@ -52,8 +52,18 @@ def test_a_pose_continued_from_a_prefix_is_the_pose_bit_for_bit(prismatic_last):
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform(-1, 1, chain.n_joints)
-        for got, want in zip(chain.joint_frames(q), _reference_frames(chain, q)):
+        frames = _reference_frames(chain, q)
+        for got, want in zip(chain.joint_frames(q), frames):
             assert np.array_equal(got, want)
+        jac = np.zeros((3, chain.n_joints))
+        for i, frame in enumerate(frames[:-1]):
+            axis = frame[:3, :3] @ chain.joint_axes[i]
+            jac[:, i] = axis if chain.prismatic[i] else np.cross(axis, frames[-1][:3, 3]
+                                                                 - frame[:3, 3])
+        assert np.array_equal(chain.jacobian(q), jac)
+        assert np.array_equal(chain.position(q), frames[-1][:3, 3])
+        chain.joint_frames(q)[-1][:3, 3] += 1.0  # a caller's change to its copy changes nothing
+        assert np.array_equal(chain.pose(q), frames[-1])
         for k in range(chain.n_joints + 1):
             prefix = chain.prefix_pose(q, k)
             assert np.array_equal(chain.pose_after(prefix, k, q), chain.pose(q))

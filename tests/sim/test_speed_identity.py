@@ -1,0 +1,69 @@
+"""The world's speed-ups change no number: the demonstrator posed in batched calls moves the scene
+exactly as one call per joint did, and the cached client calls the same pybullet functions."""
+
+from pathlib import Path
+
+import numpy as np
+import pybullet
+
+from devstages.sim.scene_config import (DemonstratorConfig, DemoStepConfig, ImageConfig,
+                                        ObjectConfig, SceneConfig)
+from devstages.sim.world import World
+
+BALTAZAR = Path(__file__).resolve().parents[2] / "robots" / "baltazar"
+SCENE = SceneConfig(
+    image=ImageConfig(width_px=64, height_px=48),
+    objects=(ObjectConfig(name="red_ball", position_m=(0.45, 0.10, 0.0)),
+             ObjectConfig(name="blue_block", shape="box", colour="blue",
+                          position_m=(0.30, -0.15, 0.0))),
+    demonstrator=DemonstratorConfig(script=(DemoStepConfig(action="pick", object="red_ball"),
+                                            DemoStepConfig(action="place",
+                                                           position_m=(0.5, 0.2)))))
+
+
+def _per_joint_apply_hand(demo):
+    """The demonstrator's pose as it was set before the batching: one call per joint."""
+    def apply(hand_m):
+        for name, q in zip(("demo_shoulder_yaw", "demo_shoulder_pitch", "demo_elbow",
+                            "demo_wrist"), demo._arm.ik(hand_m)):
+            index = demo._joints[name]
+            demo._c.resetJointState(demo._body, index, float(q), 0.0)
+            demo._c.setJointMotorControl2(demo._body, index, demo._c.POSITION_CONTROL,
+                                          targetPosition=float(q), force=500.0)
+    return apply
+
+
+def _trace(world, steps: int) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    out = []
+    for k in range(steps):
+        if k % 60 == 0:  # the arm sweeps through the block now and then
+            world.command_joints("arm", [rng.uniform(0.3, 1.2), 0.3, rng.uniform(-0.6, 0.3),
+                                         rng.uniform(0.3, 1.6), 0.0, rng.uniform(-0.5, 0.5)])
+        world.step(1)
+        poses = world.demonstrator.link_poses()
+        out.append(np.concatenate([world.joint_state()["arm"],
+                                   world.truth.object_position("red_ball"),
+                                   world.truth.object_position("blue_block")]
+                                  + [p for pose in poses.values() for p in pose]))
+    return np.array(out)
+
+
+def test_the_batched_demonstrator_pose_moves_the_scene_bit_for_bit_as_before():
+    with World.open(SCENE, BALTAZAR, seed=0) as new, World.open(SCENE, BALTAZAR, seed=0) as old:
+        old.demonstrator._apply_hand = _per_joint_apply_hand(old.demonstrator)
+        old.demonstrator._apply_hand(old.demonstrator._hand_m)
+        a, b = _trace(new, 900), _trace(old, 900)  # the pick, the carry and the still hand
+        assert np.ptp(a[:, 6:9], axis=0).max() > 0.05  # the ball was carried
+        assert np.array_equal(a, b)
+
+
+def test_the_cached_client_calls_the_same_functions():
+    with World.open(SceneConfig(image=ImageConfig(width_px=64, height_px=48)), BALTAZAR,
+                    seed=0) as world:
+        c = world._client
+        first = c.getBasePositionAndOrientation
+        assert c.getBasePositionAndOrientation is first  # kept, not rebuilt per call
+        assert first.func is pybullet.getBasePositionAndOrientation
+        assert first.keywords == {"physicsClientId": c._client}
+        assert "disconnect" not in c.__dict__
