@@ -372,15 +372,16 @@ class Demonstrator:
 
     # ---- inverse kinematics ------------------------------------------------------------------
     def _apply_hand(self, hand_m: np.ndarray) -> None:
-        """Joint angles set directly, and motors told to hold them through the next step (one
-        batched call each: the per-joint calls were a tenth of a level-3 physics step)."""
+        """Joint angles set directly, and motors told to hold them through the next step (in one
+        batched call: with the IK kept, a third of the per-joint calls' cost)."""
         key = np.asarray(hand_m, dtype=float).tobytes()
         if key != self._posed_key:  # the closed-form IK of an unchanged hand is unchanged
             self._posed_key = key
             self._posed_q = [float(q) for q in self._arm.ik(hand_m)]
         q = self._posed_q
-        self._c.resetJointStatesMultiDof(self._body, self._arm_joints,
-                                         targetValues=[[v] for v in q],
-                                         targetVelocities=[[0.0]] * len(q))
+        for index, v in zip(self._arm_joints, q):
+            # one call per joint: resetJointStatesMultiDof changed level-3 trajectories at
+            # rounding level (quick.yaml imitate_reach), this does not
+            self._c.resetJointState(self._body, index, v, 0.0)
         self._c.setJointMotorControlArray(self._body, self._arm_joints, self._c.POSITION_CONTROL,
                                           targetPositions=q, forces=[500.0] * len(q))

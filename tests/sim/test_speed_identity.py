@@ -53,6 +53,12 @@ def test_the_batched_demonstrator_pose_moves_the_scene_bit_for_bit_as_before():
     with World.open(SCENE, BALTAZAR, seed=0) as new, World.open(SCENE, BALTAZAR, seed=0) as old:
         old.demonstrator._apply_hand = _per_joint_apply_hand(old.demonstrator)
         old.demonstrator._apply_hand(old.demonstrator._hand_m)
+        for world in (new, old):  # seated again: what the eyes see before the next step too
+            world.demonstrator.leave()
+            world.demonstrator._hand_m = np.array([0.6, 0.05, 0.75])
+            world.demonstrator.enter()
+        for eye in new.eyes:
+            assert np.array_equal(new.render_eyes()[eye], old.render_eyes()[eye])
         a, b = _trace(new, 900), _trace(old, 900)  # the pick, the carry and the still hand
         assert np.ptp(a[:, 6:9], axis=0).max() > 0.05  # the ball was carried
         assert np.array_equal(a, b)
