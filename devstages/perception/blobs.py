@@ -21,11 +21,31 @@ class Blob:
     touches_border: bool  # a cut blob's centroid is biased towards the image centre
 
 
+def channel_sum(rgb: np.ndarray) -> np.ndarray:
+    """`rgb.sum(axis=-1)` of (..., 3) float32 values, added in the order numpy's reduction adds
+    them, (r + g) + b, so equal bit for bit; a tenth of its cost on an eye image (a reduction
+    over a 3-long axis pays its set-up per pixel)."""
+    return (rgb[..., 0] + rgb[..., 1]) + rgb[..., 2]
+
+
+def channel_mean(rgb: np.ndarray) -> np.ndarray:
+    """`rgb.mean(axis=-1)` of an (..., 3) float32 image, bit for bit: the sum divided as np.mean
+    divides it (by an intp count, in float64, cast back)."""
+    total = channel_sum(rgb)
+    return np.true_divide(total, np.intp(3), out=total, casting="unsafe")
+
+
+def chroma_distance2(chroma: np.ndarray, target) -> np.ndarray:
+    """`((chroma - target) ** 2).sum(axis=-1)` for (..., 2) chromaticities, bit for bit."""
+    d = chroma - target
+    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+
+
 def chromaticity(rgb) -> np.ndarray:
     """(..., 2) normalised (r, g) of (..., 3) RGB values."""
     rgb = np.asarray(rgb, dtype=np.float32)
-    total = rgb.sum(axis=-1, keepdims=True)
-    return rgb[..., :2] / np.maximum(total, 1.0)
+    total = np.maximum(channel_sum(rgb), 1.0)
+    return rgb[..., :2] / np.asarray(total)[..., None]
 
 
 def colour_mask(image: np.ndarray, colour_rgb, *, max_chroma_distance: float = 0.08,
@@ -40,24 +60,28 @@ def colour_mask(image: np.ndarray, colour_rgb, *, max_chroma_distance: float = 0
         raise ValueError(f"expected an (H, W, 3) RGB image, got shape {img.shape}")
     img = img[..., :3].astype(np.float32)
     target = chromaticity(np.asarray(colour_rgb, dtype=np.float32))
-    chroma = chromaticity(img)
-    dist2 = ((chroma - target) ** 2).sum(axis=-1)
-    bright = img.sum(axis=-1) >= 3.0 * min_brightness
+    dist2 = chroma_distance2(chromaticity(img), target)
+    bright = channel_sum(img) >= 3.0 * min_brightness
     return (dist2 <= max_chroma_distance ** 2) & bright
 
 
 def largest_blob(mask: np.ndarray, *, min_area_px: int = 2) -> Blob | None:
-    """The largest 8-connected component of `mask` (holes filled), or None if too small."""
+    """The largest 8-connected component of `mask` (holes filled), or None if too small. Holes
+    are filled inside the component's bounding box only: a hole is enclosed by the component,
+    so it lies inside the box, and background touching the box's edge reaches the image's
+    (the same region as a whole-image fill, at a fraction of its cost)."""
     labels, n = ndimage.label(mask, structure=np.ones((3, 3), dtype=bool))
     if n == 0:
         return None
     areas = np.bincount(labels.ravel())[1:]
     best = int(np.argmax(areas)) + 1
-    region = ndimage.binary_fill_holes(labels == best)
-    area = int(region.sum())
+    rows_sl, cols_sl = ndimage.find_objects(labels, max_label=best)[best - 1]
+    crop = ndimage.binary_fill_holes(labels[rows_sl, cols_sl] == best)
+    area = int(crop.sum())
     if area < min_area_px:
         return None
-    rows, cols = np.nonzero(region)
+    rows, cols = np.nonzero(crop)
+    rows, cols = rows + rows_sl.start, cols + cols_sl.start
     centroid = np.array([cols.mean() + 0.5, rows.mean() + 0.5])
     h, w = mask.shape
     bbox = (int(cols.min()), int(rows.min()), int(cols.max()), int(rows.max()))

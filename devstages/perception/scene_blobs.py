@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from devstages.perception.blobs import chromaticity
+from devstages.perception.blobs import channel_mean, channel_sum, chroma_distance2, chromaticity
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 SHAPE_NAMES = ("sphere", "box", "cylinder")
@@ -101,7 +101,7 @@ def palette_blobs(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
         closer = d2 <= best
         best = np.where(closer, d2, best)
         classes[closer] = k
-    classes[img.sum(axis=-1) < 3.0 * min_brightness] = -1
+    classes[channel_sum(img) < 3.0 * min_brightness] = -1
     out = []
     for k in np.unique(classes):
         if k < 0:
@@ -117,7 +117,7 @@ def palette_blobs(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
 def skin_chroma_mask(image: np.ndarray, skin_rgb, max_chroma_distance: float = 0.045):
     img = np.asarray(image)[..., :3].astype(np.float32)
     target = chromaticity(np.asarray(skin_rgb, dtype=np.float32))
-    return ((chromaticity(img) - target) ** 2).sum(axis=-1) <= max_chroma_distance ** 2
+    return chroma_distance2(chromaticity(img), target) <= max_chroma_distance ** 2
 
 
 def skin_confuser_brightness(image: np.ndarray, skin_rgb) -> float:
@@ -137,7 +137,7 @@ def skin_mask(image: np.ndarray, skin_rgb, confuser_brightness: float, *,
     img = np.asarray(image)[..., :3].astype(np.float32)
     mask = skin_chroma_mask(img, skin_rgb)
     if confuser_brightness > 0:
-        mask &= img.mean(axis=-1) >= brightness_ratio * confuser_brightness
+        mask &= channel_mean(img) >= brightness_ratio * confuser_brightness
     mask = ndimage.binary_opening(mask, structure=np.ones((3, 3), dtype=bool))
     out = np.zeros(mask.shape, dtype=bool)
     for crop, v0, u0 in _components(mask, min_area_px):

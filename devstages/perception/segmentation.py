@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from devstages.perception.blobs import chromaticity
+from devstages.perception.blobs import channel_sum, chroma_distance2, chromaticity
 
 
 EIGHT = np.ones((3, 3), dtype=bool)
@@ -66,10 +66,10 @@ def palette_masks(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
         img = ndimage.gaussian_filter(img, sigma=(smooth_px, smooth_px, 0))
     chroma = chromaticity(img)
     names = list(palette)
-    dist = np.stack([((chroma - chromaticity(np.asarray(palette[n], float))) ** 2).sum(-1)
+    dist = np.stack([chroma_distance2(chroma, chromaticity(np.asarray(palette[n], float)))
                      for n in names])
     nearest = np.argmin(dist, axis=0)
-    bright = img.sum(axis=-1) >= 3.0 * min_brightness
+    bright = channel_sum(img) >= 3.0 * min_brightness
     close = dist.min(axis=0) <= max_chroma_distance ** 2
     plus = ndimage.generate_binary_structure(2, 1)
     out = {}

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import ndimage
 
-from devstages.perception.blobs import Blob, chromaticity
+from devstages.perception.blobs import Blob, channel_mean, chroma_distance2, chromaticity
 from devstages.perception.tracker import PointTracker
 
 
@@ -43,13 +43,13 @@ class ColourModel:
 
 def _features(img: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(chromaticity (H, W, 2), mean channel (H, W)) of a float RGB image."""
-    return chromaticity(img), img.mean(axis=-1)
+    return chromaticity(img), channel_mean(img)
 
 
 def _model_mask(features, model: ColourModel) -> np.ndarray:
     chroma, brightness = features
     ref = np.asarray(model.rgb, dtype=np.float32)
-    dist2 = ((chroma - chromaticity(ref)) ** 2).sum(axis=-1)
+    dist2 = chroma_distance2(chroma, chromaticity(ref))
     ratio = brightness / max(float(ref.mean()), 1.0)
     return ((dist2 <= model.max_chroma_distance ** 2) & (ratio >= model.min_brightness_ratio)
             & (ratio <= model.max_brightness_ratio) & (brightness >= 40.0))
