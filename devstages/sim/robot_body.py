@@ -31,13 +31,20 @@ class Motor:
     lower: np.ndarray
     upper: np.ndarray
     settled: bool = False  # setpoint at target and already sent: nothing to resend
+    _step: tuple = (None, None)  # (dt_s, max_velocity * dt_s), computed once per dt
+
+    def _step_rad(self, dt_s: float) -> np.ndarray:
+        if self._step[0] != dt_s:
+            self._step = (dt_s, self.max_velocity * dt_s)
+        return self._step[1]
 
     def advance(self, client, body: int, dt_s: float) -> None:
         """One physics step of the setpoint's walk to the target, sent as a position command."""
         if self.settled:
             return  # pybullet keeps the last motor command
-        delta = np.clip(self.target - self.setpoint, -self.max_velocity * dt_s,
-                        self.max_velocity * dt_s)
+        step = self._step_rad(dt_s)
+        # np.clip's value, without its dispatch (a physics step's Python time)
+        delta = np.minimum(np.maximum(self.target - self.setpoint, -step), step)
         self.setpoint = self.setpoint + delta
         client.setJointMotorControlArray(
             body, self.indices, client.POSITION_CONTROL,

@@ -73,3 +73,32 @@ def test_the_cached_client_calls_the_same_functions():
         assert first.func is pybullet.getBasePositionAndOrientation
         assert first.keywords == {"physicsClientId": c._client}
         assert "disconnect" not in c.__dict__
+
+
+class _Recorder:
+    POSITION_CONTROL = 2
+
+    def __init__(self) -> None:
+        self.sent = []
+
+    def setJointMotorControlArray(self, body, indices, mode, **kw):
+        self.sent.append(kw)
+
+
+def test_the_motor_walk_sends_what_np_clip_would_have():
+    from devstages.sim.robot_body import Motor
+    rng = np.random.default_rng(0)
+    vmax = np.array([1.5, 1.5, 1.5, 1.5, 2.0, 2.0])
+    motor = Motor([0, 1, 2, 3, 4, 5], np.zeros(6), np.zeros(6), vmax, np.full(6, 20.0),
+                  -np.ones(6) * 3, np.ones(6) * 3)
+    client, setpoint, dt = _Recorder(), np.zeros(6), 1.0 / 240.0
+    for k in range(400):
+        if k % 40 == 0:
+            motor.target, motor.settled = rng.uniform(-1, 1, 6), False
+        want = np.clip(motor.target - setpoint, -vmax * dt, vmax * dt)  # the walk as it was
+        motor.advance(client, 0, dt)
+        if not want.any():
+            continue
+        setpoint = setpoint + want
+        assert client.sent[-1]["targetPositions"] == setpoint.tolist()
+        assert client.sent[-1]["targetVelocities"] == (want / dt).tolist()
