@@ -31,6 +31,7 @@ import numpy as np
 
 from devstages.control.ik import nearest_ik, track_ik
 from devstages.control.vite import go_signal, vite_step
+from devstages.kinematics import clip
 
 CONTROLLERS = ("angular", "cartesian", "multimodal", "rest", "adaptive")
 
@@ -225,7 +226,7 @@ class MultimodalReacher:
         go = go_signal(self.steps, g.go_ramp_steps)
         theta_d, _ = vite_step(self.theta, self.v_theta, self.theta_target, g.alpha, g.beta, go)
         x_d, _ = vite_step(self.x, self.v_x, self.target, g.alpha, g.beta, go)
-        theta_d = np.clip(theta_d, self.lower, self.upper)
+        theta_d = clip(theta_d, self.lower, self.upper)
         dtheta_d, dx_d = theta_d - self.theta, x_d - self.x
         w = self.weights()
         if g.controller == "angular":
@@ -239,7 +240,7 @@ class MultimodalReacher:
                                              w["w_rest"], self.theta, self.rest_posture)
             else:
                 dtheta = coherence_step(jac, dtheta_d, dx_d, w["w_theta"], w["w_x"])
-        theta_new = np.clip(self.theta + dtheta, self.lower, self.upper)
+        theta_new = clip(self.theta + dtheta, self.lower, self.upper)
         x_new = self.chain.position(theta_new)
         self.v_theta, self.v_x = theta_new - self.theta, x_new - self.x
         self.theta, self.x = theta_new, x_new

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from devstages.kinematics import clip
+
 
 @dataclass
 class GraspFamily:
@@ -38,6 +40,8 @@ class GraspFamily:
         self.lower = np.asarray(self.hand_chain.lower, dtype=float)
         self.upper = np.asarray(self.hand_chain.upper, dtype=float)
         self._wrist = np.zeros(2)
+        self._servo_lo, self._servo_hi = self.servo_lower(), self.servo_upper()
+        self._wrist_lo, self._wrist_hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
         self._last_pose_q, self._last_pose = None, None  # the wrist solve's last evaluation
 
     # ---- postures ------------------------------------------------------------------------------
@@ -68,7 +72,7 @@ class GraspFamily:
     def posture_pose(self, servo) -> tuple[np.ndarray, np.ndarray]:
         """(posture, the hand's 4x4 pose there): `posture` and the pose it was solved to."""
         q = np.zeros(len(self.joint_names))
-        q[self.servo_idx] = np.clip(servo, self.servo_lower(), self.servo_upper())
+        q[self.servo_idx] = clip(servo, self._servo_lo, self._servo_hi)
         for i, v in self.held_idx:
             q[i] = v
         pose_of = self._wrist_pose_function(q)
@@ -106,8 +110,8 @@ class GraspFamily:
 
     def _solve_wrist(self, q, wrist, pose_of=None) -> tuple[np.ndarray, float]:
         """Gauss-Newton on the two wrist joints; (wrist, residual norm). q is modified."""
-        lo, hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
-        wrist = np.clip(wrist, lo, hi)
+        lo, hi = self._wrist_lo, self._wrist_hi
+        wrist = clip(wrist, lo, hi)
         for _ in range(12):
             q[self.wrist_idx] = wrist
             r = self._orientation_residual(q, pose_of)
@@ -119,7 +123,7 @@ class GraspFamily:
                 dq[self.wrist_idx[k]] += 1e-5
                 jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
-            wrist = np.clip(wrist + np.clip(step, -0.5, 0.5), lo, hi)
+            wrist = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
         return wrist, float(np.linalg.norm(self._orientation_residual(q, pose_of)))
 
@@ -134,7 +138,7 @@ class GraspFamily:
               tolerance_m: float = 2e-4) -> tuple[np.ndarray, float]:
         """Servo-joint values putting the (model) palm centre at target_m; returns (servo, error)."""
         target = np.asarray(target_m, dtype=float)
-        s = np.clip(np.asarray(servo_start, dtype=float), self.servo_lower(), self.servo_upper())
+        s = clip(np.asarray(servo_start, dtype=float), self._servo_lo, self._servo_hi)
         err = np.inf
         for _ in range(iterations):
             x = self.hand_position(s)
@@ -147,7 +151,7 @@ class GraspFamily:
             norm = np.linalg.norm(step)
             if norm > 0.2:
                 step *= 0.2 / norm
-            s = np.clip(s + step, self.servo_lower(), self.servo_upper())
+            s = clip(s + step, self._servo_lo, self._servo_hi)
         return s, err
 
     def jacobian_m(self, servo, x=None, h: float = 1e-4) -> np.ndarray:

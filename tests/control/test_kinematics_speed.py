@@ -105,3 +105,14 @@ def test_the_wrist_solve_on_a_cached_prefix_equals_the_plain_solve_bit_for_bit()
         assert np.array_equal(fast._wrist, plain._wrist)
         if k % 4 == 3:  # a warm start stuck at the wrist's limit: the restarts agree too
             fast._wrist = plain._wrist = np.array([-1.5, 0.0])
+
+
+def test_clip_is_np_clip_bit_for_bit():
+    from devstages.kinematics import clip
+    rng = np.random.default_rng(2)
+    lo, hi = np.array([-1.0, -0.5, 0.0]), np.array([1.0, 0.5, 0.0])
+    for _ in range(2000):
+        x = rng.normal(0, 1, 3)
+        x[rng.integers(3)] = rng.choice([0.0, -0.0, 0.5, -0.5, np.nan, np.inf])
+        for bounds in ((lo, hi), (-0.5, 0.5)):
+            assert clip(x, *bounds).tobytes() == np.clip(x, *bounds).tobytes()
