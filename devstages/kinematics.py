@@ -30,6 +30,12 @@ def rotation_about_axis(axis: np.ndarray, angle_rad: float, cross=None) -> np.nd
     return _IDENTITY_3 + s * k + (1.0 - c) * kk
 
 
+def clip(x, lower, upper) -> np.ndarray:
+    """np.clip(x, lower, upper)'s value (NaN and signed zeros included) at a third of its cost:
+    the control loops clip a few small vectors every step."""
+    return np.minimum(np.maximum(x, lower), upper)
+
+
 def homogeneous(rotation: np.ndarray | None = None, translation=None) -> np.ndarray:
     """4x4 transform from a 3x3 rotation and a translation (either may be omitted)."""
     t = _IDENTITY_4.copy()
@@ -68,44 +74,90 @@ class KinematicChain:
         the grasp stages' wrist solves, and these depend on the axis only."""
         return tuple(rodrigues_pair(axis) for axis in self.joint_axes)
 
-    def joint_frames(self, q) -> list[np.ndarray]:
-        """World poses of each joint frame after it moved, followed by the tip pose."""
+    def _moved(self, pose: np.ndarray, i: int, qi) -> np.ndarray:
+        """`pose` (the frame before joint i) carried through joint i's origin and motion."""
+        pose = pose @ self.joint_origins[i]
+        if self.prismatic[i]:
+            motion = homogeneous(translation=self.joint_axes[i] * qi)
+        else:
+            motion = homogeneous(rotation_about_axis(self.joint_axes[i], qi,
+                                                     self._axis_cross_pairs[i]))
+        return pose @ motion
+
+    def _check(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
+        return q
+
+    @cached_property
+    def _last(self) -> list:
+        """[q bytes, frames] of the last forward pass: a reaching step asks for the Jacobian at
+        the posture whose hand position the step before computed."""
+        return [None, None]
+
+    def _frames(self, q) -> list[np.ndarray]:
+        """joint_frames, shared with the last call's result (read only)."""
+        q = self._check(q)
+        key = q.tobytes()
+        last = self._last
+        if key == last[0]:
+            return last[1]
         frames = []
         pose = self.base_pose
-        for origin, axis, cross, is_prismatic, qi in zip(
-                self.joint_origins, self.joint_axes, self._axis_cross_pairs, self.prismatic, q):
-            pose = pose @ origin
-            if is_prismatic:
-                motion = homogeneous(translation=axis * qi)
-            else:
-                motion = homogeneous(rotation_about_axis(axis, qi, cross))
-            pose = pose @ motion
+        for i in range(self.n_joints):
+            pose = self._moved(pose, i, q[i])
             frames.append(pose)
         frames.append(pose @ self.tip_offset)
+        last[0], last[1] = key, frames
         return frames
+
+    def joint_frames(self, q) -> list[np.ndarray]:
+        """World poses of each joint frame after it moved, followed by the tip pose."""
+        return [frame.copy() for frame in self._frames(q)]
+
+    def prefix_pose(self, q, joints: int) -> np.ndarray:
+        """World pose of the frame after the first `joints` joints moved (the base for 0): what
+        `pose_after` continues from. A solve that varies only later joints (the grasp's wrist)
+        computes it once."""
+        q = self._check(q)
+        pose = self.base_pose
+        for i in range(joints):
+            pose = self._moved(pose, i, q[i])
+        return pose
+
+    def pose_after(self, prefix: np.ndarray, joints: int, q) -> np.ndarray:
+        """4x4 world <- tip from `prefix_pose(q, joints)`: the same products in the same order
+        as `pose`, so equal to `pose(q)` bit for bit (only q[joints:] is read)."""
+        q = self._check(q)
+        pose = prefix
+        for i in range(joints, self.n_joints):
+            pose = self._moved(pose, i, q[i])
+        return pose @ self.tip_offset
 
     def pose(self, q) -> np.ndarray:
         """4x4 world <- tip."""
-        return self.joint_frames(q)[-1]
+        return self._frames(q)[-1].copy()
 
     def position(self, q) -> np.ndarray:
         """Tip position in the world frame (m)."""
-        return self.pose(q)[:3, 3].copy()
+        return self._frames(q)[-1][:3, 3].copy()
 
     def jacobian(self, q) -> np.ndarray:
         """(3, n) position Jacobian d(tip position)/dq in the world frame."""
-        frames = self.joint_frames(q)
+        frames = self._frames(q)
         tip = frames[-1][:3, 3]
         jac = np.zeros((3, self.n_joints))
         for i, (frame, is_prismatic) in enumerate(zip(frames[:-1], self.prismatic)):
             axis_world = frame[:3, :3] @ self.joint_axes[i]
             if is_prismatic:
                 jac[:, i] = axis_world
-            else:
-                jac[:, i] = np.cross(axis_world, tip - frame[:3, 3])
+            else:  # axis x lever, written out as np.cross computes it (a tenth of its cost)
+                ax, ay, az = axis_world.tolist()
+                rx, ry, rz = (tip - frame[:3, 3]).tolist()
+                jac[0, i] = ay * rz - az * ry
+                jac[1, i] = az * rx - ax * rz
+                jac[2, i] = ax * ry - ay * rx
         return jac
 
     def clip(self, q) -> np.ndarray:
