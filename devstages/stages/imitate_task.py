@@ -154,6 +154,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             self.rule_sets = [replace(plain, clearance=Clearance(
                 side, ahead, behind, length, trail_side, yaw_nodes=nodes)) for length in trails]
         self.rules = self.rule_sets[0]
+        ctx.log("region", {"cells_m": [list(c) for c in self.region.cells],
+                           "x_m": list(self.region.x_m), "y_m": list(self.region.y_m)})
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 

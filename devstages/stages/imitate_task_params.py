@@ -25,15 +25,23 @@ class ImitateTaskParams(VisualGraspParams):
                                                  "depth (in front of / behind)")
     region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
                                             help="the robot's side of the table, forward range "
-                                                 "(cells outside the arm-head map's palm "
-                                                 "coverage are left out; nearer than 25 cm the "
-                                                 "forearm sweeps over objects and knocks them)")
+                                                 "(cells whose grasp or carry posture the own "
+                                                 "arm model does not solve are left out; "
+                                                 "nearer than 25 cm the forearm sweeps over "
+                                                 "objects and knocks them)")
     region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
                                             help="the robot's side of the table, left range")
     grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
+    palm_coverage_cut: bool = param(
+        False, help="also leave out the cells outside the arm-head map's babbled palm coverage "
+                    "(reach_margin_m). Off: the robot's estimate of an object is the "
+                    "babbling-corrected stereo point and its own arm model solves the grasp, "
+                    "neither needs a babbled posture nearby (realistic seed 21: the cut left a "
+                    "third of the region, task success 0.2; without it 0.9, the first look's "
+                    "median error 0.64 -> 0.56 cm over 30 objects)")
     reach_margin_m: float = param(-0.02, unit="m",
-                                  help="a cell is reachable when its palm coverage margin is "
-                                       "above this")
+                                  help="with palm_coverage_cut: a cell is reachable when its "
+                                       "palm coverage margin is above this")
     band_m: float = param(0.012, min=0.0, max=0.05, unit="m",
                           help="planned relations are kept this far from the relation margin")
     min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",

@@ -1,7 +1,7 @@
 """Where the robot of `imitate_task` can put its objects and pick them up again: the placement
-cells inside the arm-head map's babbled palm coverage (where its eyes' estimates are calibrated)
-whose grasp and carry postures its own arm model solves, and the direction the hand approaches
-from at each (for the hand's keep-out around an object, `placement.Clearance`)."""
+cells whose grasp and carry postures its own arm model solves (with `palm_coverage_cut`, only
+those inside the arm-head map's babbled palm coverage too), and the direction the hand
+approaches from at each (for the hand's keep-out around an object, `placement.Clearance`)."""
 
 from __future__ import annotations
 
@@ -16,17 +16,19 @@ class ReachableRegion:
     """Mixed into ImitateTaskStage (uses self.params, self.bench)."""
 
     def _reachable_region(self, ctx) -> Region:
-        """The placement cells the robot can reach: inside the arm-head map's babbled palm
-        coverage (where its eyes' estimates are calibrated) and where its own arm model puts the
-        grasp and the carry postures (an object's resting height, and carry_up_m above)."""
+        """The placement cells the robot can reach: where its own arm model puts the grasp and
+        the carry postures (an object's resting height, and carry_up_m above); with
+        palm_coverage_cut, only inside the arm-head map's babbled palm coverage. The posture
+        nodes reach one node beyond the region, for objects pushed a little out of it."""
         p, world = self.params, ctx.world
         full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
         self._table_z_m = world.experimenter.table_top_z_m() or 0.0
         self._margins: dict[tuple, float] = {}
-        self._nodes = self._posture_nodes(full)
+        self._nodes = self._posture_nodes(Region(
+            (full.x_m[0] - NODE_M, full.x_m[1] + NODE_M),
+            (full.y_m[0] - NODE_M, full.y_m[1] + NODE_M), p.grid_m))
         cells = [tuple(float(v) for v in c) for c in full.grid()
-                 if self._nodes.get(self._node(c), (False,))[0]
-                 and (self.bench.map is None or self._palm_margin(c) > p.reach_margin_m)]
+                 if self._nodes.get(self._node(c), (False,))[0] and self._covered(c)]
         return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
 
     @staticmethod
@@ -68,11 +70,18 @@ class ReachableRegion:
                 self.bench.hand_chain))
         return self._margins[node]
 
+    def _covered(self, xy, slack_m: float = 0.0) -> bool:
+        p = self.params
+        if not p.palm_coverage_cut or self.bench.map is None:
+            return True
+        return self._palm_margin(xy) > p.reach_margin_m - slack_m
+
     def reachable(self, where_m) -> bool:
-        """An object the robot can try to pick: on its table (not fallen off) and inside what
-        its arm-head map covers, with the region's slack."""
+        """An object the robot can try to pick: on its table (not fallen off), where its own
+        arm model solves the grasp (the region and one node beyond it), with palm_coverage_cut
+        inside what its arm-head map covers (2 cm slack)."""
         if abs(where_m[2] - self._table_z_m) > 0.1:
             return False
-        if self.bench.map is None:
-            return self.region.contains(where_m[:2])
-        return self._palm_margin(where_m[:2]) > self.params.reach_margin_m - 0.02
+        if not self._nodes.get(self._node(where_m[:2]), (False,))[0]:
+            return False
+        return self._covered(where_m[:2], slack_m=0.02)
