@@ -37,28 +37,27 @@ neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/tu
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.multimodal import ReachingGains
 from devstages.core.stage import Stage
-from devstages.imitation.placement import (KINDS, Clearance, PlanRules, correspondence, plan_all,
-                                           plan_step, reproduced, robot_displacement,
-                                           sample_layout, stated, target_slots)
+from devstages.imitation.placement import (KINDS, correspondence, plan_all, plan_step, reproduced,
+                                           robot_displacement, sample_layout, stated,
+                                           target_slots)
 from devstages.imitation.relations import Viewer
 from devstages.stages.imitate_task_params import ImitateTaskParams
 from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
-from devstages.stages.imitate_task_region import NODE_M, ReachableRegion
+from devstages.stages.imitate_task_keepout import KeepOut
+from devstages.stages.imitate_task_region import ReachableRegion
 from devstages.stages.imitate_task_scoring import TaskScoring
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
 from devstages.stages.grasp_servo import VisualServo
 from devstages.stages.grasp_bench import GraspBench
 
 
-class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
+class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stage):
     name = "imitate_task"
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
@@ -111,6 +110,10 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             v = getattr(params, key)
             if len(v) != 2 or v[0] >= v[1]:
                 problems.append((key, f"expected (min, max), got {list(v)}"))
+        slack = params.keep_out_slack_m
+        if len(slack) != 2 or min(slack) < 0.0 or slack[0] > slack[1]:
+            problems.append(("keep_out_slack_m", f"expected (prior, most), 0 <= prior <= most, "
+                                                 f"got {list(slack)}"))
         if params.turn_taking and scene.demonstrator is None:
             problems.append(("turn_taking", "the scene has no demonstrator: add `demonstrator: "
                              "{}` under scene or set turn_taking: false"))
@@ -141,21 +144,10 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             beta=min(1.0, p.vite_beta * p.transport_speed),
             cartesian_influence=p.cartesian_influence)
         self.region = self._reachable_region(ctx)
-        side, ahead, behind, trail, trail_side = p.keep_out_m
-        nodes = tuple((i * NODE_M, j * NODE_M, yaw) for (i, j), (_, yaw) in self._nodes.items())
-        plain = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
-                          kinds=tuple(p.relation_kinds))
-        # from the most room for the hand to the least: the keep-out with the wrist's way in
-        # behind the object, without it (the jaws and palm beside it only), then the plain
-        # spacing; a plan (and the experimenter's layout) takes the first set that has one
-        self.rule_sets = [plain]
-        if p.hand_clearance:
-            trails = (trail, 0.5 * (trail + behind), behind) if trail > behind else (behind,)
-            self.rule_sets = [replace(plain, clearance=Clearance(
-                side, ahead, behind, length, trail_side, yaw_nodes=nodes)) for length in trails]
-        self.rules = self.rule_sets[0]
+        self._init_keep_out()
         ctx.log("region", {"cells_m": [list(c) for c in self.region.cells],
-                           "x_m": list(self.region.x_m), "y_m": list(self.region.y_m)})
+                           "x_m": list(self.region.x_m), "y_m": list(self.region.y_m),
+                           "approach_yaw_nodes": [list(n) for n in self._yaw_nodes]})
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -344,6 +336,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             if plan is None and failed:  # nothing else to move: try those picks again
                 plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+                             "keep_out_slack_m": self.keep_out_slack_m(),
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
@@ -357,6 +350,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             res["corrections"] = attempt
             res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
             moved: set[str] = set()
+            placed: dict[str, np.ndarray] = {}
             for name, xy in _moves(plan):
                 where = seen[name]
                 if name in moved:  # put aside a moment ago: find it there
@@ -365,9 +359,13 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
                 pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy)
                 moved.add(name)
                 res["picks"].append(pick)
-                if pick["touched"] and not pick["feels_held"]:
+                if pick["feels_held"]:
+                    placed[name] = np.asarray(xy, float)
+                elif pick["touched"]:
                     failed.add(name)  # the jaws closed on nothing: something is in the way
             seen = self._map(ctx, colours)
+            res.setdefault("own_misses_m", []).extend(
+                self._own_misses(placed, seen, believed_position))
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         right, judged = reproduced(own_xy, required, kinds, 0.03) \
             if len(own_xy) == len(colours) else (0, 1)

@@ -58,11 +58,23 @@ class ImitateTaskParams(VisualGraspParams):
              "of it, behind it; then the trail behind it (length, side): the wrist's and the "
              "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
              "as long beyond `behind`, then none")
+    keep_out_slack_m: tuple[float, float] = param(
+        (0.01, 0.025), unit="m",
+        help="(prior, most): the keep-out beside, ahead of and behind an object widened by the "
+             "median of the robot's own placement misses (where it sees an object it put down "
+             "against where it meant to; the prior until it has seen 3), at most `most`; plans "
+             "try each trail with this slack first, then without")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
     park: bool = param(True, help="when moving every object cannot reach the key point one "
                                   "move per object (a row reversed on the robot's small side "
                                   "of the table), put one object aside first (one more pick)")
+    early_touch_m: float = param(
+        0.03, min=0.005, max=0.2, unit="m",
+        help="a touch felt with the palm (own arm model) farther than this from the grasp "
+             "point is not the object between the jaws: back out instead of closing (over 7 "
+             "base runs the touches that held came within 2 cm of the object, the ones on a "
+             "neighbour 4-8 cm short)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "

@@ -8,7 +8,11 @@ arm-head map's own estimate (`target_m`) is as good only inside the map's covera
 side of the robot's table (x > 0.30 m on baltazar) it stays where the babbled postures end.
 
 A pick that the touch sensors say did not hold (both jaws must press) is let go and tried again
-from a fresh look (`pick_retries`): the infant's "restart the grasp". The servo's refined image
+from a fresh look (`pick_retries`): the infant's "restart the grasp". A touch that comes while
+the palm (own arm model) is still more than `early_touch_m` from the grasp point is not the
+object between the jaws: the hand does not close on it (it would squeeze a neighbour, or fling
+the object), backs out and looks again; if the object has not moved, something else is in the
+way and the pick gives up (the step's repair moves the others first). The servo's refined image
 Jacobian is remembered only after a grasp that held, so one that went wrong (a neighbour touched,
 the table scraped) does not mislead the next servo near there.
 """
@@ -69,6 +73,10 @@ class PickAndPlace:
             if fresh is None:
                 break
             where = believed_position(fresh)
+            if attempt > 0 and out["attempts"][-1].get("early") and \
+                    np.linalg.norm(where[:2] - believed_position(seen)[:2]) < p.early_touch_m / 2:
+                out["blocked"] = True  # the early touch did not push it: a neighbour is in the way
+                break
             if not self.reachable(where):  # fallen off, or pushed out of the robot's reach
                 out["out_of_reach"] = True
                 break
@@ -89,6 +97,15 @@ class PickAndPlace:
             out["attempts"].append(record)
             if servo["touched"]:
                 out["touched"] = True
+                record["short_m"] = self._short_of_grasp_m(world, where)
+                if record["short_m"] > p.early_touch_m:
+                    # touched with the palm still short of the object: a neighbour or the edge
+                    # of the object itself, not the object between the jaws; closing there
+                    # squeezes whatever it is. Back out, look again (did it move?)
+                    record["early"] = True
+                    self.memory.discard()
+                    self._let_go(ctx)
+                    continue
                 bench.close_lift_hold(ctx, servo["touch_step"])
                 record["felt"] = dict(world.touch())
                 if bench.feels_held(world):
@@ -100,6 +117,13 @@ class PickAndPlace:
             self._let_go(ctx)
             record["after_let_go"] = self._measure_object(world, scene_name)
         return None, None
+
+    def _short_of_grasp_m(self, world, where_m) -> float:
+        """How far the palm (own arm model, read joints) is from the grasp point it was sent
+        to (the believed object centre, grasp_height_m up) when the touch came."""
+        palm = self.bench.hand_chain.position(world.read_joints("arm"))
+        aim = np.asarray(where_m, float) + np.array([0.0, 0.0, self.params.grasp_height_m])
+        return float(np.linalg.norm(palm - aim))
 
     def _let_go(self, ctx) -> None:
         """After a grasp that did not hold: open, up out of the objects, back to rest."""
