@@ -19,7 +19,7 @@ class ReachableRegion:
         """The placement cells the robot can reach: where its own arm model puts the grasp and
         the carry postures (an object's resting height, and carry_up_m above); with
         palm_coverage_cut, only inside the arm-head map's babbled palm coverage. The posture
-        nodes reach one node beyond the region, for objects pushed a little out of it."""
+        nodes reach one node beyond the region (approach directions near its edge)."""
         p, world = self.params, ctx.world
         full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
         self._table_z_m = world.experimenter.table_top_z_m() or 0.0
@@ -77,11 +77,19 @@ class ReachableRegion:
         return self._palm_margin(xy) > p.reach_margin_m - slack_m
 
     def reachable(self, where_m) -> bool:
-        """An object the robot can try to pick: on its table (not fallen off), where its own
-        arm model solves the grasp (the region and one node beyond it), with palm_coverage_cut
-        inside what its arm-head map covers (2 cm slack)."""
+        """An object the robot can try to pick: on its table (not fallen off), at most two
+        nodes beyond the region, where its own arm model solves the grasp (asked there: an
+        object believed a centimetre past the region's edge rounds to a node the carry height
+        cannot reach, yet the grasp and the lift can), with palm_coverage_cut inside what its
+        arm-head map covers (2 cm slack)."""
+        p, f = self.params, self.bench.family
         if abs(where_m[2] - self._table_z_m) > 0.1:
             return False
-        if not self._nodes.get(self._node(where_m[:2]), (False,))[0]:
+        slack = 2 * NODE_M
+        if not (p.region_x_m[0] - slack <= where_m[0] <= p.region_x_m[1] + slack
+                and p.region_y_m[0] - slack <= where_m[1] <= p.region_y_m[1] + slack):
             return False
-        return self._covered(where_m[:2], slack_m=0.02)
+        grasp = np.asarray(where_m, float) + np.array([0.0, 0.0, p.grasp_height_m])
+        _, error = f.solve(grasp, f.servo_of(self.bench.family_start()), iterations=15,
+                           tolerance_m=1e-3)
+        return error < 0.005 and self._covered(where_m[:2], slack_m=0.02)

@@ -1,0 +1,184 @@
+"""Stage `imitate_task`: the room the hand gets (the keep-out's slack learned from the robot's
+own placement misses) and what it does on a touch that comes before the palm is at the object
+(no closing on a neighbour). Plain numpy fakes, no simulator."""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from devstages.imitation.placement import Region, plan_step
+from devstages.stages.imitate_task_keepout import SLACK_AFTER, KeepOut
+from devstages.stages.imitate_task_params import ImitateTaskParams
+from devstages.stages.imitate_task_pick import PickAndPlace
+
+
+class _Room(KeepOut):
+    def __init__(self, **params):
+        self.params = ImitateTaskParams(**params)
+        self._nodes = {(14, -10): (True, 0.0)}  # one approach node: the hand points along +x
+        self._init_keep_out()
+
+
+def _believed(seen):
+    return np.asarray(seen, float)
+
+
+def test_the_keep_out_widens_by_the_robots_own_placement_misses():
+    room = _Room(keep_out_slack_m=(0.01, 0.025))
+    side = room.params.keep_out_m[0]
+    assert room.keep_out_slack_m() == 0.01  # the prior, before it has seen its own places
+    assert np.isclose(room.rule_sets[0].clearance.side_m, side + 0.01)
+    assert np.isclose(room.rule_sets[1].clearance.side_m, side)  # then without the slack
+    # it puts objects down and sees them 2 cm from where it meant (an object knocked 30 cm
+    # away by something else does not count: the median)
+    for miss, far in zip((0.02, 0.021, 0.019), (0.0, 0.30, 0.0)):
+        room._own_misses({"A": np.array([0.30, -0.10])},
+                         {"A": [0.30 + miss + far, -0.10]}, _believed)
+    assert len(room.own_misses_m) == SLACK_AFTER
+    assert np.isclose(room.keep_out_slack_m(), 0.02)  # 2.0, 32.1, 1.9 cm: the median
+    assert np.isclose(room.rule_sets[0].clearance.side_m, side + 0.02)
+    # a robot that misses by more than `most` is capped there (the plans must still fit)
+    for _ in range(5):
+        room._own_misses({"A": np.zeros(2)}, {"A": [0.05, 0.0]}, _believed)
+    assert np.isclose(room.keep_out_slack_m(), 0.025)
+
+
+def test_a_plan_with_the_slack_leaves_the_hand_more_room_and_falls_back_without_it():
+    """A must go to B's left (+y): 9.5 cm beside B is fine for the keep-out without the slack
+    (8.5 cm) but not with a 2 cm one: the roomiest rules put A farther away; where the table
+    ends before that, the rules without the slack still find a place."""
+    room = _Room(keep_out_slack_m=(0.02, 0.025), hand_clearance=True)
+    current = {"A": np.array([0.30, -0.25]), "B": np.array([0.30, -0.10])}
+    wanted = {("lateral", "A", "B"): "+"}  # A left of B
+    roomy, plain = room.rule_sets[0], room.rule_sets[1]
+    region = Region((0.26, 0.34), (-0.30, 0.02))
+    plan = plan_step(current, wanted, {"A": np.array([0.30, -0.04])}, ["A"], region, roomy)
+    assert plan is not None
+    assert plan["A"][1] - current["B"][1] >= roomy.clearance.side_m - 1e-9
+    narrow = Region((0.26, 0.34), (-0.30, 0.0))
+    # (B stays where it is: else the planner moves both)
+    assert plan_step(current, wanted, {}, ["A"], narrow, roomy, fixed=("B",)) is None
+    fallback = plan_step(current, wanted, {}, ["A"], narrow, plain, fixed=("B",))
+    assert fallback is not None and fallback["A"][1] - current["B"][1] < roomy.clearance.side_m
+
+
+# ---- an early touch ------------------------------------------------------------------------------
+class _World:
+    def __init__(self):
+        self.groups = {"hand": SimpleNamespace(lower_rad=np.zeros(2))}
+        self.arm = np.zeros(6)
+
+    def command_joints(self, group, q):
+        pass
+
+    def read_joints(self, group):
+        return self.arm
+
+    def touch(self):
+        return {"fingers": 20.0, "thumb": 20.0}
+
+
+class _Bench:
+    """Where the palm is at the touch (own model) is what the fake servo makes it."""
+
+    def __init__(self, world, objects_seen, palm_at_touch):
+        self.world, self.seen, self.palm = world, list(objects_seen), palm_at_touch
+        self.closed = self.withdrawn = 0
+        self.family = SimpleNamespace(posture=lambda s: s)
+        self.hand_chain = SimpleNamespace(position=lambda q: self.palm, pose=self._pose)
+        self.gains = None
+
+    def _pose(self, q):
+        pose = np.eye(4)
+        pose[:3, 3] = self.palm
+        return pose
+
+    def perceive(self, ctx, colour, neck=None, eyes=None):
+        where = self.seen.pop(0) if len(self.seen) > 1 else self.seen[0]
+        return SimpleNamespace(position_m=np.asarray(where, float), target_m=None,
+                               neck_rad=None, eyes_rad=None)
+
+    def grasp_plan(self, where):
+        return None, np.zeros(3), np.zeros(3), None
+
+    def reach(self, ctx, q):
+        pass
+
+    def close_lift_hold(self, ctx, step):
+        self.closed += 1
+
+    def feels_held(self, world):
+        return True
+
+    def withdraw(self, ctx, up_m, open_s=0.3):
+        self.withdrawn += 1
+
+
+class _Picker(PickAndPlace):
+    def __init__(self, bench, **params):
+        self.params = ImitateTaskParams(**params)
+        self.bench, self._scene = bench, {}
+        self.servo = SimpleNamespace(run=lambda ctx, k, seen, pre: {"touched": True,
+                                                                     "touch_step": 1})
+        self.memory = SimpleNamespace(commit=lambda: None, discard=lambda: None)
+        self.transport_gains = self.grasp_gains = None
+
+    def reachable(self, where):
+        return True
+
+    def _measure_touch(self, world, name, scene):
+        return {}
+
+    def _measure_object(self, world, name):
+        return {}
+
+
+def _pick(objects_seen, palm_at_touch):
+    world = _World()
+    bench = _Bench(world, objects_seen, np.asarray(palm_at_touch, float))
+    picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
+    out = {}
+    fresh, offset = picker._pick(SimpleNamespace(world=world), "obj", "red",
+                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+    return bench, out, fresh
+
+
+def test_a_touch_with_the_palm_at_the_object_closes_the_hand():
+    obj = [0.30, -0.15, 0.655]
+    bench, out, fresh = _pick([obj], np.add(obj, [0.005, 0.0, 0.01 + 0.004]))
+    assert bench.closed == 1 and fresh is not None
+    assert out["attempts"][0]["short_m"] < 0.01 and not out["attempts"][0].get("early")
+
+
+def test_an_early_touch_backs_out_without_closing_and_gives_up_when_nothing_moved():
+    """The palm 5 cm short of the object when the touch came: a neighbour. The hand does not
+    close on it, backs out, looks again: the object is where it was, so it stops (the step's
+    repair moves the neighbour) instead of running into it again."""
+    obj = [0.30, -0.15, 0.655]
+    bench, out, fresh = _pick([obj, obj], np.add(obj, [-0.04, -0.03, 0.04]))
+    assert bench.closed == 0 and bench.withdrawn == 1 and fresh is None
+    assert out["touched"] and out.get("blocked") and len(out["attempts"]) == 1
+    assert out["attempts"][0]["early"] and out["attempts"][0]["short_m"] > 0.03
+
+
+def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look():
+    """The jaw's edge pushed the object itself 4 cm: it lies elsewhere now, so the robot
+    servoes to it again (and this time the palm arrives)."""
+    obj, pushed = [0.30, -0.15, 0.655], [0.30, -0.11, 0.655]
+    world = _World()
+    bench = _Bench(world, [obj, pushed], np.add(obj, [-0.04, -0.03, 0.04]))
+    picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
+    runs = []
+
+    def servo(ctx, k, seen, pre):
+        runs.append(seen.position_m.copy())
+        bench.palm = (np.add(obj, [-0.04, -0.03, 0.04]) if len(runs) == 1
+                      else np.add(pushed, [0.0, 0.0, 0.01]))
+        return {"touched": True, "touch_step": 1}
+
+    picker.servo = SimpleNamespace(run=servo)
+    out = {}
+    fresh, _ = picker._pick(SimpleNamespace(world=world), "obj", "red",
+                            SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+    assert len(runs) == 2 and np.allclose(runs[1], pushed)
+    assert fresh is not None and bench.closed == 1 and not out.get("blocked")
