@@ -152,6 +152,18 @@ class PlanRules:
     min_distance_m: float = 0.085  # between object centres (open jaws, the approach)
     kinds: tuple[str, ...] = ("lateral", "between")
     clearance: Clearance | None = None  # the hand's keep-out (else min_distance_m all round)
+    # the hand's way in to an object where it stands now, for its pick: an object with a
+    # neighbour there is moved only after that neighbour (the wrist and forearm come in from
+    # behind-above: a standing cylinder there is knocked over and rolls off the table)
+    pick_clearance: Clearance | None = None
+
+
+def _pickable(layout: dict[str, np.ndarray], name: str, rules: PlanRules) -> bool:
+    """Nothing in the hand's way in to `name` where it stands in `layout`."""
+    c = rules.pick_clearance
+    if c is None:
+        return True
+    return not any(c.blocks(layout[name], q) for n, q in layout.items() if n != name)
 
 
 def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
@@ -223,11 +235,15 @@ def _feasible_order(current: dict[str, np.ndarray], final: dict[str, np.ndarray]
                     rules: PlanRules) -> list[str] | None:
     """An order in which the objects of `group` can be moved one at a time so that each is put
     down clear of where the others are at that moment (the first must not land on the second's
-    old place); None if no order is."""
+    old place), and each can be picked where it stands then (`PlanRules.pick_clearance`); None
+    if no order is."""
     for order in itertools.permutations(group):
         layout = {n: np.asarray(p, float) for n, p in current.items()}
         fine = True
         for name in order:
+            if not _pickable(layout, name, rules):
+                fine = False
+                break
             layout[name] = final[name]
             if not _clear(layout, rules, [name]):
                 fine = False
@@ -337,6 +353,8 @@ def _parked_moves(current: dict[str, np.ndarray], final: dict[str, np.ndarray], 
         others = np.array([q for n, q in current.items() if n != name]
                           + [q for n, q in final.items() if n != name], float)
         room = np.min(np.linalg.norm(cells[:, None, :] - others[None, :, :], axis=2), axis=1)
+        if not _pickable(current, name, rules):
+            continue
         for i in np.argsort(-room)[:candidates]:
             aside = {**current, name: cells[i]}
             if not _clear(aside, rules, [name]):

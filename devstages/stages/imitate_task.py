@@ -325,14 +325,16 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
-            right, judged = reproduced(own_xy, required, kinds, 0.03)
-            if attempt > 0 and right == judged:
-                break  # the robot sees the key point holds
+            if attempt > 0 and self._sees_done(own_xy, required, point,
+                                               res.get("targets_own_m")):
+                break  # the robot sees the key point holds (and an absolute move made)
             if preferred is None:
                 preferred = self._preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
-            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, tuple(failed))
+            # (an absolute step's mover must move: a repair does not leave it where it is)
+            keep = tuple(failed - set(movers)) if point["step"] == "absolute" else tuple(failed)
+            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, keep)
             if plan is None and failed:  # nothing else to move: try those picks again
                 plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
@@ -367,15 +369,29 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
             res.setdefault("own_misses_m", []).extend(
                 self._own_misses(placed, seen, believed_position))
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
-        right, judged = reproduced(own_xy, required, kinds, 0.03) \
-            if len(own_xy) == len(colours) else (0, 1)
-        res["self_check"] = bool(right == judged)
+        res["self_check"] = len(own_xy) == len(colours) and self._sees_done(
+            own_xy, required, point, res.get("targets_own_m"))
         res.update(self._score_step(world, scene, wanted, point, before_true,
                                     start_own if preferred is not None else None,
                                     res.get("targets_own_m"), preferred))
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
+
+    def _sees_done(self, own_xy, required, point, targets) -> bool:
+        """The robot's own check of a key point (its eyes): the stated relations hold, and for
+        an absolute step every moved object lies within absolute_check_m of where the plan put
+        it (a pick that failed left it where it was: try again)."""
+        right, judged = reproduced(own_xy, required, tuple(self.params.relation_kinds), 0.03)
+        if right != judged:
+            return False
+        if point["step"] != "absolute":
+            return True
+        if not targets:
+            return False
+        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <=
+                   self.params.absolute_check_m
+                   for m in point["moved"] if m in targets and m in own_xy)
 
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:

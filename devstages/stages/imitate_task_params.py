@@ -101,6 +101,10 @@ class ImitateTaskParams(VisualGraspParams):
                                         help="an absolute step counts as reproduced when the "
                                              "moved object is this near its planned place "
                                              "(truth) and the relations hold")
+    absolute_check_m: float = param(0.02, min=0.0, unit="m",
+                                    help="the robot's own check of an absolute step: each moved "
+                                         "object seen this near its planned place (else the "
+                                         "step is corrected like a relational one)")
     settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
     transport_speed: float = param(2.0, min=0.5, max=4.0,
                                    help="VITE gains of the transport moves (lift, carry, lower, "
