@@ -182,3 +182,26 @@ def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look(
                             SimpleNamespace(neck_rad=None, eyes_rad=None), out)
     assert len(runs) == 2 and np.allclose(runs[1], pushed)
     assert fresh is not None and bench.closed == 1 and not out.get("blocked")
+
+
+# ---- the robot's own check of a step -------------------------------------------------------------
+def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
+    """The relations held before and after an absolute step; only the moved object's place says
+    whether the step was made: the robot's own check looks at it (and so corrects a failed
+    pick), a relational step's check needs the relations only."""
+    from devstages.stages.imitate_task import ImitateTaskStage
+
+    me = SimpleNamespace(params=ImitateTaskParams(absolute_check_m=0.02))
+    required = {("lateral", "A", "B"): "+"}
+    start = {"A": np.array([0.30, -0.05]), "B": np.array([0.30, -0.20])}
+    target = {"A": [0.27, -0.04]}
+    absolute = {"step": "absolute", "moved": ["A"]}
+    relational = {"step": "relational", "moved": ["A"]}
+    check = ImitateTaskStage._sees_done
+    assert check(me, start, required, relational, target)
+    assert not check(me, start, required, absolute, target)       # A still where it was
+    assert not check(me, start, required, absolute, None)         # nothing planned
+    moved = {**start, "A": np.array([0.275, -0.045])}
+    assert check(me, moved, required, absolute, target)            # seen within 2 cm of plan
+    swapped = {**moved, "B": np.array([0.30, 0.0])}
+    assert not check(me, swapped, required, absolute, target)      # relations broken
