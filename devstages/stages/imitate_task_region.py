@@ -10,6 +10,10 @@ import numpy as np
 from devstages.imitation.placement import Region
 
 NODE_M = 0.02  # lattice of the reachability and approach-direction look-ups (smooth over the table)
+# an object is worth a try when the own arm model puts the palm this near its grasp point: the
+# visual servo closes the rest (just past the region's edge, where the arm meets its torso
+# limit, the model falls 1 cm short; realistic seed 0: 5 picks refused at 5 mm)
+REACH_SOLVE_M = 0.015
 
 
 class ReachableRegion:
@@ -78,10 +82,10 @@ class ReachableRegion:
 
     def reachable(self, where_m) -> bool:
         """An object the robot can try to pick: on its table (not fallen off), at most two
-        nodes beyond the region, where its own arm model solves the grasp (asked there: an
-        object believed a centimetre past the region's edge rounds to a node the carry height
-        cannot reach, yet the grasp and the lift can), with palm_coverage_cut inside what its
-        arm-head map covers (2 cm slack)."""
+        nodes beyond the region, where its own arm model nearly solves the grasp (asked
+        there: an object believed a centimetre past the region's edge rounds to a node the
+        carry height cannot reach, yet the grasp and the lift can), with palm_coverage_cut
+        inside what its arm-head map covers (2 cm slack)."""
         p, f = self.params, self.bench.family
         if abs(where_m[2] - self._table_z_m) > 0.1:
             return False
@@ -92,4 +96,4 @@ class ReachableRegion:
         grasp = np.asarray(where_m, float) + np.array([0.0, 0.0, p.grasp_height_m])
         _, error = f.solve(grasp, f.servo_of(self.bench.family_start()), iterations=15,
                            tolerance_m=1e-3)
-        return error < 0.005 and self._covered(where_m[:2], slack_m=0.02)
+        return error < REACH_SOLVE_M and self._covered(where_m[:2], slack_m=0.02)
