@@ -162,19 +162,28 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
         return [{"colour": d["colour"], "shape": d["shape"]} for d in demo["objects"]]
 
     def _setup_trial(self, ctx, demo: dict, colours: dict[str, str], rng) -> dict:
-        """The experimenter lays the robot's objects out (first key point holding, random
-        otherwise), hides the rest, robot at home, the demonstrator starts its end of turn."""
+        """The experimenter lays the robot's objects out (first key point's stated relations
+        holding, random otherwise, clear of the hand's way in to each), hides the rest, robot
+        at home, the demonstrator starts its end of turn."""
         world, p = ctx.world, self.params
         names = [d["name"] for d in demo["objects"]]
         wanted = self._wanted(demo, 0)
         layout = None
+        # the roomiest keep-out first; in each, the side-by-side pairs too, else only the
+        # stated relations (a pair left side by side must otherwise stand one behind the other
+        # on the robot's 9 cm deep side, in the hand's way in: realistic seed 0, 12 of 20)
         for rules in self.rule_sets:
-            try:
-                layout = sample_layout(rng, names, wanted, self.region, rules)
+            for slots in (wanted, stated(wanted)):
+                try:
+                    layout = sample_layout(rng, names, slots, self.region, rules)
+                    break
+                except ValueError:
+                    pass
+            if layout is not None:
                 break
-            except ValueError:
-                if rules is self.rule_sets[-1]:
-                    raise
+        if layout is None:
+            raise ValueError("no layout of the robot's region makes the first key point hold: "
+                             "widen region_x_m / region_y_m")
         scene = self._scene = {}
         for n in names:
             scene[n] = next(o for o in world.experimenter.object_names()
@@ -358,7 +367,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
                 if name in moved:  # put aside a moment ago: find it there
                     self._look_home(ctx)
                     where = self.bench.perceive(ctx, colours[name]) or where
-                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy)
+                others = [believed_position(v) for n, v in seen.items() if n != name]
+                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy, others)
                 moved.add(name)
                 res["picks"].append(pick)
                 if pick["feels_held"]:

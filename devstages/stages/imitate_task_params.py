@@ -53,9 +53,11 @@ class ImitateTaskParams(VisualGraspParams):
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
     keep_out_m: tuple[float, ...] = param(
-        (0.085, 0.05, 0.065, 0.165, 0.055), unit="m",
+        (0.085, 0.05, 0.085, 0.165, 0.055), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it; then the trail behind it (length, side): the wrist's and the "
+             "of it, behind it (the open hand at the pre-grasp point, 5 cm behind: neighbours "
+             "7 cm behind and 8 cm aside were touched by the jaws at 6.5 cm); then the trail "
+             "behind it (length, side): the wrist's and the "
              "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
              "as long beyond `behind`, then none")
     keep_out_slack_m: tuple[float, float] = param(

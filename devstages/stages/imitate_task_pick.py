@@ -60,9 +60,11 @@ class PickAndPlace:
     """Mixed into ImitateTaskStage (uses self.params, self.bench, self.servo, self.memory,
     self.transport_gains, self.grasp_gains, self.reachable and the `_measure*` functions)."""
 
-    def _pick(self, ctx, scene_name, colour, seen, out) -> tuple[object | None, np.ndarray | None]:
+    def _pick(self, ctx, scene_name, colour, seen, out, others_m=()
+              ) -> tuple[object | None, np.ndarray | None]:
         """Grasp until the touch says held (or the retries run out); (perceived, held offset in
-        the palm's frame) when held, else (None, None)."""
+        the palm's frame) when held, else (None, None). `others_m`: where the robot believes
+        the other objects are (an early touch near one of them is blamed on it)."""
         p, world, bench = self.params, ctx.world, self.bench
         out["attempts"] = []
         for attempt in range(1 + p.pick_retries):
@@ -73,9 +75,10 @@ class PickAndPlace:
             if fresh is None:
                 break
             where = believed_position(fresh)
-            if attempt > 0 and out["attempts"][-1].get("early") and \
+            last = out["attempts"][-1] if out["attempts"] else {}
+            if last.get("early") and last.get("neighbour_near") and \
                     np.linalg.norm(where[:2] - believed_position(seen)[:2]) < p.early_touch_m / 2:
-                out["blocked"] = True  # the early touch did not push it: a neighbour is in the way
+                out["blocked"] = True  # it did not move, a neighbour is by the hand: in the way
                 break
             if not self.reachable(where):  # fallen off, or pushed out of the robot's reach
                 out["out_of_reach"] = True
@@ -97,8 +100,14 @@ class PickAndPlace:
             out["attempts"].append(record)
             if servo["touched"]:
                 out["touched"] = True
+                palm = bench.hand_chain.position(world.read_joints("arm"))
                 record["short_m"] = self._short_of_grasp_m(world, where)
                 if record["short_m"] > p.early_touch_m:
+                    # blamed on a neighbour when one lies nearer the palm than the object does
+                    mine = np.linalg.norm(where[:2] - palm[:2])
+                    record["neighbour_near"] = any(
+                        np.linalg.norm(np.asarray(o, float)[:2] - palm[:2]) < mine
+                        for o in others_m)
                     # touched with the palm still short of the object: a neighbour or the edge
                     # of the object itself, not the object between the jaws; closing there
                     # squeezes whatever it is. Back out, look again (did it move?)
@@ -131,13 +140,13 @@ class PickAndPlace:
         self.bench.withdraw(ctx, self.params.via_height_m, open_s=0.2)
         self.bench.gains = self.grasp_gains
 
-    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy) -> dict:
+    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy, others_m=()) -> dict:
         """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
         p, world, bench = self.params, ctx.world, self.bench
         out = {"object": scene_name, "found": False, "touched": False, "held": False,
                "feels_held": False, "goal_xy": [float(v) for v in goal_xy],
                "phases": {"before": self._measure_object(world, scene_name)}}
-        fresh, offset = self._pick(ctx, scene_name, colour, seen, out)
+        fresh, offset = self._pick(ctx, scene_name, colour, seen, out, others_m)
         if fresh is not None:
             out["feels_held"] = True
             out["held"] = self._score_held(world, scene_name)

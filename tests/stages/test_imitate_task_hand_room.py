@@ -133,13 +133,13 @@ class _Picker(PickAndPlace):
         return {}
 
 
-def _pick(objects_seen, palm_at_touch):
+def _pick(objects_seen, palm_at_touch, others=()):
     world = _World()
     bench = _Bench(world, objects_seen, np.asarray(palm_at_touch, float))
     picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
     out = {}
     fresh, offset = picker._pick(SimpleNamespace(world=world), "obj", "red",
-                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out, others)
     return bench, out, fresh
 
 
@@ -151,14 +151,21 @@ def test_a_touch_with_the_palm_at_the_object_closes_the_hand():
 
 
 def test_an_early_touch_backs_out_without_closing_and_gives_up_when_nothing_moved():
-    """The palm 5 cm short of the object when the touch came: a neighbour. The hand does not
-    close on it, backs out, looks again: the object is where it was, so it stops (the step's
-    repair moves the neighbour) instead of running into it again."""
+    """The palm 5 cm short of the object when the touch came, a neighbour nearer the palm than
+    the object: the hand does not close on it, backs out, looks again: the object is where it
+    was, so it stops (the step's repair moves the neighbour) instead of running into it again.
+    With no neighbour by the hand it tries again (the edge of the object itself was touched)."""
     obj = [0.30, -0.15, 0.655]
-    bench, out, fresh = _pick([obj, obj], np.add(obj, [-0.04, -0.03, 0.04]))
+    palm = np.add(obj, [-0.04, -0.03, 0.04])
+    neighbour = [0.27, -0.20, 0.655]  # 2.2 cm from the palm, the object 5 cm
+    bench, out, fresh = _pick([obj, obj], palm, others=[neighbour])
     assert bench.closed == 0 and bench.withdrawn == 1 and fresh is None
     assert out["touched"] and out.get("blocked") and len(out["attempts"]) == 1
     assert out["attempts"][0]["early"] and out["attempts"][0]["short_m"] > 0.03
+    far = [0.30, -0.30, 0.655]
+    bench, out, fresh = _pick([obj, obj], palm, others=[far])
+    assert bench.closed == 0 and bench.withdrawn == 2 and not out.get("blocked")
+    assert len(out["attempts"]) == 2 and all(a["early"] for a in out["attempts"])
 
 
 def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look():
