@@ -43,13 +43,11 @@ from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.multimodal import ReachingGains
 from devstages.core.stage import Stage
-from devstages.imitation.placement import (KINDS, correspondence, plan_all, plan_step, reproduced,
-                                           robot_displacement, sample_layout, stated,
-                                           target_slots)
-from devstages.imitation.relations import Viewer
+from devstages.imitation.placement import KINDS, correspondence, sample_layout, stated
 from devstages.stages.imitate_task_params import ImitateTaskParams
-from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
 from devstages.stages.imitate_task_keepout import KeepOut
+from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
+from devstages.stages.imitate_task_planning import StepPlanning
 from devstages.stages.imitate_task_region import ReachableRegion
 from devstages.stages.imitate_task_scoring import TaskScoring
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
@@ -57,7 +55,8 @@ from devstages.stages.grasp_servo import VisualServo
 from devstages.stages.grasp_bench import GraspBench
 
 
-class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stage):
+class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, ReachableRegion,
+                       Stage):
     name = "imitate_task"
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
@@ -205,44 +204,6 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
             d.play(turn_script(world.scene.demonstrator.rest_hand_m, 0.5, 0.15))
         return scene
 
-    # ---- what to reproduce ---------------------------------------------------------------------
-    def _wanted(self, demo: dict, k: int) -> dict:
-        names = [d["name"] for d in demo["objects"]]
-        return target_slots(demo["task_points"][k]["relations"][self.params.viewpoint], names)
-
-    def _viewer(self, demo: dict) -> Viewer:
-        return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
-
-    def _preferred(self, demo, k, own_xy) -> dict:
-        """Where the moved objects would go if the demonstrated displacement carried over."""
-        before, after = demo["task_points"][k - 1], demo["task_points"][k]
-        out = {}
-        for m in after["moved"]:
-            if m in own_xy and m in before["positions_m"] and m in after["positions_m"]:
-                delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
-                out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
-        return out
-
-    def _plan(self, ctx, own_xy, wanted, required, preferred, movers,
-              fixed: tuple[str, ...] = ()) -> dict | None:
-        """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
-        slots (side-by-side pairs too), else only the stated relations; then, with move_all,
-        every object to a new place. `fixed`: objects the hand failed to pick where they are
-        (a repair moves the others)."""
-        for rules in self.rule_sets:
-            for slots in (wanted, required):
-                plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
-                                 fixed=fixed)
-                if plan is not None:
-                    return plan
-        if self.params.move_all and not fixed:
-            for rules in (self.rule_sets[0], self.rule_sets[-1]):
-                plan = plan_all(own_xy, required, self.region, rules, ctx.rng,
-                                park=self.params.park)
-                if plan is not None:
-                    return plan
-        return None
-
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
         home = ctx.world.home()
@@ -387,22 +348,6 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, KeepOut, ReachableRegion, Stag
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
-
-    def _sees_done(self, own_xy, required, point, targets) -> bool:
-        """The robot's own check of a key point (its eyes): the stated relations hold, and for
-        an absolute step every moved object lies within absolute_check_m of where the plan put
-        it (a pick that failed left it where it was: try again)."""
-        right, judged = reproduced(own_xy, required, tuple(self.params.relation_kinds), 0.03)
-        if right != judged:
-            return False
-        if point["step"] != "absolute":
-            return True
-        if not targets:
-            return False
-        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <=
-                   self.params.absolute_check_m
-                   for m in point["moved"] if m in targets and m in own_xy)
-
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:
     """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""
