@@ -63,8 +63,7 @@ def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds
                band_m: float = 0.0) -> tuple[int, int]:
     """(slots right, slots judged) of the wanted ones of `kinds`, the layout seen by the robot.
     With `band_m`, a slot within the band of its threshold counts as wrong (not clear)."""
-    seen = ordering_slots({n: np.asarray(p, float) for n, p in layout_xy.items()}, ROBOT,
-                          margin_m, band_m)
+    seen = _robot_slots(layout_xy, margin_m, band_m)
     right = judged = 0
     for key, answer in wanted.items():
         if key[0] not in kinds:
@@ -72,6 +71,34 @@ def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds
         judged += 1
         right += int(seen.get(key) == answer)
     return right, judged
+
+
+def _robot_slots(layout_xy: dict, margin_m: float, band_m: float) -> dict[tuple, str | None]:
+    """`relations.ordering_slots` from the robot's own viewpoint, in plain floats: its lateral
+    coordinate is y and its depth x exactly (yaw 0), so the answers are the same, at a
+    fraction of the cost (the planner asks it for every candidate layout)."""
+    names = sorted(layout_xy)
+    lat = {n: float(layout_xy[n][1]) for n in names}
+    dep = {n: float(layout_xy[n][0]) for n in names}
+    slots: dict[tuple, str | None] = {}
+
+    def sign(d: float) -> str | None:
+        if abs(abs(d) - margin_m) < band_m:
+            return None
+        return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
+
+    for a, b in itertools.combinations(names, 2):
+        slots[("lateral", a, b)] = sign(lat[a] - lat[b])
+        slots[("depth", a, b)] = sign(dep[a] - dep[b])
+    for a in names:
+        for b, c in itertools.combinations([n for n in names if n != a], 2):
+            la, lb, lc = lat[a], lat[b], lat[c]
+            inside = min(la - min(lb, lc), max(lb, lc) - la)
+            if band_m > 0 and abs(inside - margin_m) < band_m:
+                slots[("between", a, b, c)] = None
+            else:
+                slots[("between", a, b, c)] = "yes" if inside >= margin_m else "no"
+    return slots
 
 
 def robot_displacement(delta_xy, viewer: Viewer) -> np.ndarray:
@@ -123,6 +150,7 @@ class Clearance:
         table = {(round(x / self.lattice_m), round(y / self.lattice_m)): float(yaw)
                  for x, y, yaw in self.yaw_nodes}
         object.__setattr__(self, "_table", table)
+        object.__setattr__(self, "_trig", {})
 
     def yaw(self, xy) -> float:
         if not self.yaw_nodes:
@@ -137,9 +165,14 @@ class Clearance:
     def blocks(self, obj_xy, other_xy, yaw_rad: float | None = None) -> bool:
         """Whether a neighbour at other_xy is in the way of the hand at obj_xy."""
         yaw = self.yaw(obj_xy) if yaw_rad is None else yaw_rad
-        d = np.asarray(other_xy, float)[:2] - np.asarray(obj_xy, float)[:2]
-        a = d[0] * np.cos(yaw) + d[1] * np.sin(yaw)
-        s = abs(-d[0] * np.sin(yaw) + d[1] * np.cos(yaw))
+        trig = self._trig.get(yaw)
+        if trig is None:  # (numpy's cos and sin, once per yaw: the same numbers every call)
+            trig = self._trig[yaw] = (float(np.cos(yaw)), float(np.sin(yaw)))
+        cos, sin = trig
+        dx = float(other_xy[0]) - float(obj_xy[0])
+        dy = float(other_xy[1]) - float(obj_xy[1])
+        a = dx * cos + dy * sin
+        s = abs(-dx * sin + dy * cos)
         if -self.near_behind_m < a < self.ahead_m and s < self.side_m:
             return True
         return -self.trail_m < a <= -self.near_behind_m and s < self.trail_side_m

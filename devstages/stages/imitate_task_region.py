@@ -10,10 +10,9 @@ import numpy as np
 from devstages.imitation.placement import Region
 
 NODE_M = 0.02  # lattice of the reachability and approach-direction look-ups (smooth over the table)
-# an object is worth a try when the own arm model puts the palm this near its grasp point: the
-# visual servo closes the rest (just past the region's edge, where the arm meets its torso
-# limit, the model falls 1 cm short; realistic seed 0: 5 picks refused at 5 mm)
-REACH_SOLVE_M = 0.015
+# an object this far past the region is still worth a pick (pushed a little, or put down with a
+# centimetre's miss at the edge)
+REACH_SLACK_M = 0.04
 
 
 class ReachableRegion:
@@ -81,19 +80,16 @@ class ReachableRegion:
         return self._palm_margin(xy) > p.reach_margin_m - slack_m
 
     def reachable(self, where_m) -> bool:
-        """An object the robot can try to pick: on its table (not fallen off), at most two
-        nodes beyond the region, where its own arm model nearly solves the grasp (asked
-        there: an object believed a centimetre past the region's edge rounds to a node the
-        carry height cannot reach, yet the grasp and the lift can), with palm_coverage_cut
-        inside what its arm-head map covers (2 cm slack)."""
-        p, f = self.params, self.bench.family
+        """An object the robot can try to pick: on its table (not fallen off), on its side of it
+        (the region and `REACH_SLACK_M` beyond: the visual servo closes what the own model's
+        grasp solve leaves there; by the solve alone, from the grasp plan's start, cells at the
+        region's torso-limited left edge failed by 2 cm yet were picked), with
+        palm_coverage_cut inside what its arm-head map covers (2 cm slack)."""
+        p = self.params
         if abs(where_m[2] - self._table_z_m) > 0.1:
             return False
-        slack = 2 * NODE_M
-        if not (p.region_x_m[0] - slack <= where_m[0] <= p.region_x_m[1] + slack
-                and p.region_y_m[0] - slack <= where_m[1] <= p.region_y_m[1] + slack):
+        if not (p.region_x_m[0] - REACH_SLACK_M <= where_m[0] <= p.region_x_m[1] + REACH_SLACK_M
+                and p.region_y_m[0] - REACH_SLACK_M <= where_m[1]
+                <= p.region_y_m[1] + REACH_SLACK_M):
             return False
-        grasp = np.asarray(where_m, float) + np.array([0.0, 0.0, p.grasp_height_m])
-        _, error = f.solve(grasp, f.servo_of(self.bench.family_start()), iterations=15,
-                           tolerance_m=1e-3)
-        return error < REACH_SOLVE_M and self._covered(where_m[:2], slack_m=0.02)
+        return self._covered(where_m[:2], slack_m=0.02)
