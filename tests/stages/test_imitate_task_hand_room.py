@@ -212,3 +212,30 @@ def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
     assert check(me, moved, required, absolute, target)            # seen within 2 cm of plan
     swapped = {**moved, "B": np.array([0.30, 0.0])}
     assert not check(me, swapped, required, absolute, target)      # relations broken
+
+
+# ---- where the robot may put and pick objects ----------------------------------------------------
+def test_the_region_is_not_cut_to_the_babbled_palm_coverage_unless_asked():
+    """The robot's estimate of an object is the babbling-corrected stereo point and its own
+    arm model solves the posture: a place outside the babbled palm coverage (margin -5 cm) is
+    on its side of the table; with palm_coverage_cut it is not. Fallen off, or pushed well
+    past the region, an object is out of reach either way."""
+    from devstages.stages.imitate_task_region import ReachableRegion
+
+    def region(cut):
+        r = ReachableRegion()
+        r.params = ImitateTaskParams(palm_coverage_cut=cut)
+        r.bench = SimpleNamespace(map=object())
+        r._table_z_m = 0.63
+        r._margins = {}
+        r._palm_margin = lambda xy: -0.05
+        return r
+
+    outside_coverage = np.array([0.30, -0.12, 0.655])
+    assert region(False)._covered(outside_coverage[:2])
+    assert region(False).reachable(outside_coverage)
+    assert not region(True)._covered(outside_coverage[:2])
+    assert not region(True).reachable(outside_coverage)
+    assert region(False).reachable(np.array([0.36, -0.01, 0.655]))      # just past the edge
+    assert not region(False).reachable(np.array([0.30, -0.12, 0.30]))   # fallen off the table
+    assert not region(False).reachable(np.array([0.45, -0.12, 0.655]))  # pushed far away
