@@ -1,13 +1,12 @@
 # The default pathway (all of Table 1 as far as it passes) followed by the last stage of level
 # 3, imitation of tasks (seed 4.3). Not yet in the default job: it does not pass its gate on
-# every seed (task success, 10 tasks, one pathway run per seed, h19: clean seeds 0/1/2
-# 0.8/0.8/0.8, realistic seeds 0/20/21/22 0.6/0.6/0.3/0.6; before h19 0.7/0.4/0.6 and
-# 0.7/0.8/0.3/-), and at ~110-175 s CPU it would take the default pathway past 5 minutes.
-# What is left (truth traces): under realistic sensing the hand arrives 2-3 cm to the side
-# and the open jaws touch a neighbour the keep-out (keep_out_m) leaves 8.5 cm away; standing
-# cylinders knocked over by the forearm; on realistic seed 21 the reachable side of the table
-# (the arm-head map's palm coverage) is a third of x 0.25-0.34 m, y -0.30..-0.02 m, and most
-# key points have no plan there.
+# every seed. Task success, 10 tasks, one resume per base run (/tmp/bases), h22's final code:
+# clean seeds 0/1/2 0.8/0.7/0.9, realistic seeds 0/20/21/22 0.3/0.9/0.7/0.5 (h19 on the same
+# base runs: 0.8/0.8/0.8 and 0.6/0.6/0.3/0.6); 70-112 s CPU. What is left (truth traces,
+# /imitate_task/pick): the blue cylinder (4 cm wide, 6 cm tall) knocked over by the hand on the
+# way in to or out of a neighbour's grasp, mostly from behind or beside, rolls off the table
+# (metres), and the key points after it have an object missing; spheres roll away after an
+# early touch or a place; a few key points with no plan.
 # `devstages run configs/imitate_task.yaml --resume RUN_DIR` on a finished pathway run runs only
 # this stage.
 extends: pathway.yaml
