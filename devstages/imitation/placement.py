@@ -63,8 +63,7 @@ def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds
                band_m: float = 0.0) -> tuple[int, int]:
     """(slots right, slots judged) of the wanted ones of `kinds`, the layout seen by the robot.
     With `band_m`, a slot within the band of its threshold counts as wrong (not clear)."""
-    seen = ordering_slots({n: np.asarray(p, float) for n, p in layout_xy.items()}, ROBOT,
-                          margin_m, band_m)
+    seen = _robot_slots(layout_xy, margin_m, band_m)
     right = judged = 0
     for key, answer in wanted.items():
         if key[0] not in kinds:
@@ -72,6 +71,34 @@ def reproduced(layout_xy: dict[str, np.ndarray], wanted: dict[tuple, str], kinds
         judged += 1
         right += int(seen.get(key) == answer)
     return right, judged
+
+
+def _robot_slots(layout_xy: dict, margin_m: float, band_m: float) -> dict[tuple, str | None]:
+    """`relations.ordering_slots` from the robot's own viewpoint, in plain floats: its lateral
+    coordinate is y and its depth x exactly (yaw 0), so the answers are the same, at a
+    fraction of the cost (the planner asks it for every candidate layout)."""
+    names = sorted(layout_xy)
+    lat = {n: float(layout_xy[n][1]) for n in names}
+    dep = {n: float(layout_xy[n][0]) for n in names}
+    slots: dict[tuple, str | None] = {}
+
+    def sign(d: float) -> str | None:
+        if abs(abs(d) - margin_m) < band_m:
+            return None
+        return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
+
+    for a, b in itertools.combinations(names, 2):
+        slots[("lateral", a, b)] = sign(lat[a] - lat[b])
+        slots[("depth", a, b)] = sign(dep[a] - dep[b])
+    for a in names:
+        for b, c in itertools.combinations([n for n in names if n != a], 2):
+            la, lb, lc = lat[a], lat[b], lat[c]
+            inside = min(la - min(lb, lc), max(lb, lc) - la)
+            if band_m > 0 and abs(inside - margin_m) < band_m:
+                slots[("between", a, b, c)] = None
+            else:
+                slots[("between", a, b, c)] = "yes" if inside >= margin_m else "no"
+    return slots
 
 
 def robot_displacement(delta_xy, viewer: Viewer) -> np.ndarray:
@@ -123,6 +150,7 @@ class Clearance:
         table = {(round(x / self.lattice_m), round(y / self.lattice_m)): float(yaw)
                  for x, y, yaw in self.yaw_nodes}
         object.__setattr__(self, "_table", table)
+        object.__setattr__(self, "_trig", {})
 
     def yaw(self, xy) -> float:
         if not self.yaw_nodes:
@@ -137,9 +165,14 @@ class Clearance:
     def blocks(self, obj_xy, other_xy, yaw_rad: float | None = None) -> bool:
         """Whether a neighbour at other_xy is in the way of the hand at obj_xy."""
         yaw = self.yaw(obj_xy) if yaw_rad is None else yaw_rad
-        d = np.asarray(other_xy, float)[:2] - np.asarray(obj_xy, float)[:2]
-        a = d[0] * np.cos(yaw) + d[1] * np.sin(yaw)
-        s = abs(-d[0] * np.sin(yaw) + d[1] * np.cos(yaw))
+        trig = self._trig.get(yaw)
+        if trig is None:  # (numpy's cos and sin, once per yaw: the same numbers every call)
+            trig = self._trig[yaw] = (float(np.cos(yaw)), float(np.sin(yaw)))
+        cos, sin = trig
+        dx = float(other_xy[0]) - float(obj_xy[0])
+        dy = float(other_xy[1]) - float(obj_xy[1])
+        a = dx * cos + dy * sin
+        s = abs(-dx * sin + dy * cos)
         if -self.near_behind_m < a < self.ahead_m and s < self.side_m:
             return True
         return -self.trail_m < a <= -self.near_behind_m and s < self.trail_side_m
@@ -152,6 +185,18 @@ class PlanRules:
     min_distance_m: float = 0.085  # between object centres (open jaws, the approach)
     kinds: tuple[str, ...] = ("lateral", "between")
     clearance: Clearance | None = None  # the hand's keep-out (else min_distance_m all round)
+    # the hand's way in to an object where it stands now, for its pick: an object with a
+    # neighbour there is moved only after that neighbour (the wrist and forearm come in from
+    # behind-above: a standing cylinder there is knocked over and rolls off the table)
+    pick_clearance: Clearance | None = None
+
+
+def _pickable(layout: dict[str, np.ndarray], name: str, rules: PlanRules) -> bool:
+    """Nothing in the hand's way in to `name` where it stands in `layout`."""
+    c = rules.pick_clearance
+    if c is None:
+        return True
+    return not any(c.blocks(layout[name], q) for n, q in layout.items() if n != name)
 
 
 def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
@@ -223,11 +268,15 @@ def _feasible_order(current: dict[str, np.ndarray], final: dict[str, np.ndarray]
                     rules: PlanRules) -> list[str] | None:
     """An order in which the objects of `group` can be moved one at a time so that each is put
     down clear of where the others are at that moment (the first must not land on the second's
-    old place); None if no order is."""
+    old place), and each can be picked where it stands then (`PlanRules.pick_clearance`); None
+    if no order is."""
     for order in itertools.permutations(group):
         layout = {n: np.asarray(p, float) for n, p in current.items()}
         fine = True
         for name in order:
+            if not _pickable(layout, name, rules):
+                fine = False
+                break
             layout[name] = final[name]
             if not _clear(layout, rules, [name]):
                 fine = False
@@ -337,6 +386,8 @@ def _parked_moves(current: dict[str, np.ndarray], final: dict[str, np.ndarray], 
         others = np.array([q for n, q in current.items() if n != name]
                           + [q for n, q in final.items() if n != name], float)
         room = np.min(np.linalg.norm(cells[:, None, :] - others[None, :, :], axis=2), axis=1)
+        if not _pickable(current, name, rules):
+            continue
         for i in np.argsort(-room)[:candidates]:
             aside = {**current, name: cells[i]}
             if not _clear(aside, rules, [name]):

@@ -37,28 +37,26 @@ neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/tu
 
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 
 from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
 from devstages.control.multimodal import ReachingGains
 from devstages.core.stage import Stage
-from devstages.imitation.placement import (KINDS, Clearance, PlanRules, correspondence, plan_all,
-                                           plan_step, reproduced, robot_displacement,
-                                           sample_layout, stated, target_slots)
-from devstages.imitation.relations import Viewer
+from devstages.imitation.placement import KINDS, correspondence, sample_layout, stated
 from devstages.stages.imitate_task_params import ImitateTaskParams
+from devstages.stages.imitate_task_keepout import KeepOut
 from devstages.stages.imitate_task_pick import DeferredMemory, PickAndPlace, believed_position
-from devstages.stages.imitate_task_region import NODE_M, ReachableRegion
+from devstages.stages.imitate_task_planning import StepPlanning
+from devstages.stages.imitate_task_region import ReachableRegion
 from devstages.stages.imitate_task_scoring import TaskScoring
 from devstages.stages.imitate_task_turns import TurnWatcher, turn_script
 from devstages.stages.grasp_servo import VisualServo
 from devstages.stages.grasp_bench import GraspBench
 
 
-class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
+class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, ReachableRegion,
+                       Stage):
     name = "imitate_task"
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
@@ -111,6 +109,10 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             v = getattr(params, key)
             if len(v) != 2 or v[0] >= v[1]:
                 problems.append((key, f"expected (min, max), got {list(v)}"))
+        slack = params.keep_out_slack_m
+        if len(slack) != 2 or min(slack) < 0.0 or slack[0] > slack[1]:
+            problems.append(("keep_out_slack_m", f"expected (prior, most), 0 <= prior <= most, "
+                                                 f"got {list(slack)}"))
         if params.turn_taking and scene.demonstrator is None:
             problems.append(("turn_taking", "the scene has no demonstrator: add `demonstrator: "
                              "{}` under scene or set turn_taking: false"))
@@ -141,19 +143,10 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             beta=min(1.0, p.vite_beta * p.transport_speed),
             cartesian_influence=p.cartesian_influence)
         self.region = self._reachable_region(ctx)
-        side, ahead, behind, trail, trail_side = p.keep_out_m
-        nodes = tuple((i * NODE_M, j * NODE_M, yaw) for (i, j), (_, yaw) in self._nodes.items())
-        plain = PlanRules(margin_m=0.03, band_m=p.band_m, min_distance_m=p.min_distance_m,
-                          kinds=tuple(p.relation_kinds))
-        # from the most room for the hand to the least: the keep-out with the wrist's way in
-        # behind the object, without it (the jaws and palm beside it only), then the plain
-        # spacing; a plan (and the experimenter's layout) takes the first set that has one
-        self.rule_sets = [plain]
-        if p.hand_clearance:
-            trails = (trail, 0.5 * (trail + behind), behind) if trail > behind else (behind,)
-            self.rule_sets = [replace(plain, clearance=Clearance(
-                side, ahead, behind, length, trail_side, yaw_nodes=nodes)) for length in trails]
-        self.rules = self.rule_sets[0]
+        self._init_keep_out()
+        ctx.log("region", {"cells_m": [list(c) for c in self.region.cells],
+                           "x_m": list(self.region.x_m), "y_m": list(self.region.y_m),
+                           "approach_yaw_nodes": [list(n) for n in self._yaw_nodes]})
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -168,19 +161,28 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
         return [{"colour": d["colour"], "shape": d["shape"]} for d in demo["objects"]]
 
     def _setup_trial(self, ctx, demo: dict, colours: dict[str, str], rng) -> dict:
-        """The experimenter lays the robot's objects out (first key point holding, random
-        otherwise), hides the rest, robot at home, the demonstrator starts its end of turn."""
+        """The experimenter lays the robot's objects out (first key point's stated relations
+        holding, random otherwise, clear of the hand's way in to each), hides the rest, robot
+        at home, the demonstrator starts its end of turn."""
         world, p = ctx.world, self.params
         names = [d["name"] for d in demo["objects"]]
         wanted = self._wanted(demo, 0)
         layout = None
+        # the roomiest keep-out first; in each, the side-by-side pairs too, else only the
+        # stated relations (a pair left side by side must otherwise stand one behind the other
+        # on the robot's 9 cm deep side, in the hand's way in: realistic seed 0, 12 of 20)
         for rules in self.rule_sets:
-            try:
-                layout = sample_layout(rng, names, wanted, self.region, rules)
+            for slots in (wanted, stated(wanted)):
+                try:
+                    layout = sample_layout(rng, names, slots, self.region, rules)
+                    break
+                except ValueError:
+                    pass
+            if layout is not None:
                 break
-            except ValueError:
-                if rules is self.rule_sets[-1]:
-                    raise
+        if layout is None:
+            raise ValueError("no layout of the robot's region makes the first key point hold: "
+                             "widen region_x_m / region_y_m")
         scene = self._scene = {}
         for n in names:
             scene[n] = next(o for o in world.experimenter.object_names()
@@ -201,44 +203,6 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             d.stop()
             d.play(turn_script(world.scene.demonstrator.rest_hand_m, 0.5, 0.15))
         return scene
-
-    # ---- what to reproduce ---------------------------------------------------------------------
-    def _wanted(self, demo: dict, k: int) -> dict:
-        names = [d["name"] for d in demo["objects"]]
-        return target_slots(demo["task_points"][k]["relations"][self.params.viewpoint], names)
-
-    def _viewer(self, demo: dict) -> Viewer:
-        return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
-
-    def _preferred(self, demo, k, own_xy) -> dict:
-        """Where the moved objects would go if the demonstrated displacement carried over."""
-        before, after = demo["task_points"][k - 1], demo["task_points"][k]
-        out = {}
-        for m in after["moved"]:
-            if m in own_xy and m in before["positions_m"] and m in after["positions_m"]:
-                delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
-                out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
-        return out
-
-    def _plan(self, ctx, own_xy, wanted, required, preferred, movers,
-              fixed: tuple[str, ...] = ()) -> dict | None:
-        """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
-        slots (side-by-side pairs too), else only the stated relations; then, with move_all,
-        every object to a new place. `fixed`: objects the hand failed to pick where they are
-        (a repair moves the others)."""
-        for rules in self.rule_sets:
-            for slots in (wanted, required):
-                plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
-                                 fixed=fixed)
-                if plan is not None:
-                    return plan
-        if self.params.move_all and not fixed:
-            for rules in (self.rule_sets[0], self.rule_sets[-1]):
-                plan = plan_all(own_xy, required, self.region, rules, ctx.rng,
-                                park=self.params.park)
-                if plan is not None:
-                    return plan
-        return None
 
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
@@ -331,17 +295,20 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
-            right, judged = reproduced(own_xy, required, kinds, 0.03)
-            if attempt > 0 and right == judged:
-                break  # the robot sees the key point holds
+            if attempt > 0 and self._sees_done(own_xy, required, point,
+                                               res.get("targets_own_m")):
+                break  # the robot sees the key point holds (and an absolute move made)
             if preferred is None:
                 preferred = self._preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
-            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, tuple(failed))
+            # (an absolute step's mover must move: a repair does not leave it where it is)
+            keep = tuple(failed - set(movers)) if point["step"] == "absolute" else tuple(failed)
+            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, keep)
             if plan is None and failed:  # nothing else to move: try those picks again
                 plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+                             "keep_out_slack_m": self.keep_out_slack_m(),
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
@@ -355,28 +322,32 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, ReachableRegion, Stage):
             res["corrections"] = attempt
             res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
             moved: set[str] = set()
+            placed: dict[str, np.ndarray] = {}
             for name, xy in _moves(plan):
                 where = seen[name]
                 if name in moved:  # put aside a moment ago: find it there
                     self._look_home(ctx)
                     where = self.bench.perceive(ctx, colours[name]) or where
-                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy)
+                others = [believed_position(v) for n, v in seen.items() if n != name]
+                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy, others)
                 moved.add(name)
                 res["picks"].append(pick)
-                if pick["touched"] and not pick["feels_held"]:
+                if pick["feels_held"]:
+                    placed[name] = np.asarray(xy, float)
+                elif pick["touched"]:
                     failed.add(name)  # the jaws closed on nothing: something is in the way
             seen = self._map(ctx, colours)
+            res.setdefault("own_misses_m", []).extend(
+                self._own_misses(placed, seen, believed_position))
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
-        right, judged = reproduced(own_xy, required, kinds, 0.03) \
-            if len(own_xy) == len(colours) else (0, 1)
-        res["self_check"] = bool(right == judged)
+        res["self_check"] = len(own_xy) == len(colours) and self._sees_done(
+            own_xy, required, point, res.get("targets_own_m"))
         res.update(self._score_step(world, scene, wanted, point, before_true,
                                     start_own if preferred is not None else None,
                                     res.get("targets_own_m"), preferred))
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
-
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:
     """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""

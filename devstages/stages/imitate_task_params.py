@@ -25,15 +25,23 @@ class ImitateTaskParams(VisualGraspParams):
                                                  "depth (in front of / behind)")
     region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
                                             help="the robot's side of the table, forward range "
-                                                 "(cells outside the arm-head map's palm "
-                                                 "coverage are left out; nearer than 25 cm the "
-                                                 "forearm sweeps over objects and knocks them)")
+                                                 "(cells whose grasp or carry posture the own "
+                                                 "arm model does not solve are left out; "
+                                                 "nearer than 25 cm the forearm sweeps over "
+                                                 "objects and knocks them)")
     region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
                                             help="the robot's side of the table, left range")
     grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
+    palm_coverage_cut: bool = param(
+        False, help="also leave out the cells outside the arm-head map's babbled palm coverage "
+                    "(reach_margin_m). Off: the robot's estimate of an object is the "
+                    "babbling-corrected stereo point and its own arm model solves the grasp, "
+                    "neither needs a babbled posture nearby (realistic seed 21: the cut left a "
+                    "third of the region, task success 0.2; without it 0.9, the first look's "
+                    "median error 0.64 -> 0.56 cm over 30 objects)")
     reach_margin_m: float = param(-0.02, unit="m",
-                                  help="a cell is reachable when its palm coverage margin is "
-                                       "above this")
+                                  help="with palm_coverage_cut: a cell is reachable when its "
+                                       "palm coverage margin is above this")
     band_m: float = param(0.012, min=0.0, max=0.05, unit="m",
                           help="planned relations are kept this far from the relation margin")
     min_distance_m: float = param(0.085, min=0.03, max=0.3, unit="m",
@@ -45,16 +53,30 @@ class ImitateTaskParams(VisualGraspParams):
                                             "it, the wrist's way in behind it) instead of "
                                             "min_distance_m all round")
     keep_out_m: tuple[float, ...] = param(
-        (0.085, 0.05, 0.065, 0.165, 0.055), unit="m",
+        (0.085, 0.05, 0.085, 0.165, 0.055), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it; then the trail behind it (length, side): the wrist's and the "
+             "of it, behind it (the open hand at the pre-grasp point, 5 cm behind: neighbours "
+             "7 cm behind and 8 cm aside were touched by the jaws at 6.5 cm); then the trail "
+             "behind it (length, side): the wrist's and the "
              "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
              "as long beyond `behind`, then none")
+    keep_out_slack_m: tuple[float, float] = param(
+        (0.01, 0.025), unit="m",
+        help="(prior, most): the keep-out beside, ahead of and behind an object widened by the "
+             "median of the robot's own placement misses (where it sees an object it put down "
+             "against where it meant to; the prior until it has seen 3), at most `most`; plans "
+             "try each trail with this slack first, then without")
     move_all: bool = param(True, help="when no one or two objects can be moved to make a key "
                                        "point hold, move every object (more picks)")
     park: bool = param(True, help="when moving every object cannot reach the key point one "
                                   "move per object (a row reversed on the robot's small side "
                                   "of the table), put one object aside first (one more pick)")
+    early_touch_m: float = param(
+        0.03, min=0.005, max=0.2, unit="m",
+        help="a touch felt with the palm (own arm model) farther than this from the grasp "
+             "point is not the object between the jaws: back out instead of closing (over 7 "
+             "base runs the touches that held came within 2 cm of the object, the ones on a "
+             "neighbour 4-8 cm short)")
     corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(1, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "
@@ -81,6 +103,10 @@ class ImitateTaskParams(VisualGraspParams):
                                         help="an absolute step counts as reproduced when the "
                                              "moved object is this near its planned place "
                                              "(truth) and the relations hold")
+    absolute_check_m: float = param(0.02, min=0.0, unit="m",
+                                    help="the robot's own check of an absolute step: each moved "
+                                         "object seen this near its planned place (else the "
+                                         "step is corrected like a relational one)")
     settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
     transport_speed: float = param(2.0, min=0.5, max=4.0,
                                    help="VITE gains of the transport moves (lift, carry, lower, "
