@@ -15,6 +15,13 @@ class ImitateTaskParams(VisualGraspParams):
     tasks: int = param(10, min=1, help="randomized tasks: the described demonstrations in turn, "
                                        "each on a fresh layout of the robot's own objects")
     compare_open_loop: bool = param(False, help="(unused here) visual_grasp's paired baseline")
+    approach_down_rad: float = param(0.9, min=0.0, max=1.5, unit="rad",
+                                     help="grasp orientation: hand axis below the horizontal. "
+                                          "Steeper than visual_grasp's 0.6 rad: among "
+                                          "neighbours the forearm and open jaws then pass "
+                                          "over, not through, what stands behind and beside "
+                                          "the object (at 0.6 rad half the failed tasks were "
+                                          "a 6 cm cylinder knocked over on the way in)")
     viewpoint: str = param("demonstrator", choices=VIEWPOINTS,
                            help="whose relations the robot reproduces in its own frame: the "
                                 "demonstrator's (imitation through its perspective) or its own "
