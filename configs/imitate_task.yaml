@@ -3,7 +3,7 @@
 # every seed. Task success, 10 tasks per seed, each resumed on one pathway run (the same runs
 # and task descriptions for every figure): clean seeds 0/1/2/30/31 1.0/0.8/1.0/0.9/0.9,
 # realistic seeds 0/20/21/22/30/31 0.8/0.8/0.5/0.8/0.7/0.8: 90 of 110 tasks (80 with the
-# grasp's approach at visual_grasp's 0.6 rad; on clean 0-2 and realistic 0, 20-22, 60 of 70
+# grasp's approach at visual_grasp's 0.6 rad; on clean 0-2 and realistic 0, 20-22, 57 of 70
 # against 45 before this stop's changes); no turn overlap. What is left: key points with no plan where the arm's own model solves few
 # cells of the robot's side (realistic 21 and 30: 4-5 of 30 steps), picks of the ball that
 # fail twice, spheres rolling off after a place, and with 10 tasks one seed's figure moves by
