@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from devstages.imitation.relations import (BEHIND, BETWEEN, IN_FRONT_OF, LEFT_OF, RIGHT_OF,
-                                           ROBOT, Viewer, ordering_slots)
+                                           ROBOT, Viewer, ordering_slots,
+                                           slots_from_coordinates)
 
 VIEWPOINTS = ("demonstrator", "robot")
 KINDS = ("lateral", "depth", "between")
@@ -77,28 +78,9 @@ def _robot_slots(layout_xy: dict, margin_m: float, band_m: float) -> dict[tuple,
     """`relations.ordering_slots` from the robot's own viewpoint, in plain floats: its lateral
     coordinate is y and its depth x exactly (yaw 0), so the answers are the same, at a
     fraction of the cost (the planner asks it for every candidate layout)."""
-    names = sorted(layout_xy)
-    lat = {n: float(layout_xy[n][1]) for n in names}
-    dep = {n: float(layout_xy[n][0]) for n in names}
-    slots: dict[tuple, str | None] = {}
-
-    def sign(d: float) -> str | None:
-        if abs(abs(d) - margin_m) < band_m:
-            return None
-        return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
-
-    for a, b in itertools.combinations(names, 2):
-        slots[("lateral", a, b)] = sign(lat[a] - lat[b])
-        slots[("depth", a, b)] = sign(dep[a] - dep[b])
-    for a in names:
-        for b, c in itertools.combinations([n for n in names if n != a], 2):
-            la, lb, lc = lat[a], lat[b], lat[c]
-            inside = min(la - min(lb, lc), max(lb, lc) - la)
-            if band_m > 0 and abs(inside - margin_m) < band_m:
-                slots[("between", a, b, c)] = None
-            else:
-                slots[("between", a, b, c)] = "yes" if inside >= margin_m else "no"
-    return slots
+    return slots_from_coordinates({n: float(xy[1]) for n, xy in layout_xy.items()},
+                                  {n: float(xy[0]) for n, xy in layout_xy.items()},
+                                  margin_m, band_m)
 
 
 def robot_displacement(delta_xy, viewer: Viewer) -> np.ndarray:

@@ -98,8 +98,15 @@ def ordering_slots(positions: dict[str, np.ndarray], viewer: Viewer, margin_m: f
     ("lateral"/"depth", a, b) the sign ("+", "-", "level"); for a triple ("between", a, b, c)
     "yes"/"no". With `band_m` > 0 an answer within `band_m` of a threshold is None (cannot be
     judged fairly against a noisy eye)."""
-    names = sorted(positions)
-    coords = {n: viewer.coordinates(positions[n])[0] for n in names}
+    coords = {n: viewer.coordinates(positions[n])[0] for n in positions}
+    return slots_from_coordinates({n: c[0] for n, c in coords.items()},
+                                  {n: c[1] for n, c in coords.items()}, margin_m, band_m)
+
+
+def slots_from_coordinates(lateral: dict, depth: dict, margin_m: float,
+                           band_m: float = 0.0) -> dict[tuple, str | None]:
+    """`ordering_slots` from each object's (lateral, depth) coordinates in the viewer's frame."""
+    names = sorted(lateral)
     slots: dict[tuple, str | None] = {}
 
     def sign(d: float) -> str | None:
@@ -108,11 +115,11 @@ def ordering_slots(positions: dict[str, np.ndarray], viewer: Viewer, margin_m: f
         return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
 
     for a, b in itertools.combinations(names, 2):
-        slots[("lateral", a, b)] = sign(coords[a][0] - coords[b][0])
-        slots[("depth", a, b)] = sign(coords[a][1] - coords[b][1])
+        slots[("lateral", a, b)] = sign(lateral[a] - lateral[b])
+        slots[("depth", a, b)] = sign(depth[a] - depth[b])
     for a in names:
         for b, c in itertools.combinations([n for n in names if n != a], 2):
-            la, lb, lc = coords[a][0], coords[b][0], coords[c][0]
+            la, lb, lc = lateral[a], lateral[b], lateral[c]
             inside = min(la - min(lb, lc), max(lb, lc) - la)
             if band_m > 0 and abs(inside - margin_m) < band_m:
                 slots[("between", a, b, c)] = None

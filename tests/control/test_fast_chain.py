@@ -4,30 +4,14 @@ import numpy as np
 import pytest
 
 from devstages.control.fast_chain import CachedChain
-from devstages.kinematics import KinematicChain, homogeneous, rotation_about_axis
+from devstages.kinematics import KinematicChain
 
-
-def _chain(prismatic_last: bool) -> KinematicChain:
-    rng = np.random.default_rng(3)
-    n = 5
-    origins = []
-    for _ in range(n):
-        axis = rng.normal(size=3)
-        origins.append(homogeneous(rotation_about_axis(axis / np.linalg.norm(axis),
-                                                       rng.uniform(-1, 1)), rng.normal(0, 0.1, 3)))
-    axes = rng.normal(size=(n, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    return KinematicChain(
-        joint_names=tuple(f"j{i}" for i in range(n)), joint_origins=np.array(origins),
-        joint_axes=axes, prismatic=(False,) * (n - 1) + (prismatic_last,),
-        lower=-np.ones(n), upper=np.ones(n),
-        base_pose=homogeneous(rotation_about_axis(np.array([0, 0, 1.0]), 0.3), [0.1, 0, 0.5]),
-        tip_offset=homogeneous(translation=[0.05, 0.0, 0.02]))
+from chain_helpers import random_chain
 
 
 @pytest.mark.parametrize("prismatic_last", [False, True])
 def test_cached_chain_equals_the_kinematic_chain(prismatic_last):
-    chain = _chain(prismatic_last)
+    chain = random_chain(prismatic_last)
     fast = CachedChain(chain)
     rng = np.random.default_rng(0)
     for _ in range(20):
@@ -40,7 +24,7 @@ def test_cached_chain_equals_the_kinematic_chain(prismatic_last):
 
 
 def test_the_cache_follows_the_posture_and_returns_copies():
-    chain = _chain(False)
+    chain = random_chain(False)
     fast = CachedChain(chain)
     q = np.zeros(chain.n_joints)
     p0 = fast.position(q)
@@ -76,7 +60,7 @@ def _reference_frames(chain: KinematicChain, q) -> list[np.ndarray]:
 def test_kinematic_chain_is_bit_identical_to_its_first_forward_pass(prismatic_last):
     """The per-axis K and K @ K are cached for speed; every run's trajectories depend on this
     pass, so the cache must not change a single bit of it."""
-    chain = _chain(prismatic_last)
+    chain = random_chain(prismatic_last)
     rng = np.random.default_rng(1)
     for _ in range(50):
         q = rng.uniform(-3, 3, chain.n_joints)

@@ -7,29 +7,13 @@ import numpy as np
 import pytest
 
 from devstages.control.reflex_grasp import GraspFamily
-from devstages.kinematics import KinematicChain, homogeneous, rotation_about_axis
+from devstages.kinematics import homogeneous, rotation_about_axis
 from devstages.sim.robot_spec import load_robot_spec
 from devstages.sim.urdf_chain import build_chain, parse_joints
 
+from chain_helpers import random_chain
+
 BALTAZAR = Path(__file__).resolve().parents[2] / "robots" / "baltazar"
-
-
-def _random_chain(prismatic_last: bool) -> KinematicChain:
-    rng = np.random.default_rng(3)
-    n = 5
-    origins = []
-    for _ in range(n):
-        axis = rng.normal(size=3)
-        origins.append(homogeneous(rotation_about_axis(axis / np.linalg.norm(axis),
-                                                       rng.uniform(-1, 1)), rng.normal(0, 0.1, 3)))
-    axes = rng.normal(size=(n, 3))
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    return KinematicChain(
-        joint_names=tuple(f"j{i}" for i in range(n)), joint_origins=np.array(origins),
-        joint_axes=axes, prismatic=(False,) * (n - 1) + (prismatic_last,),
-        lower=-np.ones(n), upper=np.ones(n),
-        base_pose=homogeneous(rotation_about_axis(np.array([0, 0, 1.0]), 0.3), [0.1, 0, 0.5]),
-        tip_offset=homogeneous(translation=[0.05, 0.0, 0.02]))
 
 
 def _reference_frames(chain, q):
@@ -48,7 +32,7 @@ def _reference_frames(chain, q):
 
 @pytest.mark.parametrize("prismatic_last", [False, True])
 def test_a_pose_continued_from_a_prefix_is_the_pose_bit_for_bit(prismatic_last):
-    chain = _random_chain(prismatic_last)
+    chain = random_chain(prismatic_last)
     rng = np.random.default_rng(0)
     for _ in range(20):
         q = rng.uniform(-1, 1, chain.n_joints)

@@ -52,3 +52,17 @@ def test_scoring_skips_true_separations_at_the_margin():
     assert slots[("lateral", "A", "B")] is None
     correct, judged = slot_agreement(ordering_slots(seen, ROBOT, 0.03), slots)
     assert judged == 1 and correct == 1  # only the depth slot (level) is judged
+
+
+def test_the_planners_own_view_answers_as_ordering_slots_does():
+    """placement's plain-float slots for the robot's own viewpoint (asked for every candidate
+    layout) give the same answers as ordering_slots from the ROBOT viewer."""
+    from devstages.imitation.placement import _robot_slots
+    from devstages.imitation.relations import ROBOT, ordering_slots
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        layout = {n: rng.uniform([0.25, -0.3], [0.34, -0.02]) for n in ("a", "b", "c")}
+        for band_m in (0.0, 0.012):
+            assert _robot_slots(layout, 0.03, band_m) == ordering_slots(layout, ROBOT, 0.03,
+                                                                        band_m)
