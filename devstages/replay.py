@@ -147,6 +147,10 @@ def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
     if meta.get("resumed") == "true":
         raise InputError(str(logs[0].path), "", "verify re-runs a whole run: give the first "
                          "log of the run (run.mcap)")
+    original = timeline(logs)
+    if not original["stages"] and not any(log.on("/robot/joint_state") for log in logs):
+        raise InputError(str(logs[0].path), "", "nothing to verify: the log holds no finished "
+                         "stage and no robot state (truncated before its first chunk?)")
     problems = []
     with tempfile.TemporaryDirectory(prefix="devstages-verify-") as tmp:
         cfg = config_from_log(meta, Path(tmp))
@@ -154,7 +158,7 @@ def verify(logs: list[LogContents]) -> tuple[bool, list[str]]:
             problems.append(f"the robot's files ({cfg.robot_dir}) changed since the run")
         Scheduler(cfg, Path(tmp) / "run").run()
         again = read_logs(Path(tmp) / "run" / "run.mcap")
-    original, rerun = timeline(logs), timeline(again)
+    rerun = timeline(again)
     old = {s["name"]: s["metrics"] for s in original["stages"]}
     new = {s["name"]: s["metrics"] for s in rerun["stages"]}
     for name, metrics in old.items():

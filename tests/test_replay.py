@@ -108,3 +108,22 @@ def test_verify_uses_the_recorded_robot_and_notices_changes(write_config, fake_r
     capsys.readouterr()
     assert main(["replay", str(out / "run.mcap"), "--verify"]) == 1
     assert "the robot's files" in capsys.readouterr().out
+
+
+def test_verify_of_a_log_cut_before_its_first_chunk_is_bad_input(write_config, fake_registry,
+                                                                  tmp_path, capsys):
+    from devstages.record.reader import read_log
+
+    out = make_run(write_config, tmp_path)
+    data = (out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    for n in range(64, len(data), 64):  # the shortest cut that still has the run's metadata
+        cut.write_bytes(data[:n])
+        log = read_log(cut)
+        if log.metadata.get("devstages.run"):
+            break
+    assert log.metadata.get("devstages.run") and not log.on("/run/events")
+    capsys.readouterr()
+    assert main(["replay", str(cut), "--verify"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"devstages: {cut}: nothing to verify") and "\n" not in err
