@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from devstages.kinematics import clip
 from devstages.sim.robot_spec import RobotSpec
 
 
@@ -43,8 +44,7 @@ class Motor:
         if self.settled:
             return  # pybullet keeps the last motor command
         step = self._step_rad(dt_s)
-        # np.clip's value, without its dispatch (a physics step's Python time)
-        delta = np.minimum(np.maximum(self.target - self.setpoint, -step), step)
+        delta = clip(self.target - self.setpoint, -step, step)
         self.setpoint = self.setpoint + delta
         client.setJointMotorControlArray(
             body, self.indices, client.POSITION_CONTROL,

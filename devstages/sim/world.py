@@ -56,7 +56,10 @@ class World:
             self.close()
             raise
 
-    def _build(self, scene: SceneConfig, robot: RobotSpec, seed: int, gui: bool) -> None:
+    def _build(self, scene: SceneConfig, robot: RobotSpec, seed: int, gui: bool,
+               stage_seed: int | None = None) -> None:
+        """The simulation from scratch; `seed` is the run's (the erred self-model), `stage_seed`
+        (default: `seed`) the noise streams' and the objects' placement jitter."""
         c = self._client
         self._hz = float(scene.physics_hz)
         self.dt_s = 1.0 / self._hz
@@ -119,7 +122,7 @@ class World:
                 part.__init__(self)
             if parts[2] is not None:
                 parts[2].__init__(self, scene.demonstrator)
-        self._seed_rngs(seed)
+        self._seed_rngs(seed if stage_seed is None else stage_seed)
         self._place_all()
 
     # ---- lifecycle ---------------------------------------------------------------------------
@@ -160,10 +163,8 @@ class World:
         reset would depend on what ran before it, and a resumed stage would not repeat the one
         of the run from scratch (quick.yaml: 29 of 287 metrics differed)."""
         steps, callbacks = self._steps, self._callbacks
-        self._build(self.scene, self.robot, self._run_seed, self._gui)
+        self._build(self.scene, self.robot, self._run_seed, self._gui, stage_seed=int(seed))
         self._steps, self._callbacks = steps, callbacks
-        self._seed_rngs(int(seed))
-        self._place_all()
 
     @property
     def steps_done(self) -> int:
