@@ -27,6 +27,9 @@ class PlaceParams:
     #                                lower aim pressed tall objects into the table: they tipped)
     retract_m: float = 0.03        # back along the hand axis after opening (off the object)
     retract_up_m: float = 0.08     # then straight up, clear of the objects, before going to rest
+    deep_retract_m: float = 0.04   # farther back when the palm still feels the object after
+    #                                opening: it sits deep between the jaws, whose tips would
+    #                                hook its top on the way up
     open_s: float = 0.35           # time for the jaws to open
 
 
@@ -64,10 +67,13 @@ def place_held(ctx, bench, object_goal_m, offset_hand, params: PlaceParams = Pla
     world.command_joints("hand", world.groups["hand"].lower_rad)
     bench._step(world, int(round(params.open_s / world.dt_s)))
     measure("opened")
+    felt = dict(world.touch())
     axis = f.approach_axis(down)
-    back, _ = f.solve(f.hand_position(down) - params.retract_m * axis, down)
+    retract_m = params.retract_m + (params.deep_retract_m if felt.get("palm", 0.0) > 0.0 else 0.0)
+    back, _ = f.solve(f.hand_position(down) - retract_m * axis, down)
     bench.reach(ctx, f.posture(back))
+    measure("backed")
     up, _ = f.solve(f.hand_position(back) + np.array([0.0, 0.0, params.retract_up_m]), back)
     bench.reach(ctx, f.posture(up))
     measure("retracted")
-    return {"solve_error_m": float(err), "touch_after_open": dict(world.touch())}
+    return {"solve_error_m": float(err), "touch_after_open": felt}
