@@ -36,7 +36,7 @@ class ImitateTaskParams(VisualGraspParams):
                                                  "arm model does not solve are left out; "
                                                  "nearer than 25 cm the forearm sweeps over "
                                                  "objects and knocks them)")
-    region_y_m: tuple[float, float] = param((-0.30, -0.02), unit="m",
+    region_y_m: tuple[float, float] = param((-0.34, -0.02), unit="m",
                                             help="the robot's side of the table, left range")
     grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
     palm_coverage_cut: bool = param(
