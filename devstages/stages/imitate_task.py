@@ -291,12 +291,13 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                "planned": False, "picks": [], "corrections": 0}
         preferred = None
         failed: set[str] = set()  # objects the hand touched but did not hold this step
+        carried: set[str] = set()  # objects the hand felt it held and put down this step
         for attempt in range(1 + p.corrections):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
             if attempt > 0 and self._sees_done(own_xy, required, point,
-                                               res.get("targets_own_m")):
+                                               res.get("targets_own_m"), carried):
                 break  # the robot sees the key point holds (and an absolute move made)
             if preferred is None:
                 preferred = self._preferred(demo, k, own_xy)
@@ -334,6 +335,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                 res["picks"].append(pick)
                 if pick["feels_held"]:
                     placed[name] = np.asarray(xy, float)
+                    carried.add(name)
                 elif pick["touched"]:
                     failed.add(name)  # the jaws closed on nothing: something is in the way
             seen = self._map(ctx, colours)
@@ -341,7 +343,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                 self._own_misses(placed, seen, believed_position))
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         res["self_check"] = len(own_xy) == len(colours) and self._sees_done(
-            own_xy, required, point, res.get("targets_own_m"))
+            own_xy, required, point, res.get("targets_own_m"), carried)
         res.update(self._score_step(world, scene, wanted, point, before_true,
                                     start_own if preferred is not None else None,
                                     res.get("targets_own_m"), preferred))

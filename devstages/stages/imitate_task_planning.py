@@ -53,10 +53,12 @@ class StepPlanning:
                     return plan
         return None
 
-    def _sees_done(self, own_xy, required, point, targets) -> bool:
+    def _sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
         """The robot's own check of a key point (its eyes): the stated relations hold, and for
         an absolute step every moved object lies within absolute_check_m of where the plan put
-        it (a pick that failed left it where it was: try again)."""
+        it and, when `carried` (what the hand felt it held and put down) is given, was carried
+        there: a pick that failed left it where it was, and a planned move of 2-3 cm is within
+        the eyes' error of there (realistic seed 21: a failed pick judged done, 3.2 cm off)."""
         right, judged = reproduced(own_xy, required, tuple(self.params.relation_kinds), 0.03)
         if right != judged:
             return False
@@ -64,6 +66,8 @@ class StepPlanning:
             return True
         if not targets:
             return False
+        movers = [m for m in point["moved"] if m in targets and m in own_xy]
+        if carried is not None and not all(m in carried for m in movers):
+            return False
         return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <=
-                   self.params.absolute_check_m
-                   for m in point["moved"] if m in targets and m in own_xy)
+                   self.params.absolute_check_m for m in movers)

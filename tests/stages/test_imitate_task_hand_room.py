@@ -5,6 +5,7 @@ own placement misses) and what it does on a touch that comes before the palm is 
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from devstages.imitation.placement import Region, plan_step
 from devstages.stages.imitate_task_keepout import SLACK_AFTER, KeepOut
@@ -212,6 +213,40 @@ def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
     assert check(me, moved, required, absolute, target)            # seen within 2 cm of plan
     swapped = {**moved, "B": np.array([0.30, 0.0])}
     assert not check(me, swapped, required, absolute, target)      # relations broken
+    # seen within 2 cm of the plan, but the hand never felt it held: a planned move of 2-3 cm
+    # is within the eyes' error, so the robot trusts its touch and tries again
+    assert check(me, moved, required, absolute, target, carried={"A"})
+    assert not check(me, moved, required, absolute, target, carried=set())
+    assert check(me, start, required, relational, target, carried=set())
+
+
+def test_the_hand_backs_out_farther_when_the_palm_still_feels_the_object_after_opening():
+    """An object deep between the open jaws (the palm still touching it) is hooked by the jaws'
+    tips on the way up unless the hand first backs out farther along its axis (realistic seed
+    30: 3 of 13 cylinders the palm touched after opening fell over in the retract)."""
+    from devstages.control.place import PlaceParams, place_held
+
+    def backed_out_m(palm_force_n):
+        reached = []
+        family = SimpleNamespace(
+            hand_chain=SimpleNamespace(pose=lambda q: np.eye(4)),
+            posture=lambda servo: np.asarray(servo, float), servo_of=lambda q: np.asarray(q),
+            solve=lambda target, start: (np.asarray(target, float), 0.0),
+            approach_axis=lambda servo: np.array([1.0, 0.0, 0.0]),
+            hand_position=lambda servo: np.asarray(servo, float))
+        bench = SimpleNamespace(family=family, reach=lambda ctx, q: reached.append(np.array(q)),
+                                _step=lambda world, n: None)
+        world = SimpleNamespace(read_joints=lambda group: np.zeros(3), dt_s=0.01,
+                                command_joints=lambda group, q: None,
+                                groups={"hand": SimpleNamespace(lower_rad=0.0)},
+                                touch=lambda: {"palm": palm_force_n, "fingers": 0.0})
+        place_held(SimpleNamespace(world=world), bench, [0.3, -0.1, 0.66], np.zeros(3),
+                   PlaceParams(retract_m=0.03, deep_retract_m=0.04))
+        down, back = reached[1], reached[2]
+        return float(down[0] - back[0])
+
+    assert backed_out_m(0.0) == pytest.approx(0.03)
+    assert backed_out_m(2.5) == pytest.approx(0.07)
 
 
 # ---- where the robot may put and pick objects ----------------------------------------------------
