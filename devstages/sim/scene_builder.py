@@ -8,6 +8,11 @@ import numpy as np
 
 from devstages.sim.scene_config import COLOURS, ObjectConfig, SceneConfig
 
+# rolling resistance of a toy on the table (Bullet's torque per newton of normal force, in m):
+# a 5 cm ball rolls with a coefficient of 0.02, a wooden toy on a wooden table
+ROLLING_FRICTION_M = 0.0005
+ROLLS = ("sphere", "cylinder")
+
 
 def rgba(colour: str) -> list[float]:
     r, g, b = COLOURS[colour]
@@ -93,8 +98,10 @@ def add_object(client, spec: ObjectConfig, position_m) -> int:
         raise ValueError(f"object {spec.name!r}: unknown shape {spec.shape!r}")
     mass = 0.0 if spec.kinematic else spec.mass_kg
     body = client.createMultiBody(mass, shape, visual, list(position_m))
+    # what can roll (the ball; a cylinder knocked onto its side) rolls against the same
+    # resistance: without it a toppled cylinder rolled off the table and 8 m across the floor
     client.changeDynamics(body, -1, lateralFriction=spec.lateral_friction,
-                          rollingFriction=0.0005 if spec.shape == "sphere" else 0.0,
+                          rollingFriction=ROLLING_FRICTION_M if spec.shape in ROLLS else 0.0,
                           spinningFriction=0.001)
     return body
 
