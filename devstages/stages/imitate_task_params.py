@@ -37,7 +37,9 @@ class ImitateTaskParams(VisualGraspParams):
                                                  "nearer than 25 cm the forearm sweeps over "
                                                  "objects and knocks them)")
     region_y_m: tuple[float, float] = param((-0.34, -0.02), unit="m",
-                                            help="the robot's side of the table, left range")
+                                            help="the robot's side of the table, left range "
+                                                 "(cells at the sideways edge of what the own "
+                                                 "arm model solves are left out)")
     grid_m: float = param(0.01, min=0.002, max=0.05, unit="m", help="placement search grid")
     palm_coverage_cut: bool = param(
         False, help="also leave out the cells outside the arm-head map's babbled palm coverage "
@@ -84,8 +86,8 @@ class ImitateTaskParams(VisualGraspParams):
              "point is not the object between the jaws: back out instead of closing (over 7 "
              "base runs the touches that held came within 2 cm of the object, the ones on a "
              "neighbour 4-8 cm short)")
-    corrections: int = param(1, min=0, max=5, help="re-plans after a failed visual check")
-    pick_retries: int = param(1, min=0, max=5,
+    corrections: int = param(2, min=0, max=5, help="re-plans after a failed visual check")
+    pick_retries: int = param(2, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "
                                    "not held (both jaws must press)")
     turn_taking: bool = param(True, help="wait for the partner's turn to end (eyes) each task")

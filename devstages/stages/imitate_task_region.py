@@ -31,8 +31,16 @@ class ReachableRegion:
             (full.x_m[0] - NODE_M, full.x_m[1] + NODE_M),
             (full.y_m[0] - NODE_M, full.y_m[1] + NODE_M), p.grid_m))
         cells = [tuple(float(v) for v in c) for c in full.grid()
-                 if self._nodes.get(self._node(c), (False,))[0] and self._covered(c)]
+                 if self._inside_reach(self._node(c)) and self._covered(c)]
         return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
+
+    def _inside_reach(self, node) -> bool:
+        """The node's postures solve, and so do its sideways neighbours': at the sideways edge
+        of what the arm reaches it is outstretched or against its torso, and picks and places
+        there went wrong (11 seed runs, y -0.30..-0.34 m: 8 of 37 at the edge where the arm
+        stops solving, 0 of 136 where it solves 2 cm beyond; 1.5 % over the region)."""
+        i, j = node
+        return all(self._nodes.get((i, j + step), (False,))[0] for step in (-1, 0, 1))
 
     @staticmethod
     def _node(xy) -> tuple[int, int]:
