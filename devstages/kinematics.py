@@ -12,6 +12,7 @@ import numpy as np
 
 _IDENTITY_3 = np.eye(3)
 _IDENTITY_4 = np.eye(4)
+_MOTIONS_KEPT = 4096  # joint motions a chain keeps (then it starts afresh)
 
 
 def rodrigues_pair(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -74,15 +75,31 @@ class KinematicChain:
         the grasp stages' wrist solves, and these depend on the axis only."""
         return tuple(rodrigues_pair(axis) for axis in self.joint_axes)
 
+    @cached_property
+    def _motions(self) -> dict:
+        """(joint, value) -> the joint's 4x4 motion: a solve that varies some joints asks for
+        the others' motions at unchanged values again and again (the held shoulder joint of a
+        grasp posture, the wrist joint a finite difference does not move)."""
+        return {}
+
+    def _motion(self, i: int, qi) -> np.ndarray:
+        """Joint i's 4x4 motion at value qi (shared: read only). A rotation is kept by value, so
+        the same numbers as computing it anew (+0.0 and -0.0 give the same matrix; a
+        translation by them would not, and costs nothing to make)."""
+        if self.prismatic[i]:
+            return homogeneous(translation=self.joint_axes[i] * qi)
+        key = (i, float(qi))
+        motion = self._motions.get(key)
+        if motion is None:
+            if len(self._motions) >= _MOTIONS_KEPT:
+                self._motions.clear()
+            motion = self._motions[key] = homogeneous(
+                rotation_about_axis(self.joint_axes[i], qi, self._axis_cross_pairs[i]))
+        return motion
+
     def _moved(self, pose: np.ndarray, i: int, qi) -> np.ndarray:
         """`pose` (the frame before joint i) carried through joint i's origin and motion."""
-        pose = pose @ self.joint_origins[i]
-        if self.prismatic[i]:
-            motion = homogeneous(translation=self.joint_axes[i] * qi)
-        else:
-            motion = homogeneous(rotation_about_axis(self.joint_axes[i], qi,
-                                                     self._axis_cross_pairs[i]))
-        return pose @ motion
+        return (pose @ self.joint_origins[i]) @ self._motion(i, qi)
 
     def _check(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=float)
@@ -116,15 +133,52 @@ class KinematicChain:
         """World poses of each joint frame after it moved, followed by the tip pose."""
         return [frame.copy() for frame in self._frames(q)]
 
+    @cached_property
+    def _prefixes(self) -> dict:
+        """q[:i + 1] (bytes) -> the pose after joint i: `prefix_pose`'s partial products (a
+        finite difference in joint k leaves the frames before k as they were)."""
+        return {}
+
     def prefix_pose(self, q, joints: int) -> np.ndarray:
         """World pose of the frame after the first `joints` joints moved (the base for 0): what
         `pose_after` continues from. A solve that varies only later joints (the grasp's wrist)
-        computes it once."""
+        computes it once. Shared with earlier calls: read only."""
         q = self._check(q)
+        kept = self._prefixes
+        if len(kept) >= _MOTIONS_KEPT:
+            kept.clear()
         pose = self.base_pose
         for i in range(joints):
-            pose = self._moved(pose, i, q[i])
+            key = q[:i + 1].tobytes()
+            after = kept.get(key)
+            if after is None:
+                after = kept[key] = self._moved(pose, i, q[i])
+            pose = after
         return pose
+
+    def suffix_poses(self, prefix: np.ndarray, joints: int):
+        """`lambda q: pose_after(prefix, joints, q)` for many q, each partial product kept (by
+        the joint values it depends on): Gauss-Newton over the last joints with finite
+        differences asks for postures that share all but one of them. Bit for bit
+        `pose_after`; each returned pose is the caller's own."""
+        kept: dict = {}
+        n = self.n_joints
+
+        def pose_of(q) -> np.ndarray:
+            q = self._check(q)
+            pose = prefix
+            for i in range(joints, n):
+                key = q[joints:i + 1].tobytes()
+                after = kept.get(key)
+                if after is None:
+                    after = kept[key] = self._moved(pose, i, q[i])
+                pose = after
+            key = q[joints:].tobytes() + b"tip"
+            tip = kept.get(key)
+            if tip is None:
+                tip = kept[key] = pose @ self.tip_offset
+            return tip.copy()
+        return pose_of
 
     def pose_after(self, prefix: np.ndarray, joints: int, q) -> np.ndarray:
         """4x4 world <- tip from `prefix_pose(q, joints)`: the same products in the same order

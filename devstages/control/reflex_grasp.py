@@ -95,10 +95,10 @@ class GraspFamily:
         for bit the same pose), and the last pose is kept for the posture's own position."""
         chain = self.hand_chain
         first = min(self.wrist_idx)
-        if hasattr(chain, "prefix_pose"):  # the joints before the first wrist joint are fixed
-            prefix = chain.prefix_pose(q, first)
+        if hasattr(chain, "suffix_poses"):  # the joints before the first wrist joint are fixed
+            suffix = chain.suffix_poses(chain.prefix_pose(q, first), first)
             def pose_of(qq):
-                pose = chain.pose_after(prefix, first, qq)
+                pose = suffix(qq)
                 self._last_pose_q, self._last_pose = qq.copy(), pose
                 return pose
         else:

@@ -56,6 +56,31 @@ def test_a_pose_continued_from_a_prefix_is_the_pose_bit_for_bit(prismatic_last):
             assert np.array_equal(chain.pose_after(prefix, k, other), chain.pose(other))
 
 
+@pytest.mark.parametrize("prismatic_last", [False, True])
+def test_kept_motions_prefixes_and_suffixes_give_the_plain_poses_bit_for_bit(prismatic_last):
+    """The chain keeps joint motions, prefix poses and suffix products by joint value: postures
+    that share some joints (finite differences, a held joint, a solve's repeats, +0.0 and -0.0)
+    get the poses the plain forward pass computes."""
+    chain = random_chain(prismatic_last)
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-1, 1, chain.n_joints)
+    for _ in range(300):
+        q = q.copy()
+        q[rng.integers(chain.n_joints)] = rng.choice([rng.uniform(-1, 1), 0.0, -0.0])
+        if rng.uniform() < 0.3:
+            q[rng.integers(chain.n_joints)] += 1e-5  # a finite difference's step
+        want = _reference_frames(chain, q)
+        for k in range(chain.n_joints + 1):
+            prefix = chain.prefix_pose(q, k)
+            assert prefix.tobytes() == (want[k - 1] if k else chain.base_pose).tobytes()
+            suffix = chain.suffix_poses(prefix, k)
+            got = suffix(q)
+            assert got.tobytes() == want[-1].tobytes()
+            got[0, 3] += 1.0  # the caller's own copy
+            assert suffix(q).tobytes() == want[-1].tobytes()
+    assert 0 < len(chain._motions) and 0 < len(chain._prefixes)
+
+
 class _PlainChain:
     """Only what a KinematicChain-like hand chain must offer: the family falls back to whole
     forward passes (the computation before the prefix speed-up)."""
