@@ -51,7 +51,8 @@ def target_slots(relations: list, names: list[str]) -> dict[tuple, str]:
     return slots
 
 
-ABSENT = ("level", "no")  # the answers that state no relation (side by side, not between)
+ABSENT = ("level", "no")
+_KEPT = 200_000  # answers a Clearance keeps by position (then it starts afresh)  # the answers that state no relation (side by side, not between)
 
 
 def stated(wanted: dict[tuple, str]) -> dict[tuple, str]:
@@ -133,16 +134,39 @@ class Clearance:
                  for x, y, yaw in self.yaw_nodes}
         object.__setattr__(self, "_table", table)
         object.__setattr__(self, "_trig", {})
+        object.__setattr__(self, "_yaws", {})   # (x, y) -> yaw: the planner asks per cell
+        object.__setattr__(self, "_pairs", {})  # (xa, ya, xb, yb) -> pair_clear's answer
 
     def yaw(self, xy) -> float:
         if not self.yaw_nodes:
             return 0.0
+        at = (float(xy[0]), float(xy[1]))
+        yaw = self._yaws.get(at)
+        if yaw is None:
+            if len(self._yaws) >= _KEPT:
+                self._yaws.clear()
+            yaw = self._yaws[at] = self._node_yaw(xy)
+        return yaw
+
+    def _node_yaw(self, xy) -> float:
         key = (round(float(xy[0]) / self.lattice_m), round(float(xy[1]) / self.lattice_m))
         if key in self._table:
             return self._table[key]
         nodes = np.asarray(self.yaw_nodes, float)
         i = int(np.argmin(np.sum((nodes[:, :2] - np.asarray(xy, float)[:2]) ** 2, axis=1)))
         return float(nodes[i, 2])
+
+    def pair_clear(self, a_xy: tuple[float, float], b_xy: tuple[float, float]) -> bool:
+        """Neither of two objects (plain float (x, y) pairs) in the way of the hand at the
+        other: `not (blocks(a, b) or blocks(b, a))`, kept by the positions (the search over
+        cells asks for the same pairs again and again)."""
+        key = a_xy + b_xy
+        clear = self._pairs.get(key)
+        if clear is None:
+            if len(self._pairs) >= _KEPT:
+                self._pairs.clear()
+            clear = self._pairs[key] = not (self.blocks(a_xy, b_xy) or self.blocks(b_xy, a_xy))
+        return clear
 
     def blocks(self, obj_xy, other_xy, yaw_rad: float | None = None) -> bool:
         """Whether a neighbour at other_xy is in the way of the hand at obj_xy."""
@@ -197,6 +221,79 @@ def _clear(layout: dict[str, np.ndarray], rules: PlanRules, movers) -> bool:
     return True
 
 
+def _xy(layout: dict) -> dict[str, tuple[float, float]]:
+    return {n: (float(p[0]), float(p[1])) for n, p in layout.items()}
+
+
+def _clear_xy(xy: dict[str, tuple[float, float]], rules: PlanRules, movers) -> bool:
+    """`_clear` of the layout of these plain (x, y) floats (the same answer, much cheaper)."""
+    c = rules.clearance
+    for a in movers:
+        pa = xy[a]
+        for b, pb in xy.items():
+            if b == a:
+                continue
+            if c is None:
+                if np.linalg.norm(np.array(pa) - np.array(pb)) < rules.min_distance_m:
+                    return False
+            elif not c.pair_clear(pa, pb):
+                return False
+    return True
+
+
+def _holds_xy(xy: dict[str, tuple[float, float]], checks: list | None, margin_m: float,
+              band_m: float) -> bool:
+    """Whether every (key, answer) of `checks` holds in the layout seen by the robot: what
+    `reproduced(...)` counting all of them right says (the same float operations as
+    `relations.slots_from_coordinates`, only for the wanted slots, stopping at the first
+    wrong one). `checks` None: a slot no layout can show (`_checks`)."""
+    if checks is None:
+        return False
+    for key, answer in checks:
+        if key[0] == "between":
+            try:
+                la, lb, lc = xy[key[1]][1], xy[key[2]][1], xy[key[3]][1]
+            except KeyError:
+                return False  # a slot of an object not in the layout is never judged right
+            inside = min(la - min(lb, lc), max(lb, lc) - la)
+            if band_m > 0 and abs(inside - margin_m) < band_m:
+                seen = None
+            else:
+                seen = "yes" if inside >= margin_m else "no"
+        else:
+            try:
+                pa, pb = xy[key[1]], xy[key[2]]
+            except KeyError:
+                return False
+            d = pa[1] - pb[1] if key[0] == "lateral" else pa[0] - pb[0]
+            if abs(abs(d) - margin_m) < band_m:
+                seen = None
+            else:
+                seen = "+" if d >= margin_m else "-" if d <= -margin_m else "level"
+        if seen != answer:
+            return False
+    return True
+
+
+def _checks(wanted: dict[tuple, str], kinds, names=None) -> list | None:
+    """The (key, answer) pairs of `wanted` of `kinds` (with all of the key's objects among
+    `names`, if given), for `_holds_xy`; None if one is a key `ordering_slots` never makes
+    (its answer is never seen right)."""
+    out = []
+    for key, answer in wanted.items():
+        if key[0] not in kinds or (names is not None and not set(key[1:]) <= names):
+            continue
+        if key[0] in ("lateral", "depth"):
+            valid = len(key) == 3 and key[1] < key[2]
+        else:
+            valid = (key[0] == "between" and len(key) == 4 and key[2] < key[3]
+                     and key[1] not in key[2:])
+        if not valid:
+            return None
+        out.append((key, answer))
+    return out
+
+
 def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
               preferred: dict[str, np.ndarray], movers: list[str], region: Region,
               rules: PlanRules, coarse_grid_m: float = 0.02,
@@ -210,13 +307,12 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
     movers = [m for m in movers if m not in fixed]
     order = list(dict.fromkeys([*movers, *names]))
     grid = region.grid()
-    n_wanted = sum(1 for k in wanted if k[0] in rules.kinds)
+    checks = _checks(wanted, rules.kinds)
+    current_xy = _xy(current)
 
-    def ok(layout, moved) -> bool:
-        if not _clear(layout, rules, moved):
-            return False
-        right, _ = reproduced(layout, wanted, rules.kinds, rules.margin_m, rules.band_m)
-        return right == n_wanted
+    def ok(xy, moved) -> bool:  # _clear and every wanted slot right (`reproduced`)
+        return (_clear_xy(xy, rules, moved)
+                and _holds_xy(xy, checks, rules.margin_m, rules.band_m))
 
     def cost(layout, moved) -> float:
         return float(sum(np.linalg.norm(layout[m] - preferred.get(m, current[m])) for m in moved))
@@ -228,13 +324,18 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
         if len(group) > 2:
             continue
         cells = grid if len(group) == 1 else _coarse(grid, coarse_grid_m)
+        cells_xy = [(float(x), float(y)) for x, y in cells]
         best, best_cost = None, np.inf
-        for combo in itertools.product(cells, repeat=len(group)):
+        for combo, combo_xy in zip(itertools.product(cells, repeat=len(group)),
+                                   itertools.product(cells_xy, repeat=len(group))):
+            xy = dict(current_xy)
+            for name, cell in zip(group, combo_xy):
+                xy[name] = cell
+            if not ok(xy, group):
+                continue
             layout = {n: np.asarray(p, float) for n, p in current.items()}
             for name, cell in zip(group, combo):
                 layout[name] = np.asarray(cell, float)
-            if not ok(layout, group):
-                continue
             c = cost(layout, group)
             if c >= best_cost:
                 continue
@@ -290,18 +391,25 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
     fits of the cells in a random order (a uniform draw among the fitting ones, without testing
     them all)."""
     cells = region.grid()
+    cells_xy = [(float(x), float(y)) for x, y in cells]
     for _ in range(restarts):
         layout: dict[str, np.ndarray] = {}
+        xy: dict[str, tuple[float, float]] = {}
         for n in rng.permutation(sorted(names)):
+            n = str(n)
+            # `_partial_ok`'s slots: those among the objects placed so far and this one
+            checks = _checks(wanted, rules.kinds, {*layout, n})
             placed = None
             for i in rng.permutation(len(cells)):
-                trial = {**layout, str(n): cells[i]}
-                if _clear(trial, rules, [str(n)]) and _partial_ok(trial, wanted, rules):
+                trial = {**xy, n: cells_xy[i]}
+                if (_clear_xy(trial, rules, [n])
+                        and _holds_xy(trial, checks, rules.margin_m, rules.band_m)):
                     placed = cells[i]
                     break
             if placed is None:
                 break
-            layout[str(n)] = np.array(placed, float)
+            layout[n] = np.array(placed, float)
+            xy[n] = (float(layout[n][0]), float(layout[n][1]))
         if len(layout) == len(names):
             return layout
     raise ValueError("no layout of the robot's region makes the first key point hold: widen "
