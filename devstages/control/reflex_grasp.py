@@ -23,6 +23,9 @@ import numpy as np
 from devstages.kinematics import clip
 
 
+_WRIST_DAMPING = 1e-6 * np.eye(2)  # the wrist solve's Levenberg term (made once)
+
+
 @dataclass
 class GraspFamily:
     hand_chain: object                  # torso -> palm centre (robot's own model)
@@ -43,6 +46,7 @@ class GraspFamily:
         self._servo_lo, self._servo_hi = self.servo_lower(), self.servo_upper()
         self._wrist_lo, self._wrist_hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
         self._last_pose_q, self._last_pose = None, None  # the wrist solve's last evaluation
+        self._sin_of = (None, None)  # (approach_down_rad, its sine)
 
     # ---- postures ------------------------------------------------------------------------------
     def servo_lower(self) -> np.ndarray:
@@ -55,9 +59,15 @@ class GraspFamily:
         return np.asarray(q, dtype=float)[self.servo_idx].copy()
 
     def _orientation_residual(self, q, pose_of=None) -> np.ndarray:
-        rot = (pose_of or self.hand_chain.pose)(q)[:3, :3]
+        pose = (pose_of or self.hand_chain.pose)(q)
         # the hand points along its -z axis; z of that axis = -sin(down); jaws close along local y
-        return np.array([rot[2, 2] - np.sin(self.approach_down_rad), rot[2, 1]])
+        return np.array([pose[2, 2] - self._sin_down(), pose[2, 1]])
+
+    def _sin_down(self):
+        """np.sin(approach_down_rad), computed once per value (the wrist solve asks per pose)."""
+        if self._sin_of[0] != self.approach_down_rad:
+            self._sin_of = (self.approach_down_rad, np.sin(self.approach_down_rad))
+        return self._sin_of[1]
 
     # wrist starts tried, in order, when the warm start does not converge
     WRIST_STARTS = ((0.0, 0.0), (0.8, -0.8), (-0.8, -0.8), (0.8, 0.8), (-0.8, 0.8))
@@ -122,7 +132,7 @@ class GraspFamily:
                 dq = q.copy()
                 dq[self.wrist_idx[k]] += 1e-5
                 jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
-            step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
+            step = np.linalg.solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
             wrist = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
         return wrist, float(np.linalg.norm(self._orientation_residual(q, pose_of)))
