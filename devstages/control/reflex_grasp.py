@@ -16,6 +16,7 @@ Works on any KinematicChain-like `hand` chain (pose, position; joints = the arm 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,6 +25,12 @@ from devstages.kinematics import clip
 
 
 _WRIST_DAMPING = 1e-6 * np.eye(2)  # the wrist solve's Levenberg term (made once)
+
+
+def _norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a real vector, computed as it computes it (sqrt of v.dot(v)) without
+    its checks: the solves below take a few norms per pose."""
+    return math.sqrt(v.dot(v))
 
 
 @dataclass
@@ -125,7 +132,7 @@ class GraspFamily:
         for _ in range(12):
             q[self.wrist_idx] = wrist
             r = self._orientation_residual(q, pose_of)
-            if np.linalg.norm(r) < 1e-7:
+            if _norm(r) < 1e-7:
                 break
             jac = np.empty((2, 2))
             for k in range(2):
@@ -135,7 +142,7 @@ class GraspFamily:
             step = np.linalg.solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
             wrist = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
-        return wrist, float(np.linalg.norm(self._orientation_residual(q, pose_of)))
+        return wrist, _norm(self._orientation_residual(q, pose_of))
 
     def hand_position(self, servo) -> np.ndarray:
         return self.posture_pose(servo)[1][:3, 3].copy()
@@ -153,12 +160,12 @@ class GraspFamily:
         for _ in range(iterations):
             x = self.hand_position(s)
             e = target - x
-            err = float(np.linalg.norm(e))
+            err = _norm(e)
             if err < tolerance_m:
                 break
             jac = self.jacobian_m(s, x)
             step = np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(3), jac.T @ e)
-            norm = np.linalg.norm(step)
+            norm = _norm(step)
             if norm > 0.2:
                 step *= 0.2 / norm
             s = clip(s + step, self._servo_lo, self._servo_hi)
