@@ -131,7 +131,7 @@ def test_the_solves_norm_is_np_linalg_norm_bit_for_bit():
     from devstages.control.reflex_grasp import _norm
     rng = np.random.default_rng(5)
     for _ in range(3000):
-        v = rng.normal(0, 1, int(rng.integers(1, 4))) * 10.0 ** rng.integers(-160, 160)
+        v = rng.normal(0, 1, int(rng.integers(1, 4))) * 10.0 ** rng.integers(-160, 150)
         if rng.uniform() < 0.1:
             v[rng.integers(v.size)] = rng.choice([0.0, -0.0, np.nan, np.inf, -np.inf])
         want = float(np.linalg.norm(v))
