@@ -30,28 +30,63 @@ class Table:
                 and abs(y) <= self.width_m / 2.0)
 
 
-def add_floor(client) -> int:
+class DrawnLast:
+    """The floor's and the table's looks, made as visual-only bodies after every other body.
+
+    TinyRenderer draws bodies in the order they were made and shades every pixel a surface wins
+    at the time it is drawn: a floor made first was shaded under the whole table and a table
+    under every object on it, then painted over (a fifth of a render's time). Drawn last, the
+    hidden parts fail the depth test before shading; the images are the same pixel for pixel.
+    The bodies that collide keep their ids and shapes, with a visual out of every view (a body
+    without one is drawn from its collision shape)."""
+
+    def __init__(self) -> None:
+        self._pending: list[tuple[int, list, dict]] = []
+
+    def add(self, order: int, position_m, **visual) -> None:
+        self._pending.append((order, list(position_m), visual))
+
+    def make(self, client) -> list[int]:
+        """The visual-only bodies, in `order` (then as added); returns their ids."""
+        bodies = []
+        for _, position, visual in sorted(self._pending, key=lambda p: p[0]):
+            body = client.createMultiBody(0, -1, client.createVisualShape(**visual), position)
+            # no broadphase pairs with anything (pairs would change the solver's order)
+            client.setCollisionFilterGroupMask(body, -1, 0, 0)
+            bodies.append(body)
+        self._pending = []
+        return bodies
+
+
+def unseen_visual(client) -> int:
+    """A speck 100 m under the floor: the visual of a body whose looks are drawn last."""
+    return client.createVisualShape(client.GEOM_BOX, halfExtents=[1e-4] * 3,
+                                    visualFramePosition=[0.0, 0.0, -100.0])
+
+
+def add_floor(client, drawn_last: DrawnLast) -> int:
     shape = client.createCollisionShape(client.GEOM_PLANE)
-    visual = client.createVisualShape(client.GEOM_BOX, halfExtents=[3, 3, 0.001],
-                                      rgbaColor=[0.85, 0.85, 0.82, 1])
-    body = client.createMultiBody(0, shape, visual, [0, 0, 0])
+    body = client.createMultiBody(0, shape, unseen_visual(client), [0, 0, 0])
     client.changeDynamics(body, -1, lateralFriction=1.0)
+    drawn_last.add(2, [0, 0, 0], shapeType=client.GEOM_BOX, halfExtents=[3, 3, 0.001],
+                   rgbaColor=[0.85, 0.85, 0.82, 1])
     return body
 
 
-def add_table(client, table: Table) -> int:
+def add_table(client, table: Table, drawn_last: DrawnLast) -> int:
     thickness = 0.04
     half = [table.depth_m / 2, table.width_m / 2, thickness / 2]
     shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=half)
-    visual = client.createVisualShape(client.GEOM_BOX, halfExtents=half, rgbaColor=rgba("table"))
     cx, cy = table.centre_xy_m
-    body = client.createMultiBody(0, shape, visual, [cx, cy, table.top_z_m - thickness / 2])
+    top = [cx, cy, table.top_z_m - thickness / 2]
+    body = client.createMultiBody(0, shape, unseen_visual(client), top)
+    drawn_last.add(0, top, shapeType=client.GEOM_BOX, halfExtents=half, rgbaColor=rgba("table"))
     # one central leg: enough to read as a table, cheap to render
     leg_h = max(table.top_z_m - thickness, 0.01)
     leg_shape = client.createCollisionShape(client.GEOM_BOX, halfExtents=[0.04, 0.04, leg_h / 2])
-    leg_vis = client.createVisualShape(client.GEOM_BOX, halfExtents=[0.04, 0.04, leg_h / 2],
-                                       rgbaColor=[0.35, 0.27, 0.2, 1])
-    client.createMultiBody(0, leg_shape, leg_vis, [cx, cy, leg_h / 2])
+    client.createMultiBody(0, leg_shape, unseen_visual(client), [cx, cy, leg_h / 2])
+    drawn_last.add(1, [cx, cy, leg_h / 2], shapeType=client.GEOM_BOX,
+                   halfExtents=[0.04, 0.04, leg_h / 2], rgbaColor=[0.35, 0.27, 0.2, 1])
     client.changeDynamics(body, -1, lateralFriction=1.0)
     return body
 

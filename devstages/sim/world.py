@@ -26,8 +26,8 @@ from devstages.sim.experimenter import Experimenter
 from devstages.sim.model_error import erred_intrinsics, erred_joints, model_error_rng
 from devstages.sim.robot_body import Motor, joint_groups, load_robot_body
 from devstages.sim.robot_spec import RobotSpec, load_robot_spec
-from devstages.sim.scene_builder import (Table, add_floor, add_object, add_table, check_object,
-                                         object_placement_m, resolve_table)
+from devstages.sim.scene_builder import (DrawnLast, Table, add_floor, add_object, add_table,
+                                         check_object, object_placement_m, resolve_table)
 from devstages.sim.scene_config import SceneConfig
 from devstages.sim.truth import Truth
 from devstages.sim.urdf_chain import build_chain, parse_joints
@@ -70,10 +70,11 @@ class World:
         c.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=20)
         if gui:
             c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
-        self._floor = add_floor(c)
+        drawn_last = DrawnLast()  # the floor's and the table's looks (see DrawnLast)
+        self._floor = add_floor(c, drawn_last)
         self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
                                                  robot.table_near_edge_x_m)
-        self._table = add_table(c, self.table) if self.table is not None else None
+        self._table = add_table(c, self.table, drawn_last) if self.table is not None else None
         self._body, self._joint_index, self._link_index = load_robot_body(c, robot)
         self._urdf_joints = parse_joints(robot.urdf_path)
         base_pose = np.eye(4)
@@ -122,6 +123,7 @@ class World:
                 part.__init__(self)
             if parts[2] is not None:
                 parts[2].__init__(self, scene.demonstrator)
+        drawn_last.make(c)
         self._seed_rngs(seed if stage_seed is None else stage_seed)
         self._place_all()
 
