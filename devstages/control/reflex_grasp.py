@@ -16,11 +16,21 @@ Works on any KinematicChain-like `hand` chain (pose, position; joints = the arm 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from devstages.kinematics import clip
+
+
+_WRIST_DAMPING = 1e-6 * np.eye(2)  # the wrist solve's Levenberg term (made once)
+
+
+def _norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a real vector, computed as it computes it (sqrt of v.dot(v)) without
+    its checks: the solves below take a few norms per pose."""
+    return math.sqrt(v.dot(v))
 
 
 @dataclass
@@ -43,6 +53,7 @@ class GraspFamily:
         self._servo_lo, self._servo_hi = self.servo_lower(), self.servo_upper()
         self._wrist_lo, self._wrist_hi = self.lower[self.wrist_idx], self.upper[self.wrist_idx]
         self._last_pose_q, self._last_pose = None, None  # the wrist solve's last evaluation
+        self._sin_of = (None, None)  # (approach_down_rad, its sine)
 
     # ---- postures ------------------------------------------------------------------------------
     def servo_lower(self) -> np.ndarray:
@@ -55,9 +66,15 @@ class GraspFamily:
         return np.asarray(q, dtype=float)[self.servo_idx].copy()
 
     def _orientation_residual(self, q, pose_of=None) -> np.ndarray:
-        rot = (pose_of or self.hand_chain.pose)(q)[:3, :3]
+        pose = (pose_of or self.hand_chain.pose)(q)
         # the hand points along its -z axis; z of that axis = -sin(down); jaws close along local y
-        return np.array([rot[2, 2] - np.sin(self.approach_down_rad), rot[2, 1]])
+        return np.array([pose[2, 2] - self._sin_down(), pose[2, 1]])
+
+    def _sin_down(self):
+        """np.sin(approach_down_rad), computed once per value (the wrist solve asks per pose)."""
+        if self._sin_of[0] != self.approach_down_rad:
+            self._sin_of = (self.approach_down_rad, np.sin(self.approach_down_rad))
+        return self._sin_of[1]
 
     # wrist starts tried, in order, when the warm start does not converge
     WRIST_STARTS = ((0.0, 0.0), (0.8, -0.8), (-0.8, -0.8), (0.8, 0.8), (-0.8, 0.8))
@@ -95,10 +112,10 @@ class GraspFamily:
         for bit the same pose), and the last pose is kept for the posture's own position."""
         chain = self.hand_chain
         first = min(self.wrist_idx)
-        if hasattr(chain, "prefix_pose"):  # the joints before the first wrist joint are fixed
-            prefix = chain.prefix_pose(q, first)
+        if hasattr(chain, "suffix_poses"):  # the joints before the first wrist joint are fixed
+            suffix = chain.suffix_poses(chain.prefix_pose(q, first), first)
             def pose_of(qq):
-                pose = chain.pose_after(prefix, first, qq)
+                pose = suffix(qq)
                 self._last_pose_q, self._last_pose = qq.copy(), pose
                 return pose
         else:
@@ -115,17 +132,17 @@ class GraspFamily:
         for _ in range(12):
             q[self.wrist_idx] = wrist
             r = self._orientation_residual(q, pose_of)
-            if np.linalg.norm(r) < 1e-7:
+            if _norm(r) < 1e-7:
                 break
             jac = np.empty((2, 2))
             for k in range(2):
                 dq = q.copy()
                 dq[self.wrist_idx[k]] += 1e-5
                 jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
-            step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ r)
+            step = np.linalg.solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
             wrist = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
         q[self.wrist_idx] = wrist
-        return wrist, float(np.linalg.norm(self._orientation_residual(q, pose_of)))
+        return wrist, _norm(self._orientation_residual(q, pose_of))
 
     def hand_position(self, servo) -> np.ndarray:
         return self.posture_pose(servo)[1][:3, 3].copy()
@@ -143,12 +160,12 @@ class GraspFamily:
         for _ in range(iterations):
             x = self.hand_position(s)
             e = target - x
-            err = float(np.linalg.norm(e))
+            err = _norm(e)
             if err < tolerance_m:
                 break
             jac = self.jacobian_m(s, x)
             step = np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(3), jac.T @ e)
-            norm = np.linalg.norm(step)
+            norm = _norm(step)
             if norm > 0.2:
                 step *= 0.2 / norm
             s = clip(s + step, self._servo_lo, self._servo_hi)
