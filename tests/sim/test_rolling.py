@@ -5,7 +5,7 @@ import numpy as np
 import pybullet
 import pytest
 
-from devstages.sim.scene_builder import add_floor, add_object
+from devstages.sim.scene_builder import DrawnLast, add_floor, add_object
 from devstages.sim.scene_config import ObjectConfig
 
 
@@ -14,7 +14,7 @@ def _rolled_m(spec: ObjectConfig, lying: bool) -> float:
     try:
         pybullet.setGravity(0, 0, -9.81, physicsClientId=client)
         bullet = _Client(client)
-        add_floor(bullet)
+        add_floor(bullet, DrawnLast())
         radius = spec.size_m / 2
         body = add_object(bullet, spec, [0.0, 0.0, radius])
         if lying:  # on its side, its axis along y: it rolls along x
