@@ -8,6 +8,7 @@ import numpy as np
 
 COLOURS = {"red": "tab:red", "green": "tab:green", "blue": "tab:blue", "yellow": "gold",
            "purple": "tab:purple", "cyan": "tab:cyan", "orange": "tab:orange"}
+PAD_M = 0.06  # around the region: an object put down at its edge, or pushed past it, is shown
 
 
 def plot_tasks(ctx, tasks, region, rows: int = 3) -> None:
@@ -19,8 +20,10 @@ def plot_tasks(ctx, tasks, region, rows: int = 3) -> None:
     if not shown:
         return
     cols = max(1 + len(t["steps"]) for t in shown)
-    fig, axes = plt.subplots(len(shown), cols, figsize=(2.3 * cols, 2.3 * len(shown)),
-                             squeeze=False)
+    # panels in the table's true proportions (the robot's side is far wider than deep)
+    aspect = (region.x_m[1] - region.x_m[0] + 2 * PAD_M) / (region.y_m[1] - region.y_m[0] + 2 * PAD_M)
+    fig, axes = plt.subplots(len(shown), cols, squeeze=False,
+                             figsize=(2.3 * cols, (2.3 * min(1.0, aspect) + 0.35) * len(shown) + 0.4))
     cells = region.grid()
     for r, task in enumerate(shown):
         points = [("initial", task["initial"])] + [(s["kind"], s) for s in task["steps"]]
@@ -37,8 +40,9 @@ def plot_tasks(ctx, tasks, region, rows: int = 3) -> None:
                 colour = COLOURS.get(name.split()[0], "k")
                 ax.scatter([xy[1]], [xy[0]], s=120, color=colour, edgecolor="k")
             # the robot's view: its left (+y) on the left, away from it (+x) up
-            ax.set_xlim(region.y_m[1] + 0.02, region.y_m[0] - 0.02)
-            ax.set_ylim(region.x_m[0] - 0.02, region.x_m[1] + 0.02)
+            ax.set_xlim(region.y_m[1] + PAD_M, region.y_m[0] - PAD_M)
+            ax.set_ylim(region.x_m[0] - PAD_M, region.x_m[1] + PAD_M)
+            ax.set_aspect("equal")
             ok = "OK" if score.get("ok") else "FAIL"
             ax.set_title(f"task {task['task']} point {c} ({kind}): {ok}", fontsize=7)
     fig.suptitle(f"{ctx.label}: the robot's side after each step (true positions; its left "
