@@ -19,13 +19,15 @@ class TaskScoring:
         return {n: world.truth.object_position(o)[:2].copy() for n, o in scene.items()}
 
     def _measure_object(self, world, scene_name: str) -> dict:
-        """Where the object truly is and how far it leans (rad between its axis and the vertical),
+        """Where the object truly is, how far it leans (rad between its axis and the vertical)
+        and how it is turned about the vertical (yaw, rad: a cube's faces against the jaws),
         and which robot links touch it: the pick-and-place diagnosis."""
         pose = world.truth.object_pose(scene_name)
         tilt = float(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
         others = {o: world.truth.object_position(o)[:2].round(4).tolist()
                   for o in getattr(self, "_scene", {}).values() if o != scene_name}
-        return {"xyz_m": pose[:3, 3].tolist(), "tilt_rad": tilt,
+        yaw = float(np.arctan2(pose[1, 0], pose[0, 0]))
+        return {"xyz_m": pose[:3, 3].tolist(), "tilt_rad": tilt, "yaw_rad": yaw,
                 "touching": sorted(world.truth.touching(scene_name)), "others_xy_m": others}
 
     def _measure_touch(self, world, scene_name: str, scene: dict) -> dict:

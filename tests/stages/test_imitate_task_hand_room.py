@@ -274,3 +274,22 @@ def test_the_region_is_not_cut_to_the_babbled_palm_coverage_unless_asked():
     assert region(False).reachable(np.array([0.36, -0.01, 0.655]))      # just past the edge
     assert not region(False).reachable(np.array([0.30, -0.12, 0.30]))   # fallen off the table
     assert not region(False).reachable(np.array([0.45, -0.12, 0.655]))  # pushed far away
+
+
+def test_the_pick_diagnosis_records_how_the_object_is_turned():
+    """A cube's faces against the jaws: the truth diagnosis of a pick logs the object's yaw
+    (and its lean), so picks can be told apart by how the cube stood to the hand."""
+    from devstages.stages.imitate_task_scoring import TaskScoring
+
+    yaw, lean = 0.5, 0.2
+    turn = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    tip = np.array([[1, 0, 0], [0, np.cos(lean), -np.sin(lean)], [0, np.sin(lean), np.cos(lean)]])
+    pose = np.eye(4)
+    pose[:3, :3] = turn @ tip
+    pose[:3, 3] = [0.3, -0.1, 0.66]
+    truth = SimpleNamespace(object_pose=lambda name: pose, touching=lambda name: {},
+                            object_position=lambda name: pose[:3, 3])
+    seen = TaskScoring._measure_object(SimpleNamespace(_scene={}), SimpleNamespace(truth=truth),
+                                       "green_block")
+    assert seen["yaw_rad"] == pytest.approx(yaw)
+    assert seen["tilt_rad"] == pytest.approx(lean)
