@@ -27,8 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from devstages.imitation.relations import (BEHIND, BETWEEN, IN_FRONT_OF, LEFT_OF, RIGHT_OF,
-                                           ROBOT, Viewer, ordering_slots,
-                                           slots_from_coordinates)
+                                           ROBOT, Viewer, between_answer, order_answer,
+                                           ordering_slots, slots_from_coordinates)
 
 VIEWPOINTS = ("demonstrator", "robot")
 KINDS = ("lateral", "depth", "between")
@@ -51,8 +51,8 @@ def target_slots(relations: list, names: list[str]) -> dict[tuple, str]:
     return slots
 
 
-ABSENT = ("level", "no")
-_KEPT = 200_000  # answers a Clearance keeps by position (then it starts afresh)  # the answers that state no relation (side by side, not between)
+ABSENT = ("level", "no")  # the answers that state no relation (side by side, not between)
+_KEPT = 200_000  # answers a Clearance keeps by position (then it starts afresh)
 
 
 def stated(wanted: dict[tuple, str]) -> dict[tuple, str]:
@@ -244,32 +244,22 @@ def _clear_xy(xy: dict[str, tuple[float, float]], rules: PlanRules, movers) -> b
 def _holds_xy(xy: dict[str, tuple[float, float]], checks: list | None, margin_m: float,
               band_m: float) -> bool:
     """Whether every (key, answer) of `checks` holds in the layout seen by the robot: what
-    `reproduced(...)` counting all of them right says (the same float operations as
-    `relations.slots_from_coordinates`, only for the wanted slots, stopping at the first
-    wrong one). `checks` None: a slot no layout can show (`_checks`)."""
+    `reproduced(...)` counting all of them right says (relations' own slot answers, only for
+    the wanted slots, stopping at the first wrong one). `checks` None: a slot no layout can
+    show (`_checks`)."""
     if checks is None:
         return False
     for key, answer in checks:
-        if key[0] == "between":
-            try:
-                la, lb, lc = xy[key[1]][1], xy[key[2]][1], xy[key[3]][1]
-            except KeyError:
-                return False  # a slot of an object not in the layout is never judged right
-            inside = min(la - min(lb, lc), max(lb, lc) - la)
-            if band_m > 0 and abs(inside - margin_m) < band_m:
-                seen = None
+        try:
+            if key[0] == "between":
+                seen = between_answer(xy[key[1]][1], xy[key[2]][1], xy[key[3]][1], margin_m,
+                                      band_m)
             else:
-                seen = "yes" if inside >= margin_m else "no"
-        else:
-            try:
                 pa, pb = xy[key[1]], xy[key[2]]
-            except KeyError:
-                return False
-            d = pa[1] - pb[1] if key[0] == "lateral" else pa[0] - pb[0]
-            if abs(abs(d) - margin_m) < band_m:
-                seen = None
-            else:
-                seen = "+" if d >= margin_m else "-" if d <= -margin_m else "level"
+                d = pa[1] - pb[1] if key[0] == "lateral" else pa[0] - pb[0]
+                seen = order_answer(d, margin_m, band_m)
+        except KeyError:
+            return False  # a slot of an object not in the layout is never judged right
         if seen != answer:
             return False
     return True

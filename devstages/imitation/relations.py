@@ -103,28 +103,36 @@ def ordering_slots(positions: dict[str, np.ndarray], viewer: Viewer, margin_m: f
                                   {n: c[1] for n, c in coords.items()}, margin_m, band_m)
 
 
+def order_answer(d: float, margin_m: float, band_m: float = 0.0) -> str | None:
+    """A lateral or depth slot from the coordinate difference d (a minus b): "+", "-", "level",
+    or None within band_m of the margin (not clear)."""
+    if abs(abs(d) - margin_m) < band_m:
+        return None
+    return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
+
+
+def between_answer(la: float, lb: float, lc: float, margin_m: float,
+                   band_m: float = 0.0) -> str | None:
+    """The between slot of a at lateral la, b at lb, c at lc: "yes", "no", or None within
+    band_m of the margin (not clear)."""
+    inside = min(la - min(lb, lc), max(lb, lc) - la)
+    if band_m > 0 and abs(inside - margin_m) < band_m:
+        return None
+    return "yes" if inside >= margin_m else "no"
+
+
 def slots_from_coordinates(lateral: dict, depth: dict, margin_m: float,
                            band_m: float = 0.0) -> dict[tuple, str | None]:
     """`ordering_slots` from each object's (lateral, depth) coordinates in the viewer's frame."""
     names = sorted(lateral)
     slots: dict[tuple, str | None] = {}
-
-    def sign(d: float) -> str | None:
-        if abs(abs(d) - margin_m) < band_m:
-            return None
-        return "+" if d >= margin_m else "-" if d <= -margin_m else "level"
-
     for a, b in itertools.combinations(names, 2):
-        slots[("lateral", a, b)] = sign(lateral[a] - lateral[b])
-        slots[("depth", a, b)] = sign(depth[a] - depth[b])
+        slots[("lateral", a, b)] = order_answer(lateral[a] - lateral[b], margin_m, band_m)
+        slots[("depth", a, b)] = order_answer(depth[a] - depth[b], margin_m, band_m)
     for a in names:
         for b, c in itertools.combinations([n for n in names if n != a], 2):
-            la, lb, lc = lateral[a], lateral[b], lateral[c]
-            inside = min(la - min(lb, lc), max(lb, lc) - la)
-            if band_m > 0 and abs(inside - margin_m) < band_m:
-                slots[("between", a, b, c)] = None
-            else:
-                slots[("between", a, b, c)] = "yes" if inside >= margin_m else "no"
+            slots[("between", a, b, c)] = between_answer(lateral[a], lateral[b], lateral[c],
+                                                         margin_m, band_m)
     return slots
 
 
