@@ -113,16 +113,14 @@ class GraspFamily:
         chain = self.hand_chain
         first = min(self.wrist_idx)
         if hasattr(chain, "suffix_poses"):  # the joints before the first wrist joint are fixed
-            suffix = chain.suffix_poses(chain.prefix_pose(q, first), first)
-            def pose_of(qq):
-                pose = suffix(qq)
-                self._last_pose_q, self._last_pose = qq.copy(), pose
-                return pose
+            compute = chain.suffix_poses(chain.prefix_pose(q, first), first)
         else:
-            def pose_of(qq):
-                pose = chain.pose(qq)
-                self._last_pose_q, self._last_pose = qq.copy(), pose
-                return pose
+            compute = chain.pose
+
+        def pose_of(qq):
+            pose = compute(qq)
+            self._last_pose_q, self._last_pose = qq.copy(), pose
+            return pose
         return pose_of
 
     def _solve_wrist(self, q, wrist, pose_of=None) -> tuple[np.ndarray, float]:
