@@ -138,7 +138,12 @@ class GraspFamily:
                 dq[self.wrist_idx[k]] += 1e-5
                 jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
             step = np.linalg.solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
-            wrist = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
+            moved = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
+            if np.array_equal(moved, wrist):
+                # held at a limit: every later iteration would compute this same step (a
+                # third of the iterations, on the postures whose orientation is out of reach)
+                break
+            wrist = moved
         q[self.wrist_idx] = wrist
         return wrist, _norm(self._orientation_residual(q, pose_of))
 
