@@ -292,6 +292,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         preferred = None
         failed: set[str] = set()  # objects the hand touched but did not hold this step
         carried: set[str] = set()  # objects the hand felt it held and put down this step
+        roomed: set[str] = set()  # objects a neighbour was moved away from this step
         for attempt in range(1 + p.corrections):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
@@ -329,7 +330,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                 if name in moved:  # put aside a moment ago: find it there
                     self._look_home(ctx)
                     where = self.bench.perceive(ctx, colours[name]) or where
-                others = [believed_position(v) for n, v in seen.items() if n != name]
+                others = {n: believed_position(v) for n, v in seen.items() if n != name}
                 pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy, others)
                 moved.add(name)
                 res["picks"].append(pick)
@@ -338,6 +339,15 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                     carried.add(name)
                 elif pick["touched"]:
                     failed.add(name)  # the jaws closed on nothing: something is in the way
+                blocker = pick.get("blocked_by")
+                if not pick["feels_held"] and blocker in colours and p.make_room \
+                        and name not in roomed:
+                    roomed.add(name)
+                    room = self._make_room(ctx, scene, colours, name, blocker)
+                    if room is not None:
+                        res["picks"].append(room)
+                        failed.discard(name)  # its way in is clear now: plan it again
+                        break
             seen = self._map(ctx, colours)
             res.setdefault("own_misses_m", []).extend(
                 self._own_misses(placed, seen, believed_position))
@@ -350,6 +360,35 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
+
+    def _make_room(self, ctx, scene, colours, stuck, blocker) -> dict | None:
+        """Move the neighbour the hand kept touching on its way in to `stuck` to the nearest
+        cell clear of every other object (the roomiest keep-out), so that the next plan can
+        pick `stuck`; the relations are the next plan's business. The pick and place, or None
+        when the robot does not see them both or no cell is clear."""
+        seen = self._map(ctx, colours)
+        if stuck not in seen or blocker not in seen:
+            return None
+        own = {n: believed_position(s)[:2] for n, s in seen.items()}
+        clearance = self.rule_sets[0].clearance
+        others = [(float(v[0]), float(v[1])) for n, v in own.items() if n != blocker]
+        best, best_d = None, np.inf
+        for cell in self.region.grid():
+            at = (float(cell[0]), float(cell[1]))
+            if clearance is not None:
+                clear = all(clearance.pair_clear(at, o) for o in others)
+            else:
+                clear = all(np.hypot(at[0] - o[0], at[1] - o[1]) >= self.params.min_distance_m
+                            for o in others)
+            d = float(np.hypot(at[0] - own[blocker][0], at[1] - own[blocker][1]))
+            if clear and d < best_d:
+                best, best_d = np.asarray(cell, float), d
+        if best is None:
+            return None
+        others_m = {n: believed_position(v) for n, v in seen.items() if n != blocker}
+        return self._pick_and_place(ctx, scene[blocker], colours[blocker], seen[blocker], best,
+                                    others_m, made_room_for=stuck)
+
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:
     """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""

@@ -86,6 +86,16 @@ class ImitateTaskParams(VisualGraspParams):
              "point is not the object between the jaws: back out instead of closing (over 7 "
              "base runs the touches that held came within 2 cm of the object, the ones on a "
              "neighbour 4-8 cm short)")
+    close_at_reach: bool = param(
+        True, help="close the hand when the servo's approach ends with the palm (own arm model) "
+                   "within early_touch_m of the grasp point though no touch was felt (over 11 "
+                   "realistic runs 5 failed picks of 37 ended 1-4 cm over a ball or block, "
+                   "never closing)")
+    make_room: bool = param(
+        True, help="when the hand's early touches blame a neighbour inside the object's "
+                   "keep-out, move that neighbour to the nearest clear cell and plan again "
+                   "(over 10 realistic runs, 17 of the 22 failed picks with early touches had a "
+                   "neighbour standing there, the thumb or fingers touching it)")
     corrections: int = param(2, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(2, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "

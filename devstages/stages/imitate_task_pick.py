@@ -8,7 +8,8 @@ arm-head map's own estimate (`target_m`) is as good only inside the map's covera
 side of the robot's table (x > 0.30 m on baltazar) it stays where the babbled postures end.
 
 A pick that the touch sensors say did not hold (both jaws must press) is let go and tried again
-from a fresh look (`pick_retries`): the infant's "restart the grasp". A touch that comes while
+from a fresh look (`pick_retries`): the infant's "restart the grasp". A reach that ends at the
+grasp point with nothing felt closes the hand there too (`close_at_reach`). A touch that comes while
 the palm (own arm model) is still more than `early_touch_m` from the grasp point is not the
 object between the jaws: the hand does not close on it (it would squeeze a neighbour, or fling
 the object), backs out and looks again; if the object has not moved, something else is in the
@@ -18,6 +19,8 @@ the table scraped) does not mislead the next servo near there.
 """
 
 from __future__ import annotations
+
+import collections
 
 import numpy as np
 
@@ -60,12 +63,14 @@ class PickAndPlace:
     """Mixed into ImitateTaskStage (uses self.params, self.bench, self.servo, self.memory,
     self.transport_gains, self.grasp_gains, self.reachable and the `_measure*` functions)."""
 
-    def _pick(self, ctx, scene_name, colour, seen, out, others_m=()
+    def _pick(self, ctx, scene_name, colour, seen, out, others_m=None
               ) -> tuple[object | None, np.ndarray | None]:
         """Grasp until the touch says held (or the retries run out); (perceived, held offset in
-        the palm's frame) when held, else (None, None). `others_m`: where the robot believes
-        the other objects are (an early touch near one of them is blamed on it)."""
+        the palm's frame) when held, else (None, None). `others_m`: name -> where the robot
+        believes each other object is; early touches with one inside the object's keep-out
+        (twice or more) name it in out["blocked_by"]."""
         p, world, bench = self.params, ctx.world, self.bench
+        others_m = others_m or {}
         out["attempts"] = []
         for attempt in range(1 + p.pick_retries):
             # foveate it again from where the eyes last saw it: the servo needs the head where
@@ -98,16 +103,24 @@ class PickAndPlace:
                                                 "final_alignment_px", "servo_steps")}
             record["at_touch"] = self._measure_touch(world, scene_name, self._scene)
             out["attempts"].append(record)
-            if servo["touched"]:
-                out["touched"] = True
-                palm = bench.hand_chain.position(world.read_joints("arm"))
+            reached = False
+            if not servo["touched"] and servo.get("aligned") and p.close_at_reach:
+                # the reach ended at the grasp point with nothing felt (a ball between the open
+                # jaws, under the palm's pad): close there all the same
                 record["short_m"] = self._short_of_grasp_m(world, where)
-                if record["short_m"] > p.early_touch_m:
+                reached = record["closed_untouched"] = record["short_m"] <= p.early_touch_m
+            if servo["touched"] or reached:
+                out["touched"] = out.get("touched", False) or bool(servo["touched"])
+                if servo["touched"]:
+                    palm = bench.hand_chain.position(world.read_joints("arm"))
+                    record["short_m"] = self._short_of_grasp_m(world, where)
+                if servo["touched"] and record["short_m"] > p.early_touch_m:
                     # blamed on a neighbour when one lies nearer the palm than the object does
                     mine = np.linalg.norm(where[:2] - palm[:2])
                     record["neighbour_near"] = any(
                         np.linalg.norm(np.asarray(o, float)[:2] - palm[:2]) < mine
-                        for o in others_m)
+                        for o in others_m.values())
+                    record["in_way"] = self._in_way(where, palm, others_m)
                     # touched with the palm still short of the object: a neighbour or the edge
                     # of the object itself, not the object between the jaws; closing there
                     # squeezes whatever it is. Back out, look again (did it move?)
@@ -115,7 +128,8 @@ class PickAndPlace:
                     self.memory.discard()
                     self._let_go(ctx)
                     continue
-                bench.close_lift_hold(ctx, servo["touch_step"])
+                bench.close_lift_hold(ctx, servo["touch_step"] if servo["touched"]
+                                      else bench.physics_steps)
                 record["felt"] = dict(world.touch())
                 if bench.feels_held(world):
                     self.memory.commit()
@@ -125,7 +139,25 @@ class PickAndPlace:
             self.memory.discard()
             self._let_go(ctx)
             record["after_let_go"] = self._measure_object(world, scene_name)
+        blamed = collections.Counter(a["in_way"][0] for a in out["attempts"]
+                                     if a.get("early") and a.get("in_way"))
+        if blamed and blamed.most_common(1)[0][1] >= 2:
+            out["blocked_by"] = blamed.most_common(1)[0][0]
         return None, None
+
+    def _in_way(self, where_m, palm_m, others_m: dict) -> list[str]:
+        """The neighbours the robot believes inside the object's smallest keep-out (what the
+        open hand sweeps on its way in), nearest the palm first."""
+        clearance = self.rule_sets[-1].clearance
+        at = (float(where_m[0]), float(where_m[1]))
+        near = []
+        for name, o in others_m.items():
+            o = np.asarray(o, float)
+            inside = clearance.blocks(at, (float(o[0]), float(o[1]))) if clearance is not None \
+                else np.linalg.norm(o[:2] - where_m[:2]) < self.params.min_distance_m
+            if inside:
+                near.append((float(np.linalg.norm(o[:2] - palm_m[:2])), name))
+        return [name for _, name in sorted(near)]
 
     def _short_of_grasp_m(self, world, where_m) -> float:
         """How far the palm (own arm model, read joints) is from the grasp point it was sent
@@ -140,12 +172,16 @@ class PickAndPlace:
         self.bench.withdraw(ctx, self.params.via_height_m, open_s=0.2)
         self.bench.gains = self.grasp_gains
 
-    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy, others_m=()) -> dict:
-        """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame)."""
+    def _pick_and_place(self, ctx, scene_name, colour, seen, goal_xy, others_m=None,
+                        made_room_for: str | None = None) -> dict:
+        """Grasp by visual servoing and reflex, carry, put down at goal_xy (own frame);
+        `made_room_for`: the object this move clears the way to (logged)."""
         p, world, bench = self.params, ctx.world, self.bench
         out = {"object": scene_name, "found": False, "touched": False, "held": False,
                "feels_held": False, "goal_xy": [float(v) for v in goal_xy],
                "phases": {"before": self._measure_object(world, scene_name)}}
+        if made_room_for is not None:
+            out["made_room_for"] = made_room_for
         fresh, offset = self._pick(ctx, scene_name, colour, seen, out, others_m)
         if fresh is not None:
             out["feels_held"] = True

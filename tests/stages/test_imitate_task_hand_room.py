@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from devstages.imitation.placement import Region, plan_step
+from devstages.imitation.placement import PlanRules, Region, plan_step
 from devstages.stages.imitate_task_keepout import SLACK_AFTER, KeepOut
 from devstages.stages.imitate_task_params import ImitateTaskParams
 from devstages.stages.imitate_task_pick import PickAndPlace
@@ -84,7 +84,7 @@ class _Bench:
 
     def __init__(self, world, objects_seen, palm_at_touch):
         self.world, self.seen, self.palm = world, list(objects_seen), palm_at_touch
-        self.closed = self.withdrawn = 0
+        self.closed = self.withdrawn = self.physics_steps = 0
         self.family = SimpleNamespace(posture=lambda s: s)
         self.hand_chain = SimpleNamespace(position=lambda q: self.palm, pose=self._pose)
         self.gains = None
@@ -123,6 +123,7 @@ class _Picker(PickAndPlace):
                                                                      "touch_step": 1})
         self.memory = SimpleNamespace(commit=lambda: None, discard=lambda: None)
         self.transport_gains = self.grasp_gains = None
+        self.rule_sets = [PlanRules(min_distance_m=0.085)]  # no keep-out: 8.5 cm all round
 
     def reachable(self, where):
         return True
@@ -134,13 +135,13 @@ class _Picker(PickAndPlace):
         return {}
 
 
-def _pick(objects_seen, palm_at_touch, others=()):
+def _pick(objects_seen, palm_at_touch, others=None):
     world = _World()
     bench = _Bench(world, objects_seen, np.asarray(palm_at_touch, float))
     picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
     out = {}
     fresh, offset = picker._pick(SimpleNamespace(world=world), "obj", "red",
-                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out, others)
+                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out, others or {})
     return bench, out, fresh
 
 
@@ -159,14 +160,45 @@ def test_an_early_touch_backs_out_without_closing_and_gives_up_when_nothing_move
     obj = [0.30, -0.15, 0.655]
     palm = np.add(obj, [-0.04, -0.03, 0.04])
     neighbour = [0.27, -0.20, 0.655]  # 2.2 cm from the palm, the object 5 cm
-    bench, out, fresh = _pick([obj, obj], palm, others=[neighbour])
+    bench, out, fresh = _pick([obj, obj], palm, others={"nb": neighbour})
     assert bench.closed == 0 and bench.withdrawn == 1 and fresh is None
     assert out["touched"] and out.get("blocked") and len(out["attempts"]) == 1
     assert out["attempts"][0]["early"] and out["attempts"][0]["short_m"] > 0.03
     far = [0.30, -0.30, 0.655]
-    bench, out, fresh = _pick([obj, obj], palm, others=[far])
+    bench, out, fresh = _pick([obj, obj], palm, others={"far": far})
     assert bench.closed == 0 and bench.withdrawn == 2 and not out.get("blocked")
     assert len(out["attempts"]) == 2 and all(a["early"] for a in out["attempts"])
+    assert "blocked_by" not in out  # nothing stands in the object's keep-out
+
+
+def test_early_touches_with_a_neighbour_in_the_keep_out_name_it():
+    """Two early touches, a neighbour 6 cm from the object (inside its keep-out) but farther
+    from the palm than the object: the pick names it as what is in the way, so the step moves
+    it aside before trying again."""
+    obj = [0.30, -0.15, 0.655]
+    palm = np.add(obj, [-0.04, 0.0, 0.04])
+    bench, out, fresh = _pick([obj, obj], palm, others={"nb": [0.26, -0.105, 0.655],
+                                                        "far": [0.30, -0.35, 0.655]})
+    assert fresh is None and bench.closed == 0 and not out.get("blocked")
+    assert [a["in_way"] for a in out["attempts"]] == [["nb"], ["nb"]]
+    assert out["blocked_by"] == "nb"
+
+
+def test_a_reach_that_ends_at_the_object_untouched_closes_the_hand():
+    """The servo's approach ran out with the palm 1 cm over the object and no touch felt (a
+    ball between the open jaws): the hand closes there (close_at_reach), not without it."""
+    obj = [0.30, -0.15, 0.655]
+    for close, closed in ((True, 1), (False, 0)):
+        world = _World()
+        bench = _Bench(world, [obj], np.add(obj, [0.005, 0.0, 0.01 + 0.004]))
+        picker = _Picker(bench, pick_retries=0, close_at_reach=close)
+        picker.servo = SimpleNamespace(run=lambda ctx, k, seen, pre: {
+            "touched": False, "touch_step": -1, "aligned": True})
+        out = {}
+        fresh, _ = picker._pick(SimpleNamespace(world=world), "obj", "red",
+                                SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+        assert bench.closed == closed and (fresh is not None) == close
+        assert out["attempts"][0].get("closed_untouched", False) is close
 
 
 def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look():
