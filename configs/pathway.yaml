@@ -5,9 +5,9 @@
 # visual control. Level 3, imitation: it watches the demonstrator across the table move objects
 # around and describes the task by its key points (seed 4.3), then plays the reaching-imitation
 # game in turns: it predicts the goal of the demonstrator's reach and reaches for it too (seed
-# 2.6, section 3). Reproducing a watched task is configs/imitate_task.yaml (it passes its gate
-# on some seeds only). Under configs/pathway_realistic.yaml and configs/pathway_noisiest.yaml:
-# see the README's "Realistic sensing" for the seeds measured.
+# 2.6, section 3); last, it reproduces each watched task with its own objects on its side of the
+# table (seed 4.3). Under configs/pathway_realistic.yaml and configs/pathway_noisiest.yaml: see
+# the README's "Realistic sensing" for the seeds measured.
 name: pathway
 seed: 0
 robot: baltazar
@@ -107,3 +107,14 @@ stages:
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
+  # imitation of tasks (seed 4.3): reproduce each described demonstration with the robot's own
+  # objects on its side of the table (the same relations at every key point from the
+  # demonstrator's point of view, the demonstrated displacement for a step that changed no
+  # ordering): pick by visual servoing and reflex grasp, place by carry / lower / open /
+  # retract, check by re-mapping; in turns with the demonstrator
+  - stage: imitate_task
+    params: {tasks: 10}
+    gate:
+      task_success_rate: {min: 0.8}     # every key point's stated relations hold (truth)
+      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+    max_attempts: 1                     # a retry would only re-measure

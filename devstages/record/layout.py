@@ -1,8 +1,8 @@
 """A Foxglove layout for a curriculum's logs (layouts/devstages.json is this, for
-configs/imitate_task.yaml): the 3-D scene (robot, table, objects, the robot's beliefs) beside one
+configs/pathway.yaml): the 3-D scene (robot, table, objects, the robot's beliefs) beside one
 tab per stage with its two eyes and its gate metrics, and /run/log.
 
-    python -m devstages.record.layout configs/imitate_task.yaml > layouts/devstages.json
+    python -m devstages.record.layout configs/pathway.yaml > layouts/devstages.json
 
 The format is Foxglove's exported layout JSON (configById + a mosaic `layout` tree), importable
 with Layouts -> Import from file.

@@ -150,10 +150,10 @@ def test_layout_names_topics_the_log_has(scene_run):
                for path in panels["Plot!believer_gate"]["paths"])
     # the shipped layout is this generator's output for the full curriculum: every panel it has
     # is still what the generator makes (a stage added since is only missing a tab:
-    # python -m devstages.record.layout configs/imitate_task.yaml > layouts/devstages.json)
+    # python -m devstages.record.layout configs/pathway.yaml > layouts/devstages.json)
     root = Path(__file__).resolve().parents[2]
     shipped = json.loads((root / "layouts" / "devstages.json").read_text())
-    now = json.loads(layout_text(load_config(root / "configs" / "imitate_task.yaml")))
+    now = json.loads(layout_text(load_config(root / "configs" / "pathway.yaml")))
     assert set(shipped) == {"configById", "globalVariables", "userNodes", "playbackConfig",
                             "layout"}
     stale = [k for k, v in shipped["configById"].items()
