@@ -159,9 +159,9 @@ class GraspFamily:
         """Servo-joint values putting the (model) palm centre at target_m; returns (servo, error).
         Gauss-Newton on a Jacobian measured once by finite differences through the wrist
         solution, then carried by Broyden's rank-one update (the seed's rule for the image
-        Jacobian) from each step's own move; measured again when a step made no progress. A finite-difference
-        Jacobian costs three more wrist solves per step: on a 12 x 20 grid of table targets
-        the secant version takes 36 % less CPU, with the same targets solved."""
+        Jacobian) from each step's own move; measured again when a step made no progress. A
+        finite-difference Jacobian costs three more wrist solves per step: on a 12 x 20 grid of
+        table targets the secant version takes 36 % less CPU, with the same targets solved."""
         target = np.asarray(target_m, dtype=float)
         s = clip(np.asarray(servo_start, dtype=float), self._servo_lo, self._servo_hi)
         x = self.hand_position(s)

@@ -361,34 +361,6 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         res["seen"] = seen
         return res
 
-    def _make_room(self, ctx, scene, colours, stuck, blocker) -> dict | None:
-        """Move the neighbour the hand kept touching on its way in to `stuck` to the nearest
-        cell clear of every other object (the roomiest keep-out), so that the next plan can
-        pick `stuck`; the relations are the next plan's business. The pick and place, or None
-        when the robot does not see them both or no cell is clear."""
-        seen = self._map(ctx, colours)
-        if stuck not in seen or blocker not in seen:
-            return None
-        own = {n: believed_position(s)[:2] for n, s in seen.items()}
-        clearance = self.rule_sets[0].clearance
-        others = [(float(v[0]), float(v[1])) for n, v in own.items() if n != blocker]
-        best, best_d = None, np.inf
-        for cell in self.region.grid():
-            at = (float(cell[0]), float(cell[1]))
-            if clearance is not None:
-                clear = all(clearance.pair_clear(at, o) for o in others)
-            else:
-                clear = all(np.hypot(at[0] - o[0], at[1] - o[1]) >= self.params.min_distance_m
-                            for o in others)
-            d = float(np.hypot(at[0] - own[blocker][0], at[1] - own[blocker][1]))
-            if clear and d < best_d:
-                best, best_d = np.asarray(cell, float), d
-        if best is None:
-            return None
-        others_m = {n: believed_position(v) for n, v in seen.items() if n != blocker}
-        return self._pick_and_place(ctx, scene[blocker], colours[blocker], seen[blocker], best,
-                                    others_m, made_room_for=stuck)
-
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:
     """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""

@@ -9,13 +9,15 @@ side of the robot's table (x > 0.30 m on baltazar) it stays where the babbled po
 
 A pick that the touch sensors say did not hold (both jaws must press) is let go and tried again
 from a fresh look (`pick_retries`): the infant's "restart the grasp". A reach that ends at the
-grasp point with nothing felt closes the hand there too (`close_at_reach`). A touch that comes while
-the palm (own arm model) is still more than `early_touch_m` from the grasp point is not the
+grasp point with nothing felt closes the hand there too (`close_at_reach`). A touch that comes
+while the palm (own arm model) is still more than `early_touch_m` from the grasp point is not the
 object between the jaws: the hand does not close on it (it would squeeze a neighbour, or fling
 the object), backs out and looks again; if the object has not moved, something else is in the
-way and the pick gives up (the step's repair moves the others first). The servo's refined image
-Jacobian is remembered only after a grasp that held, so one that went wrong (a neighbour touched,
-the table scraped) does not mislead the next servo near there.
+way and the pick gives up (the step's repair moves the others first). Early touches with a
+neighbour the robot believes inside the object's keep-out name it; the step moves it aside
+(`_make_room`, `make_room`) and plans again. The servo's refined image Jacobian is remembered
+only after a grasp that held, so one that went wrong (a neighbour touched, the table scraped)
+does not mislead the next servo near there.
 """
 
 from __future__ import annotations
@@ -61,7 +63,8 @@ def believed_position(seen) -> np.ndarray:
 
 class PickAndPlace:
     """Mixed into ImitateTaskStage (uses self.params, self.bench, self.servo, self.memory,
-    self.transport_gains, self.grasp_gains, self.reachable and the `_measure*` functions)."""
+    self.transport_gains, self.grasp_gains, self.reachable, self.rule_sets, self.region, self._map
+    and the `_measure*` functions)."""
 
     def _pick(self, ctx, scene_name, colour, seen, out, others_m=None
               ) -> tuple[object | None, np.ndarray | None]:
@@ -158,6 +161,34 @@ class PickAndPlace:
             if inside:
                 near.append((float(np.linalg.norm(o[:2] - palm_m[:2])), name))
         return [name for _, name in sorted(near)]
+
+    def _make_room(self, ctx, scene, colours, stuck, blocker) -> dict | None:
+        """Move the neighbour the hand kept touching on its way in to `stuck` to the nearest
+        cell clear of every other object (the roomiest keep-out), so that the next plan can
+        pick `stuck`; the relations are the next plan's business. The pick and place, or None
+        when the robot does not see them both or no cell is clear."""
+        seen = self._map(ctx, colours)
+        if stuck not in seen or blocker not in seen:
+            return None
+        own = {n: believed_position(s)[:2] for n, s in seen.items()}
+        clearance = self.rule_sets[0].clearance
+        others = [(float(v[0]), float(v[1])) for n, v in own.items() if n != blocker]
+        best, best_d = None, np.inf
+        for cell in self.region.grid():
+            at = (float(cell[0]), float(cell[1]))
+            if clearance is not None:
+                clear = all(clearance.pair_clear(at, o) for o in others)
+            else:
+                clear = all(np.hypot(at[0] - o[0], at[1] - o[1]) >= self.params.min_distance_m
+                            for o in others)
+            d = float(np.hypot(at[0] - own[blocker][0], at[1] - own[blocker][1]))
+            if clear and d < best_d:
+                best, best_d = np.asarray(cell, float), d
+        if best is None:
+            return None
+        others_m = {n: believed_position(v) for n, v in seen.items() if n != blocker}
+        return self._pick_and_place(ctx, scene[blocker], colours[blocker], seen[blocker], best,
+                                    others_m, made_room_for=stuck)
 
     def _short_of_grasp_m(self, world, where_m) -> float:
         """How far the palm (own arm model, read joints) is from the grasp point it was sent
