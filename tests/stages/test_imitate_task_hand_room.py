@@ -224,6 +224,30 @@ def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look(
     assert fresh is not None and bench.closed == 1 and not out.get("blocked")
 
 
+def test_making_room_moves_the_blocker_to_the_nearest_clear_cell():
+    """The neighbour in the way goes to the nearest cell clear of every other object by the
+    roomiest keep-out (here 8.5 cm all round), not anywhere: a small move out of the way."""
+    picker = _Picker(_Bench(_World(), [[0.0, 0.0, 0.0]], np.zeros(3)))
+    picker.region = Region((0.26, 0.34), (-0.30, 0.0))
+    seen = {"stuck": [0.30, -0.15, 0.655], "nb": [0.30, -0.10, 0.655],
+            "other": [0.30, -0.28, 0.655]}
+    picker._map = lambda ctx, colours: {n: SimpleNamespace(position_m=np.array(v), target_m=None)
+                                       for n, v in seen.items()}
+    moves = []
+    picker._pick_and_place = lambda ctx, name, colour, where, goal, others, made_room_for: \
+        moves.append((name, np.asarray(goal), made_room_for)) or {"feels_held": True}
+    scene = {n: n + "_body" for n in seen}
+    room = picker._make_room(None, scene, {n: n for n in seen}, "stuck", "nb")
+    assert room == {"feels_held": True} and len(moves) == 1
+    name, goal, made_for = moves[0]
+    assert name == "nb_body" and made_for == "stuck"
+    clear = [c for c in picker.region.grid()
+             if all(np.hypot(*(c - np.array(seen[o][:2]))) >= 0.085 for o in ("stuck", "other"))]
+    nearest = min(clear, key=lambda c: np.hypot(*(c - np.array(seen["nb"][:2]))))
+    assert np.allclose(goal, nearest)
+    assert np.hypot(*(goal - np.array(seen["stuck"][:2]))) >= 0.085
+
+
 # ---- the robot's own check of a step -------------------------------------------------------------
 def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
     """The relations held before and after an absolute step; only the moved object's place says
