@@ -144,9 +144,13 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
             cartesian_influence=p.cartesian_influence)
         self.region = self._reachable_region(ctx)
         self._init_keep_out()
-        ctx.log("region", {"cells_m": [list(c) for c in self.region.cells],
+        # (objects, not pairs: Foxglove's JSON-schema parser cannot describe a list of lists)
+        ctx.log("region", {"cells": [{"x_m": float(x), "y_m": float(y)}
+                                     for x, y in self.region.cells],
                            "x_m": list(self.region.x_m), "y_m": list(self.region.y_m),
-                           "approach_yaw_nodes": [list(n) for n in self._yaw_nodes]})
+                           "approach_yaw_nodes": [{"x_m": float(x), "y_m": float(y),
+                                                   "yaw_rad": float(yaw)}
+                                                  for x, y, yaw in self._yaw_nodes]})
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -316,8 +320,9 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
                              "targets_m": {} if plan is None else
                              {n: np.asarray(v).tolist() for n, v in _moves(plan)},
-                             "moves_m": [] if plan is None else
-                             [[n, np.asarray(v).tolist()] for n, v in _moves(plan)]})
+                             "moves": [] if plan is None else
+                             [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
+                              for n, v in _moves(plan)]})
             if plan is None:
                 break
             res["planned"] = True

@@ -251,6 +251,33 @@ def test_a_scripted_swap_is_reproduced_and_checked(swap_run):
     assert (swap_run.out_dir / "plots" / "imitate_task_tasks.png").exists()
 
 
+def test_every_logged_message_is_one_foxgloves_json_schema_parser_can_describe(swap_run):
+    """No list of lists on any of the stage's topics (the region's cells, a plan's moves): the
+    open-source Foxglove/Lichtblick parser rejects a schema whose array items are arrays."""
+    import json
+
+    from mcap.reader import make_reader
+
+    def nested(value, path):
+        if isinstance(value, list):
+            for item in value:
+                if isinstance(item, list):
+                    yield path + "[]"
+                yield from nested(item, path + "[]")
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                yield from nested(item, f"{path}.{key}")
+
+    topics, found = set(), set()
+    with open(swap_run.out_dir / "run.mcap", "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            if schema is not None and schema.encoding == "jsonschema":
+                topics.add(channel.topic)
+                found |= {(channel.topic, p) for p in nested(json.loads(message.data), "$")}
+    assert {"/imitate_task/region", "/imitate_task/plan", "/imitate_task/pick"} <= topics
+    assert not found
+
+
 def test_an_absolute_step_lands_near_its_plan(swap_run):
     m = swap_run.metrics
     assert m["absolute_step_success_rate"] == 1.0
