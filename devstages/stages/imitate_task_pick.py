@@ -90,6 +90,7 @@ class PickAndPlace:
                 break
             if not self.reachable(where):  # fallen off, or pushed out of the robot's reach
                 out["out_of_reach"] = True
+                out["believed_m"] = [float(v) for v in where]  # (why: its own estimate)
                 break
             out["found"] = True
             seen = fresh
