@@ -284,6 +284,22 @@ def _checks(wanted: dict[tuple, str], kinds, names=None) -> list | None:
     return out
 
 
+def nearest_clear_cell(current: dict[str, np.ndarray], name: str, region: Region,
+                       rules: PlanRules) -> np.ndarray | None:
+    """The region's cell nearest `name`'s place where it would stand clear of every other
+    object where they are (`_clear`: neither in the other's way), regardless of the relations;
+    None if no cell is."""
+    xy = _xy(current)
+    here = np.asarray(current[name], float)[:2]
+    best, best_d = None, np.inf
+    for cell in region.grid():
+        xy[name] = (float(cell[0]), float(cell[1]))
+        d = float(np.hypot(cell[0] - here[0], cell[1] - here[1]))
+        if d < best_d and _clear_xy(xy, rules, [name]):
+            best, best_d = np.asarray(cell, float), d
+    return best
+
+
 def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
               preferred: dict[str, np.ndarray], movers: list[str], region: Region,
               rules: PlanRules, coarse_grid_m: float = 0.02,
@@ -359,14 +375,6 @@ def _feasible_order(current: dict[str, np.ndarray], final: dict[str, np.ndarray]
     return None
 
 
-def _partial_ok(layout: dict[str, np.ndarray], wanted: dict[tuple, str], rules: PlanRules) -> bool:
-    """The wanted slots among the objects placed so far hold clearly."""
-    placed = set(layout)
-    sub = {k: v for k, v in wanted.items() if set(k[1:]) <= placed}
-    right, judged = reproduced(layout, sub, rules.kinds, rules.margin_m, rules.band_m)
-    return right == judged
-
-
 def _coarse(cells: np.ndarray, step_m: float) -> np.ndarray:
     """Every cell on a `step_m` lattice (for the search over two objects at once)."""
     on = np.all(np.abs(np.round(cells / step_m) * step_m - cells) < 1e-6, axis=1)
@@ -387,7 +395,7 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
         xy: dict[str, tuple[float, float]] = {}
         for n in rng.permutation(sorted(names)):
             n = str(n)
-            # `_partial_ok`'s slots: those among the objects placed so far and this one
+            # the wanted slots among the objects placed so far and this one
             checks = _checks(wanted, rules.kinds, {*layout, n})
             placed = None
             for i in rng.permutation(len(cells)):

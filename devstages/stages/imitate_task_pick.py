@@ -27,6 +27,7 @@ import collections
 import numpy as np
 
 from devstages.control.place import PlaceParams, held_offset, place_held
+from devstages.imitation.placement import nearest_clear_cell
 
 
 class DeferredMemory:
@@ -172,19 +173,7 @@ class PickAndPlace:
         if stuck not in seen or blocker not in seen:
             return None
         own = {n: believed_position(s)[:2] for n, s in seen.items()}
-        clearance = self.rule_sets[0].clearance
-        others = [(float(v[0]), float(v[1])) for n, v in own.items() if n != blocker]
-        best, best_d = None, np.inf
-        for cell in self.region.grid():
-            at = (float(cell[0]), float(cell[1]))
-            if clearance is not None:
-                clear = all(clearance.pair_clear(at, o) for o in others)
-            else:
-                clear = all(np.hypot(at[0] - o[0], at[1] - o[1]) >= self.params.min_distance_m
-                            for o in others)
-            d = float(np.hypot(at[0] - own[blocker][0], at[1] - own[blocker][1]))
-            if clear and d < best_d:
-                best, best_d = np.asarray(cell, float), d
+        best = nearest_clear_cell(own, blocker, self.region, self.rule_sets[0])
         if best is None:
             return None
         others_m = {n: believed_position(v) for n, v in seen.items() if n != blocker}

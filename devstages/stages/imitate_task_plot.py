@@ -21,9 +21,11 @@ def plot_tasks(ctx, tasks, region, rows: int = 3) -> None:
         return
     cols = max(1 + len(t["steps"]) for t in shown)
     # panels in the table's true proportions (the robot's side is far wider than deep)
-    aspect = (region.x_m[1] - region.x_m[0] + 2 * PAD_M) / (region.y_m[1] - region.y_m[0] + 2 * PAD_M)
+    aspect = ((region.x_m[1] - region.x_m[0] + 2 * PAD_M)
+              / (region.y_m[1] - region.y_m[0] + 2 * PAD_M))
+    panel_h = 2.3 * min(1.0, aspect) + 0.35
     fig, axes = plt.subplots(len(shown), cols, squeeze=False,
-                             figsize=(2.3 * cols, (2.3 * min(1.0, aspect) + 0.35) * len(shown) + 0.4))
+                             figsize=(2.3 * cols, panel_h * len(shown) + 0.4))
     cells = region.grid()
     for r, task in enumerate(shown):
         points = [("initial", task["initial"])] + [(s["kind"], s) for s in task["steps"]]

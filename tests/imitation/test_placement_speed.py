@@ -9,7 +9,7 @@ import pytest
 
 from devstages.imitation import placement
 from devstages.imitation.placement import (Clearance, PlanRules, Region, _clear, _coarse,
-                                           _feasible_order, _partial_ok, plan_step, reproduced,
+                                           _feasible_order, plan_step, reproduced,
                                            sample_layout, target_slots)
 from devstages.imitation.relations import BETWEEN, LEFT_OF, RIGHT_OF
 
@@ -57,6 +57,14 @@ def _reference_plan_step(current, wanted, preferred, movers, region, rules, coar
         if best is not None:
             return best
     return None
+
+
+def _partial_ok(layout, wanted, rules):
+    """The wanted slots among the objects placed so far hold clearly (as sample_layout asked)."""
+    placed = set(layout)
+    sub = {k: v for k, v in wanted.items() if set(k[1:]) <= placed}
+    right, judged = reproduced(layout, sub, rules.kinds, rules.margin_m, rules.band_m)
+    return right == judged
 
 
 def _reference_sample_layout(rng, names, wanted, region, rules, restarts=300):
