@@ -17,7 +17,7 @@ from devstages.imitation.observer import ObserverParams, TaskObserver
 from devstages.perception.multi_tracker import TrackerParams
 from devstages.sim.scene_config import COLOURS, DemonstratorConfig, SceneConfig
 from devstages.sim.world import World
-from devstages.stages.observe_task import WATCHED_COLOURS, ObserveTaskParams, ObserveTaskStage
+from devstages.stages.observe_task.stage import WATCHED_COLOURS, ObserveTaskParams, ObserveTaskStage
 
 BALTAZAR = Path(__file__).resolve().parents[2] / "robots" / "baltazar"
 

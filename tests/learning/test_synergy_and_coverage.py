@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from devstages.learning.arm_head_map import ArmHeadMap, FixationFrame, LocalLinearRegressor
-from devstages.stages.arm_head_params import ArmHeadMapParams, build_synergy
+from devstages.stages.arm_head_map.params import ArmHeadMapParams, build_synergy
 
 FRAME = FixationFrame((0.08, 0.0, 0.95), 0.068)
 ROBOT = Path(__file__).resolve().parents[2] / "robots" / "baltazar"

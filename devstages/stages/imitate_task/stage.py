@@ -1,0 +1,377 @@
+"""Stage `imitate_task`: imitation of tasks (seed 4.3): "the task is repeated by the robot, using
+the task description and all the modules previously learned"; "the imitation task will proceed
+in order to have the same spatial relations. In case the demonstrator has made a movement and
+there is no difference in the ordering of objects [...], the robot will mimic the absolute
+spatial positions".
+
+Input: the `task_description` product (what the robot understood while watching, not the
+script). Each task, one described demonstration (in turn) on a fresh random layout of the
+robot's own objects on its side of the table, laid out by the experimenter so that the first
+key point holds:
+1. turn-taking: the robot looks at the demonstrator and waits until its eyes see the partner's
+   hand back at rest (`turns`);
+2. it maps its own objects with its eyes (foveation by colour; the arm-head map turns each
+   foveated point into a position in its own arm frame, the learned calibration of seed 4.1);
+   the description's objects correspond to its own by colour and shape (`placement.correspondence`);
+3. for each key point after the first: the relations to reproduce (`viewpoint`'s, judged from
+   the robot's own side), the moved objects and a preferred place (the demonstrated displacement
+   in its own frame); `placement.plan_step` finds where they go, clear of the hand's keep-out
+   in the frame of each object's approach (`Clearance`: the open jaws and palm beside it, the
+   wrist's way in behind it; without that trail where no plan keeps it);
+4. pick (arm-head map to the vicinity, Broyden visual servoing with the `image_jacobian` memory,
+   reflex grasp: contact and friction) and place (`control.place`: carry high, lower, open,
+   retract);
+5. it re-maps its objects and checks the key point's relations itself; a failed check is
+   corrected (`corrections` times) by planning again from what it sees, leaving where they are
+   the objects whose grasp the jaws felt close on nothing (something was in the way: a repair
+   moves the others).
+
+Scored with the truth (in `_score*` / `_measure*` only): a key point is reproduced when every
+wanted relation holds among the true positions; a task when all its key points are.
+
+Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/pick` (each
+pick and place with the truth diagnosis of every phase: the object's pose and contacts, the
+neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/turn`,
+`/<label>/servo`, `/<label>/eyes/*`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from devstages.control.broyden import JacobianMemory
+from devstages.control.gaze_loop import EYES, NECK
+from devstages.control.multimodal import ReachingGains
+from devstages.core.stage import Stage
+from devstages.imitation.placement import KINDS, correspondence, sample_layout, stated
+from devstages.stages.imitate_task.params import ImitateTaskParams
+from devstages.stages.imitate_task.keepout import KeepOut
+from devstages.stages.imitate_task.pick import DeferredMemory, PickAndPlace, believed_position
+from devstages.stages.imitate_task.planning import StepPlanning
+from devstages.stages.imitate_task.region import ReachableRegion
+from devstages.stages.imitate_task.scoring import TaskScoring
+from devstages.stages.imitate_task.turns import TurnWatcher, turn_script
+from devstages.grasping.servo import VisualServo
+from devstages.grasping.bench import GraspBench
+
+
+class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, ReachableRegion,
+                       Stage):
+    name = "imitate_task"
+    Params = ImitateTaskParams
+    requires = ("arm_head_map", "task_description")
+    provides = ()
+    default_gate = {"task_success_rate": {"min": 0.8}, "turn_overlap_s": {"max": 0.0}}
+    summary = "reproduce a described task with the robot's own objects: plan, pick, place, check"
+    retry_keeps_learning = True  # the image_jacobian memory carries over
+
+    @classmethod
+    def metric_names(cls, params) -> tuple[str, ...]:
+        return ("task_success_rate", "step_success_rate", "placement_error_cm",
+                "relational_step_success_rate", "exact_step_success_rate",
+                "absolute_step_success_rate",
+                "initial_point_rate", "self_check_agreement", "depth_relation_rate",
+                "absolute_shift_cm", "pick_success_rate", "place_stay_rate", "corrections_used",
+                "unplanned_steps", "turn_overlap_s", "response_latency_s", "turns_seen_rate",
+                "tasks", "steps", "picks", "images_rendered")
+
+    @classmethod
+    def metric_help(cls):
+        return {
+            "task_success_rate": "tasks whose every key point's wanted relations hold among the "
+                                 "true object positions (truth) after the robot's step",
+            "step_success_rate": "key points after the first reproduced (truth)",
+            "placement_error_cm": "absolute steps: true final position against the true start "
+                                  "plus the robot's planned displacement (median)",
+            "exact_step_success_rate": "steps after which also no unstated relation holds (a "
+                                       "pair side by side in the description is side by side)",
+            "initial_point_rate": "tasks whose first key point held on the set-up layout",
+            "self_check_agreement": "steps where the robot's own visual check agreed with the truth",
+            "depth_relation_rate": "in front of / behind relations (not required unless in "
+                                   "relation_kinds) that hold after the steps",
+            "absolute_shift_cm": "how far an absolute step's plan had to move from the "
+                                 "demonstrated displacement (region, relations, clearance)",
+            "pick_success_rate": "picks after which the object was held off the table (truth)",
+            "place_stay_rate": "placed objects at rest on the table a moment later (truth)",
+            "turn_overlap_s": "time the robot's arm moved while the demonstrator's hand moved",
+            "response_latency_s": "median time from the partner's hand truly at rest to the "
+                                  "robot's first movement",
+            "turns_seen_rate": "tasks where the robot saw the partner's turn end (not timeout)",
+        }
+
+    @classmethod
+    def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
+        problems = []
+        for kind in params.relation_kinds:
+            if kind not in KINDS:
+                problems.append(("relation_kinds", f"'{kind}' is not one of {', '.join(KINDS)}"))
+        for key in ("region_x_m", "region_y_m"):
+            v = getattr(params, key)
+            if len(v) != 2 or v[0] >= v[1]:
+                problems.append((key, f"expected (min, max), got {list(v)}"))
+        slack = params.keep_out_slack_m
+        if len(slack) != 2 or min(slack) < 0.0 or slack[0] > slack[1]:
+            problems.append(("keep_out_slack_m", f"expected (prior, most), 0 <= prior <= most, "
+                                                 f"got {list(slack)}"))
+        if params.turn_taking and scene.demonstrator is None:
+            problems.append(("turn_taking", "the scene has no demonstrator: add `demonstrator: "
+                             "{}` under scene or set turn_taking: false"))
+        if "arm" in robot.groups and len(params.arm_rest_rad) != len(robot.groups["arm"].joints):
+            problems.append(("arm_rest_rad", f"expected {len(robot.groups['arm'].joints)} values"))
+        return problems
+
+    def __init__(self, params, ctx) -> None:
+        super().__init__(params, ctx)
+        self.bench: GraspBench | None = None
+        self.servo: VisualServo | None = None
+
+    # ---- set-up -------------------------------------------------------------------------------
+    def _prepare(self, ctx) -> None:
+        p = self.params
+        self.bench = GraspBench(p, ctx)
+        memory = JacobianMemory(p.memory_radius, self.bench.family.servo_joints)
+        earlier = ctx.products.get("image_jacobian")
+        if earlier is not None and len(earlier) and \
+                tuple(earlier.joint_names) == tuple(memory.joint_names):
+            for key, jac in zip(earlier.keys, earlier.jacobians):
+                memory.store(key, jac)
+        self.memory = DeferredMemory(memory)
+        self.servo = VisualServo(p, self.bench, self.memory)
+        self.grasp_gains = self.bench.gains
+        self.transport_gains = ReachingGains(
+            controller="multimodal", alpha=min(1.0, p.vite_alpha * p.transport_speed),
+            beta=min(1.0, p.vite_beta * p.transport_speed),
+            cartesian_influence=p.cartesian_influence)
+        self.region = self._reachable_region(ctx)
+        self._init_keep_out()
+        # (objects, not pairs: Foxglove's JSON-schema parser cannot describe a list of lists)
+        ctx.log("region", {"cells": [{"x_m": float(x), "y_m": float(y)}
+                                     for x, y in self.region.cells],
+                           "x_m": list(self.region.x_m), "y_m": list(self.region.y_m),
+                           "approach_yaw_nodes": [{"x_m": float(x), "y_m": float(y),
+                                                   "yaw_rad": float(yaw)}
+                                                  for x, y, yaw in self._yaw_nodes]})
+        self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
+            if p.turn_taking else None
+
+    def _own_objects(self, ctx, demo: dict) -> list[dict]:
+        """The robot's own objects: its near-space map's (colour, shape), else the colours the
+        description names (it looks for those)."""
+        nsm = ctx.products.get("near_space_map") if self.params.use_near_space_map else None
+        if nsm is not None and len(nsm):
+            own = [{"colour": o.colour, "shape": o.shape} for o in nsm]
+            if {d["colour"] for d in demo["objects"]} <= {o["colour"] for o in own}:
+                return own
+        return [{"colour": d["colour"], "shape": d["shape"]} for d in demo["objects"]]
+
+    def _setup_trial(self, ctx, demo: dict, colours: dict[str, str], rng) -> dict:
+        """The experimenter lays the robot's objects out (first key point's stated relations
+        holding, random otherwise, clear of the hand's way in to each), hides the rest, robot
+        at home, the demonstrator starts its end of turn."""
+        world, p = ctx.world, self.params
+        names = [d["name"] for d in demo["objects"]]
+        wanted = self._wanted(demo, 0)
+        layout = None
+        # the roomiest keep-out first; in each, the side-by-side pairs too, else only the
+        # stated relations (a pair left side by side must otherwise stand one behind the other
+        # on the robot's 9 cm deep side, in the hand's way in: realistic seed 0, 12 of 20)
+        for rules in self.rule_sets:
+            for slots in (wanted, stated(wanted)):
+                try:
+                    layout = sample_layout(rng, names, slots, self.region, rules)
+                    break
+                except ValueError:
+                    pass
+            if layout is not None:
+                break
+        if layout is None:
+            raise ValueError("no layout of the robot's region makes the first key point hold: "
+                             "widen region_x_m / region_y_m")
+        scene = self._scene = {}
+        for n in names:
+            scene[n] = next(o for o in world.experimenter.object_names()
+                            if world.experimenter.object_spec(o).colour == colours[n]
+                            and not world.experimenter.object_spec(o).kinematic)
+        for other in world.experimenter.object_names():
+            if other not in scene.values():
+                world.experimenter.hide(other)
+        for group, q in world.home().items():
+            world.set_joints(group, q)
+        world.set_joints("arm", np.array(p.arm_rest_rad))
+        for n, xy in layout.items():
+            world.experimenter.place(scene[n], world.experimenter.resting_position_m(
+                scene[n], float(xy[0]), float(xy[1])), yaw_rad=float(rng.uniform(0, np.pi / 2)))
+        world.step(30)
+        if p.turn_taking:
+            d = world.demonstrator
+            d.stop()
+            d.play(turn_script(world.scene.demonstrator.rest_hand_m, 0.5, 0.15))
+        return scene
+
+    # ---- perception ---------------------------------------------------------------------------
+    def _look_home(self, ctx) -> None:
+        home = ctx.world.home()
+        self.bench.move_head(ctx.world, home[NECK], home[EYES])
+
+    def _map(self, ctx, colours: dict[str, str]) -> dict:
+        """Foveate each of the robot's objects: name -> Perceived (own arm frame) or missing."""
+        self._look_home(ctx)
+        seen = {}
+        for n, colour in colours.items():
+            s = self.bench.perceive(ctx, colour)
+            if s is not None:
+                seen[n] = s
+        return seen
+
+    # ---- one task -------------------------------------------------------------------------------
+    def run(self, ctx, attempt: int) -> dict[str, float]:
+        p = self.params
+        if self.bench is None:
+            self._prepare(ctx)
+        self.bench.images = self.bench.physics_steps = 0
+        if self.watcher is not None:
+            self.watcher.images = 0
+        td = ctx.products["task_description"]
+        demos = [d for d in td.demonstrations if len(d["task_points"]) >= 2
+                 and len(d["objects"]) >= 2]
+        if not demos:
+            raise ValueError("the task description has no demonstration with two key points")
+        tasks = []
+        for t in range(p.tasks):
+            demo = demos[t % len(demos)]
+            tasks.append(self._task(ctx, t, demo))
+            ctx.progress(t + 1, p.tasks, task_success_rate=float(
+                np.mean([x["success"] for x in tasks])))
+        from devstages.stages.imitate_task.plots import plot_tasks
+        plot_tasks(ctx, tasks, self.region)
+        return self._metrics(tasks)
+
+    def _task(self, ctx, t: int, demo: dict) -> dict:
+        p, world = self.params, ctx.world
+        own = self._own_objects(ctx, demo)
+        match = correspondence(demo["objects"], own)
+        colours = {d["name"]: own[match[d["name"]]]["colour"] for d in demo["objects"]}
+        try:
+            scene = self._setup_trial(ctx, demo, colours, ctx.rng)
+        except ValueError as problem:  # no layout of the robot's side makes the first point hold
+            ctx.log("task", {"task": t, "laid_out": False, "problem": str(problem)})
+            return self._unlaid(t, demo)
+        turn = {"seen_end": False, "t_end_s": None}
+        if self.watcher is not None:
+            turn = self.watcher.watch(ctx, p.turn_timeout_s, p.turn_confirm_s)
+        t_act = world.time_s
+        seen = self._map(ctx, colours)
+        out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,
+               "initial": self._score_layout(world, scene, self._wanted(demo, 0))}
+        for k in range(1, len(demo["task_points"])):
+            step = self._step(ctx, t, k, demo, scene, colours, seen)
+            seen = step.pop("seen")
+            out["steps"].append(step)
+        out["t_done_s"] = world.time_s
+        out.update(self._measure_turn(world, t_act, out["t_done_s"]))
+        out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
+        ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
+        return out
+
+    @staticmethod
+    def _unlaid(t: int, demo: dict) -> dict:
+        """A task the experimenter could not lay out on the robot's side: failed, every step."""
+        steps = [{"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
+                  "planned": False, "picks": [], "corrections": 0, "ok": False, "exact": False,
+                  "self_check": False, "depth_right": 0, "depth_judged": 0}
+                 for k, point in enumerate(demo["task_points"]) if k > 0]
+        return {"task": t, "steps": steps, "turn": {"seen_end": False}, "overlap_s": 0.0,
+                "latency_s": None, "initial": {"ok": False}, "success": False,
+                "laid_out": False}
+
+    def _step(self, ctx, t, k, demo, scene, colours, seen) -> dict:
+        p, world = self.params, ctx.world
+        point = demo["task_points"][k]
+        wanted = self._wanted(demo, k)
+        required = stated(wanted)
+        kinds = tuple(p.relation_kinds)
+        before_true = self._measure_positions(world, scene)
+        res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
+               "planned": False, "picks": [], "corrections": 0}
+        preferred = None
+        failed: set[str] = set()  # objects the hand touched but did not hold this step
+        carried: set[str] = set()  # objects the hand felt it held and put down this step
+        roomed: set[str] = set()  # objects a neighbour was moved away from this step
+        for attempt in range(1 + p.corrections):
+            own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
+            if len(own_xy) < len(colours):
+                break  # an object not found: nothing to plan with
+            if attempt > 0 and self._sees_done(own_xy, required, point,
+                                               res.get("targets_own_m"), carried):
+                break  # the robot sees the key point holds (and an absolute move made)
+            if preferred is None:
+                preferred = self._preferred(demo, k, own_xy)
+                start_own = {n: v.copy() for n, v in own_xy.items()}
+            movers = [m for m in point["moved"] if m in own_xy]
+            # (an absolute step's mover must move: a repair does not leave it where it is)
+            keep = tuple(failed - set(movers)) if point["step"] == "absolute" else tuple(failed)
+            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, keep)
+            if plan is None and failed:  # nothing else to move: try those picks again
+                plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
+            ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+                             "keep_out_slack_m": self.keep_out_slack_m(),
+                             "movers": movers, "wanted": _loggable_slots(wanted, kinds),
+                             "seen_m": {n: v.tolist() for n, v in own_xy.items()},
+                             "preferred_m": {n: v.tolist() for n, v in preferred.items()},
+                             "targets_m": {} if plan is None else
+                             {n: np.asarray(v).tolist() for n, v in _moves(plan)},
+                             "moves": [] if plan is None else
+                             [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
+                              for n, v in _moves(plan)]})
+            if plan is None:
+                break
+            res["planned"] = True
+            res["corrections"] = attempt
+            res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
+            moved: set[str] = set()
+            placed: dict[str, np.ndarray] = {}
+            for name, xy in _moves(plan):
+                where = seen[name]
+                if name in moved:  # put aside a moment ago: find it there
+                    self._look_home(ctx)
+                    where = self.bench.perceive(ctx, colours[name]) or where
+                others = {n: believed_position(v) for n, v in seen.items() if n != name}
+                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy, others)
+                moved.add(name)
+                res["picks"].append(pick)
+                if pick["feels_held"]:
+                    placed[name] = np.asarray(xy, float)
+                    carried.add(name)
+                elif pick["touched"]:
+                    failed.add(name)  # the jaws closed on nothing: something is in the way
+                blocker = pick.get("blocked_by")
+                if not pick["feels_held"] and blocker in colours and p.make_room \
+                        and name not in roomed:
+                    roomed.add(name)
+                    room = self._make_room(ctx, scene, colours, name, blocker)
+                    if room is not None:
+                        res["picks"].append(room)
+                        failed.discard(name)  # its way in is clear now: plan it again
+                        break
+            seen = self._map(ctx, colours)
+            res.setdefault("own_misses_m", []).extend(
+                self._own_misses(placed, seen, believed_position))
+        own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
+        res["self_check"] = len(own_xy) == len(colours) and self._sees_done(
+            own_xy, required, point, res.get("targets_own_m"), carried)
+        res.update(self._score_step(world, scene, wanted, point, before_true,
+                                    start_own if preferred is not None else None,
+                                    res.get("targets_own_m"), preferred))
+        ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
+        res["seen"] = seen
+        return res
+
+
+def _moves(plan) -> list[tuple[str, np.ndarray]]:
+    """A plan as its moves in order: a dict (each object once) or plan_all's parked list."""
+    return list(plan.items()) if isinstance(plan, dict) else list(plan)
+
+
+def _loggable_slots(wanted: dict, kinds) -> list[dict]:
+    return [{"slot": key[0], "objects": list(key[1:]), "answer": answer}
+            for key, answer in sorted(wanted.items()) if key[0] in kinds]

@@ -1,0 +1,365 @@
+"""Stage `near_space_map`: explore the table with saccades, segment the objects by colour and
+disparity channels, foveate each in turn and memorise it in head coordinates, reachable or not
+(seed section 4.2, Figure 8 left).
+
+Each trial the experimenter sets up a random scene (3 to 6 pool objects painted random palette
+colours, some partly hidden behind others, some beyond the arm-head map's coverage); the robot
+maps it (`explore.NearSpaceMapper`) and the map is scored against ground truth
+(`trials`). After the trials the robot maps the scene as configured (world.reset
+state) and provides that map as the `near_space_map` product, so the reaching stages act on what
+is really on the table.
+
+Logged (topics under /<label>/): `eyes/left`, `eyes/right` (at log.image_hz); `detections`
+(every glance and foveation step: colour, centroids, disparity channel, 3-D estimate); `scene`
+(the true set-up of a trial); `near_space_map` (each map built); `trial` (its score).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from devstages.core.stage import Stage, param
+from devstages.perception.near_space_map import NearSpaceMap
+from devstages.control.gaze_loop import head_model_from_world
+from devstages.perception.head_calibration import FixationCorrection, correction_from_babbling
+from devstages.perception.reachability import babbled_palm_coverage
+from devstages.stages.near_space_map import trials as trials
+from devstages.stages.near_space_map.calibrate import look_at_own_hand
+from devstages.stages.near_space_map.explore import NearSpaceMapper
+
+
+@dataclass(frozen=True)
+class NearSpaceMapParams:
+    scenes: int = param(12, min=0, help="randomized scenes mapped and scored")
+    objects_per_scene: tuple[int, ...] = param((3, 6), help="objects per scene (min, max)")
+    colours: tuple[str, ...] = param(
+        ("red", "green", "blue", "yellow", "orange", "purple", "cyan"),
+        help="palette the scenes are painted from and the robot looks for (not the hand "
+             "marker's magenta; white is left out: it is unsaturated like the room and the "
+             "robot's grey body, so chromaticity cannot find it)")
+    distinct_colours: bool = param(True, help="no two objects of a scene share a colour (the "
+                                              "seed's assumption: 'different objects are "
+                                              "assumed to have different colours')")
+    pool: tuple[str, ...] = param((), help="scene objects the scenes are made of (empty: every "
+                                           "scene object except `exclude`)")
+    exclude: tuple[str, ...] = param(("target",), help="scene objects never used (hidden)")
+    table_x_m: tuple[float, ...] = param((0.2, 0.6), unit="m",
+                                         help="placement range along x (forward)")
+    table_y_m: tuple[float, ...] = param((-0.32, 0.32), unit="m",
+                                         help="placement range along y (left)")
+    behind_probability: float = param(0.35, min=0.0, max=1.0,
+                                      help="chance that an object is put behind another one")
+    reachable_fraction: float = param(0.4, min=0.0, max=1.0,
+                                      help="share of objects the experimenter puts where the "
+                                           "arm truly reaches (the rest fall where they fall)")
+    min_gap_m: float = param(0.01, min=0.0, unit="m", help="least gap between two objects")
+    reachable_borderline_m: float = param(
+        0.01, min=0.0, unit="m", help="scoring: an object whose centre lies this close to the "
+        "edge of the true babbled region counts as judged right either way (its in/out answer "
+        "is decided by localisation error, which localization_error_cm already measures); "
+        "reachable_accuracy_strict counts it too")
+    match_radius_m: float = param(0.05, min=0.005, unit="m",
+                                  help="scoring: a mapped object further from a true one of "
+                                       "its colour is a false detection")
+    explore_azimuths_rad: tuple[float, ...] = param(
+        (-0.6, 0.0, 0.6), unit="rad", help="gaze azimuths of the exploration saccades")
+    explore_elevations_rad: tuple[float, ...] = param(
+        (-0.75, -0.45), unit="rad", help="gaze elevations of the exploration saccades")
+    explore_distance_m: float = param(0.45, min=0.1, unit="m",
+                                      help="distance of the exploration fixation points")
+    channel_near_m: float = param(0.15, min=0.05, unit="m", help="nearest disparity channel")
+    channel_far_m: float = param(1.5, min=0.2, unit="m", help="farthest disparity channel")
+    channel_step_px: float = param(1.0, min=0.25, unit="px",
+                                   help="disparity between neighbouring channels")
+    min_area_px: int = param(4, min=1, unit="px", help="smallest colour region considered")
+    merge_radius_m: float = param(0.035, min=0.0, unit="m",
+                                  help="two sightings of one colour closer than this are one "
+                                       "object")
+    track_radius_m: float = param(0.06, min=0.005, unit="m",
+                                  help="while foveating, the region followed must lie this "
+                                       "close to the current estimate")
+    control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
+                                    help="time between two eye images while foveating")
+    neck_gain: float = param(0.0, min=0.0, max=1.0,
+                             help="neck's share of each foveation step (0: the eyes foveate "
+                                  "from the glance posture that saw the object best; turned "
+                                  "further the robot's own shoulder can block an eye)")
+    fixation_tolerance_px: float = param(1.0, min=0.0, unit="px",
+                                         help="centroid error counted as foveated")
+    hold_steps: int = param(3, min=1, help="foveated frames averaged for the estimate")
+    max_fixation_steps: int = param(20, min=2, help="control steps allowed per object")
+    saccade_timeout_s: float = param(1.0, min=0.05, unit="s", help="time allowed per saccade")
+    reach_lift_m: float = param(0.01, min=0.0, unit="m",
+                                help="reachability: the palm is aimed this far above the "
+                                     "object's centre")
+    calibration_looks: int = param(0, min=0,
+                                   help="looks at the own hand (at babbled postures spread over "
+                                        "the arm-head map) to learn offsets of the head joint "
+                                        "readings before mapping; 0: none. Under model error 12 "
+                                        "looks halve the 3-D error (6.0 -> 2.9 cm, seed 0), on an "
+                                        "exact model they add the marker's own centroid bias "
+                                        "(0.5 -> 2.3 cm): off by default. Ignored while "
+                                        "self_calibration (which does better) is on")
+    self_calibration: bool = param(True, help="fit a correction of the head model's fixation "
+                                   "coordinates (azimuth/elevation/vergence offsets, vergence "
+                                   "scale = eye baseline, origin) to every babbled pair of the "
+                                   "arm-head map, the hand's place by the own arm model: no "
+                                   "extra images. Under pathway_realistic it takes the 3-D "
+                                   "error from ~4-6 cm to 0.9-1.2 cm (seeds 0, 1); ~identity "
+                                   "on an exact model (0.42 cm, seed 0)")
+    coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
+    coverage_slack_m: float = param(0.02, min=0.0, unit="m",
+                                    help="reachability: distance allowed beyond the babbled "
+                                         "points' own spacing")
+    arm_rest_rad: tuple[float, ...] = param(
+        (0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
+        help="arm posture while mapping (hanging down, out of sight)")
+
+
+class NearSpaceMapStage(Stage):
+    name = "near_space_map"
+    Params = NearSpaceMapParams
+    requires = ("arm_head_map",)
+    provides = ("near_space_map",)
+    default_gate = {"detection_recall": {"min": 0.9}, "detection_precision": {"min": 0.9},
+                    "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9}}
+    summary = "saccade over the table, segment objects by colour and disparity, foveate each, " \
+              "map them in head coordinates"
+
+    @classmethod
+    def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
+        from devstages.config.errors import did_you_mean
+        from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR
+
+        problems = []
+        names = [o.name for o in scene.objects]
+        lo_hi = params.objects_per_scene
+        if len(lo_hi) != 2 or lo_hi[0] < 1 or lo_hi[0] > lo_hi[1]:
+            problems.append(("objects_per_scene", f"expected (min, max) with 1 <= min <= max, "
+                             f"got {list(lo_hi)}"))
+        for name in list(params.pool) + list(params.exclude):
+            if name not in names and name in params.pool:
+                problems.append(("pool", f"the scene has no object '{name}'"
+                                 + did_you_mean(name, names)))
+        pool = _pool(params, names)
+        if len(lo_hi) == 2 and params.scenes > 0 and len(pool) < lo_hi[-1]:
+            problems.append(("objects_per_scene", f"scenes of up to {lo_hi[-1]} objects need "
+                             f"as many pool objects; the scene has {len(pool)} "
+                             f"({', '.join(pool) or 'none'}): add objects to scene.objects "
+                             "(they may be parked off the table) or lower the maximum"))
+        for colour in params.colours:
+            if colour not in COLOURS:
+                problems.append(("colours", f"unknown colour '{colour}'"
+                                 + did_you_mean(colour, COLOURS)))
+            elif colour == HAND_MARKER_COLOUR:
+                problems.append(("colours", f"'{colour}' is the robot's hand marker"))
+        if params.distinct_colours and len(params.colours) < (lo_hi[-1] if lo_hi else 0):
+            problems.append(("colours", f"{len(params.colours)} colours cannot paint "
+                             f"{lo_hi[-1]} objects distinct"))
+        for key in ("table_x_m", "table_y_m"):
+            v = getattr(params, key)
+            if len(v) != 2 or v[0] > v[1]:
+                problems.append((key, f"expected (min, max), got {list(v)}"))
+        if not params.explore_azimuths_rad or not params.explore_elevations_rad:
+            problems.append(("explore_azimuths_rad", "the exploration needs at least one "
+                             "azimuth and one elevation"))
+        if params.channel_near_m >= params.channel_far_m:
+            problems.append(("channel_near_m", f"{params.channel_near_m} is not nearer than "
+                             f"channel_far_m {params.channel_far_m}"))
+        if "arm" in robot.groups and len(params.arm_rest_rad) != len(robot.groups["arm"].joints):
+            problems.append(("arm_rest_rad", f"expected {len(robot.groups['arm'].joints)} "
+                             f"values (one per arm joint), got {len(params.arm_rest_rad)}"))
+        for group in ("head", "eyes"):
+            if group not in robot.groups:
+                problems.append(("explore_azimuths_rad", f"robot '{robot.name}' has no joint "
+                                 f"group '{group}'"))
+        return problems
+
+    @classmethod
+    def metric_names(cls, params) -> tuple[str, ...]:
+        return ("detection_recall", "detection_precision", "localization_error_cm",
+                "localization_error_p90_cm", "reachable_accuracy", "reachable_accuracy_strict",
+                "reachable_borderline_objects", "shape_accuracy",
+                "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
+                "reachable_objects", "configured_objects", "configured_recall",
+                "images_rendered", "images_per_object", "calibration_residual_cm",
+                "calibration_residual_before_cm", "correction_residual_cm",
+                "correction_residual_before_cm")
+
+    @classmethod
+    def metric_help(cls):
+        return {
+            "detection_recall": "true objects matched by a mapped one of their colour within "
+                                "match_radius_m, pooled over scenes",
+            "detection_precision": "mapped objects that match a true one",
+            "localization_error_cm": "mean 3-D distance, mapped estimate to true centre",
+            "localization_error_p90_cm": "90th percentile of the same",
+            "reachable_accuracy": "matched objects classified reachable exactly when the true "
+                                  "object lies in the true babbled region (either answer is "
+                                  "right within reachable_borderline_m of its edge)",
+            "reachable_accuracy_strict": "the same with no borderline: every matched object "
+                                         "counts",
+            "reachable_borderline_objects": "matched objects within reachable_borderline_m of "
+                                            "the region's edge",
+            "shape_accuracy": "matched objects given their true shape (not gated)",
+            "size_error_cm": "mean |estimated - true| size (diameter or edge)",
+            "objects_total": "true objects over all scenes",
+            "hidden_objects": "objects at least 10 % hidden behind a nearer one (left eye, "
+                              "head at home)",
+            "hidden_found": "how many of those were found",
+            "reachable_objects": "matched objects that are truly reachable",
+            "configured_objects": "objects in the provided map of the configured scene",
+            "configured_recall": "recall on the configured scene",
+            "images_rendered": "stereo pairs rendered (hand looks, exploration, foveation)",
+            "calibration_residual_cm": "rms 3-D residual of the head calibration's fit on the "
+                                       "hand looks (before: without it)",
+            "images_per_object": "stereo pairs per true object",
+            "correction_residual_cm": "rms 3-D residual of the fixation correction's fit on the "
+                                      "babbled pairs (before: the head model alone); -1 if off",
+        }
+
+    def __init__(self, params: NearSpaceMapParams, ctx) -> None:
+        super().__init__(params, ctx)
+        self.mapper: NearSpaceMapper | None = None
+
+    def _prepare(self, ctx) -> None:
+        from devstages.sim.scene_config import COLOURS  # palette only; no simulator import
+
+        p, world = self.params, ctx.world
+        self.arm_head_map = ctx.products["arm_head_map"]
+        # reachable: the palm's babbled region (own arm model) covers the object
+        self.coverage = babbled_palm_coverage(self.arm_head_map, world.chain("hand"),
+                                              k=p.coverage_k, slack_m=p.coverage_slack_m)
+        for name in p.exclude:  # e.g. the vergence target: not part of the near space
+            if name in world.experimenter.object_names():
+                world.experimenter.hide(name)
+        head = head_model_from_world(world)
+        looks = dataclasses.replace(p, calibration_looks=0) if p.self_calibration else p
+        self.calibration, self.calibration_images = look_at_own_hand(ctx, head,
+                                                                     self.arm_head_map, looks)
+        self.correction = self._fit_correction(ctx)
+        palette = {c: COLOURS[c] for c in p.colours}
+        self.mapper = NearSpaceMapper(world, p, self.arm_head_map, self.coverage,
+                                      self.calibration, palette, self.correction)
+        self.pool = _pool(p, world.experimenter.object_names())
+
+    def run(self, ctx, attempt: int) -> dict[str, float]:
+        p, world = self.params, ctx.world
+        if self.mapper is None:
+            self._prepare(ctx)
+        mapper = self.mapper
+        images_before = mapper.images_rendered - self.calibration_images
+        self.calibration_images = 0
+        exp = world.experimenter
+        configured = [n for n in exp.object_names() if n not in p.exclude]
+        if "arm" in world.groups:
+            world.set_joints("arm", np.array(p.arm_rest_rad))
+        true_coverage = trials._score_true_coverage(world, self.arm_head_map, p)
+        scores = []
+        for scene in range(p.scenes):
+            placed = trials._setup_trial_scene(world, ctx.rng, self.pool, p, mapper.origin_m,
+                                               true_coverage)
+            self._setup_trial_truth(world, placed, true_coverage, p.reach_lift_m)
+            ctx.log("scene", {"trial": scene, "objects": [
+                {"name": o.name, "colour": o.colour, "shape": o.shape,
+                 "position_m": o.position_m.round(4).tolist(), "behind": o.behind,
+                 "hidden_fraction": round(o.hidden_fraction, 3), "reachable": o.reachable}
+                for o in placed]})
+            smap = mapper.map_scene(ctx, scene)
+            ctx.log_beliefs("near_space_map", _map_beliefs(smap))
+            score = trials._score_scene(placed, smap, p.match_radius_m)
+            scores.append(score)
+            ctx.log("trial", {"trial": scene, **score})
+            pooled = trials.pooled_metrics(scores, p.reachable_borderline_m)
+            ctx.progress(scene + 1, p.scenes, detection_recall=pooled["detection_recall"],
+                         localization_error_cm=pooled["localization_error_cm"])
+        for name in self.pool:
+            exp.restore_colour(name)
+        # the scene as configured, for the stages that act on it
+        world.reset(_stage_seed(ctx))
+        for name in p.exclude:
+            if name in exp.object_names():
+                exp.hide(name)
+        if "arm" in world.groups:
+            world.set_joints("arm", np.array(p.arm_rest_rad))
+        world.step(int(round(0.2 / world.dt_s)))
+        final = mapper.map_scene(ctx, "configured")
+        ctx.log_beliefs("near_space_map", _map_beliefs(final))
+        visible = [n for n in configured if _measure_on_table(world, n)]
+        configured_score = trials._score_configured_scene(world, final, visible,
+                                                          p.match_radius_m, true_coverage,
+                                                          p.reach_lift_m)
+        ctx.log("trial", {"trial": "configured", **configured_score})
+        ctx.provide("near_space_map", final)
+        self._plot(ctx, final, scores)
+        metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \
+            trials.pooled_metrics([configured_score], p.reachable_borderline_m)
+        images = mapper.images_rendered - images_before
+        metrics.update({
+            "scenes": float(p.scenes),
+            "configured_objects": float(len(final)),
+            "configured_recall": configured_score["tp"] / max(configured_score["true"], 1),
+            "images_rendered": float(images),
+            "images_per_object": images / max(metrics["objects_total"], 1.0),
+            "calibration_residual_cm": _cm(self.calibration.residual_m),
+            "calibration_residual_before_cm": _cm(self.calibration.residual_before_m),
+            "correction_residual_cm": _cm(self.correction.residual_m),
+            "correction_residual_before_cm": _cm(self.correction.residual_before_m),
+        })
+        return {k: float(metrics[k]) for k in self.metric_names(p)}
+
+    def _fit_correction(self, ctx) -> FixationCorrection:
+        """The babbled pairs: the head model's believed marker point and where the own arm
+        chain puts the marker at that posture."""
+        ahm, world = self.arm_head_map, ctx.world
+        if not self.params.self_calibration or ahm.samples == 0 or "arm" not in world.groups:
+            return FixationCorrection.identity(ahm.frame)
+        correction = correction_from_babbling(ahm, world.chain("hand_marker"))
+        ctx.log("fixation_correction", correction.as_dict())
+        return correction
+
+    @staticmethod
+    def _setup_trial_truth(world, placed, true_coverage, lift_m) -> None:
+        trials._setup_trial_hidden_fractions(world, placed)
+        for obj in placed:
+            obj.reach_margin_m = trials._score_reach_margin(true_coverage, obj.position_m, lift_m)
+            obj.reachable = obj.reach_margin_m > 0.0
+
+    def _plot(self, ctx, final: NearSpaceMap, scores) -> None:
+        from devstages.stages.near_space_map.plots import plot_map
+        plot_map(ctx, final, self.arm_head_map, self.coverage, scores)
+
+
+def _cm(value_m: float) -> float:
+    """cm, or -1 when there was no calibration (calibration_looks 0): finite for the summary."""
+    return 100.0 * value_m if np.isfinite(value_m) else -1.0
+
+
+def _pool(params, names) -> list[str]:
+    if params.pool:
+        return [n for n in params.pool if n in names]
+    return [n for n in names if n not in params.exclude]
+
+
+def _measure_on_table(world, name) -> bool:
+    """Whether a configured object is on the table (parked pool objects are not): scoring of
+    the configured scene only."""
+    top = world.experimenter.table_top_z_m()
+    z = float(world.truth.object_position(name)[2])
+    return top is not None and top - 0.01 <= z <= top + 0.5
+
+
+def _stage_seed(ctx) -> int:
+    from devstages.core.context import stage_seed
+    return stage_seed(ctx.run_seed, ctx.stage_index)
+
+
+def _map_beliefs(smap) -> list[dict]:
+    """The map's objects for the log's 3-D scene (ctx.log_beliefs), beside the true objects."""
+    return [{"id": o.id, "position_m": o.position_m, "size_m": o.size_m, "colour": o.colour,
+             "shape": o.shape, "label": f"map {o.id}: {o.colour} {o.shape}"
+             + ("" if o.reachable else " (out of reach)")} for o in smap.objects]
