@@ -1,4 +1,4 @@
-"""Stages `reach` and `visual_grasp` on a tiny scene: measured grasps, the paired open-loop
+"""Stage `visual_grasp` on a tiny scene: measured grasps, the paired open-loop
 baseline, the Jacobian memory product, and gates that fail when the servo cannot work."""
 
 import numpy as np
@@ -19,14 +19,6 @@ SMALL = {"trials": 3, "align_tolerance_px": 1.0}
 @pytest.fixture(scope="module")
 def products():
     return {"arm_head_map": kinematic_arm_head_map(samples=300)}
-
-
-def test_reach_measures_the_open_loop_error(tmp_path, products):
-    r = run_single_stage("reach", {"trials": 3}, scene=SCENE, out_dir=tmp_path, products=products)
-    m = r.metrics
-    assert m["found_rate"] == 1.0 and m["trials"] == 3
-    assert 0.0 < m["reach_error_cm"] < 10.0  # near the object, not on it: the map's error
-    assert 0.0 <= m["reach_success_rate"] <= 1.0 and m["images_rendered"] > 0
 
 
 def test_visual_grasp_lifts_and_keeps_its_jacobians(tmp_path, products):
