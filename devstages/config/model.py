@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from devstages.core.stage import param
+from devstages.param import param
 
 
 @dataclass(frozen=True)

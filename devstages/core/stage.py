@@ -2,20 +2,13 @@
 
 from __future__ import annotations
 
-import dataclasses
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
+
+# part of the plugin contract: a stage writes `from devstages.core.stage import Stage, param`
+from devstages.param import param  # noqa: F401
 
 if TYPE_CHECKING:
     from devstages.core.context import RunContext
-
-
-def param(default: Any, *, help: str, unit: str = "", min: float | None = None,
-          max: float | None = None, choices: tuple | None = None) -> Any:
-    """A stage parameter: its default plus what `devstages stages` and validation need."""
-    meta = {"help": help, "unit": unit, "min": min, "max": max, "choices": choices}
-    if isinstance(default, (list, dict)):
-        raise TypeError("use a tuple default for sequences so params stay frozen")
-    return dataclasses.field(default=default, metadata=meta)
 
 
 class Stage:

@@ -63,7 +63,7 @@ class GraspBench:
     """Per-stage helper; one per stage object, built lazily on the first attempt."""
 
     def __init__(self, params: GraspBenchParams, ctx) -> None:
-        from devstages.sim.scene_config import COLOURS  # palette only
+        from devstages.palette import COLOURS
         self.p = params
         world = ctx.world
         self.colours = COLOURS

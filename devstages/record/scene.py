@@ -92,7 +92,7 @@ def belief_entities(namespace: str, beliefs: Iterable[dict], t_ns: int,
     box | cylinder | marker; default sphere), `size_m` (default 0.03), `colour` (a palette
     name or rgba 0-1), `label` (text drawn above it)."""
     if colours is None:
-        from devstages.sim.scene_config import COLOURS as colours  # the palette, no simulator
+        from devstages.palette import COLOURS as colours
     out = []
     for i, b in enumerate(beliefs):
         pos = np.asarray(b["position_m"], dtype=float).reshape(3)

@@ -1,35 +1,18 @@
 """What a scene contains, as frozen dataclasses the config loader fills from YAML.
 
-No pybullet here: stages and perception import this module to know object names, shapes and
-colours (e.g. `COLOURS`) without pulling in the simulator.
+No pybullet here: stages import this module to know what a scene holds without pulling in the
+simulator; the colours are `devstages.palette` (re-exported here under their old names).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from devstages.core.stage import param
+# the palette's names stay importable from here
+from devstages.palette import (COLOURS, DEMONSTRATOR_HAND_COLOUR,  # noqa: F401
+                               HAND_MARKER_COLOUR, OBJECT_COLOURS)
+from devstages.param import param
 
-# Named colours (RGB 0-255). Objects use OBJECT_COLOURS; the robot's hand marker is magenta and
-# the demonstrator's hand is "skin", so neither is confused with an object.
-COLOURS: dict[str, tuple[int, int, int]] = {
-    "red": (220, 30, 30),
-    "green": (30, 180, 50),
-    "blue": (30, 70, 220),
-    "yellow": (235, 215, 30),
-    "orange": (245, 130, 20),
-    "purple": (130, 40, 170),
-    "cyan": (30, 200, 210),
-    "white": (235, 235, 235),
-    "magenta": (255, 0, 255),
-    "skin": (225, 175, 140),
-    "table": (140, 105, 75),
-    "grey": (120, 120, 120),
-}
-OBJECT_COLOURS: tuple[str, ...] = ("red", "green", "blue", "yellow", "orange", "purple", "cyan",
-                                   "white")
-HAND_MARKER_COLOUR = "magenta"
-DEMONSTRATOR_HAND_COLOUR = "skin"
 SHAPES: tuple[str, ...] = ("sphere", "box", "cylinder")
 
 

@@ -114,7 +114,7 @@ class ArmHeadMapStage(Stage):
         p, world = self.params, ctx.world
         # own streams, drawn in a fixed order: the test set does not depend on compare_babbling
         test_seed, compare_seed = (int(v) for v in ctx.rng.integers(2 ** 32, size=2))
-        from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR  # palette only
+        from devstages.palette import COLOURS, HAND_MARKER_COLOUR
         self.fixator = Fixator(world, COLOURS[HAND_MARKER_COLOUR], p.control_period_s,
                                GazeGains(neck_gain=p.neck_gain))
         head = self.fixator.head

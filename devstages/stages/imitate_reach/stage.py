@@ -173,8 +173,7 @@ class ImitateReachStage(Stage):
         self.player: RobotPlayer | None = None
 
     def _player(self, ctx) -> RobotPlayer:
-        from devstages.sim.scene_config import (COLOURS, DEMONSTRATOR_HAND_COLOUR,  # palette
-                                                HAND_MARKER_COLOUR)
+        from devstages.palette import COLOURS, DEMONSTRATOR_HAND_COLOUR, HAND_MARKER_COLOUR
 
         p, world = self.params, ctx.world
         colours = {t: COLOURS[world.experimenter.object_spec(t).colour] for t in p.targets}

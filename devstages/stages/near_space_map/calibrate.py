@@ -46,7 +46,7 @@ def look_at_own_hand(ctx, head, arm_head_map, params) -> tuple[HeadCalibration, 
     """Fit the head calibration from `params.calibration_looks` looks; returns it and the stereo
     pairs rendered. Call with the arm above the table (at home): the babbled postures are
     there, and from the hanging rest posture the table is in the way."""
-    from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR  # palette only
+    from devstages.palette import COLOURS, HAND_MARKER_COLOUR
 
     world = ctx.world
     n_neck, n_eyes = len(world.groups["head"].joint_names), len(world.groups["eyes"].joint_names)

@@ -27,7 +27,7 @@ def plot_map(ctx, final, arm_head_map, coverage, scores) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from devstages.sim.scene_config import COLOURS  # palette only
+    from devstages.palette import COLOURS
 
     world = ctx.world
     ctx.plots_dir.mkdir(parents=True, exist_ok=True)

@@ -133,7 +133,7 @@ class NearSpaceMapStage(Stage):
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
         from devstages.config.errors import did_you_mean
-        from devstages.sim.scene_config import COLOURS, HAND_MARKER_COLOUR
+        from devstages.palette import COLOURS, HAND_MARKER_COLOUR
 
         problems = []
         names = [o.name for o in scene.objects]
@@ -227,7 +227,7 @@ class NearSpaceMapStage(Stage):
         self.mapper: NearSpaceMapper | None = None
 
     def _prepare(self, ctx) -> None:
-        from devstages.sim.scene_config import COLOURS  # palette only; no simulator import
+        from devstages.palette import COLOURS
 
         p, world = self.params, ctx.world
         self.arm_head_map = ctx.products["arm_head_map"]

@@ -30,7 +30,7 @@ from devstages.imitation.observer import ObserverParams, TaskObserver
 from devstages.imitation.scoring import SeenFrame, TruthFrame, score_demonstration
 from devstages.imitation.task_description import TaskDescription
 from devstages.perception.multi_tracker import TrackerParams
-from devstages.sim.scene_config import COLOURS, DEMONSTRATOR_HAND_COLOUR, OBJECT_COLOURS
+from devstages.palette import COLOURS, DEMONSTRATOR_HAND_COLOUR, OBJECT_COLOURS
 
 # white is left out: grey walls and the specular highlights of every object match it
 WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")

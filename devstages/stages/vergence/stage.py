@@ -193,7 +193,7 @@ class VergenceStage(Stage):
             raise ValueError(f"vergence: the scene has no object {p.target!r} (objects: "
                              f"{list(names)}); add a kinematic sphere to scene.objects")
         spec = world.experimenter.object_spec(p.target)
-        from devstages.sim.scene_config import COLOURS  # palette only; no simulator import
+        from devstages.palette import COLOURS
         for other in names:  # the experimenter clears same-coloured distractors
             if other != p.target and world.experimenter.object_spec(other).colour == spec.colour:
                 world.experimenter.hide(other)
