@@ -138,7 +138,8 @@ def cmd_run(args) -> int:
     progress = Progress(quiet=args.quiet)
     _stop_gracefully_on_sigterm()
     try:
-        summary = Scheduler(cfg, out_dir, gui=args.gui, progress=progress, resume=resume).run()
+        summary = _run_and_report(Scheduler(cfg, out_dir, gui=args.gui, progress=progress,
+                                            resume=resume), out_dir, progress)
     except InputError:
         raise
     except Exception as exc:  # noqa: BLE001 - a bug in a stage: show it, keep exit codes distinct
@@ -156,6 +157,18 @@ def cmd_run(args) -> int:
     print(f"stopped: stage '{failed.get('stage')}' failed its gate after "
           f"{failed.get('attempts')} attempt(s): {failed.get('reason')}", file=sys.stderr)
     return EXIT_GATE_FAILED
+
+
+def _run_and_report(scheduler, out_dir: Path, progress) -> dict:
+    """The run, then report.html beside its summary, also when the run was interrupted or
+    crashed (the summary says so); a report that cannot be drawn is a warning line."""
+    from devstages.html_report import write_report_after
+
+    try:
+        return scheduler.run()
+    finally:
+        if (out_dir / "summary.json").is_file():
+            write_report_after(out_dir, progress.message)
 
 
 def _stop_gracefully_on_sigterm() -> None:

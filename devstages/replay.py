@@ -11,36 +11,23 @@ from pathlib import Path
 
 from devstages.config.errors import InputError
 from devstages.core.events import decode_event
-from devstages.record.reader import LogContents, LogReadError, read_log
+from devstages.record import run_logs
+from devstages.record.reader import LogContents
 
 
 def log_files(path: Path) -> list[Path]:
     """The log and, for a run folder or its run.mcap, the resume logs beside it, in order."""
-    if path.is_dir():
-        folder = path
-    elif path.name == "run.mcap":
-        folder = path.parent
-    else:
-        return [path]
-    files = [folder / "run.mcap"] if (folder / "run.mcap").exists() else []
-    resumes = sorted(folder.glob("run-resume-*.mcap"),
-                     key=lambda p: int(p.stem.rsplit("-", 1)[1]))
-    files += resumes
-    if not files:
-        raise InputError(str(path), "", "no run.mcap in that folder")
-    return files
+    try:
+        return run_logs.log_files(path)
+    except run_logs.RunLogsError as exc:
+        raise InputError(exc.source, "", exc.message) from None
 
 
 def read_logs(path: Path, keep=lambda topic: True) -> list[LogContents]:
-    if not path.exists():
-        raise InputError(str(path), "", "no such file")
-    out = []
-    for file in log_files(path):
-        try:
-            out.append(read_log(file, keep))
-        except LogReadError as exc:
-            raise InputError(str(file), "", str(exc)) from None
-    return out
+    try:
+        return run_logs.read_run_logs(path, keep)
+    except run_logs.RunLogsError as exc:
+        raise InputError(exc.source, "", exc.message) from None
 
 
 def timeline(logs: list[LogContents]) -> dict:

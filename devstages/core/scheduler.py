@@ -176,14 +176,7 @@ class Scheduler:
             save_summary()
             ctx.close()
             recorder.close()
-            self._write_report()
         return summary
-
-    def _write_report(self) -> None:
-        """report.html beside summary.json."""
-        from devstages.html_report import write_report_after
-
-        write_report_after(self.out_dir, self.progress.message)
 
     def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
                    summary: dict) -> dict:

@@ -88,14 +88,13 @@ def load_run(folder: Path) -> RunData:
 def _read_events(run: RunData) -> None:
     """The timeline from the run's logs (events and log lines); a damaged log is noted, the
     report is still written from the summary."""
-    from devstages.config.errors import InputError as _Bad
     from devstages.core.events import decode_event
-    from devstages.replay import read_logs
+    from devstages.record.run_logs import RunLogsError, read_run_logs
 
     try:
-        logs = read_logs(run.folder, keep=lambda t: t in (EVENT_TOPIC, LOG_TOPIC))
-    except _Bad as exc:
-        run.log_problems.append(exc.line())
+        logs = read_run_logs(run.folder, keep=lambda t: t in (EVENT_TOPIC, LOG_TOPIC))
+    except RunLogsError as exc:
+        run.log_problems.append(str(exc))
         return
     for log in logs:
         if log.problem and not log.complete:
