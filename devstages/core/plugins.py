@@ -1,7 +1,8 @@
-"""Finding classes by name for the stage and product registries: a built-in table, installed
-packages' entry points, and "package.module:Class" strings (Gymnasium's `entry_point`, pytest's
-plugins). Each name carries where it came from, so `devstages stages` can say, and every failure
-is one line (a PluginError) that the config loader turns into bad input naming the file and key.
+"""Finding classes by name, for the stage and the product registries (both a `Registry`): a
+built-in table, installed packages' entry points, and "package.module:Class" strings
+(Gymnasium's `entry_point`, pytest's plugins). Each name carries where it came from, so
+`devstages stages` can say, and every failure is one line (a PluginError) that the config loader
+turns into bad input naming the file and key.
 """
 
 from __future__ import annotations
@@ -141,3 +142,50 @@ def builtin_origin(builtin_table: Mapping[str, Any]) -> Callable[[Any], str]:
         return "built-in" if isinstance(target, str) and target in shipped \
             else "registered at run time"
     return origin
+
+
+class Registry:
+    """Classes by name: a built-in table (name -> "module:Class", or a class registered at run
+    time by `table[name] = cls`), then the installed entry points of `group`; each class that is
+    resolved is checked by `contract(cls) -> [problem, ...]`."""
+
+    def __init__(self, what: str, group: str, table: dict[str, Any],
+                 contract: Callable[[Any], list[str]]) -> None:
+        self.what = what
+        self.group = group
+        self.table = table  # mutated in place by whoever registers at run time
+        self._origin = builtin_origin(dict(table))  # the shipped entries are "built-in"
+        self._contract = contract
+
+    def sources(self) -> dict[str, list[Source]]:
+        """name -> [Source, ...], the one in use first (merged_sources)."""
+        return merged_sources(self.table, self.group, self._origin)
+
+    def in_use(self) -> dict[str, Any]:
+        """name -> "module:Class" or class, for every name that resolves to one source."""
+        return {name: sources[0].target for name, sources in self.sources().items()
+                if not sources[0].shadowed_by}
+
+    def resolve(self, name: str, table: Mapping[str, Any] | None = None) -> tuple[Any, Source]:
+        """(class, Source) for a registered name (in `table` when given) or 'module:Class',
+        checked against the contract; KeyError when unknown, PluginError when unusable."""
+        if table is not None:
+            sources = {n: [Source(n, t, "given table")] for n, t in table.items()}
+        else:
+            sources = self.sources()
+        return resolve(name, sources, self.what, self._contract)
+
+    def load(self, name: str, table: Mapping[str, Any] | None = None) -> Any:
+        """The class for `name` from `table` (default: the built-in table) without the contract
+        check, else a 'module:Class' path, else resolved among every source."""
+        target = (table if table is not None else self.table).get(name)
+        if target is None:
+            if is_class_path(name):
+                return import_target(name)
+            return self.resolve(name)[0]
+        return load_target(target)
+
+
+def load_target(target: Any) -> Any:
+    """A table entry's class: imported when it is a "module:Class" string."""
+    return import_target(target) if isinstance(target, str) else target

@@ -5,6 +5,8 @@ the entry-point group `devstages.products`; a 'package.module:Class' names one d
 
 from __future__ import annotations
 
+from devstages.core import plugins
+
 # name -> "module:Class"; each class has `kind`, `save(path) -> Path`, classmethod `load(path)`.
 PRODUCT_TYPES: dict[str, str] = {
     "arm_head_map": "devstages.learning.arm_head_map:ArmHeadMap",
@@ -14,34 +16,31 @@ PRODUCT_TYPES: dict[str, str] = {
     "task_description": "devstages.imitation.task_description:TaskDescription",
 }
 
-_SHIPPED = dict(PRODUCT_TYPES)
+
+def _product_contract(cls) -> list[str]:
+    from devstages.core.contract import product_contract_problems
+
+    return product_contract_problems(cls)
+
+
+REGISTRY = plugins.Registry("product type", plugins.PRODUCT_GROUP, PRODUCT_TYPES,
+                            _product_contract)
 
 
 def product_sources() -> dict:
     """name -> [Source, ...] (the one in use first): built-ins, then installed entry points."""
-    from devstages.core import plugins
-
-    return plugins.merged_sources(PRODUCT_TYPES, plugins.PRODUCT_GROUP,
-                                  plugins.builtin_origin(_SHIPPED))
+    return REGISTRY.sources()
 
 
 def resolve_product(name: str):
     """(product class, Source) for a registered name or 'package.module:Class'; KeyError when
     unknown, PluginError (one line) when it does not import or breaks the product contract."""
-    from devstages.core import plugins
-    from devstages.core.contract import product_contract_problems
-
-    return plugins.resolve(name, product_sources(), "product type", product_contract_problems)
+    return REGISTRY.resolve(name)
 
 
 def product_class(name: str, table: dict | None = None):
     """The product class for `name`: from `table` (name -> "module:Class" or class) when given,
     else the registered types (built-in, entry points) or a 'package.module:Class' name."""
-    from devstages.core import plugins
-
     if table is None:
         return resolve_product(name)[0]
-    target = table[name]
-    if not isinstance(target, str):
-        return target
-    return plugins.import_target(target)
+    return plugins.load_target(table[name])
