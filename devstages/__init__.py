@@ -12,3 +12,8 @@ BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THR
                          "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 for _name in BLAS_THREAD_VARIABLES:
     _os.environ.setdefault(_name, "1")
+
+# modules that moved, importable under their old paths (devstages/moved_modules.py)
+from devstages.moved_modules import register as _register_moved  # noqa: E402
+
+_register_moved({"devstages.core.testing": "devstages.testing"})

@@ -31,7 +31,8 @@ from typing import Any
 
 import yaml
 
-__all__ = ["StageRun", "StageCheck", "run_stage", "check_stage", "contract_problems"]
+__all__ = ["StageRun", "StageCheck", "run_stage", "run_single_stage", "check_stage",
+           "contract_problems"]
 
 
 @dataclass
@@ -105,6 +106,19 @@ def run_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
     provided = {k: v for k, v in scheduler.products.items() if k not in (products or {})}
     return StageRun(metrics=metrics, products=provided, passed=bool(record["passed"]),
                     summary=summary, out_dir=out_dir / "run")
+
+
+def run_single_stage(stage: Any, params: dict | None = None, *, out_dir: Path,
+                     products: dict | None = None, **options: Any) -> StageRun:
+    """`run_stage` with the stage's params second; the result's `products` also holds the
+    products given (a test reads a synthetic product back beside what the stage provided)."""
+    run = run_stage(stage, out_dir, params, products=products, **options)
+    run.products = {**(products or {}), **run.products}
+    return run
+
+
+# the older name of the result
+SingleStageResult = StageRun
 
 
 def contract_problems(stage_cls: type) -> list[str]:

@@ -24,7 +24,7 @@ def _scene() -> dict:
 
 
 def _run(params: dict, out: Path):
-    from devstages.core.testing import run_single_stage
+    from devstages.testing import run_single_stage
 
     started = time.perf_counter()
     result = run_single_stage("imitate_reach", params, scene=_scene(), out_dir=out,

@@ -23,7 +23,7 @@ WORST_SENSING = {"encoder_noise_rad": 0.01, "pixel_noise_std": 10.0,
 
 
 def _run(stage: str, out: Path, scene: dict = TARGET_SCENE):
-    from devstages.core.testing import run_single_stage
+    from devstages.testing import run_single_stage
 
     started, cpu = time.perf_counter(), time.process_time()
     result = run_single_stage(stage, {}, scene=scene, out_dir=out)

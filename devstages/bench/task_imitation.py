@@ -49,7 +49,7 @@ def scripted_description():
 
 def figures() -> dict[str, float]:
     from devstages.bench.world_awareness import kinematic_arm_head_map
-    from devstages.core.testing import run_single_stage
+    from devstages.testing import run_single_stage
 
     scene = yaml.safe_load((REPO_ROOT / "configs" / "pathway.yaml").read_text())["scene"]
     products = {"arm_head_map": kinematic_arm_head_map(samples=300),

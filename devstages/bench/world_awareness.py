@@ -63,7 +63,7 @@ def kinematic_arm_head_map(samples: int = 400, seed: int = 0):
 
 
 def _stage_cost(stage: str, trials: int, products: dict) -> dict[str, float]:
-    from devstages.core.testing import run_single_stage
+    from devstages.testing import run_single_stage
 
     with tempfile.TemporaryDirectory(prefix=f"devstages-bench-{stage}-") as tmp:
         wall, cpu = time.perf_counter(), time.process_time()

@@ -6,10 +6,7 @@ module it gets is the new one). New code imports the new paths."""
 
 from __future__ import annotations
 
-import importlib
-import importlib.abc
-import importlib.util
-import sys
+from devstages.moved_modules import register
 
 # old module path -> where that module lives now
 MOVED_MODULES: dict[str, str] = {
@@ -39,21 +36,4 @@ MOVED_MODULES: dict[str, str] = {
 }
 
 
-class _MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Answers an old module path with the module now at the new one (the same object, so
-    monkeypatching either name patches both)."""
-
-    def find_spec(self, fullname, path=None, target=None):
-        if fullname in MOVED_MODULES:
-            return importlib.util.spec_from_loader(fullname, self)
-        return None
-
-    def create_module(self, spec):
-        return importlib.import_module(MOVED_MODULES[spec.name])
-
-    def exec_module(self, module):
-        pass
-
-
-if not any(isinstance(f, _MovedModuleFinder) for f in sys.meta_path):
-    sys.meta_path.insert(0, _MovedModuleFinder())
+register(MOVED_MODULES)

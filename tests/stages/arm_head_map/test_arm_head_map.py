@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.learning.arm_head_map import ArmHeadMap
 from devstages.stages.arm_head_map.params import ArmHeadMapParams
 

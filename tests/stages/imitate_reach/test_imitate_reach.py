@@ -5,7 +5,7 @@ the robot's VITE target (with continuous velocity), and a gate fails when it sho
 import numpy as np
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.record.reader import read_log
 
 IMAGES = {"width_px": 96, "height_px": 72}

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.record.reader import read_log
 
 from test_imitate_reach import LOG, SCENE

@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from near_space_helpers import synthetic_arm_head_map
 
 IMAGES = {"width_px": 96, "height_px": 72}

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.imitation.observer import ObserverParams, TaskObserver
 from devstages.imitation.scoring import score_demonstration
 from devstages.perception.multi_tracker import TrackerParams

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.stages.reaching_study import ReachingStudyParams, ReachingStudyStage
 
 TINY = {

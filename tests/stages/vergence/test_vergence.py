@@ -2,7 +2,7 @@
 
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 
 SCENE = {"image": {"width_px": 64, "height_px": 48},
          "objects": [{"name": "target", "shape": "sphere", "colour": "orange", "size_m": 0.04,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from devstages.control.broyden import JacobianMemory
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from grasp_fixtures import kinematic_arm_head_map
 
 SCENE = {"table": True, "image": {"width_px": 64, "height_px": 48},
