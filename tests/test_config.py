@@ -97,6 +97,57 @@ def test_extends_merges_stage_lists_by_label(write_config, fake_registry):
     assert cfg.stages[0].max_attempts == 2
 
 
+def test_extends_keeps_the_order_the_extending_file_lists(write_config, fake_registry):
+    write_config("name: base\nseed: 1\nrobot: hoap2_arm\nscene: {table: false, objects: []}\n"
+                 "stages:\n  - stage: sleeper\n    name: a\n  - stage: sleeper\n    name: b\n"
+                 "  - stage: sleeper\n    name: c\n  - stage: sleeper\n    name: d\n",
+                 "base.yaml")
+
+    def labels(stages_text):
+        child = write_config("extends: base.yaml\nstages:\n" + stages_text)
+        return [s.label for s in load_config(child).stages]
+
+    # a new stage listed between two of the parent's runs there (quick.yaml's `reaching`)
+    assert labels("  - {name: a}\n  - {name: b}\n  - {stage: sleeper, name: x}\n  - {name: c}\n"
+                  "  - {name: d}\n") == ["a", "b", "x", "c", "d"]
+    # a parent's stage the child lists elsewhere goes where the child lists it; the parent's
+    # stages it leaves out stay right after the parent's stage before them
+    assert labels("  - {name: d}\n  - {stage: sleeper, name: x}\n  - {name: b}\n") == \
+        ["a", "d", "x", "b", "c"]
+    # listing only new stages, or one of the parent's, changes no order: new ones go last
+    assert labels("  - {stage: sleeper, name: x}\n") == ["a", "b", "c", "d", "x"]
+    assert labels("  - {name: c, params: {messages: 9}}\n") == ["a", "b", "c", "d"]
+
+
+def test_extends_reordered_stage_keeps_its_values_and_error_sources(write_config,
+                                                                      fake_registry):
+    base = write_config("name: base\nseed: 1\nrobot: hoap2_arm\n"
+                        "scene: {table: false, objects: []}\nstages:\n"
+                        "  - stage: sleeper\n    name: a\n    params: {messages: many}\n"
+                        "  - stage: sleeper\n    name: b\n", "base.yaml")
+    child = write_config("extends: base.yaml\nstages:\n  - {name: b, params: {messages: 7}}\n"
+                         "  - {name: a, params: {messages: 3, pause_s: fuzzy}}\n")
+    # each value's error names the file it came from, at the place the stage runs now
+    assert error_of(child, fake_registry).startswith(f"{child}: stages[1].params.pause_s:")
+    fixed = write_config("extends: base.yaml\nstages:\n  - {name: b, params: {messages: 7}}\n"
+                         "  - {name: a, params: {messages: 2}}\n", "fixed.yaml")
+    cfg = load_config(fixed)
+    assert [(s.label, s.params.messages) for s in cfg.stages] == [("b", 7), ("a", 2)]
+    broken = write_config("extends: base.yaml\nstages:\n  - {name: b}\n  - {name: a}\n",
+                          "broken.yaml")
+    assert error_of(broken, fake_registry).startswith(f"{base}: stages[1].params.messages:")
+
+
+def test_quick_runs_the_reaching_study_where_it_lists_it():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "configs"
+    quick = [s.label for s in load_config(root / "quick.yaml").stages]
+    assert quick[:5] == ["vergence", "arm_head_map", "near_space_map", "reaching", "reach"]
+    pathway = [s.label for s in load_config(root / "pathway.yaml").stages]
+    assert [label for label in quick if label != "reaching"] == pathway
+
+
 def test_error_in_extended_file_names_that_file(write_config, fake_registry):
     base = write_config(GOOD.replace("rate: 0.3", "rate: high"), "base.yaml")
     child = write_config("extends: base.yaml\nname: child\n")

@@ -25,7 +25,8 @@ def test_quick_is_pathway_with_fewer_trials():
 
     root = CONFIGS[0].parent
     pathway, quick = load_config(root / "pathway.yaml"), load_config(root / "quick.yaml")
-    assert [s.label for s in quick.stages[:len(pathway.stages)]] == \
+    # the pathway's stages in the pathway's order, the reaching primitive among them
+    assert [s.label for s in quick.stages if s.label != "reaching"] == \
         [s.label for s in pathway.stages]
     assert quick.stages[0].params.trials < pathway.stages[0].params.trials
     assert quick.stages[1].params.samples < pathway.stages[1].params.samples

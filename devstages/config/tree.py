@@ -65,6 +65,8 @@ def _merge(base: Tree, over: Tree) -> Tree:
 
     def merge_stages(dst_list, src_list):
         labels = [stage_label(item, i) for i, item in enumerate(dst_list)]
+        n_parent = len(dst_list)
+        placed = []  # where each item of the extending file landed, in its order
         for j, item in enumerate(src_list):
             label = stage_label(item, j)
             src_prefix = ("stages", j)
@@ -79,11 +81,37 @@ def _merge(base: Tree, over: Tree) -> Tree:
                 dst_list.append(copy.deepcopy(item))
                 labels.append(label)
                 origin.update(item_origin)
+            if i not in placed:
+                placed.append(i)
+        _reorder_stages(dst_list, origin, stage_order(n_parent, placed))
 
     if not isinstance(data, dict):
         return over
     merge_into(data, over.data, (), over.origin)
     return Tree(data, origin)
+
+
+def stage_order(n_parent: int, placed: list[int]) -> list[int]:
+    """The merged stage list's order: the extending file's stages in the order it lists them
+    (`placed`: their indices, a parent's stage at its own index, a new one after the parent's),
+    each parent stage it does not list right after the parent stage before it (first when none
+    is), so a file that lists a parent's stage places it where it lists it."""
+    order = list(placed)
+    for k in range(n_parent):
+        if k not in order:
+            order.insert(order.index(k - 1) + 1 if k > 0 else 0, k)
+    return order
+
+
+def _reorder_stages(stages: list, origin: dict, order: list[int]) -> None:
+    """Put `stages` in `order` (old indices), renumbering the key paths' origins with them."""
+    new_index = {old: new for new, old in enumerate(order)}
+    moved = {("stages", new_index[p[1]]) + p[2:]: s for p, s in origin.items()
+             if len(p) > 1 and p[0] == "stages" and isinstance(p[1], int)}
+    for p in [p for p in origin if len(p) > 1 and p[0] == "stages" and isinstance(p[1], int)]:
+        del origin[p]
+    origin.update(moved)
+    stages[:] = [stages[i] for i in order]
 
 
 def _drop_origins(origin: dict, prefix: tuple) -> None:
