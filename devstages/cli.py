@@ -13,17 +13,48 @@ from devstages.config.errors import InputError
 EXIT_OK, EXIT_GATE_FAILED, EXIT_BAD_INPUT, EXIT_CRASH = 0, 1, 2, 3
 
 
+BENCH_HELP = """Time whole runs and each layer on this machine, and print the figures as a table.
+
+The curricula (configs/quick.yaml, pathway.yaml, pathway_realistic.yaml and
+pathway_noisiest.yaml, or --config): wall and CPU time per run and per stage, stereo pairs
+rendered, simulated time and log size; the noisy pathways' cost as a ratio to the clean one.
+Each layer's own figures (devstages/bench/<area>.py): rendering and physics steps, the reaching
+controller, the self-awareness stages, near_space_map, reach and visual_grasp per trial, the
+reaching-imitation game per round, watching a demonstration per frame, imitate_task per task.
+Nothing is asserted: the figures are for reading and comparing machines."""
+
+
+class UsageError(InputError):
+    """A command line argparse refuses: the usage line is printed with it."""
+
+    def __init__(self, usage: str, message: str) -> None:
+        self.usage = usage
+        super().__init__("", "", message)
+
+    def line(self) -> str:
+        return self.message
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a usage problem as one line with exit code 2."""
+    """argparse that reports a usage problem as the usage line and one line, exit code 2."""
 
     def error(self, message: str):  # noqa: D401 - argparse's API
-        raise InputError(self.prog, "", message)
+        raise UsageError(self.format_usage(), message)
 
 
 def _build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="devstages", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    from devstages import __version__
 
+    parser = _Parser(prog="devstages", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"devstages {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_run, _add_validate, _add_stages, _add_replay, _add_report, _add_look,
+                _add_sweep, _add_bench):
+        add(sub)
+    return parser
+
+
+def _add_run(sub) -> None:
     run = sub.add_parser("run", help="run a curriculum")
     run.add_argument("config", type=Path)
     run.add_argument("--out", type=Path, help="run folder (default runs/<name>-<UTC time>)")
@@ -35,11 +66,17 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gui", action="store_true", help="open pybullet's GUI")
     run.add_argument("--quiet", action="store_true", help="print only the final table")
 
+
+def _add_validate(sub) -> None:
     validate = sub.add_parser("validate", help="check a curriculum without simulating")
     validate.add_argument("config", type=Path)
     validate.add_argument("--set", dest="overrides", action="append", default=[],
                           metavar="KEY.PATH=VALUE")
+    validate.add_argument("--print", dest="print_config", action="store_true",
+                          help="print the resolved config (after extends and --set) as YAML")
 
+
+def _add_stages(sub) -> None:
     stages = sub.add_parser("stages", help="list the registered stages and product types")
     stages.add_argument("names", nargs="*", metavar="NAME",
                         help="only these stages (registered names or package.module:Class)")
@@ -47,6 +84,8 @@ def _build_parser() -> argparse.ArgumentParser:
     stages.add_argument("--products", action="store_true",
                         help="list the product types instead (name, class, where from)")
 
+
+def _add_replay(sub) -> None:
     replay = sub.add_parser("replay", help="read, verify and re-watch a run log")
     replay.add_argument("log", type=Path, help="run.mcap, or a run folder")
     replay.add_argument("--json", action="store_true", help="the timeline as JSON")
@@ -58,16 +97,22 @@ def _build_parser() -> argparse.ArgumentParser:
     replay.add_argument("--verify", action="store_true",
                         help="re-run from the logged config and seed and compare")
 
+
+def _add_report(sub) -> None:
     report = sub.add_parser("report", help="write report.html for a run or a sweep folder")
     report.add_argument("folder", type=Path, metavar="RUN_DIR",
                         help="a run folder (summary.json) or a sweep folder (sweep.json)")
     report.add_argument("--out", type=Path, help="where to write it (default "
                         "RUN_DIR/report.html)")
 
+
+def _add_look(sub) -> None:
     look = sub.add_parser("look", help="render a scene's eye and overview images")
     look.add_argument("config", type=Path)
     look.add_argument("--out", type=Path, default=Path("runs/look"))
 
+
+def _add_sweep(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
     sweep.add_argument("config", type=Path, metavar="CONFIG")
     sweep.add_argument("--seeds", type=int, required=True, metavar="N",
@@ -90,14 +135,17 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="also run again the runs that crashed (after a fix)")
     sweep.add_argument("--quiet", action="store_true", help="print only the final table")
 
-    bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
+
+def _add_bench(sub) -> None:
+    bench = sub.add_parser("bench", help="time the curricula and each layer on this machine",
+                           description=BENCH_HELP,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
     bench.add_argument("--config", type=Path, default=None,
                        help="curriculum to time (default: configs/quick.yaml, pathway.yaml, "
                        "pathway_realistic.yaml and pathway_noisiest.yaml)")
     bench.add_argument("--curricula-only", action="store_true",
                        help="time only the curricula, not each layer's own figures (minutes less)")
-    return parser
 
 
 def _default_run_dir(name: str) -> Path:
@@ -190,6 +238,11 @@ def cmd_validate(args) -> int:
 
     cfg = load_config(args.config, args.overrides)
     _print_warnings(cfg)
+    if args.print_config:
+        import yaml
+
+        print(yaml.safe_dump(cfg.plain(), sort_keys=False), end="")
+        return EXIT_OK
     labels = ", ".join(f"{s.label} ({s.stage})" for s in cfg.stages)
     print(f"{args.config}: ok: {cfg.name}, seed {cfg.seed}, robot {cfg.robot}, "
           f"{len(cfg.stages)} stage(s): {labels}")
@@ -317,6 +370,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         args = _build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
+    except UsageError as exc:
+        print(f"{exc.usage}devstages: {exc.message}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     except InputError as exc:
         print(f"devstages: {exc.line()}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -57,9 +57,59 @@ def test_quiet_progress_prints_nothing():
     assert stream.getvalue() == ""
 
 
-def test_usage_errors_are_one_line(capsys):
-    assert main(["run"]) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "required: config" in err
-    assert main(["run", "x.yaml", "--seed", "many"]) == 2
-    assert "invalid int value" in capsys.readouterr().err
+def test_usage_errors_print_the_usage_line_once_and_one_line(capsys):
+    for argv, why in ((["run"], "required: config"),
+                      (["run", "x.yaml", "--seed", "many"], "invalid int value"),
+                      ([], "required: command"), (["validate", "x.yaml", "--bogus"],
+                                                  "unrecognized arguments: --bogus")):
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert err.count("usage: devstages") == 1, err
+        problems = [line for line in err.splitlines() if line.startswith("devstages:")]
+        assert len(problems) == 1 and why in problems[0], err
+        assert "devstages: devstages" not in err
+
+
+def test_version(capsys):
+    import pytest
+
+    from devstages import __version__
+
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0
+    assert capsys.readouterr().out == f"devstages {__version__}\n"
+
+
+def test_validate_print_shows_the_config_resolved_after_extends_and_set(write_config,
+                                                                       fake_registry, capsys):
+    import yaml
+
+    from devstages.config.loader import load_config
+
+    write_config("name: base\nseed: 1\nrobot: hoap2_arm\nscene: {table: false, objects: []}\n"
+                 "stages:\n  - stage: learner\n    params: {rate: 0.3}\n"
+                 "  - stage: consumer\n", "base.yaml")
+    child = write_config("extends: base.yaml\nname: child\nstages:\n"
+                         "  - stage: learner\n    params: {noise: 0.5}\n")
+    assert main(["validate", str(child), "--print", "--set", "seed=9"]) == 0
+    printed = yaml.safe_load(capsys.readouterr().out)
+    assert printed == load_config(child, ["seed=9"]).plain()
+    assert printed["name"] == "child" and printed["seed"] == 9
+    learner = printed["stages"][0]
+    assert learner["stage"] == "learner"
+    assert learner["params"]["rate"] == 0.3 and learner["params"]["noise"] == 0.5
+    # what it prints is a config that loads to the same thing
+    again = write_config(yaml.safe_dump(printed, sort_keys=False), "again.yaml")
+    assert load_config(again).plain() == printed
+
+
+def test_bench_help_says_what_it_times(capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["bench", "--help"])
+    text = capsys.readouterr().out
+    for what in ("configs/quick.yaml", "wall and CPU time per run and per stage",
+                 "devstages/bench/<area>.py", "imitate_task per task"):
+        assert what in " ".join(text.split()), what
