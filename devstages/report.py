@@ -56,12 +56,31 @@ def stages_listing(as_json: bool = False, names=()) -> tuple[str, list[str], lis
     'module:Class'), each with where it comes from, then the product types. Errors: a name
     that is unknown, does not import or breaks the contract; warnings: an entry point whose
     name another source owns. One line each."""
-    from devstages.core.plugins import PluginError
-    from devstages.stages.registry import resolve_stage, stage_sources
+    from devstages.stages.registry import stage_sources
 
     sources = stage_sources()
-    entries, problems, shadowed = [], [], []
-    for name in (names or list(sources)):
+    entries, problems = _stage_entries(names or list(sources), sources)
+    shadowed = [f"stage '{name}' of {s.origin} ({s.target_text}) is not used: the name "
+                f"belongs to the {s.shadowed_by} one; name it by its class path"
+                for name, found in sources.items() for s in found if s.shadowed_by]
+    products, product_errors, product_warnings = product_rows() if not names else ([], [], [])
+    problems += product_errors
+    shadowed += product_warnings
+    if as_json:
+        return json.dumps(entries, indent=2, default=str), problems, shadowed
+    out = [line for e in entries for line in _stage_text(e)]
+    if not names:
+        out.append(products_text(products))
+    return "\n".join(out).rstrip(), problems, shadowed
+
+
+def _stage_entries(names, sources) -> tuple[list[dict], list[str]]:
+    """The listing's entry of each name (an unusable one with its error) and the problems."""
+    from devstages.core.plugins import PluginError
+    from devstages.stages.registry import resolve_stage
+
+    entries, problems = [], []
+    for name in names:
         try:
             cls, source = resolve_stage(name)
         except KeyError:
@@ -74,48 +93,38 @@ def stages_listing(as_json: bool = False, names=()) -> tuple[str, list[str], lis
                             "module path"})
             continue
         entries.append(_stage_entry(name, cls, source))
-    for name, found in sources.items():
-        for s in (s for s in found if s.shadowed_by):
-            shadowed.append(f"stage '{name}' of {s.origin} ({s.target_text}) is not used: "
-                            f"the name belongs to the {s.shadowed_by} one; name it by its "
-                            "class path")
-    products, product_errors, product_warnings = product_rows() if not names else ([], [], [])
-    problems += product_errors
-    shadowed += product_warnings
-    if as_json:
-        return json.dumps(entries, indent=2, default=str), problems, shadowed
-    out = []
-    for e in entries:
-        if "error" in e:
-            out.append(f"{e['name']}: NOT USABLE: {e['error']}")
-            out.append("")
-            continue
-        out.append(f"{e['name']}: {e['summary']}")
-        out.append(f"  from: {e['source']} ({e['class']})")
-        out.append(f"  requires: {', '.join(e['requires']) or '-'}    provides: "
-                   f"{', '.join(e['provides']) or '-'}")
-        out.append(f"  metrics: {', '.join(e['metrics'])}")
-        gate = ", ".join(f"{m} {' '.join(f'{k} {v:g}' for k, v in b.items())}"
-                         for m, b in e["default_gate"].items())
-        out.append(f"  default gate: {gate or '-'}")
-        out.append("  retry: " + ("keeps learning (an attempt continues from the last one)"
-                                  if e["retry_keeps_learning"] else
-                                  "re-measures only (nothing is learned between attempts)"))
-        out.append("  params:")
-        for p in e["params"]:
-            unit = f" [{p['unit']}]" if p["unit"] else ""
-            rng = ""
-            if p["min"] is not None or p["max"] is not None:
-                rng = f" range {p['min'] if p['min'] is not None else ''}.." \
-                      f"{p['max'] if p['max'] is not None else ''}"
-            if p["choices"]:
-                rng = f" one of {', '.join(map(str, p['choices']))}"
-            out.append(f"    {p['name']}: {p['type']} = {p['default']!r}{unit}{rng}  "
-                       f"{p['help']}")
-        out.append("")
-    if not names:
-        out.append(products_text(products))
-    return "\n".join(out).rstrip(), problems, shadowed
+    return entries, problems
+
+
+def _stage_text(e: dict) -> list[str]:
+    """One stage's lines in the text listing, a blank line after it."""
+    if "error" in e:
+        return [f"{e['name']}: NOT USABLE: {e['error']}", ""]
+    gate = ", ".join(f"{m} {' '.join(f'{k} {v:g}' for k, v in b.items())}"
+                     for m, b in e["default_gate"].items())
+    out = [f"{e['name']}: {e['summary']}",
+           f"  from: {e['source']} ({e['class']})",
+           f"  requires: {', '.join(e['requires']) or '-'}    provides: "
+           f"{', '.join(e['provides']) or '-'}",
+           f"  metrics: {', '.join(e['metrics'])}",
+           f"  default gate: {gate or '-'}",
+           "  retry: " + ("keeps learning (an attempt continues from the last one)"
+                         if e["retry_keeps_learning"] else
+                         "re-measures only (nothing is learned between attempts)"),
+           "  params:"]
+    out += [_param_text(p) for p in e["params"]]
+    return out + [""]
+
+
+def _param_text(p: dict) -> str:
+    unit = f" [{p['unit']}]" if p["unit"] else ""
+    rng = ""
+    if p["min"] is not None or p["max"] is not None:
+        rng = f" range {p['min'] if p['min'] is not None else ''}.." \
+              f"{p['max'] if p['max'] is not None else ''}"
+    if p["choices"]:
+        rng = f" one of {', '.join(map(str, p['choices']))}"
+    return f"    {p['name']}: {p['type']} = {p['default']!r}{unit}{rng}  {p['help']}"
 
 
 def product_rows() -> tuple[list[dict], list[str], list[str]]:

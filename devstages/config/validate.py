@@ -27,7 +27,24 @@ def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None 
     # registered names (built-in, entry points); a 'module:Class' a config names is added as
     # it resolves, so the scheduler (and a sweep's worker) find the same class
     table = dict(stage_table if stage_table is not None else registered_stages())
+    name, seed, robot_name = _top_level(data, path, src)
+    robot_dir = resolve_robot(robot_name, path, (src(("robot",)), "robot"))
+    robot_spec = check_robot_folder(robot_dir)
+    scene = dataclass_io.build(SceneConfig, data.get("scene"), ("scene",), src)
+    for key, message in scene_problems(scene):
+        raise InputError(src(("scene",) + key), format_path(("scene",) + key), message)
+    log = dataclass_io.build(LogConfig, data.get("log"), ("log",), src)
+    entries, warnings = _stage_entries(data.get("stages"), src, table, scene, robot_spec,
+                                       registered=stage_table is None,
+                                       available_products=available_products)
+    return RunConfig(name=name, seed=seed, robot=robot_name, robot_dir=robot_dir, scene=scene,
+                     log=log, stages=tuple(entries), source=path,
+                     robot_sha256=robot_fingerprint(robot_dir), stage_table=table,
+                     warnings=tuple(warnings))
 
+
+def _top_level(data: Mapping, path: Path, src) -> tuple[str, int, Any]:
+    """The known top-level keys only; name, seed and robot name checked."""
     for key in data:
         if key not in TOP_LEVEL_KEYS:
             raise InputError(src((key,)), str(key), "unknown key" + did_you_mean(str(key),
@@ -38,41 +55,27 @@ def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None 
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
-    robot_name = data.get("robot", "baltazar")
-    robot_dir = resolve_robot(robot_name, path, (src(("robot",)), "robot"))
-    robot_spec = check_robot_folder(robot_dir)
-    scene = dataclass_io.build(SceneConfig, data.get("scene"), ("scene",), src)
-    for key, message in scene_problems(scene):
-        raise InputError(src(("scene",) + key), format_path(("scene",) + key), message)
-    log = dataclass_io.build(LogConfig, data.get("log"), ("log",), src)
+    return name, seed, data.get("robot", "baltazar")
 
-    raw_stages = data.get("stages")
+
+def _stage_entries(raw_stages: Any, src, table: dict, scene, robot_spec, *, registered: bool,
+                   available_products: Iterable[str]) -> tuple[list[StageEntry], list[str]]:
+    """Each stage entry checked, with its products' order (every required product provided by
+    an earlier stage, none provided twice); warnings for retries that only re-measure."""
     if not isinstance(raw_stages, list) or not raw_stages:
         raise InputError(src(("stages",)), "stages", "expected a non-empty list of stages")
-    entries = []
+    entries: list[StageEntry] = []
     provided = set(available_products)
     provider: dict[str, str] = {}
     warnings: list[str] = []
     for i, item in enumerate(raw_stages):
-        entry = _stage_entry(item, i, src, table, scene, robot_spec,
-                             registered=stage_table is None)
+        entry = _stage_entry(item, i, src, table, scene, robot_spec, registered=registered)
         if entry.label in {e.label for e in entries}:
             raise InputError(src(("stages", i, "name")), format_path(("stages", i, "name")),
                              f"label '{entry.label}' is used twice; give each stage a unique "
                              "'name'")
         cls = _stage_cls(table, entry.stage)
-        for need in cls.requires:
-            if need not in provided:
-                raise InputError(src(("stages", i)), format_path(("stages", i, "stage")),
-                                 f"stage '{entry.stage}' requires product '{need}', which no "
-                                 "earlier stage (or --resume folder) provides")
-        for product in cls.provides:
-            if product in provider:
-                raise InputError(src(("stages", i)), format_path(("stages", i, "stage")),
-                                 f"product '{product}' is already provided by stage "
-                                 f"'{provider[product]}'")
-            provider[product] = entry.label
-            provided.add(product)
+        _check_products(cls, entry, i, src, provided, provider)
         entries.append(entry)
         if entry.max_attempts > 1 and not cls.retry_keeps_learning:
             where = ("stages", i, "max_attempts")
@@ -80,10 +83,24 @@ def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None 
                 f"stage '{entry.stage}' learns nothing between attempts, so its "
                 f"{entry.max_attempts} attempts only re-measure: a second draw at the gate, "
                 "not more learning (devstages stages shows which stages keep learning)")).line())
-    return RunConfig(name=name, seed=seed, robot=robot_name, robot_dir=robot_dir, scene=scene,
-                     log=log, stages=tuple(entries), source=path,
-                     robot_sha256=robot_fingerprint(robot_dir), stage_table=table,
-                     warnings=tuple(warnings))
+    return entries, warnings
+
+
+def _check_products(cls, entry: StageEntry, i: int, src, provided: set,
+                    provider: dict[str, str]) -> None:
+    """Stage i's required products are provided earlier; its own are new (both updated)."""
+    for need in cls.requires:
+        if need not in provided:
+            raise InputError(src(("stages", i)), format_path(("stages", i, "stage")),
+                             f"stage '{entry.stage}' requires product '{need}', which no "
+                             "earlier stage (or --resume folder) provides")
+    for product in cls.provides:
+        if product in provider:
+            raise InputError(src(("stages", i)), format_path(("stages", i, "stage")),
+                             f"product '{product}' is already provided by stage "
+                             f"'{provider[product]}'")
+        provider[product] = entry.label
+        provided.add(product)
 
 
 def _stage_cls(table, name):

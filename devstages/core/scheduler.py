@@ -96,29 +96,8 @@ class Scheduler:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         (self.out_dir / "products").mkdir(exist_ok=True)
         (self.out_dir / "plots").mkdir(exist_ok=True)
-        resolved = cfg.plain()
-        self._stage_configs = resolved["stages"]
-        resolved_text = yaml.safe_dump(resolved, sort_keys=False)
         log_name = self._log_name()
-        # config.yaml is the config of run.mcap; a resumed part keeps its own beside its log
-        config_name = ("config.yaml" if self.resume is None
-                       else log_name.replace("run-", "config-").replace(".mcap", ".yaml"))
-        (self.out_dir / config_name).write_text(resolved_text)
-        recorder = Recorder(self.out_dir / log_name, compression=cfg.log.compression,
-                            chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s,
-                            image_format=cfg.log.image_format)
-        vers = versions()
-        recorder.metadata("devstages.run", {
-            "config_name": cfg.name, "seed": str(cfg.seed), "config_yaml": resolved_text,
-            "versions": json.dumps(vers), "resumed": str(self.resume is not None).lower(),
-            "log": log_name, "robot_dir": str(cfg.robot_dir),
-            "robot_sha256": cfg.robot_sha256})
-        try:
-            recorder.attach(cfg.source.name, cfg.source.read_bytes(), "application/yaml", 0)
-        except OSError:
-            pass
-        recorder.attach("config.resolved.yaml", resolved_text.encode(), "application/yaml", 0)
-
+        recorder, vers = self._open_log(log_name)
         started = time.monotonic()
         previous_wall = float(self.resume.summary.get("wall_s", 0.0)) if self.resume else 0.0
         summary: dict = {
@@ -145,23 +124,7 @@ class Scheduler:
                                    "resumed": self.resume is not None})
         save_summary()
         try:
-            for index, entry in enumerate(cfg.stages):
-                if self.resume is not None and index < len(self.resume.passed):
-                    old = dict(self.resume.passed[index], resumed=True)
-                    summary["stages"].append(old)
-                    event("stage_resumed", stage=entry.label, stage_name=entry.stage,
-                          passed=True, metrics=old.get("metrics", {}),
-                          detail={"products": old.get("products", {})})
-                    self.progress.message(f"[{index + 1}/{len(cfg.stages)}] {entry.label}: "
-                                          "passed earlier, products loaded")
-                    continue
-                record = self._run_stage(index, entry, ctx, event, save_summary, summary)
-                if not record["passed"]:
-                    summary["status"] = "failed"
-                    break
-            else:
-                summary["passed"] = True
-                summary["status"] = "passed"
+            self._run_stages(ctx, event, save_summary, summary)
         except KeyboardInterrupt:
             summary["status"] = "interrupted"
             raise
@@ -178,20 +141,57 @@ class Scheduler:
             recorder.close()
         return summary
 
+    def _open_log(self, log_name: str) -> tuple[Recorder, dict]:
+        """The resolved config beside the log, the log opened with its metadata and the config
+        files attached; (recorder, versions)."""
+        cfg = self.cfg
+        resolved = cfg.plain()
+        self._stage_configs = resolved["stages"]
+        resolved_text = yaml.safe_dump(resolved, sort_keys=False)
+        # config.yaml is the config of run.mcap; a resumed part keeps its own beside its log
+        config_name = ("config.yaml" if self.resume is None
+                       else log_name.replace("run-", "config-").replace(".mcap", ".yaml"))
+        (self.out_dir / config_name).write_text(resolved_text)
+        recorder = Recorder(self.out_dir / log_name, compression=cfg.log.compression,
+                            chunk_kib=cfg.log.chunk_kib, flush_s=cfg.log.flush_s,
+                            image_format=cfg.log.image_format)
+        vers = versions()
+        recorder.metadata("devstages.run", {
+            "config_name": cfg.name, "seed": str(cfg.seed), "config_yaml": resolved_text,
+            "versions": json.dumps(vers), "resumed": str(self.resume is not None).lower(),
+            "log": log_name, "robot_dir": str(cfg.robot_dir),
+            "robot_sha256": cfg.robot_sha256})
+        try:
+            recorder.attach(cfg.source.name, cfg.source.read_bytes(), "application/yaml", 0)
+        except OSError:
+            pass
+        recorder.attach("config.resolved.yaml", resolved_text.encode(), "application/yaml", 0)
+        return recorder, vers
+
+    def _run_stages(self, ctx: RunContext, event, save_summary, summary: dict) -> None:
+        """Each stage in order (a resumed run's passed stages kept) until one fails its gate."""
+        cfg = self.cfg
+        for index, entry in enumerate(cfg.stages):
+            if self.resume is not None and index < len(self.resume.passed):
+                old = dict(self.resume.passed[index], resumed=True)
+                summary["stages"].append(old)
+                event("stage_resumed", stage=entry.label, stage_name=entry.stage,
+                      passed=True, metrics=old.get("metrics", {}),
+                      detail={"products": old.get("products", {})})
+                self.progress.message(f"[{index + 1}/{len(cfg.stages)}] {entry.label}: "
+                                      "passed earlier, products loaded")
+                continue
+            record = self._run_stage(index, entry, ctx, event, save_summary, summary)
+            if not record["passed"]:
+                summary["status"] = "failed"
+                return
+        summary["passed"] = True
+        summary["status"] = "passed"
+
     def _run_stage(self, index: int, entry: StageEntry, ctx: RunContext, event, save_summary,
                    summary: dict) -> dict:
         cls = stage_class(entry.stage, self.cfg.stage_table)
-        # metrics, gate and passed are the last attempt's; attempt_history has every attempt
-        record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
-                  "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {},
-                  "config": self._stage_configs[index], "attempt_history": []}
-        rerun_reason = self.resume.rerun.get(index) if self.resume is not None else None
-        if rerun_reason:
-            record["rerun_reason"] = rerun_reason
-            self.progress.message(f"[{index + 1}/{len(self.cfg.stages)}] {entry.label}: "
-                                  f"{rerun_reason}")
-            ctx.recorder.log_line("warning", f"{entry.label}: {rerun_reason}", ctx.time_ns,
-                                  name=entry.label)
+        record = self._stage_record(index, entry, ctx)
         summary["stages"].append(record)
         stage_started = time.monotonic()
         stage_cpu_started = time.process_time()  # beside wall time: a shared machine inflates it
@@ -204,36 +204,9 @@ class Scheduler:
               detail={"index": index, "max_attempts": entry.max_attempts})
         stage = cls(entry.params, ctx)
         for attempt in range(1, entry.max_attempts + 1):
-            ctx.begin(entry.label, entry.stage, index, attempt)
-            self.progress.stage_start(index, len(self.cfg.stages), entry.label, attempt,
-                                      entry.max_attempts)
-            event("attempt_start", stage=entry.label, attempt=attempt)
-            ctx.recorder.log_line("info", f"{entry.label}: attempt {attempt} of "
-                                  f"{entry.max_attempts} starts", ctx.time_ns, name=entry.label)
-            attempt_started = time.monotonic()
-            metrics = self._checked_metrics(cls, entry, stage.run(ctx, attempt))
-            passed, gate_detail, failures = evaluate_gate(entry, metrics)
-            record.update(attempts=attempt, metrics={k: json_number(v)
-                                                     for k, v in metrics.items()},
-                          gate=gate_detail, passed=passed,
-                          wall_s=round(time.monotonic() - stage_started, 3),
-                          cpu_s=round(time.process_time() - stage_cpu_started, 3))
-            record["attempt_history"].append({
-                "attempt": attempt, "passed": passed, "metrics": record["metrics"],
-                "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
-            ctx.recorder.write(f"/{entry.label}/metrics",
-                               {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
-            event("gate", stage=entry.label, attempt=attempt, passed=passed,
-                  metrics=record["metrics"], gate=gate_detail,
-                  wall_s=round(time.monotonic() - attempt_started, 3))
-            verdict = "; ".join(failures) if failures else _gate_text(gate_detail)
-            self.progress.stage_end(entry.label, passed, time.monotonic() - attempt_started,
-                                    verdict)
-            ctx.recorder.log_line("info" if passed else "warning",
-                                  f"{entry.label}: attempt {attempt} "
-                                  f"{'passed' if passed else 'failed'} its gate: {verdict}",
-                                  ctx.time_ns, name=entry.label)
-            if passed:
+            failures = self._run_attempt(stage, cls, index, entry, attempt, ctx, event, record,
+                                         stage_started, stage_cpu_started)
+            if record["passed"]:
                 break
             save_summary()
         if record["passed"]:
@@ -242,18 +215,62 @@ class Scheduler:
                 name: f"{type(ctx.provided[name]).__module__}:{type(ctx.provided[name]).__name__}"
                 for name in record["products"]}
         else:
-            metric, info = next((m, d) for m, d in gate_detail.items() if not d["passed"])
-            threshold = info["min"] if info["min"] is not None and (
-                info["value"] is None or info["value"] < info["min"]) else info["max"]
-            summary["failed"] = {"stage": entry.label, "metric": metric, "value": info["value"],
-                                 "threshold": threshold, "attempts": record["attempts"],
-                                 "reason": "; ".join(failures)}
+            summary["failed"] = _failure(entry.label, record, failures)
         if ctx.world_is_open:  # where a resume of this run sets the clock (continue_clock)
             record["world_steps_end"] = ctx.world.steps_done
         event("stage_end", stage=entry.label, stage_name=entry.stage, passed=record["passed"],
               metrics=record["metrics"], wall_s=record["wall_s"])
         save_summary()
         return record
+
+    def _stage_record(self, index: int, entry: StageEntry, ctx: RunContext) -> dict:
+        """The stage's summary entry before its first attempt (a resume's rerun reason said)."""
+        # metrics, gate and passed are the last attempt's; attempt_history has every attempt
+        record = {"name": entry.label, "stage": entry.stage, "passed": False, "attempts": 0,
+                  "wall_s": 0.0, "metrics": {}, "gate": {}, "products": {},
+                  "config": self._stage_configs[index], "attempt_history": []}
+        rerun_reason = self.resume.rerun.get(index) if self.resume is not None else None
+        if rerun_reason:
+            record["rerun_reason"] = rerun_reason
+            self.progress.message(f"[{index + 1}/{len(self.cfg.stages)}] {entry.label}: "
+                                  f"{rerun_reason}")
+            ctx.recorder.log_line("warning", f"{entry.label}: {rerun_reason}", ctx.time_ns,
+                                  name=entry.label)
+        return record
+
+    def _run_attempt(self, stage, cls, index: int, entry: StageEntry, attempt: int,
+                     ctx: RunContext, event, record: dict, stage_started: float,
+                     stage_cpu_started: float) -> list[str]:
+        """One attempt: run, check its metrics, judge the gate, record and log it; the gate's
+        failures (empty when it passed)."""
+        ctx.begin(entry.label, entry.stage, index, attempt)
+        self.progress.stage_start(index, len(self.cfg.stages), entry.label, attempt,
+                                  entry.max_attempts)
+        event("attempt_start", stage=entry.label, attempt=attempt)
+        ctx.recorder.log_line("info", f"{entry.label}: attempt {attempt} of "
+                              f"{entry.max_attempts} starts", ctx.time_ns, name=entry.label)
+        attempt_started = time.monotonic()
+        metrics = self._checked_metrics(cls, entry, stage.run(ctx, attempt))
+        passed, gate_detail, failures = evaluate_gate(entry, metrics)
+        record.update(attempts=attempt, metrics={k: json_number(v) for k, v in metrics.items()},
+                      gate=gate_detail, passed=passed,
+                      wall_s=round(time.monotonic() - stage_started, 3),
+                      cpu_s=round(time.process_time() - stage_cpu_started, 3))
+        record["attempt_history"].append({
+            "attempt": attempt, "passed": passed, "metrics": record["metrics"],
+            "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
+        ctx.recorder.write(f"/{entry.label}/metrics",
+                           {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
+        event("gate", stage=entry.label, attempt=attempt, passed=passed,
+              metrics=record["metrics"], gate=gate_detail,
+              wall_s=round(time.monotonic() - attempt_started, 3))
+        verdict = "; ".join(failures) if failures else _gate_text(gate_detail)
+        self.progress.stage_end(entry.label, passed, time.monotonic() - attempt_started, verdict)
+        ctx.recorder.log_line("info" if passed else "warning",
+                              f"{entry.label}: attempt {attempt} "
+                              f"{'passed' if passed else 'failed'} its gate: {verdict}",
+                              ctx.time_ns, name=entry.label)
+        return failures
 
     def _checked_metrics(self, cls, entry: StageEntry, metrics: Any) -> dict[str, float]:
         if not isinstance(metrics, dict):
@@ -286,6 +303,15 @@ class Scheduler:
                                 "application/octet-stream", ctx.time_ns)
             event("product", stage=entry.label, detail={"name": name, "file": rel})
         return saved
+
+
+def _failure(label: str, record: dict, failures: list[str]) -> dict:
+    """summary.json's `failed`: the first failing metric of the last attempt's gate."""
+    metric, info = next((m, d) for m, d in record["gate"].items() if not d["passed"])
+    threshold = info["min"] if info["min"] is not None and (
+        info["value"] is None or info["value"] < info["min"]) else info["max"]
+    return {"stage": label, "metric": metric, "value": info["value"], "threshold": threshold,
+            "attempts": record["attempts"], "reason": "; ".join(failures)}
 
 
 def _gate_text(detail: dict) -> str:

@@ -59,7 +59,27 @@ class World:
     def _build(self, scene: SceneConfig, robot: RobotSpec, seed: int, gui: bool,
                stage_seed: int | None = None) -> None:
         """The simulation from scratch; `seed` is the run's (the erred self-model), `stage_seed`
-        (default: `seed`) the noise streams' and the objects' placement jitter."""
+        (default: `seed`) the noise streams' and the objects' placement jitter. The bodies are
+        made in a fixed order (it decides draw order and ids): floor, table, robot, objects,
+        demonstrator, then the visual-only looks."""
+        c = self._client
+        self._reset_physics(scene, gui)
+        drawn_last = DrawnLast()  # the floor's and the table's looks (see DrawnLast)
+        self._floor = add_floor(c, drawn_last)
+        self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
+                                                 robot.table_near_edge_x_m)
+        self._table = add_table(c, self.table, drawn_last) if self.table is not None else None
+        self._load_robot(robot)
+        self._set_cameras(scene, robot)
+        self._set_self_model(scene, seed)
+        self._add_objects(scene)
+        self._callbacks: list[_StateCallback] = []
+        self._attach_parts(scene)
+        drawn_last.make(c)
+        self._seed_rngs(seed if stage_seed is None else stage_seed)
+        self._place_all()
+
+    def _reset_physics(self, scene: SceneConfig, gui: bool) -> None:
         c = self._client
         self._hz = float(scene.physics_hz)
         self.dt_s = 1.0 / self._hz
@@ -70,11 +90,9 @@ class World:
         c.setPhysicsEngineParameter(deterministicOverlappingPairs=1, numSolverIterations=20)
         if gui:
             c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
-        drawn_last = DrawnLast()  # the floor's and the table's looks (see DrawnLast)
-        self._floor = add_floor(c, drawn_last)
-        self.table: Table | None = resolve_table(scene, robot.table_top_z_m,
-                                                 robot.table_near_edge_x_m)
-        self._table = add_table(c, self.table, drawn_last) if self.table is not None else None
+
+    def _load_robot(self, robot: RobotSpec) -> None:
+        c = self._client
         self._body, self._joint_index, self._link_index = load_robot_body(c, robot)
         self._urdf_joints = parse_joints(robot.urdf_path)
         base_pose = np.eye(4)
@@ -83,6 +101,9 @@ class World:
         self._chains: dict[str, KinematicChain] = {}  # the robot's own (possibly erred) model
         self._true_chains: dict[str, KinematicChain] = {}  # the simulated body (truth only)
         self.groups, self._motors = joint_groups(c, self._body, robot, self._joint_index)
+
+    def _set_cameras(self, scene: SceneConfig, robot: RobotSpec) -> None:
+        """Each eye's true intrinsics: the robot's camera unless `scene.image` overrides."""
         self._intrinsics: dict[str, Intrinsics] = {}
         for eye, cam in robot.cameras.items():
             o = scene.image
@@ -90,8 +111,12 @@ class World:
             h = (o.height_px if o and o.height_px else cam.height_px)
             fov = (o.fov_y_deg if o and o.fov_y_deg else cam.fov_y_deg)
             self._intrinsics[eye] = Intrinsics.from_vertical_fov(int(w), int(h), float(fov))
-        self._projection = {eye: rendering.projection_matrix(i, c)
+        self._projection = {eye: rendering.projection_matrix(i, self._client)
                             for eye, i in self._intrinsics.items()}
+
+    def _set_self_model(self, scene: SceneConfig, seed: int) -> None:
+        """The robot's own joints and intrinsics: the true ones, or drawn erred once from the
+        run's seed (scene.model_error)."""
         self._model_joints = self._urdf_joints
         self._model_intrinsics = dict(self._intrinsics)
         if scene.model_error is not None:
@@ -99,18 +124,22 @@ class World:
             self._model_joints = erred_joints(self._urdf_joints, scene.model_error, rng)
             self._model_intrinsics = {eye: erred_intrinsics(i, scene.model_error, rng)
                                       for eye, i in self._intrinsics.items()}
+
+    def _add_objects(self, scene: SceneConfig) -> None:
         self._objects: dict[str, int] = {}
         self._object_specs = {o.name: o for o in scene.objects}
         if len(self._object_specs) != len(scene.objects):
             raise ValueError("scene objects need unique names")
         for spec in scene.objects:
             check_object(spec)
-            self._objects[spec.name] = add_object(c, spec, (0.0, 0.0, -10.0))
+            self._objects[spec.name] = add_object(self._client, spec, (0.0, 0.0, -10.0))
         self._hidden: set[str] = set()
         self._painted: dict[str, str] = {}  # objects recoloured for a trial (experimenter)
-        self._callbacks: list[_StateCallback] = []
-        # on a rebuild (reset) the same objects on the new simulation: whoever holds
-        # world.demonstrator, world.truth or world.experimenter holds a live one
+
+    def _attach_parts(self, scene: SceneConfig) -> None:
+        """The experimenter, the truth and the demonstrator. On a rebuild (reset) the same
+        objects on the new simulation: whoever holds world.demonstrator, world.truth or
+        world.experimenter holds a live one."""
         parts = getattr(self, "_parts", None)
         if parts is None:
             self.experimenter, self.truth = Experimenter(self), Truth(self)
@@ -123,9 +152,6 @@ class World:
                 part.__init__(self)
             if parts[2] is not None:
                 parts[2].__init__(self, scene.demonstrator)
-        drawn_last.make(c)
-        self._seed_rngs(seed if stage_seed is None else stage_seed)
-        self._place_all()
 
     # ---- lifecycle ---------------------------------------------------------------------------
     @classmethod
