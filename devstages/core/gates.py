@@ -4,8 +4,10 @@ what an earlier run stored."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
-from devstages.config.model import StageEntry
+if TYPE_CHECKING:  # a stage entry of the config; gates need only its `gate`
+    from devstages.config.model import StageEntry
 
 
 def json_number(value: float) -> float | None:
