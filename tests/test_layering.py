@@ -24,7 +24,7 @@ DOC = ROOT / "docs" / "ARCHITECTURE.md"
 STDLIB = set(sys.stdlib_module_names)
 
 
-# -- reading the table -----------------------------------------------------------------------------
+# -- reading the table ----------------------------------------------------------------------------
 def parse_layer_table(text: str) -> dict[str, dict]:
     """row name -> {"paths": [...], "may": set of names} from the doc's `| folder | job | may
     import |` table."""
@@ -60,7 +60,7 @@ def row_of(rel_path: str, rows: dict[str, dict]) -> str | None:
     return best
 
 
-# -- reading the code ------------------------------------------------------------------------------
+# -- reading the code -----------------------------------------------------------------------------
 def _type_checking_only(tree: ast.AST) -> set[int]:
     """ids of the nodes inside `if TYPE_CHECKING:` blocks."""
     skip = set()
@@ -175,7 +175,7 @@ def find_cycle(graph: dict[str, set[str]]) -> list[str] | None:
     return None
 
 
-# -- the tests ---------------------------------------------------------------------------------------
+# -- the tests ------------------------------------------------------------------------------------
 ROWS = parse_layer_table(DOC.read_text())
 
 

@@ -248,8 +248,9 @@ def test_grid_keys_are_checked_before_anything_runs(write_config, fake_registry,
     ]
     # --seeds N is not optional (as the issue writes it): how many seeds is the sweep's point
     assert main(["sweep", str(path), "--out", str(out)]) == 2
-    assert capsys.readouterr().err == "devstages: devstages sweep: the following arguments " \
-        "are required: --seeds\n"
+    err = capsys.readouterr().err
+    assert err.startswith("usage: devstages sweep ")
+    assert err.endswith("\ndevstages: the following arguments are required: --seeds\n")
     for extra, expected in cases:
         assert main(["sweep", str(path), "--seeds", "1", "--out", str(out), *extra]) == 2, extra
         err = capsys.readouterr().err
