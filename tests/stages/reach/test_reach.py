@@ -3,7 +3,7 @@ against where the object truly was, and a worse map gives a measurably worse rea
 
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from grasp_fixtures import kinematic_arm_head_map
 
 SCENE = {"table": True, "image": {"width_px": 64, "height_px": 48},
