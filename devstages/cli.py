@@ -90,8 +90,19 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="also run again the runs that crashed (after a fix)")
     sweep.add_argument("--quiet", action="store_true", help="print only the final table")
 
-    bench = sub.add_parser("bench", help="time the quick curriculum and the layers")
+    from devstages.bench.runner import AREAS as BENCH_AREAS  # stdlib only: cheap to import
+
+    bench = sub.add_parser("bench", help="time the curricula and the layers")
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
+    bench.add_argument("--results", type=Path, metavar="FILE.md",
+                       help="also write the figures as a Markdown page: commit, date (UTC), "
+                       "machine, and each figure under the command that measures it again "
+                       "(docs/results.md is this page for the full bench; written only when "
+                       "asked)")
+    bench.add_argument("--area", action="append", metavar="NAME",
+                       choices=[m.rsplit(".", 1)[1] for m in BENCH_AREAS],
+                       help="time only this layer's figures, no curricula (repeatable): "
+                       + ", ".join(m.rsplit(".", 1)[1] for m in BENCH_AREAS))
     bench.add_argument("--config", type=Path, default=None,
                        help="curriculum to time (default: configs/quick.yaml, pathway.yaml, "
                        "pathway_realistic.yaml and pathway_noisiest.yaml)")

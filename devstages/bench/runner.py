@@ -83,33 +83,86 @@ DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml",
                      "pathway_noisiest.yaml")
 
 
-def collect(config: Path | None, areas: bool = True) -> dict[str, float]:
-    figures: dict[str, float] = {}
+def area_name(module_name: str) -> str:
+    return module_name.rsplit(".", 1)[1]
+
+
+def _shown(path: Path) -> str:
+    """The config path as a user would type it: relative to the working directory when inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
+
+
+def area_command(module_name: str) -> str:
+    # the reaching area times the short study when DEVSTAGES_BENCH_QUICK is set
+    env = "DEVSTAGES_BENCH_QUICK=1 " if os.environ.get("DEVSTAGES_BENCH_QUICK") else ""
+    return f"{env}devstages bench --area {area_name(module_name)}"
+
+
+def collect_groups(config: Path | None, areas: bool = True,
+                   only_areas: tuple[str, ...] = ()) -> list[tuple[str, dict[str, float]]]:
+    """Each measured figure under the `devstages` command line that measures it again alone."""
+    groups: list[tuple[str, dict[str, float]]] = []
     configs = [config] if config else [REPO_ROOT / "configs" / name for name in DEFAULT_CURRICULA]
-    for path in configs:
-        figures.update(curriculum_figures(path))
-    figures.update(noise_ratios(figures))
+    curricula: dict[str, float] = {}
+    for path in configs if not only_areas else ():
+        figures = curriculum_figures(path)
+        groups.append((f"devstages bench --config {_shown(path)} --curricula-only", figures))
+        curricula.update(figures)
+    ratios = noise_ratios(curricula)
+    if ratios:
+        groups.append(("devstages bench --curricula-only", ratios))
     for module_name in AREAS if areas else ():
+        if only_areas and area_name(module_name) not in only_areas:
+            continue
         try:
             module = importlib.import_module(module_name)
         except ModuleNotFoundError:
             continue
         started = time.perf_counter()
-        figures.update(module.figures())
-        figures[f"bench_{module_name.rsplit('.', 1)[1]}_wall_s"] = time.perf_counter() - started
+        figures = dict(module.figures())
+        figures[f"bench_{area_name(module_name)}_wall_s"] = time.perf_counter() - started
+        groups.append((area_command(module_name), figures))
+    return groups
+
+
+def collect(config: Path | None, areas: bool = True) -> dict[str, float]:
+    figures: dict[str, float] = {}
+    for _, group in collect_groups(config, areas):
+        figures.update(group)
     return figures
 
 
+def _invocation(args) -> str:
+    parts = ["devstages bench"]
+    if args.config:
+        parts.append(f"--config {_shown(args.config)}")
+    if getattr(args, "curricula_only", False):
+        parts.append("--curricula-only")
+    parts += [f"--area {name}" for name in getattr(args, "area", None) or ()]
+    parts.append(f"--results {args.results}")
+    return " ".join(parts)
+
+
 def main(args) -> int:
-    figures = collect(args.config, areas=not getattr(args, "curricula_only", False))
+    from devstages.bench.results_page import machine_info, write_results
+
+    groups = collect_groups(args.config, areas=not getattr(args, "curricula_only", False),
+                            only_areas=tuple(getattr(args, "area", None) or ()))
+    figures = {name: value for _, group in groups for name, value in group.items()}
     machine = {"python": platform.python_version(), "cpus": os.cpu_count(),
                "machine": platform.machine()}
-    width = max(len(k) for k in figures)
+    width = max((len(k) for k in figures), default=0)
     print(f"devstages bench on {machine['cpus']} CPU(s), Python {machine['python']}")
     for name, value in figures.items():
         print(f"  {name.ljust(width)}  {value:.4g}")
     if args.out:
         Path(args.out).write_text(json.dumps({"machine": machine, "figures": figures},
                                              indent=2) + "\n")
+    if getattr(args, "results", None):
+        write_results(Path(args.results), groups, machine_info(), invocation=_invocation(args))
+        print(f"results page: {args.results}")
     sys.stdout.flush()
     return 0
