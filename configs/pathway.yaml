@@ -1,13 +1,14 @@
-# Table 1 of the seed (RobotCub D5.2, IST's developmental pathway), each stage gated.
+# Table 1 of RobotCub D5.2 (IST's developmental pathway), each stage gated.
 # Level 1, self-awareness: the robot verges its eyes on a target and pursues it, then babbles its
 # arm while foveating its hand and learns the bidirectional arm-head map. Level 2, world
 # awareness: it maps the objects on the table, reaches for them open loop, and grasps them under
 # visual control. Level 3, imitation: it watches the demonstrator across the table move objects
-# around and describes the task by its key points (seed 4.3), then plays the reaching-imitation
-# game in turns: it predicts the goal of the demonstrator's reach and reaches for it too (seed
-# 2.6, section 3); last, it reproduces each watched task with its own objects on its side of the
-# table (seed 4.3). Under configs/pathway_realistic.yaml and configs/pathway_noisiest.yaml: see
-# the README's "Realistic sensing" for the seeds measured.
+# around and describes the task by its key points (D5.2 section 4.3), then plays the
+# reaching-imitation game in turns: it predicts the goal of the demonstrator's reach and reaches
+# for it too (D5.2 sections 2.6 and 3); last, it reproduces each watched task with its own
+# objects on its side of the table (D5.2 section 4.3). configs/pathway_realistic.yaml and
+# configs/pathway_noisiest.yaml run the same under realistic sensing; docs/results.md has the
+# measured figures.
 name: pathway
 seed: 0
 robot: baltazar
@@ -57,7 +58,7 @@ stages:
       target_found_rate: {min: 0.9}   # the errors above are over what was found: most must be
       hand_found_rate: {min: 0.9}
     max_attempts: 2
-  # level 2, world awareness (seed section 4.2): the near-space map. 15 random scenes of 3-6
+  # level 2, world awareness (D5.2 section 4.2): the near-space map. 15 random scenes of 3-6
   # objects (about 65 objects) are mapped and scored, then the configured scene is mapped and
   # handed to the reaching stages
   - stage: near_space_map
@@ -84,10 +85,11 @@ stages:
       grasp_success_rate: {min: 0.9}
       grasp_gain_over_open_loop: {min: 0.05}   # better than open loop, paired
     max_attempts: 1
-  # level 3, imitation (seed 4.3, Figure 9): watch the demonstrator move the objects around (5
-  # demonstrations x 3 moves, ~225 frames each, the hand passing in front of objects), track them
-  # and the hand with Kalman filters, mark the task points online and describe each by the
-  # objects' relations from both sides of the table (the task_description product)
+  # level 3, imitation (D5.2 section 4.3, Figure 9): watch the demonstrator move the objects
+  # around (5 demonstrations x 3 moves, ~225 frames each, the hand passing in front of
+  # objects), track them and the hand with Kalman filters, mark the task points online and
+  # describe each by the objects' relations from both sides of the table (the task_description
+  # product)
   - stage: observe_task
     params: {demonstrations: 5, moves: 3}
     gate:
@@ -96,19 +98,19 @@ stages:
       relation_accuracy: {min: 0.95}
       track_id_switches: {max: 0}
     max_attempts: 1                   # a retry would only re-measure
-  # the reaching-imitation game (seed 2.6, section 3): 20 randomized demonstrations (layouts,
+  # the reaching-imitation game (D5.2 sections 2.6 and 3): 20 randomized demonstrations (layouts,
   # speeds, curved paths, goal switches); the robot predicts the goal from its eyes, waits for
   # its turn and reaches for it with the multimodal VITE controller
   - stage: imitate_reach
     params: {rounds: 20, predictor: nearest, response: turn}
     gate:
-      goal_accuracy: {min: 0.95}        # the seed's nearest-target rule, final decisions
+      goal_accuracy: {min: 0.95}        # D5.2's nearest-target rule, final decisions
       decision_time_frac: {max: 0.8}    # median final decision / reach duration
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
-  # imitation of tasks (seed 4.3): reproduce each described demonstration with the robot's own
-  # objects on its side of the table (the same relations at every key point from the
+  # imitation of tasks (D5.2 section 4.3): reproduce each described demonstration with the
+  # robot's own objects on its side of the table (the same relations at every key point from the
   # demonstrator's point of view, the demonstrated displacement for a step that changed no
   # ordering): pick by visual servoing and reflex grasp, place by carry / lower / open /
   # retract, check by re-mapping; in turns with the demonstrator

@@ -4,7 +4,7 @@
 # world.camera_intrinsics) come from an erred copy drawn once per run from the run's seed.
 # The amounts (each the half-width of a uniform draw) put baltazar's eye cameras 2-8 mm and
 # 0.1-0.6 deg, and its hand marker 3-9 mm and 0.1-0.8 deg, away from where its model says they
-# are at home posture (measured over seeds 0-9); 1 deg is about 1.6 px at 128x96. Stereo depth
+# are at home posture (over the draws of many seeds); 1 deg is about 1.6 px at 128x96. Stereo depth
 # from the erred head model (the vergence fixation point) is then off by about 8 % of the
 # distance on average (median 2.6 cm, 90th percentile 11 cm over 0.2-0.8 m): the pixels stay
 # exact, the robot's 3-D beliefs do not.

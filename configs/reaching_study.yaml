@@ -1,8 +1,8 @@
-# The seed's section 2.4 study of the EPFL reaching controller (Figures 2-5), on the HOAP-2 arm.
+# D5.2's section 2.4 study of the EPFL reaching controller (Figures 2-5), on the HOAP-2 arm.
 # Five controllers (angular, Cartesian = classical pseudo-inverse, multimodal, multimodal + rest
 # position, multimodal + adaptive weights) execute the same movements in pybullet, each until the
 # simulated hand has settled; the smoothness figures are measured on the simulated hand every
-# control step (12.5 ms = 3 physics steps). The gate is the seed's claims (claims table in the
+# control step (12.5 ms = 3 physics steps). The gate is D5.2's claims (claims table in the
 # run folder: reaching_study_claims.md); the run exits 1 naming a claim that does not hold.
 name: reaching_study
 seed: 0
@@ -50,7 +50,7 @@ stages:
       switch_trials: 3
       switch_step: 60
       switch_controller: adaptive
-    gate:                         # the seed's claims, one 0/1 metric each (claims.py)
+    gate:                         # D5.2's claims, one 0/1 metric each (claims.py)
       claim_cartesian_jerkiest_boundary: {min: 1}
       claim_angular_smoothest_joints_boundary: {min: 1}
       claim_angular_longer_paths_centre: {min: 1}

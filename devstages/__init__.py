@@ -5,8 +5,8 @@ import os as _os
 __version__ = "0.1.0"
 
 # One BLAS thread unless the user says otherwise: multi-threaded BLAS sums in another order, so
-# the same config and seed gave different metrics (27 of quick.yaml's 101) on machines with
-# different core counts. This takes effect only if numpy is not imported yet (the CLI imports
+# the same config and seed would give different metrics on machines with different core
+# counts. This takes effect only if numpy is not imported yet (the CLI imports
 # devstages first; tests/conftest.py sets the same variables).
 BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                          "BLIS_NUM_THREADS", "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")

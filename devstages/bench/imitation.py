@@ -1,7 +1,7 @@
 """Bench figures for the reaching-imitation game (`imitate_reach`): wall time per round, images,
 and the paired comparison of the two goal predictors on the same demonstrations.
 
-The stage runs once at its defaults (20 rounds, the seed's predictor acting, turn-taking) in the
+The stage runs once at its defaults (20 rounds, D5.2's predictor acting, turn-taking) in the
 pathway's scene (three targets, the demonstrator across the table); then the same
 demonstrations are replayed with the robot anticipating (starting before the end of the
 demonstration), which shows what the turn-taking costs in response time.

@@ -2,8 +2,8 @@
 
 It times whole runs of configs/quick.yaml, configs/pathway.yaml, configs/pathway_realistic.yaml
 (the same pathway under encoder and pixel noise and an erred self-model) and
-configs/pathway_noisiest.yaml (the top of the noise range: the issue allows noise at most 2x the
-clean time, so both ratios are reported), each of their stages (wall and CPU time,
+configs/pathway_noisiest.yaml (the top of the noise range: noise should cost at most 2x the clean
+time, so both ratios are reported), each of their stages (wall and CPU time,
 stereo pairs rendered), their log sizes, and asks each
 area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
 """

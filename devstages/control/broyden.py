@@ -1,9 +1,9 @@
-"""Uncalibrated visual servoing with a Broyden-estimated image Jacobian (seed section 4.2).
+"""Uncalibrated visual servoing with a Broyden-estimated image Jacobian (D5.2 section 4.2).
 
 The image Jacobian J relates arm joint changes dtheta to changes dy of the hand's image positions
 (both eyes stacked: y = (u_left, v_left, u_right, v_right), px). It is never computed from a
 camera or arm model: it is estimated online from the moves the arm makes (Jaegersand; Hosoda and
-Asada), with the seed's rank-one Broyden update
+Asada), with D5.2's rank-one Broyden update
 
     J(t+1) = J(t) + alpha (dy - J(t) dtheta) dtheta^T / (dtheta^T dtheta)
 
@@ -35,7 +35,7 @@ LAWS = ("exponential", "linear")
 
 def broyden_update(jacobian, dtheta, dy, alpha: float = 0.5, *,
                    min_step: float = 1e-9) -> np.ndarray:
-    """The seed's Broyden update; a move shorter than `min_step` carries no information."""
+    """D5.2's Broyden update; a move shorter than `min_step` carries no information."""
     jacobian = np.asarray(jacobian, dtype=float)
     dtheta = np.asarray(dtheta, dtype=float).reshape(-1)
     dy = np.asarray(dy, dtype=float).reshape(-1)

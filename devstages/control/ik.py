@@ -1,6 +1,6 @@
 """Inverse kinematics for the joint-space VITE target: inside the joint limits, nearest the posture.
 
-The seed's joint VITE needs a joint-space target theta_T with K(theta_T) = x_T. A redundant arm has
+D5.2's joint VITE needs a joint-space target theta_T with K(theta_T) = x_T. A redundant arm has
 a whole manifold of such postures; like Hersch's FindNearestPosition we take the one nearest the
 current posture (Euclidean in joint space), subject to the joint limits:
 

@@ -1,4 +1,4 @@
-"""The EPFL multimodal reaching controller (seed section 2.3): two VITEs made coherent each step.
+"""The EPFL multimodal reaching controller (D5.2 section 2.3): two VITEs made coherent each step.
 
 One VITE runs in joint space (towards theta_T from `nearest_ik`), one in Cartesian space (towards
 x_T). Each control step both propose a desired point; eq. 3 picks the posture closest to both in
@@ -11,7 +11,7 @@ Weights, in SI so that every cost term is in m^2:
   the hand: upper arm + forearm for the shoulder, forearm for SHR and EB on HOAP-2);
 - W^x = kappa * I, with kappa the dimensionless *Cartesian influence* (kappa = 1: a joint rotation
   and the hand displacement it causes cost the same).
-Controllers (the five of the seed's Figures 2 and 3):
+Controllers (the five of D5.2's Figures 2 and 3):
 - angular:    W^x = 0 (theta follows the joint VITE);
 - cartesian:  W^theta = 0, the classical pseudo-inverse dtheta = J^+ dx_d (minimum norm);
 - multimodal: eq. 3 with kappa;
@@ -39,7 +39,7 @@ CONTROLLERS = ("angular", "cartesian", "multimodal", "rest", "adaptive")
 # --- the coherence step ---------------------------------------------------------------------
 
 def coherence_step(jac, dtheta_d, dx_d, w_theta, w_x) -> np.ndarray:
-    """Seed eq. 3: dtheta = (W^th + J^T W^x J)^-1 (J^T W^x dx_d + W^th dtheta_d), diagonal weights.
+    """D5.2 eq. 3: dtheta = (W^th + J^T W^x J)^-1 (J^T W^x dx_d + W^th dtheta_d), diagonal weights.
 
     W^x = 0 gives dtheta_d (pure angular). W^theta = 0 is degenerate for a redundant arm (the null
     space is free); it is resolved as the classical minimum-norm pseudo-inverse J^+ dx_d. Note the
@@ -86,7 +86,7 @@ def cartesian_limit_step(jac, dtheta_d, dx_d, w_theta=None) -> np.ndarray:
 
 
 def rest_coherence_step(jac, dtheta_d, dx_d, w_theta, w_x, w_rest, theta, theta_rest) -> np.ndarray:
-    """Seed eq. 4 linearised like eq. 3: the extra cost (theta+dtheta-theta_r)^T W^r (...) gives
+    """D5.2 eq. 4 linearised like eq. 3: the extra cost (theta+dtheta-theta_r)^T W^r (...) gives
 
     dtheta = (W^th + J^T W^x J + W^r)^-1 (J^T W^x dx_d + W^th dtheta_d + W^r (theta_r - theta)).
     """
@@ -111,7 +111,7 @@ def adaptive_factor(theta, lower, upper) -> np.ndarray:
 def default_levers_m(chain) -> np.ndarray:
     """Per-joint lever: the length of the chain from joint i's origin to the tip at mid-range.
 
-    A rough, robot-independent default; configs can give the seed's values (HOAP-2: l1+l2 for the
+    A rough, robot-independent default; configs can give D5.2's values (HOAP-2: l1+l2 for the
     shoulder, l2 for SHR and EB).
     """
     q_mid = 0.5 * (np.asarray(chain.lower, float) + np.asarray(chain.upper, float))
@@ -146,7 +146,7 @@ class MultimodalReacher:
 
     Usage: `start(q_now, target)`, then `step()` once per control period, sending the returned
     joint command to the arm. `set_target` may be called at any time: the VITE states (and so the
-    velocity) carry over, which is what keeps a target switch smooth (seed Figure 5).
+    velocity) carry over, which is what keeps a target switch smooth (D5.2 Figure 5).
     """
 
     def __init__(self, chain, gains: ReachingGains, *, levers_m=None, rest_posture_rad=None,

@@ -1,4 +1,5 @@
-"""The grasping hand posture and the reflex grasp (seed section 4.2: "the hand closing after touch").
+"""The grasping hand posture and the reflex grasp (D5.2 section 4.2: "the hand closing after
+touch").
 
 `GraspFamily`: the arm postures a grasp uses, a 3-D family so that visual servoing has as many
 joints to drive as the hand has positions to reach. Three *servo joints* (shoulder flexion,
@@ -158,7 +159,7 @@ class GraspFamily:
               tolerance_m: float = 2e-4) -> tuple[np.ndarray, float]:
         """Servo-joint values putting the (model) palm centre at target_m; returns (servo, error).
         Gauss-Newton on a Jacobian measured once by finite differences through the wrist
-        solution, then carried by Broyden's rank-one update (the seed's rule for the image
+        solution, then carried by Broyden's rank-one update (D5.2's rule for the image
         Jacobian) from each step's own move; measured again when a step made no progress. A
         finite-difference Jacobian costs three more wrist solves per step: on a 12 x 20 grid of
         table targets the secant version takes 36 % less CPU, with the same targets solved."""

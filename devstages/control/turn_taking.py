@@ -1,4 +1,4 @@
-"""Turn-taking (seed section 3: imitation as communication): whose turn it is, seen from the eyes.
+"""Turn-taking (D5.2 section 3: imitation as communication): whose turn it is, seen from the eyes.
 
 `PartnerWatcher` follows the partner's tracked hand (position and Kalman velocity, the robot's
 own estimates) through the phases of its turn:
@@ -23,7 +23,7 @@ window's mean (0.3 s of frames: its depth noise is a third) so that a hand half-
 the sight is not taken to be at rest. Without `view_from_m`, plain distances.
 
 `TurnPolicy` says when the robot may act: `turn` waits for the partner's `turn_end` (the game of
-turns), `anticipate` acts on the first goal decision (the seed's "start his movement before the
+turns), `anticipate` acts on the first goal decision (D5.2's "start his movement before the
 end of the demonstration", overlapping the partner's turn by design).
 A module of its own so every imitation stage (reaching, tasks) plays the same game.
 """

@@ -1,4 +1,5 @@
-"""VITE (seed eq. 1), the discrete per-control-step form of Hersch's code, with an optional GO signal.
+"""VITE (D5.2 eq. 1), the discrete per-control-step form of Hersch's code, with an optional GO
+signal.
 
 Eq. 1, r'' = alpha(-r' + beta(r_T - r)), is integrated with the time unit equal to one control
 step (semi-implicit Euler, as in Hersch's ViteAngle/ViteCart):

@@ -5,7 +5,7 @@ What the robot uses: rendered eye images (colour blobs), its joint readings, its
 wrong) kinematic chains, the arm-head map, and its touch sensors. Ground truth is read only in the
 `_setup_trial*` and `_score*` functions.
 
-The open-loop reach (the seed's crude reach, no correction): the object is foveated; its head
+The open-loop reach (D5.2's crude reach, no correction): the object is foveated; its head
 coordinates go through the arm-head map to the posture that would put the hand *marker* on it;
 the robot's own kinematics of that posture says where, in its own model's frame, that is
 (`target_m`): learned in joint space, so a wrong stereo depth does not enter. The palm, not the

@@ -1,4 +1,4 @@
-"""The visual servo of a grasp (seed 4.2): uncalibrated, closed loop, on the hand marker's
+"""The visual servo of a grasp (D5.2 section 4.2): uncalibrated, closed loop, on the hand marker's
 pixel positions in both eyes, with the Broyden-refined image Jacobian over the grasp family's
 three servo joints. One instance per bench: its `memory` (the `image_jacobian` product) keeps
 improving across trials and across the stages that grasp (visual_grasp, imitate_task)."""
@@ -173,7 +173,7 @@ class VisualServo:
         """Reach the pre-grasp point (the arm-head map), servo, reflex; after a grasp the hand
         felt fail (no touch, jaws that closed on nothing, or nothing between them after the lift)
         withdraw, foveate the object again (it may have rolled) and restart, up to `attempts`
-        grasps: the seed's infant "restarts the grasp". Returns the first servo's figures, the
+        grasps: D5.2's infant "restarts the grasp". Returns the first servo's figures, the
         first close's, and `attempts`, `grasp_touched` (the last grasp touched and lifted
         something: what to score) and `held_felt`."""
         bench, world = self.bench, ctx.world

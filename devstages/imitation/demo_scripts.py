@@ -4,7 +4,7 @@ A task: objects laid out where the demonstrator can reach them, then `n_moves` m
 object, place it elsewhere, hand back to rest, hold the pose a moment, as a person showing a
 task does). Every move but one changes some ordering of the objects ("A left of B" becomes "B
 left of A"); one move, at a random place in the sequence, changes no ordering, only distances
-(seed Figure 9, third to fourth image). Layouts keep every pair clearly ordered or clearly level
+(D5.2 Figure 9, third to fourth image). Layouts keep every pair clearly ordered or clearly level
 (away from the relation margin), so a relation is a fact of the task, not a coin toss.
 """
 

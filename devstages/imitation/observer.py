@@ -1,4 +1,4 @@
-"""Watching a demonstration online, frame by frame, from the two eye images (seed 4.3).
+"""Watching a demonstration online, frame by frame, from the two eye images (D5.2 section 4.3).
 
 Per frame: every palette blob and the skin in each eye; same-coloured blobs paired across the
 eyes by how nearly their rays meet, and triangulated with the robot's own eye poses; the hand's

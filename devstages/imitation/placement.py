@@ -1,7 +1,7 @@
 """Where to put the robot's own objects so that a described task point holds on its side of the
-table (seed 4.3: "the imitation task will proceed in order to have the same spatial relations. In
-case the demonstrator has made a movement and there is no difference in the ordering of objects,
-the robot will mimic the absolute spatial positions").
+table (D5.2 section 4.3: "the imitation task will proceed in order to have the same spatial
+relations. In case the demonstrator has made a movement and there is no difference in the ordering
+of objects, the robot will mimic the absolute spatial positions").
 
 Plain numpy, no world: a task point's relations (from one viewer of the task description) become
 the *slots* of `relations.ordering_slots` (each pair's left/right and near/far sign, each triple's

@@ -1,4 +1,4 @@
-"""Spatial relations between objects on the table, as a viewer sees them (seed 4.3).
+"""Spatial relations between objects on the table, as a viewer sees them (D5.2 section 4.3).
 
 "The task is then codified by having objects with their physical properties (shape and color)
 and their spatial relations (A between B and C; A right of B or A left of B)." Relations depend
@@ -7,7 +7,7 @@ frame, where the robot faces +x and +y is its left). The demonstrator sitting ac
 faces the robot (yaw pi): its left is the robot's right, and what is farther from the robot is
 in front of the demonstrator. A demonstrator at the robot's right facing across it (yaw pi/2)
 has its left towards the robot: "A left of B" for it is "A in front of B" (nearer) for the
-robot, the seed's "the blue object is on the left of the demonstrator, but it is in front of
+robot, D5.2's "the blue object is on the left of the demonstrator, but it is in front of
 me".
 
 Along each axis a pair is ordered only when separated by at least `margin_m`; closer pairs are
@@ -138,7 +138,7 @@ def slots_from_coordinates(lateral: dict, depth: dict, margin_m: float,
 
 def orderings_equal(before: dict[str, np.ndarray], after: dict[str, np.ndarray],
                     viewer: Viewer, margin_m: float) -> bool:
-    """True when no relation changed: a move that changed only distances (seed Figure 9, third
+    """True when no relation changed: a move that changed only distances (D5.2 Figure 9, third
     to fourth image), which the robot must then imitate by absolute positions."""
     return ordering_slots(before, viewer, margin_m) == ordering_slots(after, viewer, margin_m)
 

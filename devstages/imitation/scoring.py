@@ -52,9 +52,9 @@ class DemoScore:
     false_positives: int = 0
     required_states: int = 0
     delays: list = field(default_factory=list)
-    relations_correct: int = 0  # the seed's relations: left of / right of / between
+    relations_correct: int = 0  # D5.2's relations: left of / right of / between
     relations_judged: int = 0
-    depth_correct: int = 0  # in front of / behind (ours, not the seed's)
+    depth_correct: int = 0  # in front of / behind (ours, not D5.2's)
     depth_judged: int = 0
     kinds_correct: int = 0
     kinds_judged: int = 0

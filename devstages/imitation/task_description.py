@@ -1,6 +1,6 @@
 """The product of `observe_task`: each demonstrated task as objects and key points.
 
-Seed 4.3: the task "is codified by having objects with their physical properties (shape and
+D5.2 section 4.3: the task "is codified by having objects with their physical properties (shape and
 color) and their spatial relations"; "in case the demonstrator has made a movement and there is
 no difference in the ordering of objects, the robot will mimic the absolute spatial positions".
 So every key point after the first is a step of kind `relational` (some relation changed) or

@@ -1,4 +1,4 @@
-"""The online task-point detector of seed 4.3.
+"""The online task-point detector of D5.2 section 4.3.
 
 "The algorithm will mark every point in the trajectories of the objects that satisfy the
 following constraints: all objects are static, the hand is not moving and the hand is not

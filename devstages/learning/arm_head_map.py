@@ -1,4 +1,4 @@
-"""The bidirectional arm-head map (seed section 4.1), learned from self-observation.
+"""The bidirectional arm-head map (D5.2 section 4.1), learned from self-observation.
 
 Representations (why these):
 - Head side: the head is redundant (neck and eyes share pan and tilt), so a head posture is

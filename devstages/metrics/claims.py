@@ -74,7 +74,7 @@ class ClaimsTable:
     def to_markdown(self) -> str:
         lines = [f"# {self.title}" if self.title else "# Claims", "",
                  f"{self.held} of {self.total} gated claims hold.", "",
-                 "| claim | seed's words | measure | value | interval | holds |",
+                 "| claim | paper's words | measure | value | interval | holds |",
                  "|---|---|---|---|---|---|"]
         for r in self.rows:
             verdict = ("yes" if r.holds else "**NO**") if r.gated else "reported"

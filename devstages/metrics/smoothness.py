@@ -1,6 +1,6 @@
 """Smoothness of a sampled hand trajectory: integral of squared jerk, path ratio, min-jerk bound.
 
-The integral of squared jerk (ISJ) is what the seed uses to rank its controllers (Figure 4). On a
+The integral of squared jerk (ISJ) is what D5.2 uses to rank its controllers (Figure 4). On a
 sampled trajectory it depends on the sampling step: a step of acceleration (VITE's onset, a target
 switch) gives one jerk sample of size da/dt, so its contribution grows like 1/dt (FACTS.md).
 Always compare ISJ values computed at the same, stated `dt_s` with the same onset handling.

@@ -1,5 +1,5 @@
 """Disparity channels: depth segmentation by comparing the two eye images at several disparities
-(seed section 4.1: "segment objects at different depths, by computing the disparity between
+(D5.2 section 4.1: "segment objects at different depths, by computing the disparity between
 images using different disparity channels").
 
 Each channel is one disparity hypothesis. The eyes verge and tilt, so their images are not

@@ -1,9 +1,10 @@
-"""Predicting the goal of a demonstrator's reach from the tracked hand and targets (seed 2.6).
+"""Predicting the goal of a demonstrator's reach from the tracked hand and targets (D5.2
+section 2.6).
 
 Two predictors with one interface, so a stage can run both on the same tracks (a paired
 comparison) and let one of them act:
 
-- `NearestTargetPredictor`, the seed's: "the simplest and most robust being choosing, after the
+- `NearestTargetPredictor`, D5.2's: "the simplest and most robust being choosing, after the
   movement is well engaged, the target closest to the hand of the demonstrator ... If the
   distance from the hand to the closest target is below a given threshold, the robot reaches for
   this target." Engaged = the hand has moved `engage_m` from where its movement started.
@@ -66,7 +67,7 @@ class _Base:
 
 @dataclass
 class NearestTargetPredictor(_Base):
-    """Seed 2.6: once engaged, the closest target, when it is nearer than `threshold_m`."""
+    """D5.2 section 2.6: once engaged, the closest target, when it is nearer than `threshold_m`."""
 
     threshold_m: float = 0.15
     name: str = "nearest"
@@ -139,7 +140,7 @@ class DirectionPredictor(_Base):
 
 
 def make_predictor(name: str, *, threshold_m: float, engage_m: float, **direction):
-    """A predictor by name ('nearest': the seed's, 'direction': the posterior)."""
+    """A predictor by name ('nearest': D5.2's, 'direction': the posterior)."""
     if name == "nearest":
         return NearestTargetPredictor(engage_m=engage_m, threshold_m=threshold_m)
     if name == "direction":

@@ -1,7 +1,7 @@
 """Many objects and one hand, each with a constant-velocity Kalman filter (filterpy), identities
 kept through occlusion.
 
-Seed 4.3: "every object can have three movement states: static, moving and being moved. When
+D5.2 section 4.3: "every object can have three movement states: static, moving and being moved. When
 an object is moving its velocity profile can be predicted with Newtonian dynamics, when being
 moved, it has the same velocity as the hand." The prediction follows the state: a static track
 holds still (so a hand passing in front does not make it drift), a moving one coasts on its

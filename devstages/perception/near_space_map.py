@@ -1,4 +1,4 @@
-"""The near-space map (seed section 4.2, Figure 8 left): the objects the robot has found around
+"""The near-space map (D5.2 section 4.2, Figure 8 left): the objects the robot has found around
 it, memorised in head (proprioceptive) coordinates.
 
 Why head coordinates: the robot re-foveates an object by driving its head back to the posture

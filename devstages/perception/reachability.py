@@ -1,4 +1,4 @@
-"""Is a point inside the region the arm-head map covers? (reachable / not, seed section 4.2:
+"""Is a point inside the region the arm-head map covers? (reachable / not, D5.2 section 4.2:
 "It is very useful to know where an object is and whether or not it can be grasped.")
 
 The robot only knows where its hand has been while it babbled: the postures of the babbling

@@ -1,5 +1,5 @@
-"""Colour regions of one eye image: the 'different objects have different colours' half of the
-seed's near-space segmentation (section 4.2, Figure 8 left).
+"""Colour regions of one eye image: the 'different objects have different colours' half of D5.2's
+near-space segmentation (section 4.2, Figure 8 left).
 
 Pixels are labelled by chromaticity against a palette (the (r, g) chromaticity of `blobs.py`, so
 shading does not change the label), cleaned by a morphological opening (pixel noise makes isolated false pixels),

@@ -8,7 +8,7 @@ Cues a small image still carries (the object is 10-20 px across at the fovea):
 - a cylinder is a flat-shaded top ellipse over a side whose brightness varies across it:
   elongated in the image when upright (moment ellipse axis ratio well below 1).
 The classifier is a two-question rule on these features; "unknown" when the region is too small
-to tell. It is measured (shape accuracy) but not gated: the seed names colours, not shapes.
+to tell. It is measured (shape accuracy) but not gated: D5.2 names colours, not shapes.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def classify_shape(mask: np.ndarray, image: np.ndarray, *, min_area_px: int = 20
     """("sphere" | "box" | "cylinder" | "unknown", features).
 
     The thresholds were read off the features of foveated objects in random scenes of the
-    pathway's pool (128x96 images, seeds 0-2); shape accuracy is measured, not gated.
+    pathway's pool (128x96 images, several seeds); shape accuracy is measured, not gated.
     """
     feats = {**silhouette_features(mask), **shading_features(mask, image)}
     if int(mask.sum()) < min_area_px:

@@ -4,8 +4,8 @@ The disparity channels map every left pixel into the right image through the rob
 model. The eyes share one tilt, so a head whose eye cameras sit a fraction of a degree askew
 (pathway_realistic's, any real robot's) sees a point 1-3 px higher in one eye than the model
 predicts, wherever it looks. Slanted outlines then fit best at the wrong disparity, and an
-object splits into a 'ghost' part a few pixels of disparity nearer (seed 5: near objects mapped
-twice, 6 cm apart in depth). No eye movement removes the offset; the robot measures it.
+object splits into a 'ghost' part a few pixels of disparity nearer (near objects are then mapped
+twice, centimetres apart in depth). No eye movement removes the offset; the robot measures it.
 
 Evidence, independent of the disparity channels it is meant to correct: a colour that makes
 exactly one region in each eye, clear of the image border, is one object seen by both eyes.

@@ -1,5 +1,5 @@
-"""Several coloured things tracked at once in 3-D from the two eye images (seed 2.6: "a stereovision
-system tracks the hand of the demonstrator as well as the two potential targets").
+"""Several coloured things tracked at once in 3-D from the two eye images (D5.2 section 2.6:
+"a stereovision system tracks the hand of the demonstrator as well as the two potential targets").
 
 Each thing has a colour; in every control step its blob is found in both images, the two
 centroids are triangulated through the head's own kinematics (`HeadModel`, from the read joints,

@@ -163,7 +163,7 @@ class World:
         clock and the state callbacks carry on. Rebuilt, not teleported back: Bullet keeps
         state a teleport does not clear (contact caches, sleeping bodies), so a stage after a
         reset would depend on what ran before it, and a resumed stage would not repeat the one
-        of the run from scratch (quick.yaml: 29 of 287 metrics differed)."""
+        of the run from scratch."""
         steps, callbacks = self._steps, self._callbacks
         self._build(self.scene, self.robot, self._run_seed, self._gui, stage_seed=int(seed))
         self._steps, self._callbacks = steps, callbacks

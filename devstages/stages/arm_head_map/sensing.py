@@ -70,7 +70,7 @@ class HandSensing:
         reads are free, images are not) and averaged, the blob centroids averaged over as many
         images as the learned centroid scatter needs (one when sensing is exact), then both
         rays triangulated with the robot's own head model. The map stores the coordinates of
-        that point; the exact foveation the seed's robot ends in is not needed for it.
+        that point; the exact foveation D5.2's robot ends in is not needed for it.
         `give_up_steps`: stop if no image so far showed the blob to both eyes (a head the map
         pointed at the hand that sees it in one eye only is looking at an occluded marker)."""
         p = self.params

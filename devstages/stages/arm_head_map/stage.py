@@ -1,5 +1,5 @@
 """Stage `arm_head_map`: motor (or goal) babbling with the hand foveated, into the bidirectional
-arm-head map (seed section 4.1).
+arm-head map (D5.2 section 4.1).
 
 Each babbling sample: the arm moves to a posture on its 3-D synergy (palm held level over the
 table top, see `params`), the head is pre-pointed where the current map expects the
@@ -82,7 +82,7 @@ class ArmHeadMapStage(Stage):
                               "synergy): mean distance of the moved hand marker from the "
                               "target, over the targets the robot found",
             "reach_error_image_frac": "reach error across the line of sight as a fraction of "
-                                      "the horizontal field of view (the seed: ~5 cm = 15 %)",
+                                      "the horizontal field of view (D5.2: ~5 cm = 15 %)",
             "reach_error_nn_cm": "baseline on the same targets: the babbled posture whose "
                                  "fixation was nearest (by the arm's kinematics)",
             "reach_error_constant_cm": "baseline on the same targets: the mean babbled "

@@ -9,7 +9,7 @@ covered thinly. Ground truth is read only here, in `_setup_trial*` and `_score*`
 
 Image fraction: `reach_error_image_frac` is the reach error seen from the eyes, as a fraction of
 the image: the angle the 3-D error subtends at the cyclopean eye (its component across the line
-of sight) over the eyes' horizontal field of view. The seed's "about 5 cm, 15 % of the image"
+of sight) over the eyes' horizontal field of view. D5.2's "about 5 cm, 15 % of the image"
 is that ratio for its camera and distance (5 cm at ~0.5 m is ~5.7 deg of a ~38 deg field of
 view); here it is computed per target with our cameras and distances.
 """

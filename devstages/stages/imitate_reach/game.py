@@ -10,7 +10,7 @@ Once per control period `RobotPlayer.step`:
    tracks, the acting one and the other (for a paired comparison);
 4. decides when to act (`TurnPolicy`) and reaches for the predicted target with the multimodal
    VITE controller on its own arm chain, the target's stereo estimate as r_T (retargeted every
-   step, so a changed decision or a moved target is followed smoothly: seed Figure 5);
+   step, so a changed decision or a moved target is followed smoothly: D5.2 Figure 5);
 5. holds, returns its arm to rest with a joint-space VITE, and ends its turn;
 6. points eyes and neck: at the partner's hand (with the targets in view) during the partner's
    turn, at its own goal during its own.
@@ -111,7 +111,7 @@ class RobotPlayer:
         self.predictors = {
             "nearest": NearestTargetPredictor(engage_m=cfg.engage_m, threshold_m=cfg.threshold_m),
             # the posterior is its own criterion of engagement: it may decide once the partner's
-            # turn has started (the seed's rule waits until the movement is well engaged)
+            # turn has started (D5.2's rule waits until the movement is well engaged)
             "direction": DirectionPredictor(engage_m=0.0,
                                             concentration=cfg.direction_concentration,
                                             memory_s=cfg.direction_memory_s,

@@ -1,5 +1,5 @@
-"""Stage `imitate_reach`: predict the goal of a demonstrator's reach and reach for it too (seed 2.6,
-Figure 6 right), as a game of turns (seed section 3).
+"""Stage `imitate_reach`: predict the goal of a demonstrator's reach and reach for it too (D5.2
+section 2.6, Figure 6 right), as a game of turns (D5.2 section 3).
 
 Each round the experimenter lays out 2-3 candidate targets (distinct colours) on the table
 between the robot and the demonstrator, where both can reach them, and the demonstrator reaches
@@ -8,11 +8,11 @@ one target and then switching to another. The robot sees only its eye images (`g
 tracks the partner's hand and the targets in 3-D (every stereo point through the fixation
 correction its babbling taught, `self_calibration`: the head model alone puts the targets 4-6 cm
 off under pathway_realistic), predicts the goal with both predictors on the
-same tracks (the seed's nearest-target rule and a direction-of-motion posterior; `predictor`
+same tracks (D5.2's nearest-target rule and a direction-of-motion posterior; `predictor`
 chooses which one acts), and reaches for the predicted target with the multimodal VITE
 controller, the palm to `hover_m` above it (the demonstrator's own pre-grasp height). With
 `response: turn` it waits until it sees the partner's hand back at rest; with `anticipate` it
-starts as soon as it has decided, before the demonstration ends (the seed's reactive game). The
+starts as soon as it has decided, before the demonstration ends (D5.2's reactive game). The
 demonstrator waits for the robot's arm to come back to rest before the next round.
 
 Ground truth (the script's goal, true positions) is read only in `_setup_trial*` (the layout
@@ -59,8 +59,8 @@ class ImitateReachParams:
     predictor: str = param("nearest", choices=PREDICTORS,
                            help="which goal predictor the robot acts on (both are measured)")
     threshold_m: float = param(0.15, min=0.0, unit="m",
-                               help="seed 2.6: the robot decides when the hand is this close to "
-                                    "the closest target")
+                               help="D5.2 section 2.6: the robot decides when the hand is this "
+                                    "close to the closest target")
     engage_m: float = param(0.05, min=0.0, unit="m",
                             help="the movement is 'well engaged' once the hand has moved this far")
     direction_concentration: float = param(8.0, min=0.0,
@@ -72,7 +72,7 @@ class ImitateReachParams:
     response: str = param("turn", choices=RESPONSES,
                           help="turn: act once the partner's hand is back at rest (the game of "
                                "turns); anticipate: act on the decision, before the "
-                               "demonstration ends (seed 2.6)")
+                               "demonstration ends (D5.2 section 2.6)")
     switch_fraction: float = param(0.3, min=0.0, max=1.0,
                                    help="fraction of rounds whose demonstrator switches goal")
     switch_at_range: tuple[float, ...] = param(

@@ -1,6 +1,6 @@
-"""Parameters of stage `imitate_task` (imitation of tasks, seed 4.3): the visual grasp's plus
-what the robot reproduces, where it may put objects, how it picks, carries and puts them down,
-and the game of turns."""
+"""Parameters of stage `imitate_task` (imitation of tasks, D5.2 section 4.3): the visual grasp's
+plus what the robot reproduces, where it may put objects, how it picks, carries and puts them
+down, and the game of turns."""
 
 from __future__ import annotations
 
@@ -20,15 +20,15 @@ class ImitateTaskParams(ServoParams):
                                           "Steeper than visual_grasp's 0.6 rad: among "
                                           "neighbours the forearm and open jaws then pass "
                                           "over, not through, what stands behind and beside "
-                                          "the object (at 0.6 rad half the failed tasks were "
-                                          "a 6 cm cylinder knocked over on the way in)")
+                                          "the object (a shallow approach knocks a tall "
+                                          "cylinder over on the way in)")
     viewpoint: str = param("demonstrator", choices=VIEWPOINTS,
                            help="whose relations the robot reproduces in its own frame: the "
                                 "demonstrator's (imitation through its perspective) or its own "
                                 "view of the demonstrator's side (an allocentric copy)")
     relation_kinds: tuple[str, ...] = param(("lateral", "between"),
                                             help="relations a key point must reproduce: lateral "
-                                                 "(left of / right of), between (the seed's), "
+                                                 "(left of / right of), between (D5.2's), "
                                                  "depth (in front of / behind)")
     region_x_m: tuple[float, float] = param((0.25, 0.34), unit="m",
                                             help="the robot's side of the table, forward range "
@@ -45,9 +45,8 @@ class ImitateTaskParams(ServoParams):
         False, help="also leave out the cells outside the arm-head map's babbled palm coverage "
                     "(reach_margin_m). Off: the robot's estimate of an object is the "
                     "babbling-corrected stereo point and its own arm model solves the grasp, "
-                    "neither needs a babbled posture nearby (realistic seed 21: the cut left a "
-                    "third of the region, task success 0.2; without it 0.9, the first look's "
-                    "median error 0.64 -> 0.56 cm over 30 objects)")
+                    "neither needs a babbled posture nearby; the cut leaves out much of the "
+                    "region the arm does reach)")
     reach_margin_m: float = param(-0.02, unit="m",
                                   help="with palm_coverage_cut: a cell is reachable when its "
                                        "palm coverage margin is above this")
@@ -64,9 +63,9 @@ class ImitateTaskParams(ServoParams):
     keep_out_m: tuple[float, ...] = param(
         (0.085, 0.05, 0.085, 0.165, 0.055), unit="m",
         help="the hand's keep-out for a neighbour's centre: beside the object (side), ahead "
-             "of it, behind it (the open hand at the pre-grasp point, 5 cm behind: neighbours "
-             "7 cm behind and 8 cm aside were touched by the jaws at 6.5 cm); then the trail "
-             "behind it (length, side): the wrist's and the "
+             "of it, behind it (the open hand at the pre-grasp point, 5 cm behind, spans "
+             "more than the object: its jaws reach neighbours behind and aside); then the "
+             "trail behind it (length, side): the wrist's and the "
              "forearm's way in from the pre-grasp point. Where no plan keeps it, a trail half "
              "as long beyond `behind`, then none")
     keep_out_slack_m: tuple[float, float] = param(
@@ -83,19 +82,18 @@ class ImitateTaskParams(ServoParams):
     early_touch_m: float = param(
         0.03, min=0.005, max=0.2, unit="m",
         help="a touch felt with the palm (own arm model) farther than this from the grasp "
-             "point is not the object between the jaws: back out instead of closing (over 7 "
-             "base runs the touches that held came within 2 cm of the object, the ones on a "
-             "neighbour 4-8 cm short)")
+             "point is not the object between the jaws: back out instead of closing (a touch "
+             "that holds comes within a couple of cm of the object, one on a neighbour "
+             "several cm short)")
     close_at_reach: bool = param(
         True, help="close the hand when the servo's approach ends with the palm (own arm model) "
-                   "within early_touch_m of the grasp point though no touch was felt (over 11 "
-                   "realistic runs 5 failed picks of 37 ended 1-4 cm over a ball or block, "
-                   "never closing)")
+                   "within early_touch_m of the grasp point though no touch was felt (the servo "
+                   "can end right over a ball or block untouched, and would never close)")
     make_room: bool = param(
         True, help="when the hand's early touches blame a neighbour inside the object's "
                    "keep-out, move that neighbour to the nearest clear cell and plan again "
-                   "(over 10 realistic runs, 17 of the 22 failed picks with early touches had a "
-                   "neighbour standing there, the thumb or fingers touching it)")
+                   "(a neighbour standing there is what early touches mostly meet: the thumb or "
+                   "fingers touch it on the way in)")
     corrections: int = param(2, min=0, max=5, help="re-plans after a failed visual check")
     pick_retries: int = param(2, min=0, max=5,
                               help="grasps tried again when the touch sensors say the object is "
@@ -105,8 +103,8 @@ class ImitateTaskParams(ServoParams):
                                   help="time between two frames while watching the partner")
     turn_confirm_s: float = param(0.4, min=0.0, max=2.0, unit="s",
                                   help="the partner's hand must be seen to stay at rest this "
-                                       "long after its turn is seen to end (realistic seed 21: "
-                                       "the end was seen 0.28 s before the hand stopped)")
+                                       "long after its turn is seen to end (under noise the end "
+                                       "can be seen a moment before the hand has stopped)")
     turn_timeout_s: float = param(6.0, min=0.5, max=60.0, unit="s",
                                   help="the robot acts anyway after watching this long")
     look_at_m: tuple[float, ...] = param((0.58, 0.0, 0.70), unit="m",
@@ -115,8 +113,8 @@ class ImitateTaskParams(ServoParams):
     carry_up_m: float = param(0.14, min=0.0, unit="m",
                               help="carry height above rest height: the carried object, the "
                                    "hanging jaws and the forearm clear a 6 cm cylinder on the "
-                                   "way (at 0.09 m the forearm knocked standing cylinders over "
-                                   "when the carry crossed them)")
+                                   "way (lower, the forearm knocks standing cylinders over "
+                                   "where the carry crosses them)")
     retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
     absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
                                         help="an absolute step counts as reproduced when the "

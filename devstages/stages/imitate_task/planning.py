@@ -58,7 +58,7 @@ class StepPlanning:
         an absolute step every moved object lies within absolute_check_m of where the plan put
         it and, when `carried` (what the hand felt it held and put down) is given, was carried
         there: a pick that failed left it where it was, and a planned move of 2-3 cm is within
-        the eyes' error of there (realistic seed 21: a failed pick judged done, 3.2 cm off)."""
+        the eyes' error of there (the eyes alone can judge a failed pick done)."""
         right, judged = reproduced(own_xy, required, tuple(self.params.relation_kinds), 0.03)
         if right != judged:
             return False

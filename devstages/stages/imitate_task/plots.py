@@ -1,6 +1,6 @@
 """Plot of stage `imitate_task`: the first tasks on the robot's side of the table, one panel per
 key point (true positions after the robot's step, the relations it had to reproduce, OK or not),
-like the seed's Figure 9 strip but for the imitation."""
+like D5.2's Figure 9 strip but for the imitation."""
 
 from __future__ import annotations
 

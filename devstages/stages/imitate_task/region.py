@@ -37,8 +37,7 @@ class ReachableRegion:
     def _inside_reach(self, node) -> bool:
         """The node's postures solve, and so do its sideways neighbours': at the sideways edge
         of what the arm reaches it is outstretched or against its torso, and picks and places
-        there went wrong (11 seed runs, y -0.30..-0.34 m: 8 of 37 at the edge where the arm
-        stops solving, 0 of 136 where it solves 2 cm beyond; 1.5 % over the region)."""
+        there go wrong far more often than where the arm still solves a little beyond."""
         i, j = node
         return all(self._nodes.get((i, j + step), (False,))[0] for step in (-1, 0, 1))
 

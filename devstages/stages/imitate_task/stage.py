@@ -1,8 +1,8 @@
-"""Stage `imitate_task`: imitation of tasks (seed 4.3): "the task is repeated by the robot, using
-the task description and all the modules previously learned"; "the imitation task will proceed
-in order to have the same spatial relations. In case the demonstrator has made a movement and
-there is no difference in the ordering of objects [...], the robot will mimic the absolute
-spatial positions".
+"""Stage `imitate_task`: imitation of tasks (D5.2 section 4.3): "the task is repeated by the robot,
+using the task description and all the modules previously learned"; "the imitation task will proceed
+in order to have the same spatial relations. In case the demonstrator has made a movement and there
+is no difference in the ordering of objects [...], the robot will mimic the absolute spatial
+positions".
 
 Input: the `task_description` product (what the robot understood while watching, not the
 script). Each task, one described demonstration (in turn) on a fresh random layout of the
@@ -11,7 +11,8 @@ key point holds:
 1. turn-taking: the robot looks at the demonstrator and waits until its eyes see the partner's
    hand back at rest (`turns`);
 2. it maps its own objects with its eyes (foveation by colour; the arm-head map turns each
-   foveated point into a position in its own arm frame, the learned calibration of seed 4.1);
+   foveated point into a position in its own arm frame, the learned calibration of D5.2
+   section 4.1);
    the description's objects correspond to its own by colour and shape (`placement.correspondence`);
 3. for each key point after the first: the relations to reproduce (`viewpoint`'s, judged from
    the robot's own side), the moved objects and a preferred place (the demonstrated displacement
@@ -174,7 +175,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         layout = None
         # the roomiest keep-out first; in each, the side-by-side pairs too, else only the
         # stated relations (a pair left side by side must otherwise stand one behind the other
-        # on the robot's 9 cm deep side, in the hand's way in: realistic seed 0, 12 of 20)
+        # on the robot's 9 cm deep side, in the hand's way in)
         for rules in self.rule_sets:
             for slots in (wanted, stated(wanted)):
                 try:

@@ -1,4 +1,4 @@
-"""The game of turns for `imitate_task` (seed section 3): the robot looks at the demonstrator,
+"""The game of turns for `imitate_task` (D5.2 section 3): the robot looks at the demonstrator,
 sees its hand go out and come back to rest (its eyes, a skin-colour track, `PartnerWatcher`),
 and only then takes its own turn. The script is never asked whether the turn is over.
 

@@ -1,5 +1,5 @@
 """The robot's side of the near-space map: saccades over the table, glance detections merged into
-candidates, each candidate foveated in turn (seed section 4.2, Figure 8 left).
+candidates, each candidate foveated in turn (D5.2 section 4.2, Figure 8 left).
 
 Everything here works from rendered eye images, read joints and the robot's own kinematics
 (`world.chain`, `world.eye_poses`, `world.camera_intrinsics`); no ground truth.

@@ -1,4 +1,4 @@
-"""Figure 8 (left) of the seed: the near-space map in head coordinates and on the overview image."""
+"""Figure 8 (left) of D5.2: the near-space map in head coordinates and on the overview image."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Stage `near_space_map`: explore the table with saccades, segment the objects by colour and
 disparity channels, foveate each in turn and memorise it in head coordinates, reachable or not
-(seed section 4.2, Figure 8 left).
+(D5.2 section 4.2, Figure 8 left).
 
 Each trial the experimenter sets up a random scene (3 to 6 pool objects painted random palette
 colours, some partly hidden behind others, some beyond the arm-head map's coverage); the robot
@@ -41,8 +41,8 @@ class NearSpaceMapParams:
         help="palette the scenes are painted from and the robot looks for (not the hand "
              "marker's magenta; white is left out: it is unsaturated like the room and the "
              "robot's grey body, so chromaticity cannot find it)")
-    distinct_colours: bool = param(True, help="no two objects of a scene share a colour (the "
-                                              "seed's assumption: 'different objects are "
+    distinct_colours: bool = param(True, help="no two objects of a scene share a colour (D5.2's "
+                                              "assumption: 'different objects are "
                                               "assumed to have different colours')")
     pool: tuple[str, ...] = param((), help="scene objects the scenes are made of (empty: every "
                                            "scene object except `exclude`)")
@@ -99,18 +99,18 @@ class NearSpaceMapParams:
     calibration_looks: int = param(0, min=0,
                                    help="looks at the own hand (at babbled postures spread over "
                                         "the arm-head map) to learn offsets of the head joint "
-                                        "readings before mapping; 0: none. Under model error 12 "
-                                        "looks halve the 3-D error (6.0 -> 2.9 cm, seed 0), on an "
-                                        "exact model they add the marker's own centroid bias "
-                                        "(0.5 -> 2.3 cm): off by default. Ignored while "
-                                        "self_calibration (which does better) is on")
+                                        "readings before mapping; 0: none. Under model error the "
+                                        "looks reduce the 3-D error, but on an exact model they "
+                                        "add the marker's own centroid bias: off by "
+                                        "default. Ignored while self_calibration (which does "
+                                        "better) is on")
     self_calibration: bool = param(True, help="fit a correction of the head model's fixation "
                                    "coordinates (azimuth/elevation/vergence offsets, vergence "
                                    "scale = eye baseline, origin) to every babbled pair of the "
                                    "arm-head map, the hand's place by the own arm model: no "
-                                   "extra images. Under pathway_realistic it takes the 3-D "
-                                   "error from ~4-6 cm to 0.9-1.2 cm (seeds 0, 1); ~identity "
-                                   "on an exact model (0.42 cm, seed 0)")
+                                   "extra images. Each parameter is a physical error of "
+                                   "the head model, so the correction holds beyond the hand's "
+                                   "reach; on an exact model it is about the identity")
     coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "

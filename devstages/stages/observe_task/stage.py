@@ -1,4 +1,5 @@
-"""Stage `observe_task`: watch a demonstrated table task and describe it (seed 4.3, Figure 9).
+"""Stage `observe_task`: watch a demonstrated table task and describe it (D5.2 section 4.3,
+Figure 9).
 
 Each demonstration: the experimenter lays the objects out in the demonstrator's reach, the
 demonstrator moves them (a few pick-and-place moves, one of which changes no ordering, only
@@ -44,8 +45,8 @@ class ObserveTaskParams:
     objects: tuple[str, ...] = param((), help="scene objects the task uses (empty: every "
                                               "non-kinematic object)")
     frame_period_s: float = param(0.0875, min=0.01, max=0.5, unit="s",
-                                  help="time between two stereo frames (0.0875: about the "
-                                       "seed's 234 frames for three moves)")
+                                  help="time between two stereo frames (0.0875: about D5.2's "
+                                       "234 frames for three moves)")
     hold_s: float = param(0.8, min=0.0, max=5.0, unit="s",
                           help="how long the demonstrator holds still after each move")
     look_at_m: tuple[float, ...] = param((0.52, 0.08, 0.66), unit="m",
@@ -140,7 +141,7 @@ class ObserveTaskStage(Stage):
             "keyframe_precision": "key frames marked that fall on a true task state (within "
                                   "the tolerance), one per state",
             "keyframe_recall": "true task states (long enough to confirm) that got a key frame",
-            "relation_accuracy": "the seed's relations (left of, right of, between; from both "
+            "relation_accuracy": "D5.2's relations (left of, right of, between; from both "
                                  "points of view) at found key frames that match the truth",
             "depth_relation_accuracy": "the same for in front of / behind (nearer to / farther "
                                        "from the viewer): stereo depth, not gated",

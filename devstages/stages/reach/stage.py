@@ -1,4 +1,4 @@
-"""Stage `reach`: visually initiated reaching, open loop (seed section 4.2, first stage of object
+"""Stage `reach`: visually initiated reaching, open loop (D5.2 section 4.2, first stage of object
 reaching): "the estimated Arm-Head map allows the system to (crudely) move the hand towards an
 object. The problem with this (open-loop) approach is the absence of a mechanism for error
 correction."

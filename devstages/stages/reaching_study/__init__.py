@@ -1,4 +1,4 @@
-"""The seed's section 2.4 reaching study: parameters, the measurement protocol (experiment),
+"""D5.2's section 2.4 reaching study: parameters, the measurement protocol (experiment),
 per-set and Figure 4 analysis, the claims, the plots, and the stage that runs them."""
 
 from devstages.stages.reaching_study.experiment import MovementScore, Trace

@@ -55,7 +55,7 @@ METRIC_HELP = {
     "switch_velocity_jump": "largest one-step joint-velocity change at a target switch over the "
                             "largest change elsewhere in the same movement (max over trials)",
     "switch_final_error_mm": "largest final error after a switch",
-    "claims_total / claims_held": "gated claims of the seed tested / holding (see claims table)",
+    "claims_total / claims_held": "gated claims of D5.2 tested / holding (see claims table)",
     "claim_<id>": "1 if the claim holds, 0 if not",
 }
 

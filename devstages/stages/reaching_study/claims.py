@@ -1,13 +1,13 @@
-"""The seed's claims about its reaching controllers (section 2.4, Figures 3-5), each tested.
+"""D5.2's claims about its reaching controllers (section 2.4, Figures 3-5), each tested.
 
-Only what the seed claims is gated, each stated in its words. Comparisons between controllers
+Only what D5.2 claims is gated, each stated in its words. Comparisons between controllers
 are paired (the same movements), decided by a one-sided sign test at `claim_alpha` against
 *each* rival (an intersection-union test), and reported with win rates and bootstrap intervals.
 A claim is tested on the movements of all `movement_seeds` draws pooled; whether it also holds
 on each draw alone is reported beside it (detail `per_seed`).
 
 Measures, and why:
-- "jerky"/"smooth" of whole movements near the boundary: the hand ISJ (the seed's Figure 4
+- "jerky"/"smooth" of whole movements near the boundary: the hand ISJ (D5.2's Figure 4
   measure, which "also penalizes long trajectories") for the Cartesian controller; for the
   angular controller's smoothness *in joint space* (Figure 3 shows joints) the dimensionless
   joint jerk ISJ T^5/D^2, because raw joint ISJ grows with the joint distance travelled and a
@@ -256,7 +256,7 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
         f"{p.reach_share:g}; value: the lowest share ({worst}); interval: its 95 % "
         f"Clopper-Pearson interval", shares[worst], proportion_ci(worst_k, worst_n),
         bool(min(shares.values()) >= p.reach_share), detail={"shares": shares}))
-    return ClaimsTable(rows, title="The seed's reaching claims (section 2.4), tested",
+    return ClaimsTable(rows, title="D5.2's reaching claims (section 2.4), tested",
                        notes=notes(p))
 
 

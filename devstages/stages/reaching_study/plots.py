@@ -1,4 +1,4 @@
-"""The study's figures: the seed's Figures 2-5 re-drawn from measured movements, plus a summary."""
+"""The study's figures: D5.2's Figures 2-5 re-drawn from measured movements, plus a summary."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from devstages.control.multimodal import CONTROLLERS
 
-STYLE = {  # the seed's Figure 2 line styles and Figure 3 colours
+STYLE = {  # D5.2's Figure 2 line styles and Figure 3 colours
     "angular": {"color": "tab:blue", "linestyle": ":"},
     "cartesian": {"color": "tab:red", "linestyle": "-."},
     "multimodal": {"color": "tab:green", "linestyle": "--"},
@@ -39,7 +39,7 @@ def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces
             ax.set_title(f"{s} movement: {'top' if row == 0 else 'side'} view")
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Figure 2: simulated hand paths of the five controllers (seed line styles)")
+    fig.suptitle("Figure 2: simulated hand paths of the five controllers (D5.2's line styles)")
     fig.tight_layout(); fig.savefig(out / f"{label}_fig2_hand_paths.png", dpi=90); plt.close(fig)
 
     # Figure 3: joint angle, velocity, acceleration for the boundary movement

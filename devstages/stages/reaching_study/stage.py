@@ -1,11 +1,11 @@
-"""Stage `reaching_study`: the seed's section 2.4 study of five reaching controllers (Figures 2-5).
+"""Stage `reaching_study`: D5.2's section 2.4 study of five reaching controllers (Figures 2-5).
 
 Every movement is executed in pybullet (experiment.py states the measurement protocol: each
 movement runs until the simulated hand has settled, nothing is padded). The five controllers run
 the same movements, drawn `movement_seeds` times from the stage's rng; the Figure 4 grid sweeps
 the Cartesian influence kappa (the adaptive amplitude A) and the rest weight rho over the first
 `grid_movements` boundary movements of every draw; a few movements switch target mid-reach
-(Figure 5). claims.py tests what the seed claims and the stage provides the `claims` table; the
+(Figure 5). claims.py tests what D5.2 claims and the stage provides the `claims` table; the
 gate is one 0/1 metric per claim, so a failing claim is named in the run's verdict.
 """
 
@@ -48,7 +48,7 @@ class ReachingStudyStage(Stage):
     Params = ReachingStudyParams
     requires = ()
     provides = ("claims",)
-    summary = "the seed's reaching-controller study (Figures 2-5) executed in pybullet"
+    summary = "D5.2's reaching-controller study (Figures 2-5) executed in pybullet"
     retry_keeps_learning = False  # a study measures fixed controllers: a retry re-measures
     default_gate = {f"claim_{c}": {"min": 1} for c in GATED_CLAIMS}
 

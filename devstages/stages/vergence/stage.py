@@ -1,6 +1,6 @@
 """Stage `vergence`: find a coloured target in both eye images, fixate it, pursue it when it moves.
 
-Table 1's first capability (seed section 4.1). The robot works from the rendered images only
+Table 1's first capability (D5.2 section 4.1). The robot works from the rendered images only
 (colour blob centroids) and its own head kinematics; ground truth is read only to score.
 Each trial: the experimenter places the target at random in the near space, the robot searches
 and fixates until its own centroids sit within tolerance for a few steps, then (for a fraction of
@@ -13,7 +13,7 @@ metrics measure: the pixel errors (fixation_error_px, pursuit_error_px, the gate
 "vergence" and "object foveation/tracking") are scored with the TRUE eye poses and intrinsics
 and do not depend on the robot's model; `true_depth_error_cm` says whether the true eyes verge
 on the target; `depth_error_cm` is where the robot BELIEVES it fixates (its own head model), so
-it carries the model error and is reported, not gated (the seed claims no depth accuracy).
+it carries the model error and is reported, not gated (D5.2 claims no depth accuracy).
 
 Logged (topics under /<label>/): `eyes/left`, `eyes/right` (images at log.image_hz); `gaze` (every
 control step: phase, mode track/mono/coast/search, centroids and blob areas, neck and eye angles,

@@ -1,5 +1,5 @@
-"""Plots of stage `visual_grasp`: a strip of one grasp seen from the robot's left eye (like the
-seed's Figure 8, right) and the image error against servo steps for every trial."""
+"""Plots of stage `visual_grasp`: a strip of one grasp seen from the robot's left eye (like
+D5.2's Figure 8, right) and the image error against servo steps for every trial."""
 
 from __future__ import annotations
 

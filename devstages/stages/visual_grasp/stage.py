@@ -1,4 +1,4 @@
-"""Stage `visual_grasp`: visual control of grasp (seed section 4.2, second stage of object
+"""Stage `visual_grasp`: visual control of grasp (D5.2 section 4.2, second stage of object
 reaching): "The Head-Arm map is used to move the hand to the objects vicinity. Then, accurate
 positioning is achieved by visual guidance in closed loop. [...] the hand closing after touch."
 
@@ -21,7 +21,7 @@ Each trial, on one randomized placement:
 5. restart: a grasp the hand itself felt fail (no touch at the end of the approach, jaws that
    closed on nothing, or nothing between them after the lift) is restarted, up to
    `grasp_attempts` grasps: withdraw to rest, foveate the object again where it now lies, plan
-   and servo again. The seed's infant "restart[s] the grasp quite often"; the open-loop baseline
+   and servo again. D5.2's infant "restart[s] the grasp quite often"; the open-loop baseline
    gets the same restarts, and the first grasps' rates are reported beside.
 
 Logged: `/<label>/servo` (every servo step: phase, y, y*, error, Jacobian condition number,

@@ -193,7 +193,7 @@ def test_switch_claim_and_the_table_product_round_trip(tmp_path):
         [(r.id, r.holds, r.gated) for r in table.rows]
     assert back.metrics() == table.metrics()
     md = table.to_markdown()
-    assert "**NO**" in md and "seed's words" in md and "Hersch" in md
+    assert "**NO**" in md and "paper's words" in md and "Hersch" in md
 
 
 def test_set_metrics_put_medians_beside_means():

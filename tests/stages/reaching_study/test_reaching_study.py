@@ -53,7 +53,7 @@ def test_tiny_reaching_study_measures_every_metric_and_its_claims(tmp_path):
     assert result.metrics["duration_s_angular_centre"] != result.metrics["duration_s_rest_centre"]
     table = ClaimsTable.load(result.out_dir / "reaching_study_claims.json")
     assert table.total == 6 and table.held == result.metrics["claims_held"]
-    assert "seed's words" in (result.out_dir / "reaching_study_claims.md").read_text()
+    assert "paper's words" in (result.out_dir / "reaching_study_claims.md").read_text()
     plots = {p.name for p in (result.out_dir / "plots").glob("*.png")}
     for fig in ("fig2_hand_paths", "fig3_joints", "fig4_isj_grid", "fig5_switch", "go_signal",
                 "summary"):
