@@ -21,7 +21,9 @@ rendered, simulated time and log size; the noisy pathways' cost as a ratio to th
 Each layer's own figures (devstages/bench/<area>.py): rendering and physics steps, the reaching
 controller, the self-awareness stages, near_space_map, reach and visual_grasp per trial, the
 reaching-imitation game per round, watching a demonstration per frame, imitate_task per task.
-Nothing is asserted: the figures are for reading and comparing machines."""
+Nothing is asserted: the figures are for reading and comparing machines. --results FILE.md also
+writes them as a page with the commit, date and machine, each figure under the command that
+measures it again (docs/results.md is that page for the full bench)."""
 
 
 class UsageError(InputError):
@@ -137,10 +139,21 @@ def _add_sweep(sub) -> None:
 
 
 def _add_bench(sub) -> None:
+    from devstages.bench.runner import AREAS as BENCH_AREAS  # stdlib only: cheap to import
+
     bench = sub.add_parser("bench", help="time the curricula and each layer on this machine",
                            description=BENCH_HELP,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
     bench.add_argument("--out", type=Path, help="also write the figures as JSON")
+    bench.add_argument("--results", type=Path, metavar="FILE.md",
+                       help="also write the figures as a Markdown page: commit, date (UTC), "
+                       "machine, and each figure under the command that measures it again "
+                       "(docs/results.md is this page for the full bench; written only when "
+                       "asked)")
+    bench.add_argument("--area", action="append", metavar="NAME",
+                       choices=[m.rsplit(".", 1)[1] for m in BENCH_AREAS],
+                       help="time only this layer's figures, no curricula (repeatable): "
+                       + ", ".join(m.rsplit(".", 1)[1] for m in BENCH_AREAS))
     bench.add_argument("--config", type=Path, default=None,
                        help="curriculum to time (default: configs/quick.yaml, pathway.yaml, "
                        "pathway_realistic.yaml and pathway_noisiest.yaml)")
