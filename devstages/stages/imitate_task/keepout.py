@@ -18,25 +18,24 @@ from dataclasses import replace
 import numpy as np
 
 from devstages.imitation.placement import Clearance, PlanRules
-from devstages.stages.imitate_task.region import NODE_M
 
 SLACK_AFTER = 3  # own placements seen before the learned slack replaces the prior
 
 
 class KeepOut:
-    """Mixed into ImitateTaskStage (uses self.params, self._nodes)."""
+    """The planning rules, roomiest first (`rule_sets`), and the slack the robot learns for
+    them; `yaw_nodes`: (x_m, y_m, approach yaw_rad) over the region (`ReachableRegion`)."""
 
-    def _init_keep_out(self) -> None:
-        p = self.params
+    def __init__(self, params, yaw_nodes: tuple) -> None:
+        self.params = params
+        self.yaw_nodes = tuple(yaw_nodes)
         self.own_misses_m: list[float] = []
-        self.plain_rules = PlanRules(margin_m=0.03, band_m=p.band_m,
-                                     min_distance_m=p.min_distance_m,
-                                     kinds=tuple(p.relation_kinds))
-        self._yaw_nodes = tuple((i * NODE_M, j * NODE_M, yaw)
-                                for (i, j), (_, yaw) in self._nodes.items())
+        self.plain_rules = PlanRules(margin_m=0.03, band_m=params.band_m,
+                                     min_distance_m=params.min_distance_m,
+                                     kinds=tuple(params.relation_kinds))
         self._build_rule_sets()
 
-    def keep_out_slack_m(self) -> float:
+    def slack_m(self) -> float:
         """The slack the robot's own placement misses call for (prior until it has seen a few)."""
         prior, most = self.params.keep_out_slack_m
         if len(self.own_misses_m) < SLACK_AFTER:
@@ -52,18 +51,17 @@ class KeepOut:
         self.rule_sets = [plain]
         if p.hand_clearance:
             side, ahead, behind, trail, trail_side = p.keep_out_m
-            slack = self.keep_out_slack_m()
+            slack = self.slack_m()
             trails = (trail, 0.5 * (trail + behind), behind) if trail > behind else (behind,)
             sets = []
             for length in trails:
                 for extra in ((slack, 0.0) if slack > 0.0 else (0.0,)):
                     sets.append(replace(plain, clearance=Clearance(
                         side + extra, ahead + extra, behind + extra, max(length, behind + extra),
-                        trail_side, yaw_nodes=self._yaw_nodes)))
+                        trail_side, yaw_nodes=self.yaw_nodes)))
             self.rule_sets = sets
-        self.rules = self.rule_sets[0]
 
-    def _own_misses(self, placed: dict, seen: dict, believed) -> list[float]:
+    def own_misses(self, placed: dict, seen: dict, believed) -> list[float]:
         """Where the robot sees each object it put down (name -> where it meant to put it)
         against that; remembered, and the keep-out rebuilt with the new slack."""
         misses = [float(np.linalg.norm(believed(seen[name])[:2] - np.asarray(goal, float)[:2]))
@@ -72,3 +70,17 @@ class KeepOut:
             self.own_misses_m.extend(misses)
             self._build_rule_sets()
         return misses
+
+    def in_way(self, where_m, palm_m, others_m: dict) -> list[str]:
+        """The neighbours the robot believes inside the object's smallest keep-out (what the
+        open hand sweeps on its way in), nearest the palm first."""
+        clearance = self.rule_sets[-1].clearance
+        at = (float(where_m[0]), float(where_m[1]))
+        near = []
+        for name, o in others_m.items():
+            o = np.asarray(o, float)
+            inside = clearance.blocks(at, (float(o[0]), float(o[1]))) if clearance is not None \
+                else np.linalg.norm(o[:2] - where_m[:2]) < self.params.min_distance_m
+            if inside:
+                near.append((float(np.linalg.norm(o[:2] - palm_m[:2])), name))
+        return [name for _, name in sorted(near)]

@@ -7,53 +7,58 @@ from __future__ import annotations
 
 import numpy as np
 
-from devstages.imitation.placement import (plan_all, plan_step, reproduced, robot_displacement,
-                                           target_slots)
+from devstages.imitation.placement import (Region, plan_all, plan_step, reproduced,
+                                           robot_displacement, target_slots)
 from devstages.imitation.relations import Viewer
 
 
-class StepPlanning:
-    """Mixed into ImitateTaskStage (uses self.params, self.rule_sets, self.region)."""
+class StepPlanner:
+    """Plans a key point on the robot's `region` (a `placement.Region`) with the rule sets of
+    its `keep_out` (`KeepOut`: they change as the robot learns its slack)."""
+
+    def __init__(self, params, region: Region, keep_out) -> None:
+        self.params, self.region, self.keep_out = params, region, keep_out
 
     # ---- what to reproduce ---------------------------------------------------------------------
-    def _wanted(self, demo: dict, k: int) -> dict:
+    def wanted(self, demo: dict, k: int) -> dict:
         names = [d["name"] for d in demo["objects"]]
         return target_slots(demo["task_points"][k]["relations"][self.params.viewpoint], names)
 
-    def _viewer(self, demo: dict) -> Viewer:
+    def viewer(self, demo: dict) -> Viewer:
         return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
 
-    def _preferred(self, demo, k, own_xy) -> dict:
+    def preferred(self, demo, k, own_xy) -> dict:
         """Where the moved objects would go if the demonstrated displacement carried over."""
         before, after = demo["task_points"][k - 1], demo["task_points"][k]
         out = {}
         for m in after["moved"]:
             if m in own_xy and m in before["positions_m"] and m in after["positions_m"]:
                 delta = np.subtract(after["positions_m"][m][:2], before["positions_m"][m][:2])
-                out[m] = own_xy[m] + robot_displacement(delta, self._viewer(demo))
+                out[m] = own_xy[m] + robot_displacement(delta, self.viewer(demo))
         return out
 
-    def _plan(self, ctx, own_xy, wanted, required, preferred, movers,
-              fixed: tuple[str, ...] = ()) -> dict | None:
+    def plan(self, own_xy, wanted, required, preferred, movers, rng,
+             fixed: tuple[str, ...] = ()) -> dict | None:
         """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
         slots (side-by-side pairs too), else only the stated relations; then, with move_all,
         every object to a new place. `fixed`: objects the hand failed to pick where they are
-        (a repair moves the others)."""
-        for rules in self.rule_sets:
+        (a repair moves the others); `rng` draws plan_all's order."""
+        rule_sets = self.keep_out.rule_sets
+        for rules in rule_sets:
             for slots in (wanted, required):
                 plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
                                  fixed=fixed)
                 if plan is not None:
                     return plan
         if self.params.move_all and not fixed:
-            for rules in (self.rule_sets[0], self.rule_sets[-1]):
-                plan = plan_all(own_xy, required, self.region, rules, ctx.rng,
+            for rules in (rule_sets[0], rule_sets[-1]):
+                plan = plan_all(own_xy, required, self.region, rules, rng,
                                 park=self.params.park)
                 if plan is not None:
                     return plan
         return None
 
-    def _sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
+    def sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
         """The robot's own check of a key point (its eyes): the stated relations hold, and for
         an absolute step every moved object lies within absolute_check_m of where the plan put
         it and, when `carried` (what the hand felt it held and put down) is given, was carried

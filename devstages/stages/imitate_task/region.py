@@ -16,23 +16,29 @@ REACH_SLACK_M = 0.04
 
 
 class ReachableRegion:
-    """Mixed into ImitateTaskStage (uses self.params, self.bench)."""
+    """The robot's side of the table as its own arm reaches it: `region` (the placement cells),
+    `yaw_nodes` (the hand's approach direction over it) and `reachable` (worth a pick). Asks
+    the bench's own arm model (`family`, `family_start`) and arm-head map (`map`, chains)."""
 
-    def _reachable_region(self, ctx) -> Region:
-        """The placement cells the robot can reach: where its own arm model puts the grasp and
-        the carry postures (an object's resting height, and carry_up_m above); with
-        palm_coverage_cut, only inside the arm-head map's babbled palm coverage. The posture
-        nodes reach one node beyond the region (approach directions near its edge)."""
-        p, world = self.params, ctx.world
-        full = Region(tuple(p.region_x_m), tuple(p.region_y_m), p.grid_m)
-        self._table_z_m = world.experimenter.table_top_z_m() or 0.0
+    def __init__(self, params, bench, table_z_m: float) -> None:
+        self.params, self.bench, self.table_z_m = params, bench, table_z_m
         self._margins: dict[tuple, float] = {}
+        full = Region(tuple(params.region_x_m), tuple(params.region_y_m), params.grid_m)
+        # (one node beyond the region: approach directions near its edge)
         self._nodes = self._posture_nodes(Region(
             (full.x_m[0] - NODE_M, full.x_m[1] + NODE_M),
-            (full.y_m[0] - NODE_M, full.y_m[1] + NODE_M), p.grid_m))
+            (full.y_m[0] - NODE_M, full.y_m[1] + NODE_M), params.grid_m))
+        self.region = self._reachable_cells(full)
+        self.yaw_nodes = tuple((i * NODE_M, j * NODE_M, yaw)
+                               for (i, j), (_, yaw) in self._nodes.items())
+
+    def _reachable_cells(self, full: Region) -> Region:
+        """The placement cells the robot can reach: where its own arm model puts the grasp and
+        the carry postures (an object's resting height, and carry_up_m above); with
+        palm_coverage_cut, only inside the arm-head map's babbled palm coverage."""
         cells = [tuple(float(v) for v in c) for c in full.grid()
                  if self._inside_reach(self._node(c)) and self._covered(c)]
-        return Region(full.x_m, full.y_m, p.grid_m, tuple(cells))
+        return Region(full.x_m, full.y_m, full.grid_m, tuple(cells))
 
     def _inside_reach(self, node) -> bool:
         """The node's postures solve, and so do its sideways neighbours': at the sideways edge
@@ -50,7 +56,7 @@ class ReachableRegion:
         """(solvable, approach yaw) on a NODE_M lattice over the region, own kinematics: the palm
         over an object's centre (grasp_height_m up) and carry_up_m above that."""
         p, f = self.params, self.bench.family
-        z = self._table_z_m + 0.025 + p.grasp_height_m
+        z = self.table_z_m + 0.025 + p.grasp_height_m
         xs = np.arange(round(region.x_m[0] / NODE_M), round(region.x_m[1] / NODE_M) + 1)
         ys = np.arange(round(region.y_m[0] / NODE_M), round(region.y_m[1] / NODE_M) + 1)
         out, row_start = {}, f.servo_of(self.bench.family_start())
@@ -75,7 +81,7 @@ class ReachableRegion:
         lattice = 0.02
         node = (round(xy[0] / lattice), round(xy[1] / lattice))
         if node not in self._margins:
-            z = self._table_z_m + 0.025 + self.params.grasp_height_m
+            z = self.table_z_m + 0.025 + self.params.grasp_height_m
             self._margins[node] = float(self.bench.map.palm_coverage_margin(
                 np.array([node[0] * lattice, node[1] * lattice, z]), self.bench.marker_chain,
                 self.bench.hand_chain))
@@ -94,7 +100,7 @@ class ReachableRegion:
         region's torso-limited left edge failed by 2 cm yet were picked), with
         palm_coverage_cut inside what its arm-head map covers (2 cm slack)."""
         p = self.params
-        if abs(where_m[2] - self._table_z_m) > 0.1:
+        if abs(where_m[2] - self.table_z_m) > 0.1:
             return False
         if not (p.region_x_m[0] - REACH_SLACK_M <= where_m[0] <= p.region_x_m[1] + REACH_SLACK_M
                 and p.region_y_m[0] - REACH_SLACK_M <= where_m[1]

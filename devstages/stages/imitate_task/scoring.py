@@ -1,4 +1,4 @@
-"""Scoring of stage `imitate_task` (ground truth: read only in `_score*` / `_measure*`) and its
+"""Scoring of stage `imitate_task` (ground truth: read only in `score*` / `measure*`) and its
 metrics: a key point is reproduced when every stated relation holds among the true object
 positions; an absolute step also when the moved object is within `absolute_tolerance_m` of its
 planned place; turn overlap and latency from the demonstrator's timeline."""
@@ -13,25 +13,29 @@ from devstages.metrics.motion import MOVING_M_S
 TRUTH_SLOT_BAND_M = 0.0  # truth scoring: the relation as the description states it, no band
 
 
-class TaskScoring:
-    """Mixed into ImitateTaskStage (uses self.params, self.bench, self.watcher)."""
+class TaskScorer:
+    """The truth about a task's objects (`scene`: the description's name -> the scene's object)
+    and the stage's metrics; `params` say which relations count and the tolerances."""
 
-    def _measure_positions(self, world, scene: dict) -> dict:
+    def __init__(self, params) -> None:
+        self.params = params
+
+    def measure_positions(self, world, scene: dict) -> dict:
         return {n: world.truth.object_position(o)[:2].copy() for n, o in scene.items()}
 
-    def _measure_object(self, world, scene_name: str) -> dict:
+    def measure_object(self, world, scene_name: str, scene: dict) -> dict:
         """Where the object truly is, how far it leans (rad between its axis and the vertical)
         and how it is turned about the vertical (yaw, rad: a cube's faces against the jaws),
         and which robot links touch it: the pick-and-place diagnosis."""
         pose = world.truth.object_pose(scene_name)
         tilt = float(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
         others = {o: world.truth.object_position(o)[:2].round(4).tolist()
-                  for o in getattr(self, "_scene", {}).values() if o != scene_name}
+                  for o in scene.values() if o != scene_name}
         yaw = float(np.arctan2(pose[1, 0], pose[0, 0]))
         return {"xyz_m": pose[:3, 3].tolist(), "tilt_rad": tilt, "yaw_rad": yaw,
                 "touching": sorted(world.truth.touching(scene_name)), "others_xy_m": others}
 
-    def _measure_touch(self, world, scene_name: str, scene: dict) -> dict:
+    def measure_touch(self, world, scene_name: str, scene: dict) -> dict:
         """At the reflex: the true palm centre against the object, and which objects the robot
         touches (the pick diagnosis)."""
         palm = world.truth.hand_position()
@@ -40,27 +44,27 @@ class TaskScoring:
         return {"palm_minus_object_m": (palm - obj).tolist(),
                 "touching": {n: v for n, v in others.items() if v}}
 
-    def _score_layout(self, world, scene, wanted) -> dict:
-        true_xy = self._measure_positions(world, scene)
+    def score_layout(self, world, scene, wanted) -> dict:
+        true_xy = self.measure_positions(world, scene)
         right, judged = reproduced(true_xy, stated(wanted), tuple(self.params.relation_kinds), 0.03,
                                    TRUTH_SLOT_BAND_M)
         return {"ok": bool(right == judged), "right": right, "judged": judged,
                 "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
 
-    def _score_held(self, world, scene_name: str) -> bool:
+    def score_held(self, world, scene_name: str) -> bool:
         top = world.experimenter.table_top_z_m() or 0.0
         pos = world.truth.object_position(scene_name)
         return bool(pos[2] - top > 0.05 and len(world.truth.touching(scene_name)) > 0)
 
-    def _score_resting(self, world, scene_name: str) -> bool:
+    def score_resting(self, world, scene_name: str) -> bool:
         """On the table, still, and touched by nothing of the robot's."""
         top = world.experimenter.table_top_z_m() or 0.0
         pos = world.truth.object_position(scene_name)
         return bool(abs(pos[2] - top) < 0.08 and len(world.truth.touching(scene_name)) == 0)
 
-    def _score_step(self, world, scene, wanted, point, before_true, start_own, targets_own,
+    def score_step(self, world, scene, wanted, point, before_true, start_own, targets_own,
                     preferred) -> dict:
-        true_xy = self._measure_positions(world, scene)
+        true_xy = self.measure_positions(world, scene)
         kinds = tuple(self.params.relation_kinds)
         right, judged = reproduced(true_xy, stated(wanted), kinds, 0.03, TRUTH_SLOT_BAND_M)
         e_right, e_judged = reproduced(true_xy, wanted, kinds, 0.03, TRUTH_SLOT_BAND_M)
@@ -85,7 +89,7 @@ class TaskScoring:
                 out["absolute_shift_m"] = float(np.mean(shifts))
         return out
 
-    def _measure_turn(self, world, t_act: float, t_done: float) -> dict:
+    def measure_turn(self, world, t_act: float, t_done: float) -> dict:
         """Overlap and latency from the demonstrator's timeline (ground truth), with the reach
         game's notion of moving: the hand faster than MOVING_M_S (a min-jerk movement's
         imperceptible tail does not count)."""
@@ -108,7 +112,7 @@ class TaskScoring:
                 "latency_s": None if rest_end is None else float(t_act - rest_end)}
 
     # ---- metrics ---------------------------------------------------------------------------------
-    def _metrics(self, tasks) -> dict[str, float]:
+    def metrics(self, tasks, images_rendered: int) -> dict[str, float]:
         nan = float("nan")
         steps = [s for t in tasks for s in t["steps"]]
         picks = [k for s in steps for k in s["picks"]]
@@ -122,7 +126,6 @@ class TaskScoring:
         shifts = [s["absolute_shift_m"] for s in absolute if "absolute_shift_m" in s]
         d_judged = sum(s["depth_judged"] for s in steps)
         latencies = [t["latency_s"] for t in tasks if t.get("latency_s") is not None]
-        images = self.bench.images + (self.watcher.images if self.watcher else 0)
         return {
             "task_success_rate": rate(tasks, "success"),
             "step_success_rate": rate(steps),
@@ -147,7 +150,7 @@ class TaskScoring:
             "tasks": float(len(tasks)),
             "steps": float(len(steps)),
             "picks": float(len(picks)),
-            "images_rendered": float(images),
+            "images_rendered": float(images_rendered),
         }
 
 

@@ -26,7 +26,7 @@ key point holds:
    the objects whose grasp the jaws felt close on nothing (something was in the way: a repair
    moves the others).
 
-Scored with the truth (in `_score*` / `_measure*` only): a key point is reproduced when every
+Scored with the truth (in `TaskScorer` only): a key point is reproduced when every
 wanted relation holds among the true positions; a task when all its key points are.
 
 Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/pick` (each
@@ -39,24 +39,41 @@ from __future__ import annotations
 
 import numpy as np
 
+from dataclasses import dataclass, field
+
 from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
-from devstages.control.multimodal import ReachingGains
 from devstages.core.stage import Stage
-from devstages.imitation.placement import KINDS, correspondence, sample_layout, stated
+from devstages.imitation.placement import KINDS, correspondence, stated
 from devstages.stages.imitate_task.params import ImitateTaskParams
 from devstages.stages.imitate_task.keepout import KeepOut
-from devstages.stages.imitate_task.pick import DeferredMemory, PickAndPlace, believed_position
-from devstages.stages.imitate_task.planning import StepPlanning
+from devstages.stages.imitate_task.layout import lay_out, setup_trial
+from devstages.stages.imitate_task.pick import DeferredMemory, Picker, believed_position
+from devstages.stages.imitate_task.planning import StepPlanner
 from devstages.stages.imitate_task.region import ReachableRegion
-from devstages.stages.imitate_task.scoring import TaskScoring
-from devstages.stages.imitate_task.turns import TurnWatcher, turn_script
+from devstages.stages.imitate_task.scoring import TaskScorer
+from devstages.stages.imitate_task.turns import TurnWatcher
 from devstages.grasping.servo import VisualServo
 from devstages.grasping.bench import GraspBench
 
 
-class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, ReachableRegion,
-                       Stage):
+@dataclass
+class StepLedger:
+    """What the hand did to the objects during one key point's step (its repairs depend on it)."""
+
+    failed: set[str] = field(default_factory=set)  # touched but not held
+    carried: set[str] = field(default_factory=set)  # felt held and put down
+    roomed: set[str] = field(default_factory=set)  # a neighbour was moved away from
+
+    def keep(self, point: dict, movers: list[str]) -> tuple[str, ...]:
+        """The objects a repair leaves where they are: those the hand failed to pick (an
+        absolute step's mover must move: a repair does not leave it where it is)."""
+        if point["step"] == "absolute":
+            return tuple(self.failed - set(movers))
+        return tuple(self.failed)
+
+
+class ImitateTaskStage(Stage):
     name = "imitate_task"
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
@@ -122,35 +139,31 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
 
     def __init__(self, params, ctx) -> None:
         super().__init__(params, ctx)
-        self.bench: GraspBench | None = None
-        self.servo: VisualServo | None = None
+        self.bench: GraspBench | None = None  # the rest is made with it, on the first run
 
     # ---- set-up -------------------------------------------------------------------------------
     def _prepare(self, ctx) -> None:
+        """The parts, each given what it works with: the bench (eyes, arm, hand), the servo and
+        its memory, the reachable region, the keep-out, the planner, the picker, the truth."""
         p = self.params
         self.bench = GraspBench(p, ctx)
-        memory = JacobianMemory(p.memory_radius, self.bench.family.servo_joints)
-        earlier = ctx.products.get("image_jacobian")
-        if earlier is not None and len(earlier) and \
-                tuple(earlier.joint_names) == tuple(memory.joint_names):
-            for key, jac in zip(earlier.keys, earlier.jacobians):
-                memory.store(key, jac)
-        self.memory = DeferredMemory(memory)
+        self.memory = DeferredMemory(_jacobian_memory(p, self.bench, ctx))
         self.servo = VisualServo(p, self.bench, self.memory)
-        self.grasp_gains = self.bench.gains
-        self.transport_gains = ReachingGains(
-            controller="multimodal", alpha=min(1.0, p.vite_alpha * p.transport_speed),
-            beta=min(1.0, p.vite_beta * p.transport_speed),
-            cartesian_influence=p.cartesian_influence)
-        self.region = self._reachable_region(ctx)
-        self._init_keep_out()
+        self.reach = ReachableRegion(p, self.bench,
+                                     ctx.world.experimenter.table_top_z_m() or 0.0)
+        self.region = self.reach.region
+        self.keep_out = KeepOut(p, self.reach.yaw_nodes)
+        self.planner = StepPlanner(p, self.region, self.keep_out)
+        self.scorer = TaskScorer(p)
+        self.picker = Picker(p, self.bench, self.servo, self.memory, self.reach, self.keep_out,
+                             self.scorer)
         # (objects, not pairs: Foxglove's JSON-schema parser cannot describe a list of lists)
         ctx.log("region", {"cells": [{"x_m": float(x), "y_m": float(y)}
                                      for x, y in self.region.cells],
                            "x_m": list(self.region.x_m), "y_m": list(self.region.y_m),
                            "approach_yaw_nodes": [{"x_m": float(x), "y_m": float(y),
                                                    "yaw_rad": float(yaw)}
-                                                  for x, y, yaw in self._yaw_nodes]})
+                                                  for x, y, yaw in self.reach.yaw_nodes]})
         self.watcher = TurnWatcher(ctx.world, p.watch_period_s, p.look_at_m) \
             if p.turn_taking else None
 
@@ -168,45 +181,11 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         """The experimenter lays the robot's objects out (first key point's stated relations
         holding, random otherwise, clear of the hand's way in to each), hides the rest, robot
         at home, the demonstrator starts its end of turn."""
-        world, p = ctx.world, self.params
         names = [d["name"] for d in demo["objects"]]
-        wanted = self._wanted(demo, 0)
-        layout = None
-        # the roomiest keep-out first; in each, the side-by-side pairs too, else only the
-        # stated relations (a pair left side by side must otherwise stand one behind the other
-        # on the robot's 9 cm deep side, in the hand's way in: realistic seed 0, 12 of 20)
-        for rules in self.rule_sets:
-            for slots in (wanted, stated(wanted)):
-                try:
-                    layout = sample_layout(rng, names, slots, self.region, rules)
-                    break
-                except ValueError:
-                    pass
-            if layout is not None:
-                break
-        if layout is None:
-            raise ValueError("no layout of the robot's region makes the first key point hold: "
-                             "widen region_x_m / region_y_m")
-        scene = self._scene = {}
-        for n in names:
-            scene[n] = next(o for o in world.experimenter.object_names()
-                            if world.experimenter.object_spec(o).colour == colours[n]
-                            and not world.experimenter.object_spec(o).kinematic)
-        for other in world.experimenter.object_names():
-            if other not in scene.values():
-                world.experimenter.hide(other)
-        for group, q in world.home().items():
-            world.set_joints(group, q)
-        world.set_joints("arm", np.array(p.arm_rest_rad))
-        for n, xy in layout.items():
-            world.experimenter.place(scene[n], world.experimenter.resting_position_m(
-                scene[n], float(xy[0]), float(xy[1])), yaw_rad=float(rng.uniform(0, np.pi / 2)))
-        world.step(30)
-        if p.turn_taking:
-            d = world.demonstrator
-            d.stop()
-            d.play(turn_script(world.scene.demonstrator.rest_hand_m, 0.5, 0.15))
-        return scene
+        # (the roomiest keep-out first: the one the plans try first)
+        layout = lay_out(rng, names, self.planner.wanted(demo, 0), self.region,
+                         self.keep_out.rule_sets)
+        return setup_trial(ctx.world, self.params, names, layout, colours, rng)
 
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
@@ -244,7 +223,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                 np.mean([x["success"] for x in tasks])))
         from devstages.stages.imitate_task.plots import plot_tasks
         plot_tasks(ctx, tasks, self.region)
-        return self._metrics(tasks)
+        images = self.bench.images + (self.watcher.images if self.watcher else 0)
+        return self.scorer.metrics(tasks, images)
 
     def _task(self, ctx, t: int, demo: dict) -> dict:
         p, world = self.params, ctx.world
@@ -262,13 +242,13 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         t_act = world.time_s
         seen = self._map(ctx, colours)
         out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,
-               "initial": self._score_layout(world, scene, self._wanted(demo, 0))}
+               "initial": self.scorer.score_layout(world, scene, self.planner.wanted(demo, 0))}
         for k in range(1, len(demo["task_points"])):
             step = self._step(ctx, t, k, demo, scene, colours, seen)
             seen = step.pop("seen")
             out["steps"].append(step)
         out["t_done_s"] = world.time_s
-        out.update(self._measure_turn(world, t_act, out["t_done_s"]))
+        out.update(self.scorer.measure_turn(world, t_act, out["t_done_s"]))
         out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
         ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
         return out
@@ -285,36 +265,33 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                 "laid_out": False}
 
     def _step(self, ctx, t, k, demo, scene, colours, seen) -> dict:
-        p, world = self.params, ctx.world
+        p = self.params
         point = demo["task_points"][k]
-        wanted = self._wanted(demo, k)
+        wanted = self.planner.wanted(demo, k)
         required = stated(wanted)
         kinds = tuple(p.relation_kinds)
-        before_true = self._measure_positions(world, scene)
+        before_true = self.scorer.measure_positions(ctx.world, scene)
         res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
                "planned": False, "picks": [], "corrections": 0}
-        preferred = None
-        failed: set[str] = set()  # objects the hand touched but did not hold this step
-        carried: set[str] = set()  # objects the hand felt it held and put down this step
-        roomed: set[str] = set()  # objects a neighbour was moved away from this step
+        preferred = start_own = None
+        ledger = StepLedger()
         for attempt in range(1 + p.corrections):
             own_xy = {n: believed_position(s)[:2].copy() for n, s in seen.items()}
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
-            if attempt > 0 and self._sees_done(own_xy, required, point,
-                                               res.get("targets_own_m"), carried):
+            if attempt > 0 and self.planner.sees_done(own_xy, required, point,
+                                                      res.get("targets_own_m"), ledger.carried):
                 break  # the robot sees the key point holds (and an absolute move made)
             if preferred is None:
-                preferred = self._preferred(demo, k, own_xy)
+                preferred = self.planner.preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
-            # (an absolute step's mover must move: a repair does not leave it where it is)
-            keep = tuple(failed - set(movers)) if point["step"] == "absolute" else tuple(failed)
-            plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, keep)
-            if plan is None and failed:  # nothing else to move: try those picks again
-                plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
+            plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng,
+                                     ledger.keep(point, movers))
+            if plan is None and ledger.failed:  # nothing else to move: try those picks again
+                plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng)
             ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
-                             "keep_out_slack_m": self.keep_out_slack_m(),
+                             "keep_out_slack_m": self.keep_out.slack_m(),
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
                              "preferred_m": {n: v.tolist() for n, v in preferred.items()},
@@ -328,43 +305,70 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
             res["planned"] = True
             res["corrections"] = attempt
             res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
-            moved: set[str] = set()
-            placed: dict[str, np.ndarray] = {}
-            for name, xy in _moves(plan):
-                where = seen[name]
-                if name in moved:  # put aside a moment ago: find it there
-                    self._look_home(ctx)
-                    where = self.bench.perceive(ctx, colours[name]) or where
-                others = {n: believed_position(v) for n, v in seen.items() if n != name}
-                pick = self._pick_and_place(ctx, scene[name], colours[name], where, xy, others)
-                moved.add(name)
-                res["picks"].append(pick)
-                if pick["feels_held"]:
-                    placed[name] = np.asarray(xy, float)
-                    carried.add(name)
-                elif pick["touched"]:
-                    failed.add(name)  # the jaws closed on nothing: something is in the way
-                blocker = pick.get("blocked_by")
-                if not pick["feels_held"] and blocker in colours and p.make_room \
-                        and name not in roomed:
-                    roomed.add(name)
-                    room = self._make_room(ctx, scene, colours, name, blocker)
-                    if room is not None:
-                        res["picks"].append(room)
-                        failed.discard(name)  # its way in is clear now: plan it again
-                        break
-            seen = self._map(ctx, colours)
-            res.setdefault("own_misses_m", []).extend(
-                self._own_misses(placed, seen, believed_position))
+            seen = self._carry_out(ctx, plan, scene, colours, seen, res, ledger)
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
-        res["self_check"] = len(own_xy) == len(colours) and self._sees_done(
-            own_xy, required, point, res.get("targets_own_m"), carried)
-        res.update(self._score_step(world, scene, wanted, point, before_true,
-                                    start_own if preferred is not None else None,
-                                    res.get("targets_own_m"), preferred))
+        res["self_check"] = len(own_xy) == len(colours) and self.planner.sees_done(
+            own_xy, required, point, res.get("targets_own_m"), ledger.carried)
+        res.update(self.scorer.score_step(ctx.world, scene, wanted, point, before_true,
+                                          start_own, res.get("targets_own_m"), preferred))
         ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
         res["seen"] = seen
         return res
+
+    def _carry_out(self, ctx, plan, scene, colours, seen, res, ledger: StepLedger) -> dict:
+        """Each of the plan's moves in turn (a move that made room for a blocked pick ends the
+        plan: the next is planned from a fresh look), then a new look at the objects: what the
+        robot now sees of them; the picks go to res["picks"], the own misses to
+        res["own_misses_m"]."""
+        moved: set[str] = set()
+        placed: dict[str, np.ndarray] = {}
+        for name, xy in _moves(plan):
+            where = seen[name]
+            if name in moved:  # put aside a moment ago: find it there
+                self._look_home(ctx)
+                where = self.bench.perceive(ctx, colours[name]) or where
+            others = {n: believed_position(v) for n, v in seen.items() if n != name}
+            pick = self.picker.pick_and_place(ctx, scene, scene[name], colours[name], where, xy,
+                                              others)
+            moved.add(name)
+            res["picks"].append(pick)
+            if pick["feels_held"]:
+                placed[name] = np.asarray(xy, float)
+                ledger.carried.add(name)
+            elif pick["touched"]:
+                ledger.failed.add(name)  # the jaws closed on nothing: something is in the way
+            if self._made_room(ctx, pick, name, scene, colours, res, ledger):
+                break
+        seen = self._map(ctx, colours)
+        res.setdefault("own_misses_m", []).extend(
+            self.keep_out.own_misses(placed, seen, believed_position))
+        return seen
+
+    def _made_room(self, ctx, pick, name, scene, colours, res, ledger: StepLedger) -> bool:
+        """After a pick the hand's early touches said a neighbour blocked (once per object and
+        step, with make_room): that neighbour moved aside. True when it was."""
+        blocker = pick.get("blocked_by")
+        if pick["feels_held"] or blocker not in colours or not self.params.make_room \
+                or name in ledger.roomed:
+            return False
+        ledger.roomed.add(name)
+        room = self.picker.make_room(ctx, scene, colours, self._map(ctx, colours), name, blocker)
+        if room is None:
+            return False
+        res["picks"].append(room)
+        ledger.failed.discard(name)  # its way in is clear now: plan it again
+        return True
+
+
+def _jacobian_memory(params, bench, ctx) -> JacobianMemory:
+    """The servo's Jacobian memory, with what the `image_jacobian` product learned earlier."""
+    memory = JacobianMemory(params.memory_radius, bench.family.servo_joints)
+    earlier = ctx.products.get("image_jacobian")
+    if earlier is not None and len(earlier) and \
+            tuple(earlier.joint_names) == tuple(memory.joint_names):
+        for key, jac in zip(earlier.keys, earlier.jacobians):
+            memory.store(key, jac)
+    return memory
 
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:

@@ -10,14 +10,13 @@ import pytest
 from devstages.imitation.placement import PlanRules, Region, plan_step
 from devstages.stages.imitate_task.keepout import SLACK_AFTER, KeepOut
 from devstages.stages.imitate_task.params import ImitateTaskParams
-from devstages.stages.imitate_task.pick import PickAndPlace
+from devstages.stages.imitate_task.pick import Picker
+from devstages.stages.imitate_task.region import NODE_M
 
 
-class _Room(KeepOut):
-    def __init__(self, **params):
-        self.params = ImitateTaskParams(**params)
-        self._nodes = {(14, -10): (True, 0.0)}  # one approach node: the hand points along +x
-        self._init_keep_out()
+def _keep_out(**params):
+    # one approach node: the hand points along +x
+    return KeepOut(ImitateTaskParams(**params), yaw_nodes=((14 * NODE_M, -10 * NODE_M, 0.0),))
 
 
 def _believed(seen):
@@ -25,30 +24,30 @@ def _believed(seen):
 
 
 def test_the_keep_out_widens_by_the_robots_own_placement_misses():
-    room = _Room(keep_out_slack_m=(0.01, 0.025))
+    room = _keep_out(keep_out_slack_m=(0.01, 0.025))
     side = room.params.keep_out_m[0]
-    assert room.keep_out_slack_m() == 0.01  # the prior, before it has seen its own places
+    assert room.slack_m() == 0.01  # the prior, before it has seen its own places
     assert np.isclose(room.rule_sets[0].clearance.side_m, side + 0.01)
     assert np.isclose(room.rule_sets[1].clearance.side_m, side)  # then without the slack
     # it puts objects down and sees them 2 cm from where it meant (an object knocked 30 cm
     # away by something else does not count: the median)
     for miss, far in zip((0.02, 0.021, 0.019), (0.0, 0.30, 0.0)):
-        room._own_misses({"A": np.array([0.30, -0.10])},
+        room.own_misses({"A": np.array([0.30, -0.10])},
                          {"A": [0.30 + miss + far, -0.10]}, _believed)
     assert len(room.own_misses_m) == SLACK_AFTER
-    assert np.isclose(room.keep_out_slack_m(), 0.02)  # 2.0, 32.1, 1.9 cm: the median
+    assert np.isclose(room.slack_m(), 0.02)  # 2.0, 32.1, 1.9 cm: the median
     assert np.isclose(room.rule_sets[0].clearance.side_m, side + 0.02)
     # a robot that misses by more than `most` is capped there (the plans must still fit)
     for _ in range(5):
-        room._own_misses({"A": np.zeros(2)}, {"A": [0.05, 0.0]}, _believed)
-    assert np.isclose(room.keep_out_slack_m(), 0.025)
+        room.own_misses({"A": np.zeros(2)}, {"A": [0.05, 0.0]}, _believed)
+    assert np.isclose(room.slack_m(), 0.025)
 
 
 def test_a_plan_with_the_slack_leaves_the_hand_more_room_and_falls_back_without_it():
     """A must go to B's left (+y): 9.5 cm beside B is fine for the keep-out without the slack
     (8.5 cm) but not with a 2 cm one: the roomiest rules put A farther away; where the table
     ends before that, the rules without the slack still find a place."""
-    room = _Room(keep_out_slack_m=(0.02, 0.025), hand_clearance=True)
+    room = _keep_out(keep_out_slack_m=(0.02, 0.025), hand_clearance=True)
     current = {"A": np.array([0.30, -0.25]), "B": np.array([0.30, -0.10])}
     wanted = {("lateral", "A", "B"): "+"}  # A left of B
     roomy, plain = room.rule_sets[0], room.rule_sets[1]
@@ -115,33 +114,27 @@ class _Bench:
         self.withdrawn += 1
 
 
-class _Picker(PickAndPlace):
-    def __init__(self, bench, **params):
-        self.params = ImitateTaskParams(**params)
-        self.bench, self._scene = bench, {}
-        self.servo = SimpleNamespace(run=lambda ctx, k, seen, pre: {"touched": True,
-                                                                     "touch_step": 1})
-        self.memory = SimpleNamespace(commit=lambda: None, discard=lambda: None)
-        self.transport_gains = self.grasp_gains = None
-        self.rule_sets = [PlanRules(min_distance_m=0.085)]  # no keep-out: 8.5 cm all round
-
-    def reachable(self, where):
-        return True
-
-    def _measure_touch(self, world, name, scene):
-        return {}
-
-    def _measure_object(self, world, name):
-        return {}
+def _picker(bench, region=None, **params):
+    """A picker on the fake bench: every object within reach, no truth, and no keep-out but
+    8.5 cm all round."""
+    params = ImitateTaskParams(**params)
+    servo = SimpleNamespace(run=lambda ctx, k, seen, pre: {"touched": True, "touch_step": 1})
+    memory = SimpleNamespace(commit=lambda: None, discard=lambda: None)
+    reach = SimpleNamespace(reachable=lambda where: True, region=region)
+    keep_out = KeepOut(params, ())
+    keep_out.rule_sets = [PlanRules(min_distance_m=0.085)]
+    scorer = SimpleNamespace(measure_touch=lambda world, name, scene: {},
+                             measure_object=lambda world, name, scene: {})
+    return Picker(params, bench, servo, memory, reach, keep_out, scorer)
 
 
 def _pick(objects_seen, palm_at_touch, others=None):
     world = _World()
     bench = _Bench(world, objects_seen, np.asarray(palm_at_touch, float))
-    picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
+    picker = _picker(bench, pick_retries=1, early_touch_m=0.03)
     out = {}
-    fresh, offset = picker._pick(SimpleNamespace(world=world), "obj", "red",
-                                 SimpleNamespace(neck_rad=None, eyes_rad=None), out, others or {})
+    fresh, offset = picker.pick(SimpleNamespace(world=world), {}, "obj", "red",
+                                SimpleNamespace(neck_rad=None, eyes_rad=None), out, others or {})
     return bench, out, fresh
 
 
@@ -191,12 +184,12 @@ def test_a_reach_that_ends_at_the_object_untouched_closes_the_hand():
     for close, closed in ((True, 1), (False, 0)):
         world = _World()
         bench = _Bench(world, [obj], np.add(obj, [0.005, 0.0, 0.01 + 0.004]))
-        picker = _Picker(bench, pick_retries=0, close_at_reach=close)
+        picker = _picker(bench, pick_retries=0, close_at_reach=close)
         picker.servo = SimpleNamespace(run=lambda ctx, k, seen, pre: {
             "touched": False, "touch_step": -1, "aligned": True})
         out = {}
-        fresh, _ = picker._pick(SimpleNamespace(world=world), "obj", "red",
-                                SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+        fresh, _ = picker.pick(SimpleNamespace(world=world), {}, "obj", "red",
+                               SimpleNamespace(neck_rad=None, eyes_rad=None), out)
         assert bench.closed == closed and (fresh is not None) == close
         assert out["attempts"][0].get("closed_untouched", False) is close
 
@@ -207,7 +200,7 @@ def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look(
     obj, pushed = [0.30, -0.15, 0.655], [0.30, -0.11, 0.655]
     world = _World()
     bench = _Bench(world, [obj, pushed], np.add(obj, [-0.04, -0.03, 0.04]))
-    picker = _Picker(bench, pick_retries=1, early_touch_m=0.03)
+    picker = _picker(bench, pick_retries=1, early_touch_m=0.03)
     runs = []
 
     def servo(ctx, k, seen, pre):
@@ -218,8 +211,8 @@ def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look(
 
     picker.servo = SimpleNamespace(run=servo)
     out = {}
-    fresh, _ = picker._pick(SimpleNamespace(world=world), "obj", "red",
-                            SimpleNamespace(neck_rad=None, eyes_rad=None), out)
+    fresh, _ = picker.pick(SimpleNamespace(world=world), {}, "obj", "red",
+                           SimpleNamespace(neck_rad=None, eyes_rad=None), out)
     assert len(runs) == 2 and np.allclose(runs[1], pushed)
     assert fresh is not None and bench.closed == 1 and not out.get("blocked")
 
@@ -227,21 +220,20 @@ def test_an_early_touch_that_pushed_the_object_is_tried_again_from_a_fresh_look(
 def test_making_room_moves_the_blocker_to_the_nearest_clear_cell():
     """The neighbour in the way goes to the nearest cell clear of every other object by the
     roomiest keep-out (here 8.5 cm all round), not anywhere: a small move out of the way."""
-    picker = _Picker(_Bench(_World(), [[0.0, 0.0, 0.0]], np.zeros(3)))
-    picker.region = Region((0.26, 0.34), (-0.30, 0.0))
+    region = Region((0.26, 0.34), (-0.30, 0.0))
+    picker = _picker(_Bench(_World(), [[0.0, 0.0, 0.0]], np.zeros(3)), region=region)
     seen = {"stuck": [0.30, -0.15, 0.655], "nb": [0.30, -0.10, 0.655],
             "other": [0.30, -0.28, 0.655]}
-    picker._map = lambda ctx, colours: {n: SimpleNamespace(position_m=np.array(v), target_m=None)
-                                       for n, v in seen.items()}
+    looked = {n: SimpleNamespace(position_m=np.array(v), target_m=None) for n, v in seen.items()}
     moves = []
-    picker._pick_and_place = lambda ctx, name, colour, where, goal, others, made_room_for: \
+    picker.pick_and_place = lambda ctx, scene, name, colour, where, goal, others, made_room_for: \
         moves.append((name, np.asarray(goal), made_room_for)) or {"feels_held": True}
     scene = {n: n + "_body" for n in seen}
-    room = picker._make_room(None, scene, {n: n for n in seen}, "stuck", "nb")
+    room = picker.make_room(None, scene, {n: n for n in seen}, looked, "stuck", "nb")
     assert room == {"feels_held": True} and len(moves) == 1
     name, goal, made_for = moves[0]
     assert name == "nb_body" and made_for == "stuck"
-    clear = [c for c in picker.region.grid()
+    clear = [c for c in region.grid()
              if all(np.hypot(*(c - np.array(seen[o][:2]))) >= 0.085 for o in ("stuck", "other"))]
     nearest = min(clear, key=lambda c: np.hypot(*(c - np.array(seen["nb"][:2]))))
     assert np.allclose(goal, nearest)
@@ -253,27 +245,27 @@ def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
     """The relations held before and after an absolute step; only the moved object's place says
     whether the step was made: the robot's own check looks at it (and so corrects a failed
     pick), a relational step's check needs the relations only."""
-    from devstages.stages.imitate_task.stage import ImitateTaskStage
+    from devstages.stages.imitate_task.planning import StepPlanner
 
-    me = SimpleNamespace(params=ImitateTaskParams(absolute_check_m=0.02))
+    planner = StepPlanner(ImitateTaskParams(absolute_check_m=0.02), Region(), keep_out=None)
     required = {("lateral", "A", "B"): "+"}
     start = {"A": np.array([0.30, -0.05]), "B": np.array([0.30, -0.20])}
     target = {"A": [0.27, -0.04]}
     absolute = {"step": "absolute", "moved": ["A"]}
     relational = {"step": "relational", "moved": ["A"]}
-    check = ImitateTaskStage._sees_done
-    assert check(me, start, required, relational, target)
-    assert not check(me, start, required, absolute, target)       # A still where it was
-    assert not check(me, start, required, absolute, None)         # nothing planned
+    check = planner.sees_done
+    assert check(start, required, relational, target)
+    assert not check(start, required, absolute, target)       # A still where it was
+    assert not check(start, required, absolute, None)         # nothing planned
     moved = {**start, "A": np.array([0.275, -0.045])}
-    assert check(me, moved, required, absolute, target)            # seen within 2 cm of plan
+    assert check(moved, required, absolute, target)            # seen within 2 cm of plan
     swapped = {**moved, "B": np.array([0.30, 0.0])}
-    assert not check(me, swapped, required, absolute, target)      # relations broken
+    assert not check(swapped, required, absolute, target)      # relations broken
     # seen within 2 cm of the plan, but the hand never felt it held: a planned move of 2-3 cm
     # is within the eyes' error, so the robot trusts its touch and tries again
-    assert check(me, moved, required, absolute, target, carried={"A"})
-    assert not check(me, moved, required, absolute, target, carried=set())
-    assert check(me, start, required, relational, target, carried=set())
+    assert check(moved, required, absolute, target, carried={"A"})
+    assert not check(moved, required, absolute, target, carried=set())
+    assert check(start, required, relational, target, carried=set())
 
 
 def test_the_hand_backs_out_farther_when_the_palm_still_feels_the_object_after_opening():
@@ -313,14 +305,16 @@ def test_the_region_is_not_cut_to_the_babbled_palm_coverage_unless_asked():
     past the region, an object is out of reach either way."""
     from devstages.stages.imitate_task.region import ReachableRegion
 
+    class _Region(ReachableRegion):
+        def _posture_nodes(self, region):
+            return {}  # (no own arm model here: no placement cells)
+
+        def _palm_margin(self, xy):
+            return -0.05
+
     def region(cut):
-        r = ReachableRegion()
-        r.params = ImitateTaskParams(palm_coverage_cut=cut)
-        r.bench = SimpleNamespace(map=object())
-        r._table_z_m = 0.63
-        r._margins = {}
-        r._palm_margin = lambda xy: -0.05
-        return r
+        return _Region(ImitateTaskParams(palm_coverage_cut=cut), SimpleNamespace(map=object()),
+                       table_z_m=0.63)
 
     outside_coverage = np.array([0.30, -0.12, 0.655])
     assert region(False)._covered(outside_coverage[:2])
@@ -335,7 +329,7 @@ def test_the_region_is_not_cut_to_the_babbled_palm_coverage_unless_asked():
 def test_the_pick_diagnosis_records_how_the_object_is_turned():
     """A cube's faces against the jaws: the truth diagnosis of a pick logs the object's yaw
     (and its lean), so picks can be told apart by how the cube stood to the hand."""
-    from devstages.stages.imitate_task.scoring import TaskScoring
+    from devstages.stages.imitate_task.scoring import TaskScorer
 
     yaw, lean = 0.5, 0.2
     turn = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
@@ -345,7 +339,7 @@ def test_the_pick_diagnosis_records_how_the_object_is_turned():
     pose[:3, 3] = [0.3, -0.1, 0.66]
     truth = SimpleNamespace(object_pose=lambda name: pose, touching=lambda name: {},
                             object_position=lambda name: pose[:3, 3])
-    seen = TaskScoring._measure_object(SimpleNamespace(_scene={}), SimpleNamespace(truth=truth),
-                                       "green_block")
+    seen = TaskScorer(ImitateTaskParams()).measure_object(SimpleNamespace(truth=truth),
+                                                          "green_block", scene={})
     assert seen["yaw_rad"] == pytest.approx(yaw)
     assert seen["tilt_rad"] == pytest.approx(lean)
