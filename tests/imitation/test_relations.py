@@ -57,7 +57,7 @@ def test_scoring_skips_true_separations_at_the_margin():
 def test_the_planners_own_view_answers_as_ordering_slots_does():
     """placement's plain-float slots for the robot's own viewpoint (asked for every candidate
     layout) give the same answers as ordering_slots from the ROBOT viewer."""
-    from devstages.imitation.placement import _robot_slots
+    from devstages.imitation.slots import _robot_slots
     from devstages.imitation.relations import ROBOT, ordering_slots
 
     rng = np.random.default_rng(0)
