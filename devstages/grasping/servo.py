@@ -87,34 +87,58 @@ class VisualServo:
         until touch (or a blocked approach); refine the Jacobian, and store it if it aligned the
         hand (a Jacobian that never brought the marker to y* would mislead the trials that recall
         it). `recall` False: do not start from the memory (explore, or the model)."""
-        p, world, bench = self.params, ctx.world, self.bench
+        p = self.params
         self._blocked = False
-        eyes = self.bench.eye_model(world)
+        eyes = self.bench.eye_model(ctx.world)
         theta = np.array(pre, dtype=float)
         res = {"touched": False, "touch_step": -1, "aligned": False, "servo_steps": 0,
                "servo_errors": [], "explored": False}
         y, _ = self._look(ctx)
         if y is None:
             return res
-        jac = self.memory.recall(seen.head_coords) if p.memory_radius > 0 and recall else None
-        if jac is None and p.initial_jacobian == "model":
-            jac = self._model_jacobian(world, eyes, theta)
-        if jac is None:  # three exploratory moves, one per servo joint
-            moves, responses = [], []
-            for i in range(3):
-                step = p.explore_step_rad * np.eye(3)[i]
-                hit, _ = self._move(ctx, theta + step)
-                y_new, _ = self._look(ctx)
-                res["servo_steps"] += 1
-                if y_new is None or hit:
-                    return res
-                moves.append(step)
-                responses.append(y_new - y)
-                theta, y = theta + step, y_new
-            jac = exploratory_jacobian(moves, responses)
-            res["explored"] = True
+        start = self._start_jacobian(ctx, eyes, seen, theta, y, res, recall)
+        if start is None:  # the exploration lost the marker or touched something
+            return res
+        jac, theta, y = start
         servo = BroydenServo(jac, alpha=p.broyden_alpha, law=p.law, gain=p.gain,
                              speed=p.linear_speed_rad, max_step=p.max_step_rad)
+        self._align_and_approach(ctx, k, eyes, seen, servo, theta, y, res, frames)
+        res["condition"] = condition_number(servo.jacobian)
+        if res["aligned"] and res["condition"] <= p.max_store_condition:
+            self.memory.store(seen.head_coords, servo.jacobian)
+        return res
+
+    def _start_jacobian(self, ctx, eyes, seen, theta, y, res, recall: bool):
+        """The Jacobian the servo starts from: the memory's near the head's fixation (with
+        `recall`), else the own model's (initial_jacobian: model), else one from three
+        exploratory moves; (jacobian, servo joints, marker pixels) after them, or None when an
+        exploratory move touched something or lost the marker."""
+        p = self.params
+        jac = self.memory.recall(seen.head_coords) if p.memory_radius > 0 and recall else None
+        if jac is None and p.initial_jacobian == "model":
+            jac = self._model_jacobian(ctx.world, eyes, theta)
+        if jac is not None:
+            return jac, theta, y
+        moves, responses = [], []
+        for i in range(3):  # one exploratory move per servo joint
+            step = p.explore_step_rad * np.eye(3)[i]
+            hit, _ = self._move(ctx, theta + step)
+            y_new, _ = self._look(ctx)
+            res["servo_steps"] += 1
+            if y_new is None or hit:
+                return None
+            moves.append(step)
+            responses.append(y_new - y)
+            theta, y = theta + step, y_new
+        res["explored"] = True
+        return exploratory_jacobian(moves, responses), theta, y
+
+    def _align_and_approach(self, ctx, k, eyes, seen, servo, theta, y, res, frames) -> None:
+        """The closed loop: Broyden steps towards y* until aligned within align_tolerance_px,
+        then the target slides forward each step (through the object by up to push_through_m)
+        until touch, an approach held twice (a touch the pads do not feel), the marker lost
+        or the steps run out; the outcome goes into `res`."""
+        p, world, bench = self.params, ctx.world, self.bench
         distance, phase, blocked_steps = p.pregrasp_distance_m, "align", 0
         lower, upper = bench.family.servo_lower(), bench.family.servo_upper()
         for step_index in range(p.max_servo_steps + p.max_approach_steps):
@@ -129,15 +153,9 @@ class VisualServo:
                 ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.position_m,
                                                   "colour": "magenta", "label": f"trial {k}"}])
             if phase == "align":
-                if worst <= p.align_tolerance_px:
-                    phase, res["aligned"], res["final_alignment_px"] = "approach", True, worst
-                    if frames is not None:
-                        frames.append(("aligned", world.render_eyes()["left"]))
-                elif res["servo_steps"] >= p.max_servo_steps:
-                    res["final_alignment_px"] = worst
+                phase = self._align_phase(world, worst, res, frames)
+                if phase is None:
                     break
-                else:
-                    res["servo_steps"] += 1
             if phase == "approach":
                 distance = max(distance - p.approach_step_m, -p.push_through_m)
                 error = self._desired_px(world, eyes, seen, theta, distance) - y
@@ -157,17 +175,32 @@ class VisualServo:
                 y_new, _ = self._look(ctx)
             if y_new is None:
                 break
-            dtheta = theta_new - theta
-            # a blocked move (the arm did not get there) says nothing about J: skip it
-            arrived = np.max(np.abs(world.read_joints("arm")
-                                    - bench.family.posture(theta_new))) < 0.03
-            if arrived and np.linalg.norm(dtheta) >= p.min_update_rad:
-                servo.observe(dtheta, y_new - y)
+            self._observe(world, servo, theta, theta_new, y, y_new)
             theta, y = theta_new, y_new
-        res["condition"] = condition_number(servo.jacobian)
-        if res["aligned"] and res["condition"] <= p.max_store_condition:
-            self.memory.store(seen.head_coords, servo.jacobian)
-        return res
+
+    def _align_phase(self, world, worst: float, res: dict, frames) -> str | None:
+        """After an align step's error `worst` (px): "approach" once aligned, "align" while
+        steps remain, None when they ran out."""
+        p = self.params
+        if worst <= p.align_tolerance_px:
+            res["aligned"], res["final_alignment_px"] = True, worst
+            if frames is not None:
+                frames.append(("aligned", world.render_eyes()["left"]))
+            return "approach"
+        if res["servo_steps"] >= p.max_servo_steps:
+            res["final_alignment_px"] = worst
+            return None
+        res["servo_steps"] += 1
+        return "align"
+
+    def _observe(self, world, servo, theta, theta_new, y, y_new) -> None:
+        """Broyden's update from a move and the marker's response to it; a blocked move (the
+        arm did not get there) says nothing about J: skipped, as is one too small to tell."""
+        dtheta = theta_new - theta
+        arrived = np.max(np.abs(world.read_joints("arm")
+                                - self.bench.family.posture(theta_new))) < 0.03
+        if arrived and np.linalg.norm(dtheta) >= self.params.min_update_rad:
+            servo.observe(dtheta, y_new - y)
 
     def grasp(self, ctx, k, seen, attempts: int = 1, frames=None) -> dict:
         """Reach the pre-grasp point (the arm-head map), servo, reflex; after a grasp the hand
