@@ -28,6 +28,65 @@ def _measure_true_chain(world, tip: str):
     return world.truth.chain(tip)
 
 
+class _TrueArm:
+    """Inverse kinematics on the TRUE chains (`marker`, and `palm` when the synergy holds the
+    palm): the marker on a point, the palm held as the synergy holds it, the joints inside the
+    synergy's limits; and how high the joint frames over the table stay."""
+
+    def __init__(self, synergy: ArmSynergy, marker, palm, table) -> None:
+        names = list(synergy.joint_names)
+        self.pick = [names.index(j) for j in marker.joint_names]
+        if palm is not None and tuple(palm.joint_names) != tuple(marker.joint_names):
+            raise ValueError("arm_head_map: the palm and marker tips must share their joints")
+        self.marker, self.palm, self.table, self.hold = marker, palm, table, synergy.hold
+        self.lo = np.asarray(synergy.lower_rad, float)
+        self.hi = np.asarray(synergy.upper_rad, float)
+        # initial guesses: synergy postures on a coarse grid, the one whose marker is nearest
+        grid = np.linspace(-1.0, 1.0, 4)
+        self.guesses = synergy.posture(np.array(np.meshgrid(grid, grid, grid)).reshape(3, -1).T)
+        self.guess_points = np.array([marker.position(q[self.pick]) for q in self.guesses])
+
+    def marker_and_palm(self, q):
+        frames = self.marker.joint_frames(q[self.pick])
+        last = frames[-2]
+        marker_pose = frames[-1]
+        palm_rotation = (last @ self.palm.tip_offset)[:3, :3] if self.palm is not None else None
+        return marker_pose[:3, 3], palm_rotation, frames
+
+    def palm_errors(self, rotation):
+        hold = self.hold
+        if hold is None:
+            return np.zeros(0)
+        a = rotation @ np.asarray(hold.approach_axis)
+        b = rotation @ np.asarray(hold.level_axis)
+        return np.array([a[2] - math.sin(hold.approach_elevation_rad), b[2]])
+
+    def clearance(self, frames):
+        table = self.table
+        if table is None:
+            return np.inf
+        over = [f[2, 3] - table.top_z_m for f in frames[:-1] if f[0, 3] > table.near_edge_x_m]
+        return min(over) if over else np.inf
+
+    def solve(self, point):
+        """(marker position, palm rotation, joint frames) of the best of two solves started
+        from the guesses whose markers lie nearest the point."""
+        def residual(q):
+            position, rotation, _ = self.marker_and_palm(q)
+            return np.concatenate([10.0 * (position - point), self.palm_errors(rotation)])
+
+        order = np.argsort(np.linalg.norm(self.guess_points - point, axis=1))[:2]
+        best = None
+        for start in self.guesses[order]:
+            sol = least_squares(residual, np.clip(start, self.lo, self.hi),
+                                bounds=(self.lo, self.hi), max_nfev=40)
+            if best is None or sol.cost < best.cost:
+                best = sol
+            if best.cost < 1e-8:
+                break
+        return self.marker_and_palm(best.x)
+
+
 def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.random.Generator,
                                n_targets: int, marker_tip: str = "hand_marker",
                                max_draws: int = 40) -> tuple[np.ndarray, dict]:
@@ -39,62 +98,18 @@ def _setup_trial_reach_targets(world, synergy: ArmSynergy, params, rng: np.rando
     `test_clearance_m` above its top."""
     marker = _measure_true_chain(world, marker_tip)
     palm = _measure_true_chain(world, params.palm_tip) if synergy.hold is not None else None
-    names = list(synergy.joint_names)
-    pick = [names.index(j) for j in marker.joint_names]
-    if palm is not None and tuple(palm.joint_names) != tuple(marker.joint_names):
-        raise ValueError("arm_head_map: the palm and marker tips must share their joints")
-    lo, hi = np.asarray(synergy.lower_rad, float), np.asarray(synergy.upper_rad, float)
-    table = world.table
+    arm = _TrueArm(synergy, marker, palm, world.table)
     box_lo, box_hi = np.array(params.test_region_lower_m), np.array(params.test_region_upper_m)
-    hold = synergy.hold
-    # initial guesses: synergy postures on a coarse grid, the one whose marker is nearest
-    grid = np.linspace(-1.0, 1.0, 4)
-    guesses = synergy.posture(np.array(np.meshgrid(grid, grid, grid)).reshape(3, -1).T)
-    guess_points = np.array([marker.position(q[pick]) for q in guesses])
-
-    def marker_and_palm(q):
-        frames = marker.joint_frames(q[pick])
-        last = frames[-2]
-        marker_pose = frames[-1]
-        palm_rotation = (last @ palm.tip_offset)[:3, :3] if palm is not None else None
-        return marker_pose[:3, 3], palm_rotation, frames
-
-    def palm_errors(rotation):
-        if hold is None:
-            return np.zeros(0)
-        a = rotation @ np.asarray(hold.approach_axis)
-        b = rotation @ np.asarray(hold.level_axis)
-        return np.array([a[2] - math.sin(hold.approach_elevation_rad), b[2]])
-
-    def clearance(frames):
-        if table is None:
-            return np.inf
-        over = [f[2, 3] - table.top_z_m for f in frames[:-1] if f[0, 3] > table.near_edge_x_m]
-        return min(over) if over else np.inf
-
     kept, draws, ik_fail, low = [], 0, 0, 0
     while len(kept) < n_targets and draws < max_draws * n_targets:
         point = rng.uniform(box_lo, box_hi)
         draws += 1
-
-        def residual(q):
-            position, rotation, _ = marker_and_palm(q)
-            return np.concatenate([10.0 * (position - point), palm_errors(rotation)])
-
-        order = np.argsort(np.linalg.norm(guess_points - point, axis=1))[:2]
-        best = None
-        for start in guesses[order]:
-            sol = least_squares(residual, np.clip(start, lo, hi), bounds=(lo, hi), max_nfev=40)
-            if best is None or sol.cost < best.cost:
-                best = sol
-            if best.cost < 1e-8:
-                break
-        position, rotation, frames = marker_and_palm(best.x)
+        position, rotation, frames = arm.solve(point)
         if np.linalg.norm(position - point) > 0.003 or np.any(
-                np.abs(palm_errors(rotation)) > 0.02):
+                np.abs(arm.palm_errors(rotation)) > 0.02):
             ik_fail += 1
             continue
-        if clearance(frames) < params.test_clearance_m:
+        if arm.clearance(frames) < params.test_clearance_m:
             low += 1
             continue
         kept.append(point)
