@@ -254,11 +254,33 @@ class NearSpaceMapStage(Stage):
         mapper = self.mapper
         images_before = mapper.images_rendered - self.calibration_images
         self.calibration_images = 0
-        exp = world.experimenter
-        configured = [n for n in exp.object_names() if n not in p.exclude]
+        configured = [n for n in world.experimenter.object_names() if n not in p.exclude]
         if "arm" in world.groups:
             world.set_joints("arm", np.array(p.arm_rest_rad))
         true_coverage = trials._score_true_coverage(world, self.arm_head_map, p)
+        scores = self._map_random_scenes(ctx, true_coverage)
+        final, configured_score = self._map_configured_scene(ctx, configured, true_coverage)
+        ctx.provide("near_space_map", final)
+        self._plot(ctx, final, scores)
+        metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \
+            trials.pooled_metrics([configured_score], p.reachable_borderline_m)
+        images = mapper.images_rendered - images_before
+        metrics.update({
+            "scenes": float(p.scenes),
+            "configured_objects": float(len(final)),
+            "configured_recall": configured_score["tp"] / max(configured_score["true"], 1),
+            "images_rendered": float(images),
+            "images_per_object": images / max(metrics["objects_total"], 1.0),
+            "calibration_residual_cm": _cm(self.calibration.residual_m),
+            "calibration_residual_before_cm": _cm(self.calibration.residual_before_m),
+            "correction_residual_cm": _cm(self.correction.residual_m),
+            "correction_residual_before_cm": _cm(self.correction.residual_before_m),
+        })
+        return {k: float(metrics[k]) for k in self.metric_names(p)}
+
+    def _map_random_scenes(self, ctx, true_coverage) -> list[dict]:
+        """`scenes` random scenes of the pool's objects, each mapped and scored."""
+        p, world, mapper = self.params, ctx.world, self.mapper
         scores = []
         for scene in range(p.scenes):
             placed = trials._setup_trial_scene(world, ctx.rng, self.pool, p, mapper.origin_m,
@@ -277,9 +299,14 @@ class NearSpaceMapStage(Stage):
             pooled = trials.pooled_metrics(scores, p.reachable_borderline_m)
             ctx.progress(scene + 1, p.scenes, detection_recall=pooled["detection_recall"],
                          localization_error_cm=pooled["localization_error_cm"])
+        return scores
+
+    def _map_configured_scene(self, ctx, configured: list[str], true_coverage):
+        """The scene as configured (for the stages that act on it) mapped and scored: (the
+        map, its score)."""
+        p, world, exp = self.params, ctx.world, ctx.world.experimenter
         for name in self.pool:
             exp.restore_colour(name)
-        # the scene as configured, for the stages that act on it
         world.reset(_stage_seed(ctx))
         for name in p.exclude:
             if name in exp.object_names():
@@ -287,30 +314,14 @@ class NearSpaceMapStage(Stage):
         if "arm" in world.groups:
             world.set_joints("arm", np.array(p.arm_rest_rad))
         world.step(int(round(0.2 / world.dt_s)))
-        final = mapper.map_scene(ctx, "configured")
+        final = self.mapper.map_scene(ctx, "configured")
         ctx.log_beliefs("near_space_map", _map_beliefs(final))
         visible = [n for n in configured if _measure_on_table(world, n)]
         configured_score = trials._score_configured_scene(world, final, visible,
                                                           p.match_radius_m, true_coverage,
                                                           p.reach_lift_m)
         ctx.log("trial", {"trial": "configured", **configured_score})
-        ctx.provide("near_space_map", final)
-        self._plot(ctx, final, scores)
-        metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \
-            trials.pooled_metrics([configured_score], p.reachable_borderline_m)
-        images = mapper.images_rendered - images_before
-        metrics.update({
-            "scenes": float(p.scenes),
-            "configured_objects": float(len(final)),
-            "configured_recall": configured_score["tp"] / max(configured_score["true"], 1),
-            "images_rendered": float(images),
-            "images_per_object": images / max(metrics["objects_total"], 1.0),
-            "calibration_residual_cm": _cm(self.calibration.residual_m),
-            "calibration_residual_before_cm": _cm(self.calibration.residual_before_m),
-            "correction_residual_cm": _cm(self.correction.residual_m),
-            "correction_residual_before_cm": _cm(self.correction.residual_before_m),
-        })
-        return {k: float(metrics[k]) for k in self.metric_names(p)}
+        return final, configured_score
 
     def _fit_correction(self, ctx) -> FixationCorrection:
         """The babbled pairs: the head model's believed marker point and where the own arm
