@@ -156,7 +156,7 @@ class RobotPlayer:
 
     # ---- one control period -------------------------------------------------------------------
     def step(self, ctx) -> dict:
-        world, cfg = self.world, self.cfg
+        world = self.world
         t = world.time_s
         self._steps += 1
         if self._steps % self._frame_every():
@@ -174,6 +174,25 @@ class RobotPlayer:
         # its goal as it arrives); one put away is never seen, so never a candidate
         targets = {n: tracks[n].position_m for n in self.target_names
                    if tracks[n].active and tracks[n].seen_in_scene}
+        event = self._watch_partner(t, hand, q_neck, q_eyes)
+        estimates = self._predict_goals(ctx, t, hand, targets)
+        self._act(ctx, t, targets)
+        self._gaze(q_neck, q_eyes, targets)
+        world.step(self.steps_per_control)
+        ctx.log_images("eyes", images)
+        ctx.log("tracks", {name: tr.message() for name, tr in tracks.items()})
+        if estimates:
+            ctx.log("goal", {name: {"goal": e.goal, "engaged": e.engaged,
+                                    "scores": {k: round(v, 4) for k, v in e.scores.items()}}
+                             for name, e in estimates.items()})
+        if event is not None:
+            ctx.log("turn", {"event": event, "who": "partner", "t_s": t})
+        return {"event": event, "phase": self.phase}
+
+    def _watch_partner(self, t: float, hand, q_neck, q_eyes) -> str | None:
+        """The partner's turn as the eyes see its hand ("turn_start", "turn_end" or None): a
+        start seen while the robot watches starts the predictions afresh, an end after it
+        closes the partner's turn."""
         event = None
         if hand.active:
             left, right = self.head.eye_poses(q_neck, q_eyes)
@@ -190,9 +209,15 @@ class RobotPlayer:
         if event == "turn_end" and self.partner_turn_seen:
             self.partner_turn_over = True
             self._partner_turn_end_s = t
+        return event
+
+    def _predict_goals(self, ctx, t: float, hand, targets: dict) -> dict:
+        """Each predictor's estimate of the partner's goal (name -> estimate), while the
+        partner's hand is on its way to a goal (and, when anticipating, also while the robot
+        already reaches: a switch of goal is followed); its changes of mind logged."""
+        cfg = self.cfg
+        own_turn = self.phase != "watch"
         estimates = {}
-        # while the partner's hand is on its way to a goal (and, when anticipating, also while
-        # the robot already reaches: a switch of goal is followed)
         predicting = self.partner.acting and not self.partner.arrived and self.partner_turn_seen \
             and (not own_turn or cfg.response == "anticipate") and not self.partner_turn_over
         if hand.active and predicting and targets:
@@ -205,18 +230,7 @@ class RobotPlayer:
                                          "acting": name == cfg.acting_predictor})
                     ctx.log_beliefs(f"predicted_goal_{name}", [] if p.goal not in targets else [
                         {"id": p.goal, "position_m": targets[p.goal], "label": name}])
-        self._act(ctx, t, targets)
-        self._gaze(q_neck, q_eyes, targets)
-        world.step(self.steps_per_control)
-        ctx.log_images("eyes", images)
-        ctx.log("tracks", {name: tr.message() for name, tr in tracks.items()})
-        if estimates:
-            ctx.log("goal", {name: {"goal": e.goal, "engaged": e.engaged,
-                                    "scores": {k: round(v, 4) for k, v in e.scores.items()}}
-                             for name, e in estimates.items()})
-        if event is not None:
-            ctx.log("turn", {"event": event, "who": "partner", "t_s": t})
-        return {"event": event, "phase": self.phase}
+        return estimates
 
     def _behind_own_arm(self) -> frozenset:
         """Targets the robot's own hand (its model, from the arm commands) is near: their blobs
