@@ -214,6 +214,15 @@ class MultiObjectTracker:
         for track in self.tracks:
             self._predict(track, hand)
         pts = [np.asarray(m[1], float) for m in measurements]
+        pairs, used = self._associate(measurements, pts)
+        self._update(pairs, pts, hand, weigh, view)
+        self._births([i for i in range(len(pts)) if i not in used], measurements, pts, pairs)
+        return pairs
+
+    def _associate(self, measurements, pts) -> tuple[list[tuple[Track, int]], set[int]]:
+        """Each colour's tracks and measurements paired by least total distance within the
+        tracks' gates, then the left-over ones within reacquire_max_m; (the pairs, the indices
+        of the measurements used)."""
         pairs: list[tuple[Track, int]] = []
         used: set[int] = set()
         for colour in sorted({t.colour for t in self.tracks}):
@@ -243,6 +252,11 @@ class MultiObjectTracker:
                     if sub[r, c] <= self.p.reacquire_max_m:
                         pairs.append((tracks[free_t[r]], idx[free_m[c]]))
                         used.add(idx[free_m[c]])
+        return pairs, used
+
+    def _update(self, pairs, pts, hand, weigh, view) -> None:
+        """Each track's filter updated with its paired measurement (its variance scaled by
+        `weigh`), or without one; its misses and frames seen counted; classified."""
         matched = {id(t): i for t, i in pairs}
         for track in self.tracks:
             i = matched.get(id(track))
@@ -261,8 +275,6 @@ class MultiObjectTracker:
             else:
                 track.kf.update(None)
             self._classify(track, hand)
-        self._births([i for i in range(len(pts)) if i not in used], measurements, pts, pairs)
-        return pairs
 
     def _births(self, unexplained: list[int], measurements, pts, pairs) -> None:
         """A measurement no track explains starts a track at once in the first frame (the
