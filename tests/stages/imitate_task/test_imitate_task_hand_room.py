@@ -241,6 +241,18 @@ def test_making_room_moves_the_blocker_to_the_nearest_clear_cell():
 
 
 # ---- the robot's own check of a step -------------------------------------------------------------
+def test_a_repair_leaves_the_failed_picks_in_place_but_never_an_absolute_steps_mover():
+    """The objects the hand touched but could not pick stay where they are in the next plan
+    (the others are moved to make room), except the mover of an absolute step: the step is
+    that object's move."""
+    from devstages.stages.imitate_task.stage import StepLedger
+
+    ledger = StepLedger(failed={"A", "B"})
+    assert sorted(ledger.keep({"step": "relational"}, ["A"])) == ["A", "B"]
+    assert ledger.keep({"step": "absolute"}, ["A"]) == ("B",)
+    assert StepLedger().keep({"step": "absolute"}, ["A"]) == ()
+
+
 def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
     """The relations held before and after an absolute step; only the moved object's place says
     whether the step was made: the robot's own check looks at it (and so corrects a failed
