@@ -37,9 +37,9 @@ neighbours' positions), `/<label>/step` (outcome), `/<label>/task`, `/<label>/tu
 
 from __future__ import annotations
 
-import numpy as np
-
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from devstages.control.broyden import JacobianMemory
 from devstages.control.gaze_loop import EYES, NECK
