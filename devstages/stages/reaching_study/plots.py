@@ -16,14 +16,26 @@ STYLE = {  # the seed's Figure 2 line styles and Figure 3 colours
 
 
 def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces=None) -> None:
+    """Every figure into `out`: those of the grid, the switch and the GO signal when given."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    sets = (p.centre_set, p.boundary_set)
+    _fig2_hand_paths(plt, out, label, p, traces)
+    _fig3_joints(plt, out, label, p, joint_names, traces)
+    _summary(plt, out, label, p, traces, scores)
+    if grid is not None:
+        _fig4_isj_grid(plt, out, label, grid)
+    if switch is not None:
+        _fig5_switch(plt, out, label, p, joint_names, switch)
+    if go_traces:
+        _go_signal(plt, out, label, go_traces)
 
-    # Figure 2: hand paths, first movement per set, the five controllers
+
+def _fig2_hand_paths(plt, out, label, p, traces) -> None:
+    """Figure 2: hand paths, first movement per set, the five controllers."""
+    sets = (p.centre_set, p.boundary_set)
     fig, axes = plt.subplots(2, 2, figsize=(11, 9))
     for col, s in enumerate(sets):
         views = ((0, 1, ("x forward (m)", "y left (m)")), (0, 2, ("x forward (m)", "z up (m)")))
@@ -42,7 +54,9 @@ def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces
     fig.suptitle("Figure 2: simulated hand paths of the five controllers (seed line styles)")
     fig.tight_layout(); fig.savefig(out / f"{label}_fig2_hand_paths.png", dpi=90); plt.close(fig)
 
-    # Figure 3: joint angle, velocity, acceleration for the boundary movement
+
+def _fig3_joints(plt, out, label, p, joint_names, traces) -> None:
+    """Figure 3: joint angle, velocity, acceleration for the boundary movement."""
     tr0 = traces[(CONTROLLERS[0], p.boundary_set)]
     n = tr0.q_meas.shape[1]
     fig, axes = plt.subplots(n, 3, figsize=(12, 2.2 * n + 1), sharex=True, squeeze=False)
@@ -63,8 +77,12 @@ def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces
                  "brown adaptive")
     fig.tight_layout(); fig.savefig(out / f"{label}_fig3_joints.png", dpi=90); plt.close(fig)
 
-    # summary: raw ISJ, dimensionless jerk, path ratio, final error; per movement (dots) and
-    # median (bar), per controller and set
+
+def _summary(plt, out, label, p, traces, scores) -> None:
+    """The summary: raw ISJ, dimensionless jerk, path ratio, final error; per movement (dots)
+    and median (bar), per controller and set."""
+    sets = (p.centre_set, p.boundary_set)
+    tr0 = traces[(CONTROLLERS[0], p.boundary_set)]
     panels = (("isj", "hand ISJ (m^2/s^5)", True), ("dimensionless_jerk",
               "dimensionless jerk ISJ T^5/D^2 (720: min jerk)", True),
               ("path_ratio", "hand path / start-to-target distance", False),
@@ -90,72 +108,75 @@ def draw_all(out, label, p, joint_names, traces, scores, grid, switch, go_traces
                  f"movement until the hand settled (control step {1000 * tr0.dt_s:.1f} ms)")
     fig.tight_layout(); fig.savefig(out / f"{label}_summary.png", dpi=90); plt.close(fig)
 
-    # Figure 4: geometric-mean ISJ over kappa, one line per rest influence, adaptive diamonds
-    if grid is not None:
-        cells = grid.cells()
-        paths = np.median(grid.path_ratio, axis=2)
-        fig, axes = plt.subplots(1, 2, figsize=(13, 5))
-        palette = ["tab:green", "black", "tab:purple", "tab:olive", "tab:cyan", "tab:pink"]
-        for k, ((lab, c, _), row, prow) in enumerate(zip(grid.rows, cells, paths)):
-            style = (dict(marker="D", color="saddlebrown") if c == "adaptive"
-                     else dict(marker="o", color=palette[k % len(palette)]))
-            axes[0].plot(grid.kappas, row, label=lab, **style)
-            axes[1].plot(grid.kappas, prow, label=lab, **style)
-            j = int(np.nanargmin(row))
-            axes[0].plot(grid.kappas[j], row[j], "o", markersize=14, markerfacecolor="none",
-                         markeredgecolor=style["color"])
-        axes[0].set_yscale("log")
-        axes[0].set_ylabel(f"hand ISJ, geometric mean of {grid.isj.shape[2]} boundary "
-                           "movements (m^2/s^5)")
-        axes[0].set_title("Figure 4: ISJ over Cartesian and rest influence (circles: row minima)")
-        axes[1].set_ylabel("median hand path / start-to-target distance")
-        axes[1].set_title("the other side of the trade-off: hand path length")
-        for ax in axes:
-            ax.set_xscale("log")
-            ax.set_xlabel("Cartesian influence kappa = W^x / (L^2 W^theta); A for adaptive")
-            ax.grid(alpha=0.3, which="both"); ax.legend(fontsize=8)
-        fig.tight_layout(); fig.savefig(out / f"{label}_fig4_isj_grid.png", dpi=90); plt.close(fig)
 
-    # Figure 5: target switch
-    if switch is not None:
-        tr, t1, t2 = switch
-        fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
-        h = tr.hand_m
-        spread = np.ptp(np.vstack([h, t1[None], t2[None]]), axis=0)
-        a, b = np.argsort(spread)[::-1][:2]
-        axn = "xyz"
-        s = p.switch_step
-        axes[0].plot(h[:s + 1, a], h[:s + 1, b], color="tab:gray", label="before the switch")
-        axes[0].plot(h[s:, a], h[s:, b], color="saddlebrown", label="after the switch")
-        axes[0].plot(t1[a], t1[b], "kx", markersize=10, label="first target")
-        axes[0].plot(t2[a], t2[b], "k*", markersize=12, label="second target")
-        axes[0].set_xlabel(f"{axn[a]} (m)"); axes[0].set_ylabel(f"{axn[b]} (m)")
-        axes[0].set_aspect("equal", "datalim"); axes[0].legend(fontsize=8); axes[0].grid(alpha=0.3)
-        axes[0].set_title(f"hand path ({p.switch_controller} controller)")
-        t = np.arange(len(tr.qd_meas)) * tr.dt_s
-        for j in range(tr.qd_meas.shape[1]):
-            axes[1].plot(t, tr.qd_meas[:, j], label=joint_names[j])
-        axes[1].axvline(s * tr.dt_s, color="k", linestyle=":", label="switch")
-        axes[1].set_xlabel("time (s)"); axes[1].set_ylabel("joint velocity (rad/s)")
-        axes[1].legend(fontsize=8); axes[1].grid(alpha=0.3)
-        axes[1].set_title("joint velocities at the switch")
-        fig.suptitle("Figure 5: a target switch mid-reach")
-        fig.tight_layout(); fig.savefig(out / f"{label}_fig5_switch.png", dpi=90); plt.close(fig)
+def _fig4_isj_grid(plt, out, label, grid) -> None:
+    """Figure 4: geometric-mean ISJ over kappa, one line per rest influence, adaptive diamonds."""
+    cells = grid.cells()
+    paths = np.median(grid.path_ratio, axis=2)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+    palette = ["tab:green", "black", "tab:purple", "tab:olive", "tab:cyan", "tab:pink"]
+    for k, ((lab, c, _), row, prow) in enumerate(zip(grid.rows, cells, paths)):
+        style = (dict(marker="D", color="saddlebrown") if c == "adaptive"
+                 else dict(marker="o", color=palette[k % len(palette)]))
+        axes[0].plot(grid.kappas, row, label=lab, **style)
+        axes[1].plot(grid.kappas, prow, label=lab, **style)
+        j = int(np.nanargmin(row))
+        axes[0].plot(grid.kappas[j], row[j], "o", markersize=14, markerfacecolor="none",
+                     markeredgecolor=style["color"])
+    axes[0].set_yscale("log")
+    axes[0].set_ylabel(f"hand ISJ, geometric mean of {grid.isj.shape[2]} boundary "
+                       "movements (m^2/s^5)")
+    axes[0].set_title("Figure 4: ISJ over Cartesian and rest influence (circles: row minima)")
+    axes[1].set_ylabel("median hand path / start-to-target distance")
+    axes[1].set_title("the other side of the trade-off: hand path length")
+    for ax in axes:
+        ax.set_xscale("log")
+        ax.set_xlabel("Cartesian influence kappa = W^x / (L^2 W^theta); A for adaptive")
+        ax.grid(alpha=0.3, which="both"); ax.legend(fontsize=8)
+    fig.tight_layout(); fig.savefig(out / f"{label}_fig4_isj_grid.png", dpi=90); plt.close(fig)
 
-    # GO signal: hand speed and acceleration at onset with and without the ramp
-    if go_traces:
-        main, alt, ramps = go_traces
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
-        for tr, ramp in ((main, ramps[0]), (alt, ramps[1])):
-            lab = f"GO ramp {ramp} steps" if ramp else "no GO signal"
-            t = np.arange(len(tr.hand_m)) * tr.dt_s
-            v = np.gradient(tr.hand_m, tr.dt_s, axis=0)
-            acc = np.gradient(v, tr.dt_s, axis=0)
-            axes[0].plot(t, np.linalg.norm(v, axis=1), label=lab)
-            axes[1].plot(t, np.linalg.norm(acc, axis=1), label=lab)
-        axes[0].set_ylabel("hand speed (m/s)"); axes[1].set_ylabel("hand acceleration (m/s^2)")
-        for ax in axes:
-            ax.set_xlabel("time (s)"); ax.legend(); ax.grid(alpha=0.3)
-        fig.suptitle("GO signal: the ramp removes the acceleration step at onset "
-                     "(multimodal, first centre movement)")
-        fig.tight_layout(); fig.savefig(out / f"{label}_go_signal.png", dpi=90); plt.close(fig)
+
+def _fig5_switch(plt, out, label, p, joint_names, switch) -> None:
+    """Figure 5: a target switch mid-reach, the hand path and the joint velocities."""
+    tr, t1, t2 = switch
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    h = tr.hand_m
+    spread = np.ptp(np.vstack([h, t1[None], t2[None]]), axis=0)
+    a, b = np.argsort(spread)[::-1][:2]
+    axn = "xyz"
+    s = p.switch_step
+    axes[0].plot(h[:s + 1, a], h[:s + 1, b], color="tab:gray", label="before the switch")
+    axes[0].plot(h[s:, a], h[s:, b], color="saddlebrown", label="after the switch")
+    axes[0].plot(t1[a], t1[b], "kx", markersize=10, label="first target")
+    axes[0].plot(t2[a], t2[b], "k*", markersize=12, label="second target")
+    axes[0].set_xlabel(f"{axn[a]} (m)"); axes[0].set_ylabel(f"{axn[b]} (m)")
+    axes[0].set_aspect("equal", "datalim"); axes[0].legend(fontsize=8); axes[0].grid(alpha=0.3)
+    axes[0].set_title(f"hand path ({p.switch_controller} controller)")
+    t = np.arange(len(tr.qd_meas)) * tr.dt_s
+    for j in range(tr.qd_meas.shape[1]):
+        axes[1].plot(t, tr.qd_meas[:, j], label=joint_names[j])
+    axes[1].axvline(s * tr.dt_s, color="k", linestyle=":", label="switch")
+    axes[1].set_xlabel("time (s)"); axes[1].set_ylabel("joint velocity (rad/s)")
+    axes[1].legend(fontsize=8); axes[1].grid(alpha=0.3)
+    axes[1].set_title("joint velocities at the switch")
+    fig.suptitle("Figure 5: a target switch mid-reach")
+    fig.tight_layout(); fig.savefig(out / f"{label}_fig5_switch.png", dpi=90); plt.close(fig)
+
+
+def _go_signal(plt, out, label, go_traces) -> None:
+    """GO signal: hand speed and acceleration at onset with and without the ramp."""
+    main, alt, ramps = go_traces
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for tr, ramp in ((main, ramps[0]), (alt, ramps[1])):
+        lab = f"GO ramp {ramp} steps" if ramp else "no GO signal"
+        t = np.arange(len(tr.hand_m)) * tr.dt_s
+        v = np.gradient(tr.hand_m, tr.dt_s, axis=0)
+        acc = np.gradient(v, tr.dt_s, axis=0)
+        axes[0].plot(t, np.linalg.norm(v, axis=1), label=lab)
+        axes[1].plot(t, np.linalg.norm(acc, axis=1), label=lab)
+    axes[0].set_ylabel("hand speed (m/s)"); axes[1].set_ylabel("hand acceleration (m/s^2)")
+    for ax in axes:
+        ax.set_xlabel("time (s)"); ax.legend(); ax.grid(alpha=0.3)
+    fig.suptitle("GO signal: the ramp removes the acceleration step at onset "
+                 "(multimodal, first centre movement)")
+    fig.tight_layout(); fig.savefig(out / f"{label}_go_signal.png", dpi=90); plt.close(fig)
