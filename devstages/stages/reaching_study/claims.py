@@ -139,7 +139,21 @@ def _grid_claim(grid: Grid, p, rng) -> tuple[bool, dict]:
 
 
 def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTable:
-    c_set, b_set = p.centre_set, p.boundary_set
+    """Every claim of the table, in its order (the bootstrap draws from `rng` in that order)."""
+    rows = _cartesian_rows(data, p, rng) + _angular_rows(data, p, rng)
+    if data.grid is not None and len(data.grid.kappas) >= 3:
+        rows.append(_grid_row(data, p, rng))
+    rows.append(_at_kappa_row(data, p, rng))
+    if data.switch_jumps:
+        rows.append(_switch_row(data, p))
+    rows.append(_reaches_row(data, p))
+    return ClaimsTable(rows, title="The seed's reaching claims (section 2.4), tested",
+                       notes=notes(p))
+
+
+def _cartesian_rows(data: StudyData, p, rng) -> list[ClaimResult]:
+    """Cartesian near the boundary: the jerkiest, and it stops short at the joint limits."""
+    b_set = p.boundary_set
     rows: list[ClaimResult] = []
     rows.append(_dominance_row(
         "cartesian_jerkiest_boundary", "Cartesian is the jerkiest controller near the boundary",
@@ -158,7 +172,14 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
         float(np.median(err)), bootstrap_ci(err, lambda x: np.median(x, axis=1), rng=rng,
                                             resamples=p.bootstrap_resamples, vectorized=True),
         holds=bool(np.median(err) > p.reach_error_mm), gated=False))
+    return rows
 
+
+def _angular_rows(data: StudyData, p, rng) -> list[ClaimResult]:
+    """Angular: the smoothest in joint space near the boundary (dimensionless, raw, against
+    Cartesian alone), and longer hand paths than Cartesian in the centre."""
+    c_set, b_set = p.centre_set, p.boundary_set
+    rows: list[ClaimResult] = []
     rows.append(_dominance_row(
         "angular_smoothest_joints_boundary",
         "angular is the smoothest controller in joint space near the boundary (Figure 3)",
@@ -189,54 +210,68 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
         "angular has longer hand paths than Cartesian in the centre", data, p, rng,
         best="angular", set_name=c_set, field="path_ratio", lower_is_better=False,
         rivals=("cartesian",), what="hand path / start-to-target distance"))
+    return rows
 
-    if data.grid is not None and len(data.grid.kappas) >= 3:
-        holds, d = _grid_claim(data.grid, p, rng)
-        per_seed = []
-        for k in data.seed_ids:
-            _, dk = _grid_claim(data.subset(k).grid, p, rng)
-            per_seed.append({"lowest_and_interior": bool(dk["ratio"] < 1.0 and dk["interior"]),
-                             "adaptive_best_kappa": dk["adaptive_best_kappa"],
-                             "wins": dk["paired"]["wins"], "n": dk["paired"]["n"]})
-        pc = d["paired"]
-        seed_text = ", ".join(f"{q['wins']}/{q['n']}" for q in per_seed)
-        rows.append(ClaimResult(
-            "adaptive_lowest_isj_boundary",
-            "adaptive: lowest hand ISJ of the mixed controllers at the boundary, at an interior "
-            "kappa (Figure 4)", SEED_WORDS["adaptive_lowest_isj_boundary"],
-            f"Figure 4 cells: geometric-mean hand ISJ of the same {data.grid.isj.shape[2]} "
-            f"boundary movements; value: adaptive row minimum (A={d['adaptive_best_kappa']:g}) "
-            f"over the lowest other cell ({d['mixed_best_row']}, kappa={d['mixed_best_kappa']:g})"
-            f"; holds if < 1, at an interior kappa (kappa grid {list(data.grid.kappas)}), and "
-            f"adaptive wins the paired movements there with sign test p < {p.claim_alpha:g} "
-            f"(win rate {pc['win_rate']:.2f}, p={pc['p_value']:.2g}); interval: bootstrap over "
-            f"movements, minima re-selected in each resample; each seed alone: adaptive lowest "
-            f"at an interior kappa on {sum(q['lowest_and_interior'] for q in per_seed)}/"
-            f"{len(per_seed)}, paired wins {seed_text}",
-            d["ratio"], d["interval"], holds, detail={**d, "per_seed": per_seed}))
 
+def _grid_row(data: StudyData, p, rng) -> ClaimResult:
+    """Adaptive: the lowest hand ISJ of the mixed controllers at an interior kappa (Figure 4),
+    over all seeds and each seed alone."""
+    holds, d = _grid_claim(data.grid, p, rng)
+    per_seed = []
+    for k in data.seed_ids:
+        _, dk = _grid_claim(data.subset(k).grid, p, rng)
+        per_seed.append({"lowest_and_interior": bool(dk["ratio"] < 1.0 and dk["interior"]),
+                         "adaptive_best_kappa": dk["adaptive_best_kappa"],
+                         "wins": dk["paired"]["wins"], "n": dk["paired"]["n"]})
+    pc = d["paired"]
+    seed_text = ", ".join(f"{q['wins']}/{q['n']}" for q in per_seed)
+    return ClaimResult(
+        "adaptive_lowest_isj_boundary",
+        "adaptive: lowest hand ISJ of the mixed controllers at the boundary, at an interior "
+        "kappa (Figure 4)", SEED_WORDS["adaptive_lowest_isj_boundary"],
+        f"Figure 4 cells: geometric-mean hand ISJ of the same {data.grid.isj.shape[2]} "
+        f"boundary movements; value: adaptive row minimum (A={d['adaptive_best_kappa']:g}) "
+        f"over the lowest other cell ({d['mixed_best_row']}, kappa={d['mixed_best_kappa']:g})"
+        f"; holds if < 1, at an interior kappa (kappa grid {list(data.grid.kappas)}), and "
+        f"adaptive wins the paired movements there with sign test p < {p.claim_alpha:g} "
+        f"(win rate {pc['win_rate']:.2f}, p={pc['p_value']:.2g}); interval: bootstrap over "
+        f"movements, minima re-selected in each resample; each seed alone: adaptive lowest "
+        f"at an interior kappa on {sum(q['lowest_and_interior'] for q in per_seed)}/"
+        f"{len(per_seed)}, paired wins {seed_text}",
+        d["ratio"], d["interval"], holds, detail={**d, "per_seed": per_seed})
+
+
+def _at_kappa_row(data: StudyData, p, rng) -> ClaimResult:
+    """Adaptive below the other mixed controllers at the configured kappa (not gated)."""
+    b_set = p.boundary_set
     at_kappa = _dominance_row(
         "adaptive_at_configured_kappa",
         f"adaptive below the other mixed controllers at the configured kappa = A = "
         f"{p.cartesian_influence:g}, rho = {p.rest_influence:g}", data, p, rng,
         best="adaptive", set_name=b_set, field="isj", lower_is_better=True,
         rivals=("multimodal", "rest"), what="hand ISJ (m^2/s^5)")
-    rows.append(ClaimResult(at_kappa.id, at_kappa.claim, at_kappa.seed_words, at_kappa.measure,
-                            at_kappa.value, at_kappa.interval, at_kappa.holds, gated=False,
-                            detail=at_kappa.detail))
+    return ClaimResult(at_kappa.id, at_kappa.claim, at_kappa.seed_words, at_kappa.measure,
+                       at_kappa.value, at_kappa.interval, at_kappa.holds, gated=False,
+                       detail=at_kappa.detail)
 
-    if data.switch_jumps:
-        jumps = np.asarray(data.switch_jumps, dtype=float)
-        rows.append(ClaimResult(
-            "switch_velocity_continuous",
-            "joint velocity continuous at a target switch (Figure 5)",
-            SEED_WORDS["switch_velocity_continuous"],
-            f"largest one-step joint-velocity change at the switch over the largest change "
-            f"elsewhere in the movement, worst of {jumps.size} switch trials ({p.switch_controller}"
-            f"); holds if <= {p.switch_jump_max:g} (a velocity step gives > 10); interval: "
-            f"[best, worst] trial", float(jumps.max()), (float(jumps.min()), float(jumps.max())),
-            bool(jumps.max() <= p.switch_jump_max)))
 
+def _switch_row(data: StudyData, p) -> ClaimResult:
+    """Joint velocity continuous at a target switch (Figure 5), the worst switch trial."""
+    jumps = np.asarray(data.switch_jumps, dtype=float)
+    return ClaimResult(
+        "switch_velocity_continuous",
+        "joint velocity continuous at a target switch (Figure 5)",
+        SEED_WORDS["switch_velocity_continuous"],
+        f"largest one-step joint-velocity change at the switch over the largest change "
+        f"elsewhere in the movement, worst of {jumps.size} switch trials ({p.switch_controller}"
+        f"); holds if <= {p.switch_jump_max:g} (a velocity step gives > 10); interval: "
+        f"[best, worst] trial", float(jumps.max()), (float(jumps.min()), float(jumps.max())),
+        bool(jumps.max() <= p.switch_jump_max))
+
+
+def _reaches_row(data: StudyData, p) -> ClaimResult:
+    """Every controller but Cartesian at the boundary reaches its target: the lowest share."""
+    c_set, b_set = p.centre_set, p.boundary_set
     shares, worst, worst_k, worst_n = {}, None, 0, 0
     for s in (c_set, b_set):
         for c in CONTROLLERS:
@@ -247,7 +282,7 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
             shares[f"{c}/{s}"] = k / e.size
             if worst is None or k / e.size < shares[worst]:
                 worst, worst_k, worst_n = f"{c}/{s}", k, e.size
-    rows.append(ClaimResult(
+    return ClaimResult(
         "reaches_targets",
         f"every controller except Cartesian at the boundary reaches its target within "
         f"{p.reach_error_mm:g} mm", SEED_WORDS["reaches_targets"],
@@ -255,9 +290,7 @@ def evaluate_claims(data: StudyData, p, *, rng: np.random.Generator) -> ClaimsTa
         f"for each controller and set except Cartesian/{b_set}; holds if every share >= "
         f"{p.reach_share:g}; value: the lowest share ({worst}); interval: its 95 % "
         f"Clopper-Pearson interval", shares[worst], proportion_ci(worst_k, worst_n),
-        bool(min(shares.values()) >= p.reach_share), detail={"shares": shares}))
-    return ClaimsTable(rows, title="The seed's reaching claims (section 2.4), tested",
-                       notes=notes(p))
+        bool(min(shares.values()) >= p.reach_share), detail={"shares": shares})
 
 
 def notes(p) -> tuple[str, ...]:
