@@ -117,30 +117,39 @@ def check_params(params: ReachingStudyParams, robot) -> list[tuple[str, str]]:
                          f"robot {getattr(robot, 'name', '?')!r} has "
                          f"{sorted(getattr(robot, 'groups', {}))}"))
         return problems
+    problems += _per_joint_problems(params, arm)
+    problems += _study_problems(params)
+    return problems
+
+
+def _per_joint(problems: list, arm, field: str, what: str, values, *, positive: bool = False):
+    """`values` broadcast to the arm's joints, or None after recording the problem."""
     n, joints = len(arm.joints), ", ".join(arm.joints)
+    arr = np.asarray(values, dtype=float).ravel()
+    if arr.size not in (1, n):
+        problems.append((field, f"{what}: give 1 value or {n} (one per arm joint: "
+                         f"{joints}), got {arr.size}"))
+        return None
+    bad = arr <= 0.0 if positive else (arr < 0.0) | (arr > 1.0)
+    if np.any(bad) or not np.all(np.isfinite(arr)):
+        problems.append((field, f"{what}: every value must be "
+                         f"{'> 0' if positive else 'a fraction in [0, 1]'}, got "
+                         f"{[float(v) for v in arr]}"))
+        return None
+    return np.broadcast_to(arr, (n,))
 
-    def per_joint(field: str, what: str, values, *, positive: bool = False):
-        """`values` broadcast to the arm's joints, or None after recording the problem."""
-        arr = np.asarray(values, dtype=float).ravel()
-        if arr.size not in (1, n):
-            problems.append((field, f"{what}: give 1 value or {n} (one per arm joint: "
-                             f"{joints}), got {arr.size}"))
-            return None
-        bad = arr <= 0.0 if positive else (arr < 0.0) | (arr > 1.0)
-        if np.any(bad) or not np.all(np.isfinite(arr)):
-            problems.append((field, f"{what}: every value must be "
-                             f"{'> 0' if positive else 'a fraction in [0, 1]'}, got "
-                             f"{[float(v) for v in arr]}"))
-            return None
-        return np.broadcast_to(arr, (n,))
 
+def _per_joint_problems(params: ReachingStudyParams, arm) -> list[tuple[str, str]]:
+    """The values given per arm joint: levers, rest posture, the movement sets' boxes."""
+    problems: list[tuple[str, str]] = []
     if params.levers_m is not None:
-        per_joint("levers_m", "levers_m", params.levers_m, positive=True)
-    per_joint("rest_posture_fraction", "rest_posture_fraction", params.rest_posture_fraction)
+        _per_joint(problems, arm, "levers_m", "levers_m", params.levers_m, positive=True)
+    _per_joint(problems, arm, "rest_posture_fraction", "rest_posture_fraction",
+               params.rest_posture_fraction)
     for mset in params.movement_sets:
         for lo_name, hi_name in (("start_low", "start_high"), ("target_low", "target_high")):
-            lo, hi = (per_joint("movement_sets", f"set '{mset.name}' {name}",
-                                getattr(mset, name)) for name in (lo_name, hi_name))
+            lo, hi = (_per_joint(problems, arm, "movement_sets", f"set '{mset.name}' {name}",
+                                 getattr(mset, name)) for name in (lo_name, hi_name))
             if lo is not None and hi is not None and np.any(lo > hi):
                 bad = [arm.joints[j] for j in np.nonzero(lo > hi)[0]]
                 problems.append(("movement_sets", f"set '{mset.name}': {lo_name} > {hi_name}"
@@ -149,6 +158,12 @@ def check_params(params: ReachingStudyParams, robot) -> list[tuple[str, str]]:
             problems.append(("movement_sets", f"set '{mset.name}': min_distance_m "
                              f"{mset.min_distance_m:g} > max_distance_m "
                              f"{mset.max_distance_m:g}"))
+    return problems
+
+
+def _study_problems(params: ReachingStudyParams) -> list[tuple[str, str]]:
+    """The target switch, the jerk filter and the Figure-4 grid."""
+    problems: list[tuple[str, str]] = []
     if params.switch_trials > 0 and params.switch_step >= params.max_steps:
         problems.append(("switch_step", f"the target switch must happen inside the movement:"
                          f" switch_step {params.switch_step} >= max_steps {params.max_steps}"))
