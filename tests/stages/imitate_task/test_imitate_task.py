@@ -4,7 +4,7 @@ step, the demonstrator's viewpoint) and one short scripted task reproduced in th
 import numpy as np
 import pytest
 
-from devstages.core.testing import run_single_stage
+from devstages.testing import run_single_stage
 from devstages.imitation.placement import (Clearance, PlanRules, Region, correspondence,
                                            plan_all, plan_step, reproduced, robot_displacement,
                                            sample_layout, stated, target_slots)
