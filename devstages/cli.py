@@ -57,6 +57,9 @@ def _build_parser() -> argparse.ArgumentParser:
                         help="with --gui: simulated seconds shown per wall second (default 1)")
     replay.add_argument("--verify", action="store_true",
                         help="re-run from the logged config and seed and compare")
+    replay.add_argument("--validate", action="store_true",
+                        help="check every message against its topic's declared JSON Schema "
+                             "(needs the jsonschema package: pip install devstages[test])")
 
     report = sub.add_parser("report", help="write report.html for a run or a sweep folder")
     report.add_argument("folder", type=Path, metavar="RUN_DIR",

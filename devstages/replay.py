@@ -202,6 +202,26 @@ def watch_in_gui(logs: list[LogContents], speed: float = 1.0) -> None:
         world.close()
 
 
+def validate(path: Path) -> int:
+    """Every log of a run against its declared schemas; 0 when all messages are valid."""
+    try:
+        from devstages.record.validate import validate_log
+        import jsonschema  # noqa: F401
+    except ImportError:
+        raise InputError("--validate", "", "needs the jsonschema package "
+                         "(pip install devstages[test])") from None
+    bad = 0
+    for file in log_files(path):
+        check = validate_log(file)
+        for problem in check.problems:
+            print(f"validate: {file.name}: {problem}")
+        print(f"validate: {file.name}: {check.summary()}"
+              + (f" (the log ends early: {check.ended_early})" if check.ended_early else ""))
+        bad += not check.ok
+    print("validate: OK" if not bad else "validate: INVALID")
+    return 1 if bad else 0
+
+
 def main(args) -> int:
     pattern = args.topic
     keep = (lambda topic: topic == "/run/events" or topic == "/robot/joint_state"
@@ -224,6 +244,10 @@ def main(args) -> int:
         if not args.speed > 0:
             raise InputError("--speed", "", f"expected a positive number, got {args.speed}")
         watch_in_gui(logs, speed=args.speed)
+    if getattr(args, "validate", False):
+        code = validate(args.log)
+        if code or not args.verify:
+            return code
     if args.verify:
         ok, problems = verify(logs)
         for p in problems:

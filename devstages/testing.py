@@ -18,7 +18,9 @@ AssertionError listing every broken rule of the stage contract (docs/writing-a-s
 - the run: every metric of `metric_names(params)` returned as a finite float, the gate given
   (or the default one) passed, exactly the declared products provided, each of the registered
   type for its name (docs/products.md) and reloadable (`load(save(p))` saves the same bytes);
-- determinism: the same seed gives the same metrics and byte-identical product files.
+- determinism: the same seed gives the same metrics and byte-identical product files;
+- the log (where the `jsonschema` package is installed): each topic on one channel and every
+  message valid under the schema its topic declares (`Stage.topics`).
 """
 
 from __future__ import annotations
@@ -167,6 +169,7 @@ def check_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
                         "test sizes pass")
     else:
         problems += _product_problems(cls, first)
+    problems += _log_problems(first)
     if first.metrics != second.metrics:
         differ = sorted(m for m in first.metrics if first.metrics[m] != second.metrics.get(m))
         problems.append(f"the same seed gave different metrics: {differ}")
@@ -177,6 +180,19 @@ def check_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
     if problems:
         raise AssertionError(_problem_text(cls, problems))
     return StageCheck(runs=runs, problems=problems)
+
+
+def _log_problems(run: StageRun) -> list[str]:
+    """Every message of the run's log valid under the schema its topic declares, one channel a
+    topic. Checked where the `jsonschema` package is installed (the `test` extra)."""
+    try:
+        import jsonschema  # noqa: F401
+    except ImportError:
+        return []
+    from devstages.record.validate import validate_log
+
+    check = validate_log(run.out_dir / "run.mcap")
+    return [f"the log does not keep its declared schemas: {p}" for p in check.problems]
 
 
 def _product_problems(cls: type, run: StageRun) -> list[str]:

@@ -43,6 +43,7 @@ class LearnerStage(Stage):
     needs_world = False
     retry_keeps_learning = True
     default_gate = {"score": {"min": 0.5}}
+    topics = {"trial": {"k": "integer", "attempt": "integer"}}
 
     @classmethod
     def metric_names(cls, params):
@@ -100,6 +101,7 @@ class WiggleStage(Stage):
     name = "wiggle"
     Params = WiggleParams
     default_gate = {"mean_pixel": {"min": 1.0}}  # the eyes saw something
+    topics = {"step": {"k": "integer"}}
 
     @classmethod
     def metric_names(cls, params):
@@ -142,6 +144,7 @@ class SleeperStage(Stage):
     Params = SleeperParams
     needs_world = False
     default_gate = {"done": {"min": 1.0}}
+    topics = {"tick": {"i": "integer"}}
 
     @classmethod
     def metric_names(cls, params):

@@ -47,6 +47,7 @@ class CountStage(Stage):
     provides = ("tally",)
     needs_world = False
     default_gate = {"draws": {"min": 1}}
+    topics = {"draws": {"values": ["number"]}}
 
     @classmethod
     def metric_names(cls, params):

@@ -1,14 +1,21 @@
-"""The recorder writes what the reader reads back, and a killed run's log is still readable."""
+"""The recorder writes what the reader reads back, a killed run's log is still readable, and
+each topic has one channel with the schema declared for it."""
 
 import numpy as np
+import pytest
 
 from devstages.record.images import decode_image
 from devstages.record.reader import read_log
-from devstages.record.writer import Recorder
+from devstages.record.schemas import message_schema
+from devstages.record.validate import validate_log
+from devstages.record.writer import Recorder, UndeclaredTopic
+
+TRIAL = message_schema("test.trial", {"i": "integer", "error_px": "number", "bad?": "number"})
 
 
 def write_sample(path, n=50, flush_every=None):
     rec = Recorder(path, chunk_kib=16, flush_s=3600)
+    rec.declare("/s/trial", TRIAL)
     rec.metadata("devstages.run", {"config_name": "x", "seed": "1"})
     rec.attach("config.yaml", b"name: x\n", "application/yaml", 0)
     for i in range(n):
@@ -89,34 +96,61 @@ def test_log_cut_mid_chunk_keeps_a_prefix(tmp_path):
     assert 0 < len(indices) < 200 and indices == list(range(len(indices)))
 
 
-def test_a_message_whose_shape_changes_gets_a_channel_whose_schema_it_matches(tmp_path):
-    """A list empty at first and a field that turns from number to string: each message is
-    written on a channel (same topic) whose inferred schema describes it, so Foxglove's parser
-    and a schema validator accept every message, and a reader still sees one topic in order."""
-    import json
-
-    from mcap.reader import make_reader
-
-    path = tmp_path / "shapes.mcap"
+def test_a_topic_has_one_channel_and_an_undeclared_one_is_refused(tmp_path):
+    path = tmp_path / "a.mcap"
     rec = Recorder(path, flush_s=3600)
-    rec.write("/s/trial", {"trial": 0, "missed": []}, 1)
-    rec.write("/s/trial", {"trial": 1, "missed": ["red"]}, 2)
-    rec.write("/s/trial", {"trial": "configured", "missed": ["red"]}, 3)
-    rec.write("/s/trial", {"trial": 2, "missed": []}, 4)
+    with pytest.raises(UndeclaredTopic):
+        rec.write("/s/nothing", {"i": 0}, 0)
+    rec.declare("/s/trial", TRIAL)
+    rec.declare("/s/trial", TRIAL)  # the same declaration again: nothing changes
+    with pytest.raises(ValueError, match="declared already"):
+        rec.declare("/s/trial", message_schema("test.trial", {"i": "string"}))
+    for i in range(5):  # fields present or absent (NaN) alike stay on the one channel
+        rec.write("/s/trial", {"i": i, "error_px": 0.5, "bad": float("nan") if i % 2 else 1.0},
+                  i)
     rec.close()
-    with open(path, "rb") as f:
-        seen = []
-        for schema, channel, message in make_reader(f).iter_messages():
-            props = json.loads(schema.data)["properties"]
-            data = json.loads(message.data)
-            item_type = props["missed"]["items"]["type"]
-            assert {"number": (int, float), "string": str}[props["trial"]["type"]] \
-                and isinstance(data["trial"], {"number": (int, float),
-                                               "string": str}[props["trial"]["type"]])
-            assert all(isinstance(v, {"number": (int, float), "string": str}[item_type])
-                       for v in data["missed"])
-            seen.append((channel.topic, data["trial"], channel.id))
-    assert [t for _, t, _ in seen] == [0, 1, "configured", 2]
-    assert {topic for topic, _, _ in seen} == {"/s/trial"}
-    assert len({cid for _, _, cid in seen}) == 3  # the 4th message reuses the 1st's channel
-    assert [m.data["trial"] for m in read_log(path).on("/s/trial")] == [0, 1, "configured", 2]
+    check = validate_log(path)
+    assert check.ok, check.problems
+    assert check.channels == {"/s/trial": 1} and check.messages == {"/s/trial": 5}
+
+
+def test_validation_catches_a_message_its_schema_does_not_describe(tmp_path):
+    """A missing required field, a field the declaration lacks, a wrong type: each is caught."""
+    path = tmp_path / "a.mcap"
+    rec = Recorder(path, flush_s=3600)
+    rec.declare("/s/trial", TRIAL)
+    rec.write("/s/trial", {"i": 0, "error_px": 0.5}, 0)  # valid
+    rec.write("/s/trial", {"i": 1}, 1)  # error_px is required
+    rec.write("/s/trial", {"i": 2, "error_px": 0.5, "extra": True}, 2)  # not declared
+    rec.write("/s/trial", {"i": "three", "error_px": 0.5}, 3)  # i is an integer
+    rec.close()
+    check = validate_log(path)
+    assert not check.ok
+    assert check.messages == {"/s/trial": 4} and check.violations == {"/s/trial": 3}
+    assert any("error_px" in p for p in check.problems)
+    assert any("extra" in p for p in check.problems)
+
+
+def test_a_vector_with_a_non_finite_value_is_absent(tmp_path):
+    """JSON has no NaN and a declared array holds numbers: the field is left out."""
+    path = tmp_path / "a.mcap"
+    rec = Recorder(path, flush_s=3600)
+    rec.declare("/s/gaze", message_schema("test.gaze", {"k": "integer",
+                                                         "target_m?": ["number"]}))
+    rec.write("/s/gaze", {"k": 0, "target_m": [0.1, float("nan"), 0.3]}, 0)
+    rec.write("/s/gaze", {"k": 1, "target_m": np.array([0.1, 0.2, 0.3])}, 1)
+    rec.close()
+    messages = [m.data for m in read_log(path).on("/s/gaze")]
+    assert messages == [{"k": 0}, {"k": 1, "target_m": [0.1, 0.2, 0.3]}]
+    assert validate_log(path).ok
+
+
+def test_declarations_are_checked_when_the_schema_is_built():
+    with pytest.raises(ValueError, match="not one of"):
+        message_schema("t", {"x": "float"})
+    with pytest.raises(TypeError, match="list of lists"):
+        message_schema("t", {"xy": [["number"]]})
+    schema = message_schema("t", {"a": "number", "b?": {"c": ["string"]}})
+    assert schema["required"] == ["a"] and schema["additionalProperties"] is False
+    assert schema["properties"]["b"]["properties"]["c"] == {"type": "array",
+                                                             "items": {"type": "string"}}

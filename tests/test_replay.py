@@ -86,6 +86,8 @@ def test_verify_matches_and_detects_tampering(write_config, fake_registry, tmp_p
     fake = read_log(other / "run.mcap")
     rec = Recorder(mixed / "run.mcap")
     rec.metadata("devstages.run", src.metadata["devstages.run"])
+    for topic, schema_name in fake.topics.items():
+        rec.declare(topic, fake.schemas[topic], schema_name)
     for m in fake.messages:
         rec.write(m.topic, m.data, m.log_time_ns)
     rec.close()

@@ -60,6 +60,12 @@ class GazeObservation:
         return fixation_error_px(left.centroid_px, right.centroid_px, head.intr_left,
                                  head.intr_right)
 
+    # the fields of message(), for the topics that log it (devstages.record.schemas)
+    MESSAGE_FIELDS = {"mode": "string", "neck_rad": ["number"], "eyes_rad": ["number"],
+                      "left_centroid_px?": ["number"], "right_centroid_px?": ["number"],
+                      "left_area_px": "number", "right_area_px": "number",
+                      "target_estimate_m?": ["number"]}
+
     def message(self) -> dict:
         out = {"mode": self.command.mode, "neck_rad": self.q_neck_rad.tolist(),
                "eyes_rad": self.q_eyes_rad.tolist()}

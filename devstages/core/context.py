@@ -34,6 +34,7 @@ class RunContext:
         self.rng = np.random.default_rng(run_seed)
         self.provided: dict[str, Any] = {}
         self._gate: dict[str, Any] = {}
+        self._topics: dict[str, Any] = {}
         self._last_image_ns: dict[str, int] = {}
         self._clock_ns = 0  # used when no world is open
 
@@ -45,6 +46,11 @@ class RunContext:
 
     def set_gate(self, gate: dict[str, Any]) -> None:
         self._gate = dict(gate)
+
+    def set_topics(self, topics: dict[str, Any]) -> None:
+        """The stage's declared signals (`Stage.topics`): signal -> fields, see
+        devstages.record.schemas.message_schema."""
+        self._topics = dict(topics)
 
     @property
     def gate(self) -> dict[str, Any]:
@@ -73,8 +79,18 @@ class RunContext:
         self.provided[name] = product
 
     def log(self, signal: str, message: dict) -> None:
-        """A JSON message on /<label>/<signal> at the current simulated time."""
-        self.recorder.write(f"/{self.label}/{signal}", message, self.time_ns)
+        """A JSON message on /<label>/<signal> at the current simulated time. The signal must be
+        declared in the stage's `topics` table; its first message declares the topic's schema."""
+        topic = f"/{self.label}/{signal}"
+        if not self.recorder.declared(topic):
+            if signal not in self._topics:
+                raise KeyError(f"stage '{self.stage_name}' logs '{signal}', which its `topics` "
+                               "table does not declare")
+            from devstages.record.schemas import message_schema
+
+            self.recorder.declare(topic, message_schema(
+                f"devstages.{self.stage_name}.{signal}", self._topics[signal]))
+        self.recorder.write(topic, message, self.time_ns)
 
     def log_images(self, signal: str, images: dict[str, np.ndarray]) -> bool:
         """Eye images (foxglove.CompressedImage PNG, or RawImage with `log.image_format: raw`)

@@ -46,6 +46,7 @@ def stage_contract_problems(cls: Any) -> list[str]:
             except Exception as exc:  # noqa: BLE001 - a plugin's bug, reported in one line
                 problems.append(f"Params() raised {type(exc).__name__}: {exc}")
     problems += _gate_problems(getattr(cls, "default_gate", None))
+    problems += _topics_problems(getattr(cls, "topics", None))
     if params is not None:
         try:
             metrics = tuple(cls.metric_names(params))
@@ -66,6 +67,24 @@ def stage_contract_problems(cls: Any) -> list[str]:
                 if unknown:
                     problems.append(f"default_gate is on {', '.join(map(str, unknown))}, which "
                                     "metric_names(Params()) does not name")
+    return problems
+
+
+def _topics_problems(topics: Any) -> list[str]:
+    """The `topics` table: signal -> fields, each one a schema message_schema can build."""
+    from devstages.record.schemas import message_schema
+
+    if not isinstance(topics, Mapping):
+        return [f"'topics' must map each logged signal to its fields, got {topics!r}"]
+    problems = []
+    for signal, fields in topics.items():
+        if not isinstance(signal, str) or not signal or signal.startswith("/"):
+            problems.append(f"'topics' has signal {signal!r}: a name without a leading '/'")
+            continue
+        try:
+            message_schema(signal, fields)
+        except (TypeError, ValueError) as exc:
+            problems.append(f"'topics' declares '{signal}' wrongly: {exc}")
     return problems
 
 

@@ -23,6 +23,7 @@ from devstages.core.progress import Progress
 from devstages.core.resume import ResumeState
 from devstages.core.versions import versions
 from devstages.record.scene import SceneLogger
+from devstages.record.schemas import metrics_schema
 from devstages.record.writer import Recorder
 from devstages.stages.registry import stage_class
 
@@ -205,6 +206,7 @@ class Scheduler:
         ctx.begin(entry.label, entry.stage, index, 1)
         ctx.provided = {}
         ctx.set_gate(entry.gate)
+        ctx.set_topics(cls.topics)
         if cls.needs_world:
             ctx.world.reset(stage_seed(self.cfg.seed, index))
         event("stage_start", stage=entry.label, stage_name=entry.stage,
@@ -228,8 +230,13 @@ class Scheduler:
             record["attempt_history"].append({
                 "attempt": attempt, "passed": passed, "metrics": record["metrics"],
                 "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
-            ctx.recorder.write(f"/{entry.label}/metrics",
-                               {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
+            metrics_topic = f"/{entry.label}/metrics"
+            if not ctx.recorder.declared(metrics_topic):
+                names = dict.fromkeys([*cls.metric_names(entry.params), *record["metrics"]])
+                ctx.recorder.declare(metrics_topic, metrics_schema(
+                    f"devstages.{entry.stage}.metrics", names))
+            ctx.recorder.write(metrics_topic, {"attempt": attempt, **record["metrics"]},
+                               ctx.time_ns)
             event("gate", stage=entry.label, attempt=attempt, passed=passed,
                   metrics=record["metrics"], gate=gate_detail,
                   wall_s=round(time.monotonic() - attempt_started, 3))

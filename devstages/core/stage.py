@@ -35,6 +35,10 @@ class Stage:
     # claim learning explicitly, so one that forgets to say gets the warning, not silent
     # gate-shopping.
     retry_keeps_learning: ClassVar[bool] = False
+    # Every signal the stage logs with ctx.log, declared once: signal -> fields (name ->
+    # "number" | "integer" | "string" | "boolean", a nested mapping, or a one-item list; a name
+    # ending in "?" may be absent). See devstages.record.schemas.message_schema.
+    topics: ClassVar[Mapping[str, Mapping[str, Any]]] = {}
 
     @classmethod
     def metric_names(cls, params: Any) -> tuple[str, ...]:

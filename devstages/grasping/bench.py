@@ -29,6 +29,7 @@ from devstages.control.reflex_grasp import GraspFamily, touched
 from devstages.grasping.params import GraspBenchParams
 from devstages.perception.camera import project
 from devstages.perception.head_calibration import correction_from_babbling
+from devstages.record.schemas import named
 
 
 @dataclass
@@ -255,7 +256,7 @@ class GraspBench:
                 close_steps = self.physics_steps - touch_step
                 break
         self._step(world, 24)
-        ctx.log("touch", {"phase": "closed", **world.touch()})
+        ctx.log("touch", {"phase": "closed", "pads": named(world.touch(), "force_n")})
         if not lift_empty and close_steps < 0 and not self.feels_held(world):
             return {"touch_to_close_steps": close_steps, "lifted_hand": False}
         q = world.read_joints("arm")

@@ -11,6 +11,7 @@ from devstages.control.broyden import (BroydenServo, JacobianMemory, condition_n
                                        exploratory_jacobian)
 from devstages.perception.blobs import find_blob
 from devstages.perception.camera import project
+from devstages.record.schemas import named
 
 
 def marker_uv(images, colour_rgb) -> np.ndarray | None:
@@ -124,7 +125,7 @@ class VisualServo:
             res["servo_errors"].append(worst)
             ctx.log("servo", {"trial": k, "step": step_index, "phase": phase, "y_px": y.tolist(),
                               "y_target_px": target.tolist(), "error_px": worst,
-                              "condition": servo.condition, "touch": world.touch()})
+                              "condition": servo.condition, "touch": named(world.touch(), "force_n")})
             if step_index == 0:  # the object's stereo point the servo target is built on
                 ctx.log_beliefs("servo_target", [{"id": k, "position_m": seen.position_m,
                                                   "colour": "magenta", "label": f"trial {k}"}])
@@ -205,7 +206,7 @@ class VisualServo:
                                 "aligned": bool(servo["aligned"]), "held_felt": held,
                                 "servo_steps": servo["servo_steps"],
                                 "object_belief_m": np.asarray(seen.position_m).tolist(),
-                                "touch": world.touch()})
+                                "touch": named(world.touch(), "force_n")})
             if held or last:
                 touched_now = touched_now and lifted_hand
                 break

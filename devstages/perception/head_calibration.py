@@ -114,9 +114,16 @@ class FixationCorrection:
         return out[0] if np.ndim(points_m) == 1 else out
 
     def as_dict(self) -> dict:
+        """The log's fixation_correction message (fields: fields())."""
         return {**{k: float(v) for k, v in zip(FIXATION_PARAMS, self.params)},
                 "residual_m": self.residual_m, "residual_before_m": self.residual_before_m,
                 "samples": self.samples}
+
+    @staticmethod
+    def fields() -> dict:
+        """as_dict's fields, declared for the log (residuals absent for the identity)."""
+        return {**{k: "number" for k in FIXATION_PARAMS}, "residual_m?": "number",
+                "residual_before_m?": "number", "samples": "integer"}
 
     @classmethod
     def fit(cls, frame, believed_m, targets_m, *, min_samples: int = 20,

@@ -31,6 +31,7 @@ class LogContents:
     metadata: dict[str, dict[str, str]] = field(default_factory=dict)
     attachments: dict[str, tuple[str, bytes]] = field(default_factory=dict)  # name -> (type, data)
     topics: dict[str, str] = field(default_factory=dict)  # topic -> schema name
+    schemas: dict[str, bytes] = field(default_factory=dict)  # topic -> its JSON Schema text
     counts: dict[str, int] = field(default_factory=dict)  # topic -> messages read
     messages: list[LoggedMessage] = field(default_factory=list)
 
@@ -42,7 +43,7 @@ def read_log(path: Path, keep: Callable[[str], bool] = lambda topic: True) -> Lo
     """Everything readable in `path`; messages on topics for which `keep(topic)` is true."""
     path = Path(path)
     contents = LogContents(path=path, complete=False, problem=None)
-    schemas: dict[int, str] = {}
+    schemas: dict[int, Schema] = {}
     channels: dict[int, str] = {}
     try:
         handle = open(path, "rb")
@@ -55,10 +56,12 @@ def read_log(path: Path, keep: Callable[[str], bool] = lambda topic: True) -> Lo
         try:
             for record in StreamReader(handle).records:
                 if isinstance(record, Schema):
-                    schemas[record.id] = record.name
+                    schemas[record.id] = record
                 elif isinstance(record, Channel):
                     channels[record.id] = record.topic
-                    contents.topics[record.topic] = schemas.get(record.schema_id, "")
+                    schema = schemas.get(record.schema_id)
+                    contents.topics[record.topic] = schema.name if schema else ""
+                    contents.schemas[record.topic] = schema.data if schema else b""
                 elif isinstance(record, Message):
                     topic = channels.get(record.channel_id, f"<channel {record.channel_id}>")
                     contents.counts[topic] = contents.counts.get(topic, 0) + 1

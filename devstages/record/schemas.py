@@ -1,11 +1,12 @@
-"""JSON Schemas for the log: Foxglove's (vendored from @foxglove/schemas 2.1.0, MIT) and ours."""
+"""JSON Schemas for the log: Foxglove's (vendored from @foxglove/schemas 2.1.0, MIT) and ours,
+declared once per topic (a stage declares its topics in its `topics` table, see message_schema)."""
 
 from __future__ import annotations
 
 import json
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 SCHEMA_DIR = Path(__file__).with_name("schemas")
 
@@ -16,61 +17,58 @@ def foxglove_schema(name: str) -> bytes:
     return (SCHEMA_DIR / f"{name}.json").read_bytes()
 
 
-def infer_schema(title: str, message: Any) -> dict:
-    """A JSON Schema describing `message` (the first one on a channel) so viewers know its fields.
+SCALARS = ("number", "integer", "string", "boolean")
 
-    Numbers are typed "number" (an int today may be a float tomorrow); nulls allow anything.
-    """
-    schema = _infer(message)
+
+def message_schema(title: str, fields: Mapping[str, Any]) -> dict:
+    """The JSON Schema of a topic's messages from its declaration: a mapping of field name to
+    "number" | "integer" | "string" | "boolean", a nested mapping (an object) or a one-item list
+    (an array of that item). A name ending in "?" is optional: the value may be absent (not
+    computed, or not a finite number). Every object is closed (no other fields), so a message
+    that carries a field its declaration lacks fails validation."""
+    schema = _object(fields, title)
     schema["title"] = title
     return schema
 
 
-def _infer(value: Any) -> dict:
-    schema = _infer_open(value)
-    return schema if schema is not None else {"type": "number"}
+def _object(fields: Mapping[str, Any], where: str) -> dict:
+    if not isinstance(fields, Mapping):
+        raise TypeError(f"{where}: an object is declared as a mapping of fields, got "
+                        f"{fields!r}")
+    properties, required = {}, []
+    for key, spec in fields.items():
+        name = key[:-1] if key.endswith("?") else key
+        if not name or name in properties:
+            raise ValueError(f"{where}: field {key!r} is empty or declared twice")
+        properties[name] = _field(spec, f"{where}.{name}")
+        if not key.endswith("?"):
+            required.append(name)
+    schema = {"type": "object", "properties": properties, "additionalProperties": False}
+    if required:
+        schema["required"] = required
+    return schema
 
 
-def _infer_open(value: Any) -> dict | None:
-    """None where nothing can be known yet (an empty list's items)."""
-    if isinstance(value, bool):
-        return {"type": "boolean"}
-    if isinstance(value, (int, float)):
-        return {"type": "number"}
-    if isinstance(value, str):
-        return {"type": "string"}
-    if isinstance(value, dict):
-        return {"type": "object",
-                "properties": {str(k): _infer(v) for k, v in value.items() if v is not None}}
-    if isinstance(value, (list, tuple)):
-        # Foxglove's parser needs a scalar or object item type: the items' schemas are merged
-        # (objects: every field seen; lists: the first non-empty); an empty list is typed as
-        # numbers, vacuously. A list of lists cannot be described (log objects instead).
-        items = None
-        for v in value:
-            if v is not None:
-                items = _merge(items, _infer_open(v))
-        return {"type": "array", "items": items if items is not None else {"type": "number"}}
-    return {}
+def _field(spec: Any, where: str) -> dict:
+    if isinstance(spec, str):
+        if spec not in SCALARS:
+            raise ValueError(f"{where}: type {spec!r} is not one of {', '.join(SCALARS)}")
+        return {"type": spec}
+    if isinstance(spec, Mapping):
+        return _object(spec, where)
+    if isinstance(spec, list) and len(spec) == 1 and not isinstance(spec[0], list):
+        return {"type": "array", "items": _field(spec[0], where + "[]")}
+    raise TypeError(f"{where}: declare a type name, a mapping or a one-item list of a type name "
+                    f"or mapping (viewers cannot show a list of lists), got {spec!r}")
 
 
-def _merge(a: dict | None, b: dict | None) -> dict | None:
-    if a is None:
-        return b
-    if b is None:
-        return a
-    if a.get("type") == b.get("type") == "object":
-        props = dict(a["properties"])
-        for k, v in b["properties"].items():
-            props[k] = _merge(props.get(k), v)
-        return {"type": "object", "properties": props}
-    if a.get("type") == b.get("type") == "array":
-        vacuous = {"type": "number"}
-        items = b["items"] if a["items"] == vacuous else a["items"]
-        if a["items"] != vacuous and b["items"] != vacuous:
-            items = _merge(a["items"], b["items"])
-        return {"type": "array", "items": items}
-    return a
+def named(mapping: Mapping[str, Any], value_field: str | None = None) -> list[dict]:
+    """Objects keyed by a name as a list of {name, ...}: a declared schema has fixed fields, and
+    object or link names are data. A dict value is spread into its item, any other value goes
+    under `value_field`."""
+    if value_field is None:
+        return [{"name": str(k), **v} for k, v in mapping.items()]
+    return [{"name": str(k), value_field: v} for k, v in mapping.items()]
 
 
 _NUMBER_OR_NULL = {"type": "number", "description": "absent when not a finite number"}
@@ -117,3 +115,10 @@ JOINT_STATE_SCHEMA = {
 
 def schema_bytes(schema: dict) -> bytes:
     return json.dumps(schema, sort_keys=True).encode()
+
+
+def metrics_schema(title: str, metric_names) -> dict:
+    """A stage's /<label>/metrics messages: the attempt and each metric (absent when not a
+    finite number)."""
+    return message_schema(title, {"attempt": "integer",
+                                  **{f"{name}?": "number" for name in metric_names}})

@@ -37,15 +37,17 @@ def _json_default(value: Any):
 
 
 def _finite_or_none(value: Any) -> Any:
-    """NaN/inf are not JSON. In a mapping such a value (or None) is left out, so every field
-    keeps one JSON type for Foxglove's schema parser; inside a list it becomes null."""
+    """NaN/inf are not JSON, and a declared field has one JSON type: in a mapping such a value
+    (or None) is left out, as is a list of numbers holding one (a vector not computed), so the
+    field is absent, which its topic's schema allows where it declares the field optional."""
     if isinstance(value, float):
         return value if math.isfinite(value) else None
     if isinstance(value, dict):
         cleaned = {k: _finite_or_none(v) for k, v in value.items()}
         return {k: v for k, v in cleaned.items() if v is not None}
     if isinstance(value, (list, tuple)):
-        return [_finite_or_none(v) for v in value]
+        cleaned = [_finite_or_none(v) for v in value]
+        return None if any(v is None for v in cleaned) else cleaned
     if isinstance(value, np.ndarray):
         return _finite_or_none(value.tolist())
     if isinstance(value, np.generic):
@@ -54,11 +56,12 @@ def _finite_or_none(value: Any) -> Any:
 
 
 def encode_json(message: Any) -> bytes:
-    return json.dumps(_finite_or_none(message), default=_json_default,
+    return json.dumps(_finite_or_none(message) or {}, default=_json_default,
                       separators=(",", ":"), allow_nan=False).encode()
 
 
-MAX_SCHEMAS_PER_TOPIC = 16  # beyond this a topic's messages reuse its first channel
+class UndeclaredTopic(KeyError):
+    """A message on a topic whose schema was never declared."""
 
 
 class Recorder:
@@ -75,8 +78,8 @@ class Recorder:
         self._writer = Writer(self._file, chunk_size=chunk_kib * 1024,
                               compression=COMPRESSION[compression])
         self._writer.start(profile="", library=library)
-        self._channels: dict[str, dict[bytes, int]] = {}  # topic -> schema text -> id
-        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}  # topic -> channel id
+        self._declared: dict[str, tuple[str, bytes]] = {}  # topic -> (schema name, text)
         self._sequence: dict[str, int] = {}
         self._flush_s = flush_s
         self._last_flush = time.monotonic()
@@ -84,46 +87,53 @@ class Recorder:
         self.message_count = 0
         self.closed = False
 
-    # -- registration -------------------------------------------------------------------------
-    def _schema_id(self, name: str, text: bytes) -> int:
-        key = name + "\0" + text.decode()
-        if key not in self._schemas:
-            self._schemas[key] = self._writer.register_schema(name, SchemaEncoding.JSONSchema,
-                                                              text)
-        return self._schemas[key]
+    # -- declaration ----------------------------------------------------------------------------
+    def declare(self, topic: str, schema: dict | bytes, schema_name: str | None = None) -> None:
+        """A topic's one channel and JSON Schema, before its first message. Declaring it again
+        with the same schema does nothing; with another schema it is an error (viewers keep one
+        definition per topic)."""
+        text = schema if isinstance(schema, bytes) else schemas.schema_bytes(schema)
+        name = schema_name or (json.loads(text).get("title") if isinstance(schema, bytes)
+                               else schema.get("title")) or "devstages" + topic.replace("/", ".")
+        known = self._declared.get(topic)
+        if known is not None:
+            if known != (name, text):
+                raise ValueError(f"topic {topic} is declared already, with another schema "
+                                 f"({known[0]})")
+            return
+        sid = self._writer.register_schema(name, SchemaEncoding.JSONSchema, text)
+        self._channels[topic] = self._writer.register_channel(topic, MessageEncoding.JSON, sid)
+        self._declared[topic] = (name, text)
 
-    def _channel(self, topic: str, schema_name: str, schema_text: bytes) -> int:
-        """The topic's channel for this schema: a stage message whose shape changes (a list
-        empty at first, a field that is a number in one message and a string in another) gets a
-        channel of its own on the same topic, so every message matches its channel's schema."""
-        by_schema = self._channels.setdefault(topic, {})
-        if schema_text not in by_schema:
-            if len(by_schema) >= MAX_SCHEMAS_PER_TOPIC:
-                return next(iter(by_schema.values()))
-            sid = self._schema_id(schema_name, schema_text)
-            by_schema[schema_text] = self._writer.register_channel(topic, MessageEncoding.JSON,
-                                                                   sid)
-        return by_schema[schema_text]
+    def declared(self, topic: str) -> bool:
+        return topic in self._declared
+
+    @property
+    def topics(self) -> dict[str, str]:
+        """Every declared topic and its schema name, in declaration order."""
+        return {topic: name for topic, (name, _) in self._declared.items()}
 
     # -- messages -----------------------------------------------------------------------------
     def write(self, topic: str, message: dict, t_ns: int, *, schema_name: str | None = None,
               schema: dict | bytes | None = None, plain: bool = False) -> None:
-        """One JSON message; the schema is given, or inferred from the message itself.
+        """One JSON message on a declared topic (`schema` given here declares it first).
         `plain`: the message is built of JSON types only, without None (Foxglove messages we
         compose), so the cleaning pass is skipped unless a non-finite number turns up."""
-        cleaned = message if plain else _finite_or_none(message)
-        if schema is None:
-            schema_name = schema_name or "devstages" + topic.replace("/", ".")
-            schema = schemas.infer_schema(schema_name, cleaned)
-        text = schema if isinstance(schema, bytes) else schemas.schema_bytes(schema)
-        channel = self._channel(topic, schema_name or schema.get("title", topic), text)
+        if schema is not None:
+            self.declare(topic, schema, schema_name)
+        channel = self._channels.get(topic)
+        if channel is None:
+            raise UndeclaredTopic(f"no schema is declared for topic {topic}: a stage declares "
+                                  "each signal it logs in its `topics` table")
         seq = self._sequence.get(topic, 0)
         self._sequence[topic] = seq + 1
         t_ns = int(t_ns)
         try:
-            data = json.dumps(cleaned, default=_json_default, separators=(",", ":"),
+            if not plain:
+                raise ValueError
+            data = json.dumps(message, default=_json_default, separators=(",", ":"),
                               allow_nan=False).encode()
-        except ValueError:  # NaN or inf in a plain message: clean it after all
+        except ValueError:  # not plain, or NaN or inf in a plain message: clean it
             data = encode_json(message)
         self._writer.add_message(channel, log_time=t_ns, publish_time=t_ns, sequence=seq,
                                  data=data)

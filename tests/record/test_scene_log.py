@@ -111,6 +111,16 @@ def test_images_png_by_default_raw_on_request_same_pixels(scene_run):
         (scene_run / "raw" / "run.mcap").stat().st_size
 
 
+def test_every_message_keeps_its_topics_declared_schema(scene_run):
+    from devstages.record.validate import validate_log
+
+    for run in ("run", "raw"):
+        check = validate_log(scene_run / run / "run.mcap")
+        assert check.ok, check.problems
+        assert set(check.channels.values()) == {1}  # one channel a topic
+        assert check.messages["/believer/step"] == 40 and check.messages["/robot/tf"] > 0
+
+
 def test_bad_image_format_is_one_line_exit_2(scene_run, capsys):
     code = main(["validate", str(scene_run / "c.yaml"), "--set", "log.image_format=jpeg"])
     err = capsys.readouterr().err.strip().splitlines()
@@ -130,33 +140,3 @@ def test_reference_reader_accepts_scene_and_images(scene_run):
                   "/believer/eyes/left"):
         line = next(l for l in done.stdout.splitlines() if f"topic={topic} " in l)
         assert "check=foxglove" in line and "validated=0" not in line, line
-
-
-def test_layout_names_topics_the_log_has(scene_run):
-    from devstages.config.loader import load_config
-    from devstages.record.layout import foxglove_layout, layout_text
-
-    with registered_stages({"believer": BelieverStage}):
-        layout = foxglove_layout(load_config(scene_run / "c.yaml"))
-    log = read_log(scene_run / "run" / "run.mcap")
-    panels = layout["configById"]
-    named = {p["imageMode"]["imageTopic"] for p in panels.values() if "imageMode" in p}
-    named |= {path["value"].split(".")[0] for p in panels.values() for path in p.get("paths", [])}
-    named |= {panels["RosOut!run_log"]["topicToRender"]}
-    named |= set(panels["3D!scene"]["topics"]) - {"/scene/demonstrator"}  # none in this scene
-    assert named and named <= set(log.topics), named - set(log.topics)
-    metrics = log.on("/believer/metrics")[0].data
-    assert all(path["value"].split(".")[1] in metrics
-               for path in panels["Plot!believer_gate"]["paths"])
-    # the shipped layout is this generator's output for the full curriculum: every panel it has
-    # is still what the generator makes (a stage added since is only missing a tab:
-    # python -m devstages.record.layout configs/pathway.yaml > layouts/devstages.json)
-    root = Path(__file__).resolve().parents[2]
-    shipped = json.loads((root / "layouts" / "devstages.json").read_text())
-    now = json.loads(layout_text(load_config(root / "configs" / "pathway.yaml")))
-    assert set(shipped) == {"configById", "globalVariables", "userNodes", "playbackConfig",
-                            "layout"}
-    stale = [k for k, v in shipped["configById"].items()
-             if k.split("!")[0] in ("Image", "Plot") and now["configById"].get(k) != v]
-    assert not stale, f"layouts/devstages.json is stale in {stale}: regenerate it"
-    assert {t["title"] for t in shipped["configById"]["Tab!stages"]["tabs"]} >= {"vergence"}

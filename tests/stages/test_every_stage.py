@@ -1,10 +1,12 @@
 """A contract test over every registered stage: defaults construct, declared metrics come back as
-numbers, declared products are provided, and the same seed gives the same metrics and products.
+numbers, declared products are provided, the same seed gives the same metrics and products, and
+every message of the run's log is valid under its topic's declared schema (one channel a topic).
 
 A new stage must add a tiny configuration here (the test fails until it does)."""
 
 import pytest
 
+from devstages.record.validate import validate_log
 from devstages.stages.registry import STAGES, stage_class
 from devstages.testing import check_stage, contract_problems
 from near_space_helpers import synthetic_arm_head_map
@@ -108,3 +110,8 @@ def test_stage_contract_and_same_seed_twice(name, tmp_path):
     check = check_stage(name, tmp_path, tiny["params"], robot=tiny.get("robot", "baltazar"),
                         scene=tiny["scene"], seed=11, gate=tiny["gate"], products=products)
     assert set(check.runs[0].products) == set(stage_class(name).provides)
+    log = validate_log(check.runs[0].out_dir / "run.mcap")  # jsonschema, as check_stage does
+    assert log.ok, log.problems
+    assert set(log.channels.values()) == {1}
+    own = [t for t in log.channels if t.startswith(f"/{name}/") and t != f"/{name}/metrics"]
+    assert sum(log.messages[t] for t in own) > 0  # the stage's own signals were checked too

@@ -35,6 +35,7 @@ from devstages.stages.arm_head_map import trials as trials
 from devstages.stages.arm_head_map.params import ArmHeadMapParams, build_synergy, param_problems
 from devstages.stages.arm_head_map.plots import plot_learning_curve, plot_workspace
 from devstages.stages.arm_head_map.sensing import HandSensing
+from devstages.stages.arm_head_map.topics import TOPICS
 
 
 @dataclass
@@ -52,6 +53,7 @@ class _Learner:
 
 class ArmHeadMapStage(Stage):
     name = "arm_head_map"
+    topics = TOPICS
     Params = ArmHeadMapParams
     requires = ()
     provides = ("arm_head_map",)

@@ -34,6 +34,7 @@ from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.skin import SKIN_MODEL
 from devstages.perception.stereo_tracks import ColourModel, StereoTracks
 from devstages.stages.imitate_reach.body import blocked_joint, bounded_at
+from devstages.stages.imitate_reach.topics import loggable_goals, loggable_tracks
 
 HAND = "hand"  # the partner's hand track
 OWN_HAND = "own_hand_marker"  # the robot's own hand marker, for the visual correction
@@ -209,11 +210,9 @@ class RobotPlayer:
         self._gaze(q_neck, q_eyes, targets)
         world.step(self.steps_per_control)
         ctx.log_images("eyes", images)
-        ctx.log("tracks", {name: tr.message() for name, tr in tracks.items()})
+        ctx.log("tracks", loggable_tracks(tracks))
         if estimates:
-            ctx.log("goal", {name: {"goal": e.goal, "engaged": e.engaged,
-                                    "scores": {k: round(v, 4) for k, v in e.scores.items()}}
-                             for name, e in estimates.items()})
+            ctx.log("goal", loggable_goals(estimates))
         if event is not None:
             ctx.log("turn", {"event": event, "who": "partner", "t_s": t})
         return {"event": event, "phase": self.phase}

@@ -86,7 +86,8 @@ class RoundScript:
         return self.switch_to or self.goal
 
     def message(self) -> dict:
-        return {"layout_m": {n: v.round(4).tolist() for n, v in self.layout.items()},
+        return {"layout": [{"name": n, "position_m": v.round(4).tolist()}
+                           for n, v in self.layout.items()],
                 "goal": self.goal, "switch_to": self.switch_to,
                 "peak_speed_m_s": round(self.speed_m_s, 3),
                 "lateral_curvature": round(self.lateral_curvature, 3),

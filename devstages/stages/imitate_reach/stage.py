@@ -38,6 +38,7 @@ from devstages.core.stage import Stage, param
 from devstages.perception.goal_prediction import PREDICTORS
 from devstages.stages.imitate_reach.game import PlayerConfig, RobotPlayer
 from devstages.stages.imitate_reach import scoring as scoring
+from devstages.stages.imitate_reach.topics import TOPICS, loggable_round
 
 
 @dataclass(frozen=True)
@@ -121,6 +122,7 @@ class ImitateReachParams:
 
 class ImitateReachStage(Stage):
     name = "imitate_reach"
+    topics = TOPICS
     Params = ImitateReachParams
     requires = ()
     provides = ()
@@ -225,7 +227,8 @@ class ImitateReachStage(Stage):
             trace = self._play_round(ctx, player, script)
             scores = scoring.score_round(script, trace, player.record, p)
             wall_rounds.add(scores)
-            ctx.log("round", {"round": k, "attempt": attempt, **script.message(), **scores})
+            ctx.log("round", loggable_round({"round": k, "attempt": attempt, **script.message()},
+                                            scores))
             ctx.progress(k + 1, p.rounds, **wall_rounds.gate_view())
         metrics = wall_rounds.metrics(p)
         metrics["images_rendered"] = float(player.images_rendered - images_before)

@@ -28,6 +28,7 @@ import numpy as np
 
 from devstages.control.place import PlaceParams, held_offset, place_held
 from devstages.imitation.placement import nearest_clear_cell
+from devstages.stages.imitate_task.topics import loggable_pick
 
 
 class DeferredMemory:
@@ -224,5 +225,5 @@ class PickAndPlace:
         bench._step(world, int(round(p.settle_s / world.dt_s)))
         out["stays"] = self._score_resting(world, scene_name)
         out["phases"]["settled"] = self._measure_object(world, scene_name)
-        ctx.log("pick", out)
+        ctx.log("pick", loggable_pick(out))
         return out

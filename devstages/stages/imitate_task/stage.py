@@ -50,6 +50,7 @@ from devstages.stages.imitate_task.pick import DeferredMemory, PickAndPlace, bel
 from devstages.stages.imitate_task.planning import StepPlanning
 from devstages.stages.imitate_task.region import ReachableRegion
 from devstages.stages.imitate_task.scoring import TaskScoring
+from devstages.stages.imitate_task.topics import TOPICS, loggable_positions, loggable_task
 from devstages.stages.imitate_task.turns import TurnWatcher, turn_script
 from devstages.grasping.servo import VisualServo
 from devstages.grasping.bench import GraspBench
@@ -58,6 +59,7 @@ from devstages.grasping.bench import GraspBench
 class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, ReachableRegion,
                        Stage):
     name = "imitate_task"
+    topics = TOPICS
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
     provides = ()
@@ -270,7 +272,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         out["t_done_s"] = world.time_s
         out.update(self._measure_turn(world, t_act, out["t_done_s"]))
         out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
-        ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
+        ctx.log("task", loggable_task(out))
         return out
 
     @staticmethod
@@ -313,7 +315,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
             plan = self._plan(ctx, own_xy, wanted, required, preferred, movers, keep)
             if plan is None and failed:  # nothing else to move: try those picks again
                 plan = self._plan(ctx, own_xy, wanted, required, preferred, movers)
-            ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+            ctx.log("plan", loggable_positions({
+                             "task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "keep_out_slack_m": self.keep_out_slack_m(),
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
@@ -322,7 +325,7 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
                              {n: np.asarray(v).tolist() for n, v in _moves(plan)},
                              "moves": [] if plan is None else
                              [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
-                              for n, v in _moves(plan)]})
+                              for n, v in _moves(plan)]}, "seen_m", "preferred_m", "targets_m"))
             if plan is None:
                 break
             res["planned"] = True
@@ -362,7 +365,8 @@ class ImitateTaskStage(TaskScoring, PickAndPlace, StepPlanning, KeepOut, Reachab
         res.update(self._score_step(world, scene, wanted, point, before_true,
                                     start_own if preferred is not None else None,
                                     res.get("targets_own_m"), preferred))
-        ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
+        ctx.log("step", loggable_positions({key: v for key, v in res.items() if key != "picks"},
+                                           "targets_own_m", "true_xy"))
         res["seen"] = seen
         return res
 

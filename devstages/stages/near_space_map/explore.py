@@ -37,6 +37,7 @@ from devstages.perception.shape import classify_shape
 from devstages.perception.stereo_alignment import VerticalAlignment
 from devstages.perception.stereo_objects import DetectorParams, StereoObject, detect, \
     detect_colour, eye_masks
+from devstages.stages.near_space_map.topics import trial_fields
 
 
 @dataclass(eq=False)
@@ -206,10 +207,10 @@ class NearSpaceMapper:
         for i, (*_, q_neck, q_eyes, seen) in enumerate(glances):
             detections.extend(seen)
             necks.extend([q_neck] * len(seen))
-            ctx.log("detections", {"trial": trial, "phase": "explore", "glance": i,
+            ctx.log("detections", {**trial_fields(trial), "phase": "explore", "glance": i,
                                    "neck_rad": q_neck.tolist(), "eyes_rad": q_eyes.tolist(),
                                    "objects": [d.message() for d in seen]})
-        ctx.log("stereo_alignment", {"trial": trial, **self.alignment.message()})
+        ctx.log("stereo_alignment", {**trial_fields(trial), **self.alignment.message()})
         return merge_candidates(detections, self.p.merge_radius_m, necks)
 
     # ---- foveation --------------------------------------------------------------------------
@@ -245,7 +246,7 @@ class NearSpaceMapper:
                 hold = (hold + [(obj, images, q_neck, q_eyes)])[-p.hold_steps:]
                 err = self._hold_error_px(hold)
                 cmd = self.controller.step(q_neck, q_eyes, uv_l, uv_r)
-                ctx.log("detections", {"trial": trial, "phase": "foveate", "step": step,
+                ctx.log("detections", {**trial_fields(trial), "phase": "foveate", "step": step,
                                        "error_px": float(err), **obj.message()})
                 if len(hold) >= p.hold_steps and err <= p.fixation_tolerance_px:
                     centred = True
@@ -325,7 +326,7 @@ class NearSpaceMapper:
         fixated = drop_strays(fixated, 2.0 * self.p.track_radius_m)
         objects = [self._mapped(i, f) for i, f in enumerate(fixated)]
         result = NearSpaceMap(objects)
-        ctx.log("near_space_map", {"trial": trial, **result.to_json(),
+        ctx.log("near_space_map", {**trial_fields(trial), **result.to_json(),
                                    "candidates": len(candidates),
                                    "images": self.images_rendered - images_before})
         return result
@@ -347,7 +348,7 @@ class NearSpaceMapper:
             apparent_size_px=round(f.diameter_px, 2),
             size_m=round(f.diameter_px * f.distance_m / f_px, 4),
             reachable=bool(margin > 0.0),
-            reach_margin=round(margin if math.isfinite(margin) else -1.0, 4),
+            reach_margin=round(margin, 4) if math.isfinite(margin) else float("nan"),
             extra={"foveation_steps": f.steps, "centred": bool(f.centred),
                    "distance_m": round(f.distance_m, 4),
                    "position_head_model_m": [round(float(v), 4) for v in f.point_m],

@@ -30,6 +30,7 @@ from devstages.perception.reachability import babbled_palm_coverage
 from devstages.stages.near_space_map import trials as trials
 from devstages.stages.near_space_map.calibrate import look_at_own_hand
 from devstages.stages.near_space_map.explore import NearSpaceMapper
+from devstages.stages.near_space_map.topics import TOPICS
 
 
 @dataclass(frozen=True)
@@ -122,6 +123,7 @@ class NearSpaceMapParams:
 
 class NearSpaceMapStage(Stage):
     name = "near_space_map"
+    topics = TOPICS
     Params = NearSpaceMapParams
     requires = ("arm_head_map",)
     provides = ("near_space_map",)
@@ -293,7 +295,7 @@ class NearSpaceMapStage(Stage):
         configured_score = trials._score_configured_scene(world, final, visible,
                                                           p.match_radius_m, true_coverage,
                                                           p.reach_lift_m)
-        ctx.log("trial", {"trial": "configured", **configured_score})
+        ctx.log("trial", {"configured": True, **configured_score})
         ctx.provide("near_space_map", final)
         self._plot(ctx, final, scores)
         metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \

@@ -30,7 +30,9 @@ from devstages.imitation.observer import ObserverParams, TaskObserver
 from devstages.imitation.scoring import SeenFrame, TruthFrame, score_demonstration
 from devstages.imitation.task_description import TaskDescription
 from devstages.perception.multi_tracker import TrackerParams
+from devstages.record.schemas import named
 from devstages.sim.scene_config import COLOURS, DEMONSTRATOR_HAND_COLOUR, OBJECT_COLOURS
+from devstages.stages.observe_task.topics import TOPICS
 
 # white is left out: grey walls and the specular highlights of every object match it
 WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")
@@ -91,6 +93,7 @@ def _check_range(key: str, values, n: int = 2) -> list[tuple[str, str]]:
 
 class ObserveTaskStage(Stage):
     name = "observe_task"
+    topics = TOPICS
     Params = ObserveTaskParams
     requires = ()
     provides = ("task_description",)
@@ -367,19 +370,26 @@ def _metrics(scores, demonstrations: int, images: int) -> dict[str, float]:
     }
 
 
-def _loggable_relations(relations: dict) -> dict:
-    """Relations as objects for the log ({viewer: [{subject, relation, objects}]}): Foxglove's
-    schema parser cannot describe the product's lists of lists."""
-    out = {}
+def _loggable_relations(relations: dict) -> list[dict]:
+    """Relations as objects for the log ([{name: viewer, relations: [{subject, relation,
+    objects}]}]): Foxglove's schema parser cannot describe the product's lists of lists, and
+    viewer names are data, not fields."""
+    out = []
     for viewer, items in relations.items():
-        out[viewer] = []
+        rows = []
         for subject, relation, *rest in items:
             objects = [o for r in rest for o in (r if isinstance(r, (list, tuple)) else [r])]
-            out[viewer].append({"subject": subject, "relation": relation, "objects": objects})
+            rows.append({"subject": subject, "relation": relation, "objects": objects})
+        out.append({"name": viewer, "relations": rows})
     return out
 
 
 def _loggable_description(description: dict) -> dict:
-    points = [{**point, "relations": _loggable_relations(point["relations"])}
+    """The product's description with its name-keyed objects as lists of {name, ...}."""
+    points = [{**point, "relations": _loggable_relations(point["relations"]),
+               "positions_m": named(point.get("positions_m", {}), "position_m"),
+               "absolute_m": [{"name": obj, "viewers": named(where, "xy_m")}
+                              for obj, where in point.get("absolute_m", {}).items()]}
               for point in description.get("task_points", [])]
-    return {**description, "task_points": points}
+    return {**description, "viewers": named(description.get("viewers", {}), "yaw_rad"),
+            "task_points": points}

@@ -26,6 +26,7 @@ import numpy as np
 from devstages.core.stage import Stage, param
 from devstages.grasping.bench import GraspBench
 from devstages.grasping.params import GraspBenchParams, bench_problems
+from devstages.stages.reach.topics import TOPICS
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,7 @@ class ReachParams(GraspBenchParams):
 
 class ReachStage(Stage):
     name = "reach"
+    topics = TOPICS
     Params = ReachParams
     requires = ("arm_head_map",)
     provides = ()

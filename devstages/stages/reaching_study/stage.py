@@ -27,6 +27,7 @@ from devstages.stages.reaching_study.claims import StudyData, evaluate_claims
 from devstages.stages.reaching_study.experiment import (Trace, draw_movements, execute,
                                                         fractions, score_trace)
 from devstages.stages.reaching_study.params import ReachingStudyParams, check_params
+from devstages.stages.reaching_study.topics import TOPICS
 
 GATED_CLAIMS = ("cartesian_jerkiest_boundary", "angular_smoothest_joints_boundary",
                 "angular_longer_paths_centre", "adaptive_lowest_isj_boundary",
@@ -45,6 +46,7 @@ def gated_claims(params: ReachingStudyParams) -> tuple[str, ...]:
 
 class ReachingStudyStage(Stage):
     name = "reaching_study"
+    topics = TOPICS
     Params = ReachingStudyParams
     requires = ()
     provides = ("claims",)
@@ -260,9 +262,10 @@ class ReachingStudyStage(Stage):
             fh.write("row," + ",".join(f"kappa={k:g}" for k in kappas) + "\n")
             for (lab, _, _), row in zip(rows, cells):
                 fh.write(f"{lab}," + ",".join(f"{v:.6g}" for v in row) + "\n")
-        ctx.log("fig4", {"kappa": list(kappas), "rows": [r[0] for r in rows],
-                         "isj_geomean_m2_s5": cells.tolist(),
-                         "path_ratio_median": np.median(paths, axis=2).tolist(),
+        medians = np.median(paths, axis=2)
+        ctx.log("fig4", {"kappa": list(kappas), "rows": [
+            {"name": r[0], "isj_geomean_m2_s5": cells[i].tolist(),
+             "path_ratio_median": medians[i].tolist()} for i, r in enumerate(rows)],
                          "movements": len(moves)})
         return grid
 

@@ -33,6 +33,7 @@ from devstages.core.stage import Stage, param
 from devstages.config.scene_checks import held_target_problems
 from devstages.perception.camera import pixel_ray, project
 from devstages.perception.stereo import closest_point_of_rays
+from devstages.stages.vergence.topics import TOPICS
 
 
 @dataclass(frozen=True)
@@ -122,6 +123,7 @@ def _measure_true_depth_error_cm(world, point_m) -> float:
 
 class VergenceStage(Stage):
     name = "vergence"
+    topics = TOPICS
     Params = VergenceParams
     requires = ()
     provides = ()

@@ -40,6 +40,7 @@ from devstages.core.stage import Stage, param
 from devstages.grasping.bench import GraspBench
 from devstages.grasping.params import ServoParams, bench_problems
 from devstages.grasping.servo import VisualServo
+from devstages.stages.visual_grasp.topics import TOPICS, loggable_trial
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,7 @@ class VisualGraspParams(ServoParams):
 
 class VisualGraspStage(Stage):
     name = "visual_grasp"
+    topics = TOPICS
     Params = VisualGraspParams
     requires = ("arm_head_map",)
     provides = ("image_jacobian",)
@@ -148,7 +150,7 @@ class VisualGraspStage(Stage):
                "open_loop_attempts": 0}
         frames = [] if not self.strip else None
         if seen is None:
-            ctx.log("trial", out)
+            ctx.log("trial", loggable_trial(out))
             return out
         if frames is not None:
             frames.append(("foveated", world.render_eyes()["left"]))
@@ -182,7 +184,7 @@ class VisualGraspStage(Stage):
         out["first_lifted"] = bool(out["lifted"] and out["attempts"] == 1)
         if frames is not None and out["first_lifted"]:
             self.strip = frames
-        ctx.log("trial", {key: v for key, v in out.items() if key != "servo_errors"})
+        ctx.log("trial", loggable_trial(out))
         return out
 
     def _open_loop_attempt(self, ctx, seen, start, out: dict, last: bool) -> bool:

@@ -58,7 +58,8 @@ def test_a_switch_of_goal_is_followed_with_continuous_velocity(tmp_path):
     rounds, log = _rounds(result)
     r = rounds[0]
     first, second = r["goal"], r["switch_to"]
-    assert [d["goal"] for d in r["decisions_direction"]] == [first, second]
+    direction = next(p for p in r["predictors"] if p["name"] == "direction")
+    assert [d["goal"] for d in direction["decisions"]] == [first, second]
     assert r["vite_goals"] == [first, second]  # the robot's reach switched target too
     assert result.metrics["switch_followed_rate"] == 1.0
     assert result.metrics["started_before_end_rate"] == 1.0  # anticipation: before the end

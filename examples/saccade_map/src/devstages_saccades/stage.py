@@ -22,6 +22,7 @@ import numpy as np
 
 from devstages.core.stage import Stage, param
 from devstages.perception.blobs import find_in_eyes
+from devstages.record.schemas import named
 
 from devstages_saccades.saccade_map import SaccadeMap, offset_features
 
@@ -49,6 +50,9 @@ class SaccadeParams:
         "view (empty: leave the arm at home)")
 
 
+_PER_EYE = [{"name": "string", "centroid_px": ["number"]}]  # the eyes' names are the robot's
+
+
 class SaccadeMapStage(Stage):
     """Learn a saccade map from eye babbling; gate on one-shot and corrected saccade errors."""
 
@@ -59,6 +63,14 @@ class SaccadeMapStage(Stage):
                     "found_rate": {"min": 0.9}}
     summary = "learn retinal offset -> eye movement by babbling; one-shot saccades to targets"
     retry_keeps_learning = True  # a retry babbles more and refits on every pair so far
+    # every signal it logs, declared once (a name ending in "?" may be absent): the log's schema
+    topics = {
+        "babble": {"k": "integer", "used": "boolean", "why?": "string",
+                   "before_px?": _PER_EYE, "after_px?": _PER_EYE, "move_rad?": ["number"]},
+        "saccade": {"k": "integer", "found": "boolean", "seen_px?": _PER_EYE,
+                    "initial_error_px?": "number", "saccade_error_px?": "number",
+                    "corrected_error_px?": "number"},
+    }
 
     @classmethod
     def metric_names(cls, params):
@@ -179,7 +191,8 @@ class SaccadeMapStage(Stage):
             self.before.append(self._features(ctx, before))
             self.after.append(self._features(ctx, after))
             self.moves.append(target_q - rest)
-        ctx.log("babble", {"k": k, "used": used, "before_px": before, "after_px": after,
+        ctx.log("babble", {"k": k, "used": used, "before_px": named(before, "centroid_px"),
+                           "after_px": None if after is None else named(after, "centroid_px"),
                            "move_rad": (target_q - rest).tolist()})
 
     def _test(self, ctx, smap: SaccadeMap, k: int):
@@ -200,7 +213,8 @@ class SaccadeMapStage(Stage):
             q = q + smap.saccade(again, intr.width_px, intr.height_px)
             self._move_eyes(ctx, q)
         corrected = self._measure_true_error_px(ctx)
-        ctx.log("saccade", {"k": k, "found": True, "seen_px": seen, "initial_error_px": initial,
+        ctx.log("saccade", {"k": k, "found": True, "seen_px": named(seen, "centroid_px"),
+                            "initial_error_px": initial,
                             "saccade_error_px": first, "corrected_error_px": corrected})
         return initial, first, corrected
 
