@@ -104,9 +104,26 @@ class RunContext:
         if last is not None and now - last < 1e9 / rate:
             return False
         self._last_image_ns[key] = now
+        intrinsics = self._camera_intrinsics()
         for eye, image in images.items():
-            self.recorder.image(f"{key}/{eye}", image, now, frame_id=self._camera_frame(eye))
+            frame = self._camera_frame(eye)
+            self.recorder.image(f"{key}/{eye}", image, now, frame_id=frame)
+            intr = intrinsics.get(eye)
+            if intr is not None and (intr.height_px, intr.width_px) == image.shape[:2]:
+                self.recorder.camera_calibration(
+                    f"{key}/{eye}/calibration", now, frame, intr.width_px, intr.height_px,
+                    intr.fx_px, intr.fy_px, intr.cx_px, intr.cy_px)
         return True
+
+    def _camera_intrinsics(self) -> dict:
+        """Eye -> the intrinsics the images are rendered with; empty for a world without
+        cameras of the simulator's kind (test doubles)."""
+        from devstages.sim import scene_snapshot
+
+        try:
+            return scene_snapshot.camera_intrinsics(self._world)
+        except AttributeError:
+            return {}
 
     def _camera_frame(self, eye: str) -> str:
         cameras = getattr(getattr(self._world, "robot", None), "cameras", None) or {}

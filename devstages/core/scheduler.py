@@ -177,8 +177,24 @@ class Scheduler:
             save_summary()
             ctx.close()
             recorder.close()
+            self._write_layout(recorder.topics)
             self._write_report()
         return summary
+
+    def _write_layout(self, topics: dict[str, str]) -> None:
+        """foxglove_layout.json: a Foxglove layout of the topics this run folder's logs have
+        (Layouts -> Import from file)."""
+        from devstages.record.layout import LAYOUT_FILE, layout_text
+        from devstages.record.reader import read_log
+
+        names = list(topics)
+        for earlier in (self.resume.logs if self.resume is not None else []):
+            try:
+                names += [t for t in read_log(self.out_dir / earlier, keep=lambda t: False).topics
+                          if t not in topics]
+            except Exception:  # noqa: BLE001 - an unreadable earlier log adds no topics
+                continue
+        (self.out_dir / LAYOUT_FILE).write_text(layout_text(self.cfg, dict.fromkeys(names)))
 
     def _write_report(self) -> None:
         """report.html beside summary.json."""

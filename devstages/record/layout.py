@@ -1,6 +1,9 @@
-"""A Foxglove layout for a curriculum's logs (layouts/devstages.json is this, for
-configs/pathway.yaml): the 3-D scene (robot, table, objects, the robot's beliefs) beside one
-tab per stage with its two eyes and its gate metrics, and /run/log.
+"""A Foxglove layout for a curriculum's logs: the 3-D scene (robot, table, objects, the eyes as
+cameras, the robot's beliefs) beside one tab per stage with its two eyes and its gate metrics,
+and /run/log. Every run writes its own, from the topics its log has, as foxglove_layout.json
+beside run.mcap; layouts/devstages.json is the one the topics of configs/pathway.yaml's stages
+give (the topics a stage is expected to log: its eyes when it needs a world, its beliefs from
+BELIEF_NAMESPACES):
 
     python -m devstages.record.layout configs/pathway.yaml > layouts/devstages.json
 
@@ -14,13 +17,16 @@ import json
 import re
 import sys
 from pathlib import Path
+from typing import Iterable
 
 SCENE_TOPICS = ("/scene/robot", "/scene/demonstrator", "/scene/table", "/scene/objects")
 # the namespaces stages draw their beliefs in (RunContext.log_beliefs), by registered stage name
 BELIEF_NAMESPACES = {"near_space_map": ("near_space_map",),
                      "visual_grasp": ("servo_target",),
+                     "imitate_task": ("servo_target",),
                      "imitate_reach": ("predicted_goal_nearest", "predicted_goal_direction")}
 EYES = ("left", "right")
+LAYOUT_FILE = "foxglove_layout.json"  # in every run folder, beside run.mcap
 
 
 def _id(kind: str, *parts: str) -> str:
@@ -32,15 +38,29 @@ def _split(first, second, direction: str, percent: float) -> dict:
             "splitPercentage": percent}
 
 
-def foxglove_layout(cfg) -> dict:
-    """The layout dict for a loaded RunConfig."""
+def expected_topics(cfg) -> list[str]:
+    """The topics a run of `cfg` is expected to log that a layout shows, without running it."""
     from devstages.stages.registry import stage_class
 
+    topics = ["/robot/tf", "/run/log", *SCENE_TOPICS]
+    for entry in cfg.stages:
+        if getattr(stage_class(entry.stage, cfg.stage_table), "needs_world", True):
+            for eye in EYES:
+                topics += [f"/{entry.label}/eyes/{eye}", f"/{entry.label}/eyes/{eye}/calibration"]
+        topics += [f"/{entry.label}/beliefs/{ns}" for ns in BELIEF_NAMESPACES.get(entry.stage, ())]
+        topics.append(f"/{entry.label}/metrics")
+    return topics
+
+
+def foxglove_layout(cfg, topics: Iterable[str] | None = None) -> dict:
+    """The layout dict for a loaded RunConfig and the topics its log has (by default the ones
+    expected_topics foresees)."""
+    topics = list(expected_topics(cfg) if topics is None else topics)
+    present = set(topics)
     panels: dict[str, dict] = {}
     tabs = []
     belief_topics = []
     for entry in cfg.stages:
-        cls = stage_class(entry.stage, cfg.stage_table)
         label = entry.label
         plot_id = _id("Plot", label, "gate")
         panels[plot_id] = {
@@ -52,18 +72,24 @@ def foxglove_layout(cfg) -> dict:
             "legendDisplay": "floating", "showPlotValuesInLegend": True, "isSynced": True,
             "xAxisVal": "timestamp", "sidebarDimension": 240}
         tab_layout = plot_id
-        if getattr(cls, "needs_world", True):
-            eye_ids = []
-            for eye in EYES:
-                image_id = _id("Image", label, eye)
-                panels[image_id] = {"foxglovePanelTitle": f"{label}: {eye} eye",
-                                    "imageMode": {"imageTopic": f"/{label}/eyes/{eye}"}}
-                eye_ids.append(image_id)
-            tab_layout = _split(_split(eye_ids[0], eye_ids[1], "row", 50), plot_id, "column",
-                                55)
+        eye_ids = []
+        for eye in EYES:
+            image_topic = f"/{label}/eyes/{eye}"
+            if image_topic not in present:
+                continue
+            image_id = _id("Image", label, eye)
+            mode = {"imageTopic": image_topic}
+            if f"{image_topic}/calibration" in present:
+                mode["calibrationTopic"] = f"{image_topic}/calibration"
+            panels[image_id] = {"foxglovePanelTitle": f"{label}: {eye} eye", "imageMode": mode}
+            eye_ids.append(image_id)
+        if eye_ids:
+            eyes = eye_ids[0] if len(eye_ids) == 1 else _split(eye_ids[0], eye_ids[1], "row", 50)
+            tab_layout = _split(eyes, plot_id, "column", 55)
         tabs.append({"title": label, "layout": tab_layout})
-        belief_topics += [f"/{label}/beliefs/{ns}"
-                          for ns in BELIEF_NAMESPACES.get(entry.stage, ())]
+        belief_topics += [t for t in topics if t.startswith(f"/{label}/beliefs/")]
+    cameras = [t for t in topics if t.endswith("/calibration") and "/eyes/" in t]
+    scene = [t for t in ("/robot/tf", *SCENE_TOPICS) if t in present]
     panels["Tab!stages"] = {"activeTabIdx": 0, "tabs": tabs}
     panels["3D!scene"] = {
         "foxglovePanelTitle": "scene: truth (solid) and the robot's beliefs (translucent)",
@@ -75,7 +101,7 @@ def foxglove_layout(cfg) -> dict:
         "scene": {"transforms": {"showLabel": False, "axisScale": 0.3}},
         "transforms": {},
         "topics": {topic: {"visible": True}
-                   for topic in ("/robot/tf", *SCENE_TOPICS, *belief_topics)},
+                   for topic in (*scene, *belief_topics, *cameras)},
         "layers": {"grid": {"visible": True, "frameLocked": True, "label": "Grid",
                             "instanceId": "grid", "layerId": "foxglove.Grid", "size": 2,
                             "divisions": 20, "lineWidth": 1, "color": "#248eff40",
@@ -90,8 +116,8 @@ def foxglove_layout(cfg) -> dict:
     }
 
 
-def layout_text(cfg) -> str:
-    return json.dumps(foxglove_layout(cfg), indent=2) + "\n"
+def layout_text(cfg, topics: Iterable[str] | None = None) -> str:
+    return json.dumps(foxglove_layout(cfg, topics), indent=2) + "\n"
 
 
 if __name__ == "__main__":

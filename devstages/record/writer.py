@@ -145,6 +145,21 @@ class Recorder:
         self.write(topic, message, t_ns, schema_name=type_name,
                    schema=schemas.foxglove_schema(type_name), plain=True)
 
+    def camera_calibration(self, topic: str, t_ns: int, frame_id: str, width_px: int,
+                           height_px: int, fx_px: float, fy_px: float, cx_px: float,
+                           cy_px: float) -> None:
+        """foxglove.CameraCalibration of an undistorted pinhole camera, so the 3-D panel draws
+        the eye as a camera in `frame_id` (+z forward, +x right, +y down) and the Image panel
+        can project the scene into it."""
+        fx, fy, cx, cy = float(fx_px), float(fy_px), float(cx_px), float(cy_px)
+        self.write_foxglove(topic, "foxglove.CameraCalibration", {
+            "timestamp": stamp(t_ns), "frame_id": frame_id, "width": int(width_px),
+            "height": int(height_px), "distortion_model": "plumb_bob",
+            "D": [0.0, 0.0, 0.0, 0.0, 0.0],
+            "K": [fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0],
+            "R": [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+            "P": [fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]}, t_ns)
+
     def image(self, topic: str, rgb: np.ndarray, t_ns: int, frame_id: str) -> None:
         """An (H, W, 3) uint8 image: foxglove.CompressedImage (PNG, lossless) by default,
         foxglove.RawImage (rgb8) with image_format="raw"."""

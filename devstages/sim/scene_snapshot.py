@@ -257,3 +257,9 @@ def table_shapes(world) -> tuple[Primitive, ...]:
 def camera_frames(world) -> dict[str, str]:
     """Eye -> the frame its images are taken in (OpenCV convention, a URDF link)."""
     return {eye: cam.link for eye, cam in world.robot.cameras.items()}
+
+
+def camera_intrinsics(world) -> dict:
+    """Eye -> the intrinsics its images are rendered with (the true ones, as the frame tree is
+    the simulated body's): the log's camera calibrations."""
+    return {eye: world.truth.camera_intrinsics(eye) for eye in world.robot.cameras}

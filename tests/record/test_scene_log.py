@@ -140,3 +140,57 @@ def test_reference_reader_accepts_scene_and_images(scene_run):
                   "/believer/eyes/left"):
         line = next(l for l in done.stdout.splitlines() if f"topic={topic} " in l)
         assert "check=foxglove" in line and "validated=0" not in line, line
+
+
+def test_layout_names_topics_the_log_has(scene_run):
+    """The run folder's foxglove_layout.json shows the topics its log has, the eyes as cameras
+    (their calibrations) among them."""
+    from devstages.record.layout import LAYOUT_FILE
+
+    layout = json.loads((scene_run / "run" / LAYOUT_FILE).read_text())
+    log = read_log(scene_run / "run" / "run.mcap")
+    panels = layout["configById"]
+    named = {p["imageMode"]["imageTopic"] for p in panels.values() if "imageMode" in p}
+    named |= {p["imageMode"]["calibrationTopic"] for p in panels.values() if "imageMode" in p}
+    named |= {path["value"].split(".")[0] for p in panels.values() for path in p.get("paths", [])}
+    named |= {panels["RosOut!run_log"]["topicToRender"]}
+    named |= set(panels["3D!scene"]["topics"])
+    assert named and named <= set(log.topics), named - set(log.topics)
+    assert {"/believer/beliefs/guess", "/believer/eyes/left/calibration",
+            "/believer/eyes/right/calibration"} <= set(panels["3D!scene"]["topics"])
+    metrics = log.on("/believer/metrics")[0].data
+    assert all(path["value"].split(".")[1] in metrics
+               for path in panels["Plot!believer_gate"]["paths"])
+
+
+def test_eyes_are_logged_as_cameras_in_their_image_frames(scene_run):
+    log = read_log(scene_run / "run" / "run.mcap")
+    frames = {t["child_frame_id"] for tf in log.on("/robot/tf") for t in tf.data["transforms"]}
+    for eye in ("left", "right"):
+        topic = f"/believer/eyes/{eye}/calibration"
+        assert log.topics[topic] == "foxglove.CameraCalibration"
+        calibrations = log.on(topic)
+        images = log.on(f"/believer/eyes/{eye}")
+        assert len(calibrations) == len(images) >= 2  # one with every image
+        calib, image = calibrations[0].data, decode_image(images[0].data)
+        assert calib["frame_id"] == images[0].data["frame_id"] == f"{eye}_eye_optical"
+        assert calib["frame_id"] in frames
+        assert (calib["height"], calib["width"]) == image.shape[:2] == (48, 64)
+        fx, cx, fy, cy = calib["K"][0], calib["K"][2], calib["K"][4], calib["K"][5]
+        assert fx == fy > 0 and (cx, cy) == (32.0, 24.0)
+        assert calib["P"][:3] == [fx, 0.0, cx] and len(calib["R"]) == 9
+
+
+def test_shipped_layout_is_the_generated_one_for_the_pathway():
+    """layouts/devstages.json is what the generator makes of configs/pathway.yaml (regenerate:
+    python -m devstages.record.layout configs/pathway.yaml > layouts/devstages.json)."""
+    from devstages.config.loader import load_config
+    from devstages.record.layout import layout_text
+
+    root = Path(__file__).resolve().parents[2]
+    shipped = (root / "layouts" / "devstages.json").read_text()
+    assert shipped == layout_text(load_config(root / "configs" / "pathway.yaml")), \
+        "layouts/devstages.json is stale: regenerate it"
+    panels = json.loads(shipped)["configById"]
+    assert {t["title"] for t in panels["Tab!stages"]["tabs"]} >= {"vergence", "imitate_task"}
+    assert "/imitate_task/beliefs/servo_target" in panels["3D!scene"]["topics"]
