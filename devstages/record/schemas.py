@@ -86,14 +86,17 @@ EVENT_SCHEMA = {
         "wall_s": {"type": "number"},
         "metrics": {"type": "array", "items": {
             "type": "object", "properties": {"name": {"type": "string"},
-                                             "value": _NUMBER_OR_NULL}}},
+                                             "value": _NUMBER_OR_NULL},
+            "required": ["name"], "additionalProperties": False}},
         "gate": {"type": "array", "items": {
             "type": "object", "properties": {
                 "metric": {"type": "string"}, "value": _NUMBER_OR_NULL, "min": _NUMBER_OR_NULL,
-                "max": _NUMBER_OR_NULL, "passed": {"type": "boolean"}}}},
+                "max": _NUMBER_OR_NULL, "passed": {"type": "boolean"}},
+            "required": ["metric", "passed"], "additionalProperties": False}},
         "detail_json": {"type": "string", "description": "event-specific details as JSON text"},
     },
     "required": ["event"],
+    "additionalProperties": False,
 }
 
 JOINT_STATE_SCHEMA = {
@@ -101,15 +104,18 @@ JOINT_STATE_SCHEMA = {
     "type": "object",
     "properties": {
         "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"},
-                                                       "nsec": {"type": "integer"}}},
+                                                       "nsec": {"type": "integer"}},
+                      "required": ["sec", "nsec"], "additionalProperties": False},
         "groups": {"type": "array", "items": {
             "type": "object", "properties": {
                 "name": {"type": "string"},
                 "joints": {"type": "array", "items": {"type": "string"}},
                 "position": {"type": "array", "items": {"type": "number"},
-                             "description": "rad (revolute) or m (prismatic)"}}}},
+                             "description": "rad (revolute) or m (prismatic)"}},
+            "required": ["name", "joints", "position"], "additionalProperties": False}},
     },
     "required": ["timestamp", "groups"],
+    "additionalProperties": False,
 }
 
 
