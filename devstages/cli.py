@@ -98,6 +98,9 @@ def _add_replay(sub) -> None:
                         help="with --gui: simulated seconds shown per wall second (default 1)")
     replay.add_argument("--verify", action="store_true",
                         help="re-run from the logged config and seed and compare")
+    replay.add_argument("--validate", action="store_true",
+                        help="check every message against its topic's declared JSON Schema "
+                             "(needs the jsonschema package: pip install devstages[test])")
 
 
 def _add_report(sub) -> None:

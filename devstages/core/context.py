@@ -34,6 +34,7 @@ class RunContext:
         self.rng = np.random.default_rng(run_seed)
         self.provided: dict[str, Any] = {}
         self._gate: dict[str, Any] = {}
+        self._topics: dict[str, Any] = {}
         self._last_image_ns: dict[str, int] = {}
         self._clock_ns = 0  # used when no world is open
 
@@ -45,6 +46,11 @@ class RunContext:
 
     def set_gate(self, gate: dict[str, Any]) -> None:
         self._gate = dict(gate)
+
+    def set_topics(self, topics: dict[str, Any]) -> None:
+        """The stage's declared signals (`Stage.topics`): signal -> fields, see
+        devstages.record.schemas.message_schema."""
+        self._topics = dict(topics)
 
     @property
     def gate(self) -> dict[str, Any]:
@@ -73,8 +79,18 @@ class RunContext:
         self.provided[name] = product
 
     def log(self, signal: str, message: dict) -> None:
-        """A JSON message on /<label>/<signal> at the current simulated time."""
-        self.recorder.write(f"/{self.label}/{signal}", message, self.time_ns)
+        """A JSON message on /<label>/<signal> at the current simulated time. The signal must be
+        declared in the stage's `topics` table; its first message declares the topic's schema."""
+        topic = f"/{self.label}/{signal}"
+        if not self.recorder.declared(topic):
+            if signal not in self._topics:
+                raise KeyError(f"stage '{self.stage_name}' logs '{signal}', which its `topics` "
+                               "table does not declare")
+            from devstages.record.schemas import message_schema
+
+            self.recorder.declare(topic, message_schema(
+                f"devstages.{self.stage_name}.{signal}", self._topics[signal]))
+        self.recorder.write(topic, message, self.time_ns)
 
     def log_images(self, signal: str, images: dict[str, np.ndarray]) -> bool:
         """Eye images (foxglove.CompressedImage PNG, or RawImage with `log.image_format: raw`)
@@ -88,9 +104,26 @@ class RunContext:
         if last is not None and now - last < 1e9 / rate:
             return False
         self._last_image_ns[key] = now
+        intrinsics = self._camera_intrinsics()
         for eye, image in images.items():
-            self.recorder.image(f"{key}/{eye}", image, now, frame_id=self._camera_frame(eye))
+            frame = self._camera_frame(eye)
+            self.recorder.image(f"{key}/{eye}", image, now, frame_id=frame)
+            intr = intrinsics.get(eye)
+            if intr is not None and (intr.height_px, intr.width_px) == image.shape[:2]:
+                self.recorder.camera_calibration(
+                    f"{key}/{eye}/calibration", now, frame, intr.width_px, intr.height_px,
+                    intr.fx_px, intr.fy_px, intr.cx_px, intr.cy_px)
         return True
+
+    def _camera_intrinsics(self) -> dict:
+        """Eye -> the intrinsics the images are rendered with; empty for a world without
+        cameras of the simulator's kind (test doubles)."""
+        from devstages.sim import scene_snapshot
+
+        try:
+            return scene_snapshot.camera_intrinsics(self._world)
+        except AttributeError:
+            return {}
 
     def _camera_frame(self, eye: str) -> str:
         cameras = getattr(getattr(self._world, "robot", None), "cameras", None) or {}

@@ -23,6 +23,7 @@ from devstages.core.progress import Progress
 from devstages.core.resume import ResumeState
 from devstages.core.versions import versions
 from devstages.record.scene import SceneLogger
+from devstages.record.schemas import metrics_schema
 from devstages.record.writer import Recorder
 from devstages.stages.registry import stage_class
 
@@ -139,7 +140,23 @@ class Scheduler:
             save_summary()
             ctx.close()
             recorder.close()
+            self._write_layout(recorder.topics)
         return summary
+
+    def _write_layout(self, topics: dict[str, str]) -> None:
+        """foxglove_layout.json: a Foxglove layout of the topics this run folder's logs have
+        (Layouts -> Import from file)."""
+        from devstages.record.layout import LAYOUT_FILE, layout_text
+        from devstages.record.reader import read_log
+
+        names = list(topics)
+        for earlier in (self.resume.logs if self.resume is not None else []):
+            try:
+                names += [t for t in read_log(self.out_dir / earlier, keep=lambda t: False).topics
+                          if t not in topics]
+            except Exception:  # noqa: BLE001 - an unreadable earlier log adds no topics
+                continue
+        (self.out_dir / LAYOUT_FILE).write_text(layout_text(self.cfg, dict.fromkeys(names)))
 
     def _open_log(self, log_name: str) -> tuple[Recorder, dict]:
         """The resolved config beside the log, the log opened with its metadata and the config
@@ -198,6 +215,7 @@ class Scheduler:
         ctx.begin(entry.label, entry.stage, index, 1)
         ctx.provided = {}
         ctx.set_gate(entry.gate)
+        ctx.set_topics(cls.topics)
         if cls.needs_world:
             ctx.world.reset(stage_seed(self.cfg.seed, index))
         event("stage_start", stage=entry.label, stage_name=entry.stage,
@@ -259,8 +277,13 @@ class Scheduler:
         record["attempt_history"].append({
             "attempt": attempt, "passed": passed, "metrics": record["metrics"],
             "gate": gate_detail, "wall_s": round(time.monotonic() - attempt_started, 3)})
-        ctx.recorder.write(f"/{entry.label}/metrics",
-                           {"attempt": attempt, **record["metrics"]}, ctx.time_ns)
+        metrics_topic = f"/{entry.label}/metrics"
+        if not ctx.recorder.declared(metrics_topic):
+            names = dict.fromkeys([*cls.metric_names(entry.params), *record["metrics"]])
+            ctx.recorder.declare(metrics_topic, metrics_schema(
+                f"devstages.{entry.stage}.metrics", names))
+        ctx.recorder.write(metrics_topic, {"attempt": attempt, **record["metrics"]},
+                           ctx.time_ns)
         event("gate", stage=entry.label, attempt=attempt, passed=passed,
               metrics=record["metrics"], gate=gate_detail,
               wall_s=round(time.monotonic() - attempt_started, 3))

@@ -29,6 +29,7 @@ import numpy as np
 from devstages.control.multimodal import ReachingGains
 from devstages.control.place import PlaceParams, held_offset, place_held
 from devstages.imitation.placement import nearest_clear_cell
+from devstages.stages.imitate_task.topics import loggable_pick
 
 
 class DeferredMemory:
@@ -110,7 +111,7 @@ class Picker:
         bench._step(world, int(round(p.settle_s / world.dt_s)))
         out["stays"] = self.scorer.score_resting(world, scene_name)
         out["phases"]["settled"] = self.scorer.measure_object(world, scene_name, scene)
-        ctx.log("pick", out)
+        ctx.log("pick", loggable_pick(out))
         return out
 
     def make_room(self, ctx, scene: dict, colours: dict, seen: dict, stuck: str,

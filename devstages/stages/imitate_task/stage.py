@@ -53,6 +53,7 @@ from devstages.stages.imitate_task.pick import DeferredMemory, Picker, believed_
 from devstages.stages.imitate_task.planning import StepPlanner
 from devstages.stages.imitate_task.region import ReachableRegion
 from devstages.stages.imitate_task.scoring import TaskScorer
+from devstages.stages.imitate_task.topics import TOPICS, loggable_positions, loggable_task
 from devstages.stages.imitate_task.turns import TurnWatcher
 from devstages.grasping.servo import VisualServo
 from devstages.grasping.bench import GraspBench
@@ -76,6 +77,7 @@ class StepLedger:
 
 class ImitateTaskStage(Stage):
     name = "imitate_task"
+    topics = TOPICS
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
     provides = ()
@@ -251,7 +253,7 @@ class ImitateTaskStage(Stage):
         out["t_done_s"] = world.time_s
         out.update(self.scorer.measure_turn(world, t_act, out["t_done_s"]))
         out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
-        ctx.log("task", {k: v for k, v in out.items() if k != "steps"})
+        ctx.log("task", loggable_task(out))
         return out
 
     @staticmethod
@@ -291,7 +293,8 @@ class ImitateTaskStage(Stage):
                                      ledger.keep(point, movers))
             if plan is None and ledger.failed:  # nothing else to move: try those picks again
                 plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng)
-            ctx.log("plan", {"task": t, "index": k, "attempt": attempt, "kind": point["step"],
+            ctx.log("plan", loggable_positions({
+                             "task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "keep_out_slack_m": self.keep_out.slack_m(),
                              "movers": movers, "wanted": _loggable_slots(wanted, kinds),
                              "seen_m": {n: v.tolist() for n, v in own_xy.items()},
@@ -300,7 +303,7 @@ class ImitateTaskStage(Stage):
                              {n: np.asarray(v).tolist() for n, v in _moves(plan)},
                              "moves": [] if plan is None else
                              [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
-                              for n, v in _moves(plan)]})
+                              for n, v in _moves(plan)]}, "seen_m", "preferred_m", "targets_m"))
             if plan is None:
                 break
             res["planned"] = True
@@ -312,7 +315,8 @@ class ImitateTaskStage(Stage):
             own_xy, required, point, res.get("targets_own_m"), ledger.carried)
         res.update(self.scorer.score_step(ctx.world, scene, wanted, point, before_true,
                                           start_own, res.get("targets_own_m"), preferred))
-        ctx.log("step", {key: v for key, v in res.items() if key != "picks"})
+        ctx.log("step", loggable_positions({key: v for key, v in res.items() if key != "picks"},
+                                           "targets_own_m", "true_xy"))
         res["seen"] = seen
         return res
 
