@@ -183,7 +183,7 @@ def check_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
                         "test sizes pass")
     else:
         problems += _product_problems(cls, first)
-    problems += _log_problems(first)
+    problems += _log_problems(cls, first)
     if first.metrics != second.metrics:
         differ = sorted(m for m in first.metrics if first.metrics[m] != second.metrics.get(m))
         problems.append(f"the same seed gave different metrics: {differ}")
@@ -196,9 +196,11 @@ def check_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
     return StageCheck(runs=runs, problems=problems)
 
 
-def _log_problems(run: StageRun) -> list[str]:
+def _log_problems(cls: type, run: StageRun) -> list[str]:
     """Every message of the run's log valid under the schema its topic declares, one channel a
-    topic. Checked where the `jsonschema` package is installed (the `test` extra)."""
+    topic, and every signal declared once a stage has a `topics` table (a stage without one,
+    written before stages declared their topics, is warned, not failed). Checked where the
+    `jsonschema` package is installed (the `test` extra)."""
     try:
         import jsonschema  # noqa: F401
     except ImportError:
@@ -206,7 +208,15 @@ def _log_problems(run: StageRun) -> list[str]:
     from devstages.record.validate import validate_log
 
     check = validate_log(run.out_dir / "run.mcap")
-    return [f"the log does not keep its declared schemas: {p}" for p in check.problems]
+    problems = [f"the log does not keep its declared schemas: {p}" for p in check.problems]
+    if check.undeclared and getattr(cls, "topics", None):
+        problems.append(f"signals logged but not declared in `topics`: {check.undeclared}")
+    elif check.undeclared:
+        import warnings
+
+        warnings.warn(f"{cls.__name__} declares no `topics`: {check.undeclared} were logged "
+                      "with an open schema (docs/writing-a-stage.md, section 5)", stacklevel=3)
+    return problems
 
 
 def _product_problems(cls: type, run: StageRun) -> list[str]:

@@ -60,7 +60,7 @@ class GazeObservation:
         return fixation_error_px(left.centroid_px, right.centroid_px, head.intr_left,
                                  head.intr_right)
 
-    # the fields of message(), for the topics that log it (devstages.record.schemas)
+    # the fields of message(), for the topics that log it (devstages.topic_schema)
     MESSAGE_FIELDS = {"mode": "string", "neck_rad": ["number"], "eyes_rad": ["number"],
                       "left_centroid_px?": ["number"], "right_centroid_px?": ["number"],
                       "left_area_px": "number", "right_area_px": "number",

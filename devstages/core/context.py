@@ -49,7 +49,7 @@ class RunContext:
 
     def set_topics(self, topics: dict[str, Any]) -> None:
         """The stage's declared signals (`Stage.topics`): signal -> fields, see
-        devstages.record.schemas.message_schema."""
+        devstages.topic_schema.message_schema."""
         self._topics = dict(topics)
 
     @property
@@ -79,17 +79,22 @@ class RunContext:
         self.provided[name] = product
 
     def log(self, signal: str, message: dict) -> None:
-        """A JSON message on /<label>/<signal> at the current simulated time. The signal must be
-        declared in the stage's `topics` table; its first message declares the topic's schema."""
+        """A JSON message on /<label>/<signal> at the current simulated time. Its first message
+        declares the topic's schema from the stage's `topics` table; a signal the table lacks
+        gets an open schema (any object) and a warning on /run/log, so a stage written before
+        stages declared their topics still runs (`check_stage` reports it)."""
         topic = f"/{self.label}/{signal}"
         if not self.recorder.declared(topic):
-            if signal not in self._topics:
-                raise KeyError(f"stage '{self.stage_name}' logs '{signal}', which its `topics` "
-                               "table does not declare")
-            from devstages.record.schemas import message_schema
+            from devstages.topic_schema import message_schema, undeclared_schema
 
-            self.recorder.declare(topic, message_schema(
-                f"devstages.{self.stage_name}.{signal}", self._topics[signal]))
+            title = f"devstages.{self.stage_name}.{signal}"
+            if signal in self._topics:
+                self.recorder.declare(topic, message_schema(title, self._topics[signal]))
+            else:
+                self.recorder.declare(topic, undeclared_schema(title))
+                self.recorder.log_line("warning", f"{self.label}: '{signal}' is not declared in "
+                                       f"the stage's topics table: {topic} has an open schema",
+                                       self.time_ns, name=self.label)
         self.recorder.write(topic, message, self.time_ns)
 
     def log_images(self, signal: str, images: dict[str, np.ndarray]) -> bool:
@@ -116,14 +121,10 @@ class RunContext:
         return True
 
     def _camera_intrinsics(self) -> dict:
-        """Eye -> the intrinsics the images are rendered with; empty for a world without
-        cameras of the simulator's kind (test doubles)."""
-        from devstages.sim import scene_snapshot
+        """Eye -> the intrinsics the images are rendered with (the log's camera calibrations)."""
+        from devstages.record.scene import rendered_intrinsics
 
-        try:
-            return scene_snapshot.camera_intrinsics(self._world)
-        except AttributeError:
-            return {}
+        return rendered_intrinsics(self._world)
 
     def _camera_frame(self, eye: str) -> str:
         cameras = getattr(getattr(self._world, "robot", None), "cameras", None) or {}

@@ -72,7 +72,7 @@ def stage_contract_problems(cls: Any) -> list[str]:
 
 def _topics_problems(topics: Any) -> list[str]:
     """The `topics` table: signal -> fields, each one a schema message_schema can build."""
-    from devstages.record.schemas import message_schema
+    from devstages.topic_schema import message_schema
 
     if not isinstance(topics, Mapping):
         return [f"'topics' must map each logged signal to its fields, got {topics!r}"]

@@ -30,7 +30,7 @@ class Stage:
     retry_keeps_learning: ClassVar[bool] = False
     # Every signal the stage logs with ctx.log, declared once: signal -> fields (name ->
     # "number" | "integer" | "string" | "boolean", a nested mapping, or a one-item list; a name
-    # ending in "?" may be absent). See devstages.record.schemas.message_schema.
+    # ending in "?" may be absent). See devstages.topic_schema.message_schema.
     topics: ClassVar[Mapping[str, Mapping[str, Any]]] = {}
 
     @classmethod

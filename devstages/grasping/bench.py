@@ -29,7 +29,7 @@ from devstages.control.reflex_grasp import GraspFamily, touched
 from devstages.grasping.params import GraspBenchParams
 from devstages.perception.camera import project
 from devstages.perception.head_calibration import correction_from_babbling
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 
 
 @dataclass

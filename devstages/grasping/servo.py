@@ -11,7 +11,7 @@ from devstages.control.broyden import (BroydenServo, JacobianMemory, condition_n
                                        exploratory_jacobian)
 from devstages.perception.blobs import find_blob
 from devstages.perception.camera import project
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 
 
 def marker_uv(images, colour_rgb) -> np.ndarray | None:

@@ -1,5 +1,5 @@
 """The signals the grasping code logs through the run context, for the `topics` table of every
-stage that grasps (see devstages.record.schemas.message_schema)."""
+stage that grasps (see devstages.topic_schema.message_schema)."""
 
 from __future__ import annotations
 

@@ -13,6 +13,7 @@ and the stages that use it (`reach`, `visual_grasp`, the imitation stages).
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -24,7 +25,7 @@ class MappedObject:
     """One object as the robot perceived it (nothing here comes from ground truth)."""
 
     id: int                                  # stable within one map
-    colour: str                              # palette name (scene_config.COLOURS) it matched
+    colour: str                              # palette name (devstages.palette.COLOURS) it matched
     rgb: tuple[float, float, float]          # mean colour of its pixels, 0-255
     shape: str                               # "sphere" | "box" | "cylinder" | "unknown"
     head_coords: tuple[float, float, float]  # (azimuth, elevation, vergence) rad: FixationFrame
@@ -62,7 +63,12 @@ class NearSpaceMap:
         return np.array([o.position_m for o in self.objects], dtype=float).reshape(-1, 3)
 
     def to_json(self) -> dict:
-        return {"kind": self.kind, "objects": [asdict(o) for o in self.objects]}
+        """Plain JSON (a margin not computed, NaN in memory, is null in the file)."""
+        objects = [asdict(o) for o in self.objects]
+        for o in objects:
+            if not math.isfinite(o["reach_margin"]):
+                o["reach_margin"] = None
+        return {"kind": self.kind, "objects": objects}
 
     @classmethod
     def from_json(cls, data: dict) -> "NearSpaceMap":
@@ -71,6 +77,8 @@ class NearSpaceMap:
             o = dict(o)
             for key in ("rgb", "head_coords", "head_rad", "eyes_rad", "position_m"):
                 o[key] = tuple(float(v) for v in o[key])
+            if o.get("reach_margin") is None:
+                o["reach_margin"] = float("nan")
             objects.append(MappedObject(**o))
         return cls(objects)
 

@@ -143,3 +143,14 @@ class SceneLogger:
         table = snap.table_shapes(self._world)
         write_scene(rec, "/scene/table", [entity("table", snap.WORLD_FRAME, t_ns, table,
                                                  frame_locked=False)] if table else [], t_ns)
+
+
+def rendered_intrinsics(world) -> dict:
+    """Eye -> the intrinsics its images are rendered with, for the log's camera calibrations;
+    empty for a world without cameras of the simulator's kind (test doubles)."""
+    from devstages.sim import scene_snapshot  # plain data; pybullet stays behind the world
+
+    try:
+        return scene_snapshot.camera_intrinsics(world)
+    except AttributeError:
+        return {}

@@ -11,6 +11,8 @@ from pathlib import Path
 from mcap.records import Channel, Message, Schema
 from mcap.stream_reader import StreamReader
 
+from devstages.record.schemas import UNDECLARED
+
 PROBLEMS_KEPT_PER_TOPIC = 5
 
 
@@ -22,6 +24,7 @@ class LogCheck:
     violations: dict[str, int] = field(default_factory=dict)  # topic -> invalid messages
     problems: list[str] = field(default_factory=list)  # the first few per topic, as text
     ended_early: str | None = None  # a log cut short (a killed run) is checked up to its cut
+    undeclared: list[str] = field(default_factory=list)  # topics with the open schema
 
     @property
     def ok(self) -> bool:
@@ -44,6 +47,7 @@ def validate_log(path: Path) -> LogCheck:
     schema_names: dict[int, str] = {}
     channel_validator: dict[int, tuple[str, object]] = {}
     kept: dict[str, int] = {}
+    undeclared_ids: set[int] = set()
 
     def problem(topic: str, text: str) -> None:
         check.violations[topic] = check.violations.get(topic, 0) + 1
@@ -58,6 +62,8 @@ def validate_log(path: Path) -> LogCheck:
                     if record.id in validators:
                         continue
                     schema = json.loads(record.data)
+                    if schema.get("description") == UNDECLARED:
+                        undeclared_ids.add(record.id)
                     cls = validator_for(schema, default=Draft202012Validator)
                     cls.check_schema(schema)
                     validators[record.id] = cls(schema)
@@ -66,6 +72,8 @@ def validate_log(path: Path) -> LogCheck:
                     if record.id in channel_validator:  # repeated in the summary section
                         continue
                     check.channels[record.topic] = check.channels.get(record.topic, 0) + 1
+                    if record.schema_id in undeclared_ids:
+                        check.undeclared.append(record.topic)
                     if check.channels[record.topic] == 2:
                         check.problems.append(f"{record.topic}: more than one channel")
                     channel_validator[record.id] = (record.topic,

@@ -5,7 +5,7 @@ item per predictor)."""
 from __future__ import annotations
 
 from devstages.perception.head_calibration import FixationCorrection
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 from devstages.stages.imitate_reach.scoring import NO_DECISION_FRAC, PREDICTOR_NAMES
 
 _PER_PREDICTOR = ("goal", "right", "frac", "decisions")

@@ -5,7 +5,7 @@ touch pads keyed by name in the stage's own records are logged as lists of {name
 from __future__ import annotations
 
 from devstages.grasping.topics import TOPICS as GRASP_TOPICS, TOUCH
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 
 _XY = [{"name": "string", "xy_m": ["number"]}]
 # where an object is and which robot links touch it (the pick-and-place diagnosis)

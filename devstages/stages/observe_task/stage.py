@@ -32,7 +32,7 @@ from devstages.imitation.scoring import SeenFrame, TruthFrame, score_demonstrati
 from devstages.imitation.task_description import TaskDescription
 from devstages.perception.multi_tracker import TrackerParams
 from devstages.palette import COLOURS, DEMONSTRATOR_HAND_COLOUR, OBJECT_COLOURS
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 from devstages.stages.observe_task.topics import TOPICS
 
 # white is left out: grey walls and the specular highlights of every object match it

@@ -22,7 +22,7 @@ import numpy as np
 
 from devstages.core.stage import Stage, param
 from devstages.perception.blobs import find_in_eyes
-from devstages.record.schemas import named
+from devstages.topic_schema import named
 
 from devstages_saccades.saccade_map import SaccadeMap, offset_features
 
