@@ -188,9 +188,18 @@ class NearSpaceMapStage(Stage):
                 "reachable_borderline_objects", "shape_accuracy",
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
-                "images_rendered", "images_per_object", "calibration_residual_cm",
-                "calibration_residual_before_cm", "correction_residual_cm",
-                "correction_residual_before_cm")
+                "images_rendered", "images_per_object") + cls._calibration_metric_names(params)
+
+    @staticmethod
+    def _calibration_metric_names(params) -> tuple[str, ...]:
+        """The residuals of whichever calibration these params make the robot fit: the hand
+        looks' (`calibration_looks` without `self_calibration`) or the babbling correction's; a
+        residual of a fit not made is not a metric (never a stand-in number)."""
+        if params.self_calibration:
+            return ("correction_residual_cm", "correction_residual_before_cm")
+        if params.calibration_looks > 0:
+            return ("calibration_residual_cm", "calibration_residual_before_cm")
+        return ()
 
     @classmethod
     def metric_help(cls):
@@ -348,8 +357,7 @@ class NearSpaceMapStage(Stage):
 
 
 def _cm(value_m: float) -> float:
-    """cm, or -1 when there was no calibration (calibration_looks 0): finite for the summary."""
-    return 100.0 * value_m if np.isfinite(value_m) else -1.0
+    return 100.0 * value_m
 
 
 def _pool(params, names) -> list[str]:

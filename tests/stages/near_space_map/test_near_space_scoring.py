@@ -34,3 +34,16 @@ def test_without_a_band_every_object_counts_and_a_robot_saying_all_reachable_fai
     assert strict["reachable_accuracy"] == strict["reachable_accuracy_strict"] == 0.25
     banded = pooled_metrics(_scores(matches), borderline_m=0.01)
     assert banded["reachable_accuracy"] == 0.25  # nothing near the edge: the band changes nothing
+
+
+def test_only_the_calibration_the_robot_fits_reports_a_residual():
+    """A residual of a fit not made is no metric at all (never a stand-in such as -1)."""
+    from devstages.stages.near_space_map import NearSpaceMapParams, NearSpaceMapStage
+
+    names = NearSpaceMapStage.metric_names
+    default = names(NearSpaceMapParams())
+    assert "correction_residual_cm" in default and "calibration_residual_cm" not in default
+    looks = names(NearSpaceMapParams(self_calibration=False, calibration_looks=6))
+    assert "calibration_residual_cm" in looks and "correction_residual_cm" not in looks
+    neither = names(NearSpaceMapParams(self_calibration=False, calibration_looks=0))
+    assert not [n for n in neither if "residual" in n]
