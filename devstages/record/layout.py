@@ -58,54 +58,13 @@ def foxglove_layout(cfg, topics: Iterable[str] | None = None) -> dict:
     topics = list(expected_topics(cfg) if topics is None else topics)
     present = set(topics)
     panels: dict[str, dict] = {}
-    tabs = []
-    belief_topics = []
-    for entry in cfg.stages:
-        label = entry.label
-        plot_id = _id("Plot", label, "gate")
-        panels[plot_id] = {
-            "foxglovePanelTitle": f"{label}: gate metrics per attempt",
-            "paths": [{"value": f"/{label}/metrics.{metric}", "enabled": True,
-                       "timestampMethod": "receiveTime", "label": metric}
-                      for metric in entry.gate],
-            "showXAxisLabels": True, "showYAxisLabels": True, "showLegend": True,
-            "legendDisplay": "floating", "showPlotValuesInLegend": True, "isSynced": True,
-            "xAxisVal": "timestamp", "sidebarDimension": 240}
-        tab_layout = plot_id
-        eye_ids = []
-        for eye in EYES:
-            image_topic = f"/{label}/eyes/{eye}"
-            if image_topic not in present:
-                continue
-            image_id = _id("Image", label, eye)
-            mode = {"imageTopic": image_topic}
-            if f"{image_topic}/calibration" in present:
-                mode["calibrationTopic"] = f"{image_topic}/calibration"
-            panels[image_id] = {"foxglovePanelTitle": f"{label}: {eye} eye", "imageMode": mode}
-            eye_ids.append(image_id)
-        if eye_ids:
-            eyes = eye_ids[0] if len(eye_ids) == 1 else _split(eye_ids[0], eye_ids[1], "row", 50)
-            tab_layout = _split(eyes, plot_id, "column", 55)
-        tabs.append({"title": label, "layout": tab_layout})
-        belief_topics += [t for t in topics if t.startswith(f"/{label}/beliefs/")]
+    tabs = [_stage_tab(entry, present, panels) for entry in cfg.stages]
+    belief_topics = [t for entry in cfg.stages for t in topics
+                     if t.startswith(f"/{entry.label}/beliefs/")]
     cameras = [t for t in topics if t.endswith("/calibration") and "/eyes/" in t]
     scene = [t for t in ("/robot/tf", *SCENE_TOPICS) if t in present]
     panels["Tab!stages"] = {"activeTabIdx": 0, "tabs": tabs}
-    panels["3D!scene"] = {
-        "foxglovePanelTitle": "scene: truth (solid) and the robot's beliefs (translucent)",
-        "cameraState": {"distance": 1.6, "perspective": True, "phi": 55, "thetaOffset": 200,
-                        "target": [0, 0, 0], "targetOffset": [0.35, 0.0, 0.65],
-                        "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01,
-                        "far": 50},
-        "followMode": "follow-none", "followTf": "world",
-        "scene": {"transforms": {"showLabel": False, "axisScale": 0.3}},
-        "transforms": {},
-        "topics": {topic: {"visible": True}
-                   for topic in (*scene, *belief_topics, *cameras)},
-        "layers": {"grid": {"visible": True, "frameLocked": True, "label": "Grid",
-                            "instanceId": "grid", "layerId": "foxglove.Grid", "size": 2,
-                            "divisions": 20, "lineWidth": 1, "color": "#248eff40",
-                            "position": [0, 0, 0], "rotation": [0, 0, 0]}}}
+    panels["3D!scene"] = _scene_panel((*scene, *belief_topics, *cameras))
     panels["RosOut!run_log"] = {"foxglovePanelTitle": "/run/log", "topicToRender": "/run/log",
                                 "searchTerms": [], "minLogLevel": 1}
     return {
@@ -114,6 +73,55 @@ def foxglove_layout(cfg, topics: Iterable[str] | None = None) -> dict:
         "layout": _split("3D!scene", _split("Tab!stages", "RosOut!run_log", "column", 72),
                          "row", 50),
     }
+
+
+def _stage_tab(entry, present: set[str], panels: dict[str, dict]) -> dict:
+    """A stage's tab: its two eyes (as cameras where the log has their calibration) over a plot
+    of its gate metrics per attempt; the panels go into `panels`."""
+    label = entry.label
+    plot_id = _id("Plot", label, "gate")
+    panels[plot_id] = {
+        "foxglovePanelTitle": f"{label}: gate metrics per attempt",
+        "paths": [{"value": f"/{label}/metrics.{metric}", "enabled": True,
+                   "timestampMethod": "receiveTime", "label": metric}
+                  for metric in entry.gate],
+        "showXAxisLabels": True, "showYAxisLabels": True, "showLegend": True,
+        "legendDisplay": "floating", "showPlotValuesInLegend": True, "isSynced": True,
+        "xAxisVal": "timestamp", "sidebarDimension": 240}
+    tab_layout = plot_id
+    eye_ids = []
+    for eye in EYES:
+        image_topic = f"/{label}/eyes/{eye}"
+        if image_topic not in present:
+            continue
+        image_id = _id("Image", label, eye)
+        mode = {"imageTopic": image_topic}
+        if f"{image_topic}/calibration" in present:
+            mode["calibrationTopic"] = f"{image_topic}/calibration"
+        panels[image_id] = {"foxglovePanelTitle": f"{label}: {eye} eye", "imageMode": mode}
+        eye_ids.append(image_id)
+    if eye_ids:
+        eyes = eye_ids[0] if len(eye_ids) == 1 else _split(eye_ids[0], eye_ids[1], "row", 50)
+        tab_layout = _split(eyes, plot_id, "column", 55)
+    return {"title": label, "layout": tab_layout}
+
+
+def _scene_panel(topics) -> dict:
+    """The 3-D panel: the truth, the robot's beliefs and its eyes as cameras."""
+    return {
+        "foxglovePanelTitle": "scene: truth (solid) and the robot's beliefs (translucent)",
+        "cameraState": {"distance": 1.6, "perspective": True, "phi": 55, "thetaOffset": 200,
+                        "target": [0, 0, 0], "targetOffset": [0.35, 0.0, 0.65],
+                        "targetOrientation": [0, 0, 0, 1], "fovy": 45, "near": 0.01,
+                        "far": 50},
+        "followMode": "follow-none", "followTf": "world",
+        "scene": {"transforms": {"showLabel": False, "axisScale": 0.3}},
+        "transforms": {},
+        "topics": {topic: {"visible": True} for topic in topics},
+        "layers": {"grid": {"visible": True, "frameLocked": True, "label": "Grid",
+                            "instanceId": "grid", "layerId": "foxglove.Grid", "size": 2,
+                            "divisions": 20, "lineWidth": 1, "color": "#248eff40",
+                            "position": [0, 0, 0], "rotation": [0, 0, 0]}}}
 
 
 def layout_text(cfg, topics: Iterable[str] | None = None) -> str:

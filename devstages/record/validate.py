@@ -38,66 +38,81 @@ class LogCheck:
 
 def validate_log(path: Path) -> LogCheck:
     """Every message of the log at `path` (finished or cut short) against its channel's schema."""
-    from jsonschema import Draft202012Validator
-    from jsonschema.validators import validator_for
-
     path = Path(path)
-    check = LogCheck(path)
-    validators: dict[int, object] = {}
-    schema_names: dict[int, str] = {}
-    channel_validator: dict[int, tuple[str, object]] = {}
-    kept: dict[str, int] = {}
-    undeclared_ids: set[int] = set()
-
-    def problem(topic: str, text: str) -> None:
-        check.violations[topic] = check.violations.get(topic, 0) + 1
-        if kept.get(topic, 0) < PROBLEMS_KEPT_PER_TOPIC:
-            kept[topic] = kept.get(topic, 0) + 1
-            check.problems.append(f"{topic}: {text}")
-
+    checker = _Checker(LogCheck(path))
     with open(path, "rb") as handle:
         try:
             for record in StreamReader(handle).records:
                 if isinstance(record, Schema):
-                    if record.id in validators:
-                        continue
-                    schema = json.loads(record.data)
-                    if schema.get("description") == UNDECLARED:
-                        undeclared_ids.add(record.id)
-                    cls = validator_for(schema, default=Draft202012Validator)
-                    cls.check_schema(schema)
-                    validators[record.id] = cls(schema)
-                    schema_names[record.id] = record.name
+                    checker.schema(record)
                 elif isinstance(record, Channel):
-                    if record.id in channel_validator:  # repeated in the summary section
-                        continue
-                    check.channels[record.topic] = check.channels.get(record.topic, 0) + 1
-                    if record.schema_id in undeclared_ids:
-                        check.undeclared.append(record.topic)
-                    if check.channels[record.topic] == 2:
-                        check.problems.append(f"{record.topic}: more than one channel")
-                    channel_validator[record.id] = (record.topic,
-                                                    validators.get(record.schema_id))
+                    checker.channel(record)
                 elif isinstance(record, Message):
-                    topic, validator = channel_validator.get(record.channel_id,
-                                                             (f"<channel {record.channel_id}>",
-                                                              None))
-                    check.messages[topic] = check.messages.get(topic, 0) + 1
-                    if validator is None:
-                        problem(topic, "no schema for the message's channel")
-                        continue
-                    try:
-                        message = json.loads(record.data)
-                    except ValueError as exc:
-                        problem(topic, f"not JSON: {exc}")
-                        continue
-                    error = next(iter(validator.iter_errors(message)), None)
-                    if error is not None:
-                        where = "/".join(str(p) for p in error.absolute_path) or "message"
-                        problem(topic, f"message {check.messages[topic]}: {where}: "
-                                       f"{error.message[:200]}")
+                    checker.message(record)
         except Exception as exc:  # noqa: BLE001 - a cut log is checked up to where it ends
-            if not check.messages:
+            if not checker.check.messages:
                 raise
-            check.ended_early = f"{type(exc).__name__}: {exc}"
-    return check
+            checker.check.ended_early = f"{type(exc).__name__}: {exc}"
+    return checker.check
+
+
+class _Checker:
+    """The validation state while a log is read: a validator per schema, per channel its topic
+    and validator, the problems kept per topic."""
+
+    def __init__(self, check: LogCheck) -> None:
+        self.check = check
+        self.validators: dict[int, object] = {}
+        self.undeclared_ids: set[int] = set()
+        self.channel_validator: dict[int, tuple[str, object]] = {}
+        self.kept: dict[str, int] = {}
+
+    def schema(self, record: Schema) -> None:
+        from jsonschema import Draft202012Validator
+        from jsonschema.validators import validator_for
+
+        if record.id in self.validators:
+            return
+        schema = json.loads(record.data)
+        if schema.get("description") == UNDECLARED:
+            self.undeclared_ids.add(record.id)
+        cls = validator_for(schema, default=Draft202012Validator)
+        cls.check_schema(schema)
+        self.validators[record.id] = cls(schema)
+
+    def channel(self, record: Channel) -> None:
+        check = self.check
+        if record.id in self.channel_validator:  # repeated in the summary section
+            return
+        check.channels[record.topic] = check.channels.get(record.topic, 0) + 1
+        if record.schema_id in self.undeclared_ids:
+            check.undeclared.append(record.topic)
+        if check.channels[record.topic] == 2:
+            check.problems.append(f"{record.topic}: more than one channel")
+        self.channel_validator[record.id] = (record.topic, self.validators.get(record.schema_id))
+
+    def message(self, record: Message) -> None:
+        check = self.check
+        topic, validator = self.channel_validator.get(
+            record.channel_id, (f"<channel {record.channel_id}>", None))
+        check.messages[topic] = check.messages.get(topic, 0) + 1
+        if validator is None:
+            self._problem(topic, "no schema for the message's channel")
+            return
+        try:
+            message = json.loads(record.data)
+        except ValueError as exc:
+            self._problem(topic, f"not JSON: {exc}")
+            return
+        error = next(iter(validator.iter_errors(message)), None)
+        if error is not None:
+            where = "/".join(str(p) for p in error.absolute_path) or "message"
+            self._problem(topic, f"message {check.messages[topic]}: {where}: "
+                                 f"{error.message[:200]}")
+
+    def _problem(self, topic: str, text: str) -> None:
+        check = self.check
+        check.violations[topic] = check.violations.get(topic, 0) + 1
+        if self.kept.get(topic, 0) < PROBLEMS_KEPT_PER_TOPIC:
+            self.kept[topic] = self.kept.get(topic, 0) + 1
+            check.problems.append(f"{topic}: {text}")
