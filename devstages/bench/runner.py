@@ -142,7 +142,7 @@ def _invocation(args) -> str:
     if getattr(args, "curricula_only", False):
         parts.append("--curricula-only")
     parts += [f"--area {name}" for name in getattr(args, "area", None) or ()]
-    parts.append(f"--results {args.results}")
+    parts.append(f"--results {_shown(args.results)}")
     return " ".join(parts)
 
 
