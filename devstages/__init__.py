@@ -16,4 +16,5 @@ for _name in BLAS_THREAD_VARIABLES:
 # modules that moved, importable under their old paths (devstages/moved_modules.py)
 from devstages.moved_modules import register as _register_moved  # noqa: E402
 
-_register_moved({"devstages.core.testing": "devstages.testing"})
+_register_moved({"devstages.core.testing": "devstages.testing",
+                 "devstages.imitation.strip_plot": "devstages.stages.observe_task.plots"})

@@ -38,6 +38,7 @@ from devstages.core.stage import Stage, param
 from devstages.perception.goal_prediction import PREDICTORS
 from devstages.stages.imitate_reach.game import PlayerConfig, RobotPlayer
 from devstages.stages.imitate_reach import scoring as scoring
+from devstages.stages.imitate_reach.plots import plot_goals
 from devstages.stages.imitate_reach.topics import TOPICS, loggable_round
 
 
@@ -232,7 +233,7 @@ class ImitateReachStage(Stage):
         metrics = wall_rounds.metrics(p)
         metrics["images_rendered"] = float(player.images_rendered - images_before)
         metrics["rest_reachable"] = float(player.rest_reachable)
-        scoring.plot(ctx, wall_rounds, p)
+        plot_goals(ctx, wall_rounds, p)
         return metrics
 
     # ---- trial set-up (the experimenter and the demonstrator's script: may read truth) ----------

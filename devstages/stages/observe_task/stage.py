@@ -245,7 +245,7 @@ class ObserveTaskStage(Stage):
                                       "description": _loggable_description(description)})
             ctx.progress(demo + 1, p.demonstrations, **_gate_values(scores))
         ctx.provide("task_description", TaskDescription(descriptions))
-        from devstages.imitation.strip_plot import plot_strip
+        from devstages.stages.observe_task.plots import plot_strip
         plot_strip(ctx.plots_dir / f"{ctx.label}_task_points.png", *strips[0], dt_s=dt,
                    title=f"{ctx.label}: demonstration 0 of {p.demonstrations}")
         return _metrics(scores, p.demonstrations, images)

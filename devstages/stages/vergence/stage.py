@@ -33,6 +33,7 @@ from devstages.core.stage import Stage, param
 from devstages.config.scene_checks import held_target_problems
 from devstages.perception.camera import pixel_ray, project
 from devstages.perception.stereo import closest_point_of_rays
+from devstages.stages.vergence.plots import plot_fixation
 from devstages.stages.vergence.topics import TOPICS
 
 
@@ -266,7 +267,7 @@ class VergenceStage(Stage):
                               "moving": bool(moving[trial]), **result})
             ctx.progress(trial + 1, p.trials, fixation_error_px=float(np.mean(fix_px)),
                          pursuit_error_px=float(np.mean(pursuit)) if pursuit else float("nan"))
-        self._plot(ctx, fix_px, settle, pursuit)
+        plot_fixation(ctx, fix_px, settle, pursuit, self.params.settle_tolerance_px)
         return {
             "fixation_error_px": float(np.mean(fix_px)),
             "fixation_error_deg": float(np.mean(fix_deg)),
@@ -348,22 +349,3 @@ class VergenceStage(Stage):
                              "true_error_px": err_px, "target_true_m": point.tolist(),
                              **obs.message()})
         return errors
-
-    def _plot(self, ctx, fix_px, settle, pursuit) -> None:
-        import matplotlib
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        ctx.plots_dir.mkdir(parents=True, exist_ok=True)
-        fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-        axes[0].bar(range(len(fix_px)), fix_px)
-        axes[0].axhline(self.params.settle_tolerance_px, color="k", ls="--", lw=0.8)
-        axes[0].set_xlabel("trial")
-        axes[0].set_ylabel("fixation error (px)")
-        axes[1].hist(settle, bins=20)
-        axes[1].set_xlabel("control steps to settle")
-        title = f"pursuit error {np.mean(pursuit):.2f} px" if pursuit else "no pursuit trials"
-        fig.suptitle(f"{ctx.label}: {title}")
-        fig.tight_layout()
-        fig.savefig(ctx.plots_dir / f"{ctx.label}_fixation.png", dpi=90)
-        plt.close(fig)
