@@ -116,10 +116,11 @@ class Recorder:
     # -- messages -----------------------------------------------------------------------------
     def write(self, topic: str, message: dict, t_ns: int, *, schema_name: str | None = None,
               schema: dict | bytes | None = None, plain: bool = False) -> None:
-        """One JSON message on a declared topic (`schema` given here declares it first).
-        `plain`: the message is built of JSON types only, without None (Foxglove messages we
-        compose), so the cleaning pass is skipped unless a non-finite number turns up."""
-        if schema is not None:
+        """One JSON message on a declared topic (`schema` given here declares it, with its first
+        message; `declare` checks a second declaration). `plain`: the message is built of JSON
+        types only, without None (Foxglove messages we compose), so the cleaning pass is skipped
+        unless a non-finite number turns up."""
+        if schema is not None and topic not in self._declared:
             self.declare(topic, schema, schema_name)
         channel = self._channels.get(topic)
         if channel is None:
@@ -128,12 +129,14 @@ class Recorder:
         seq = self._sequence.get(topic, 0)
         self._sequence[topic] = seq + 1
         t_ns = int(t_ns)
-        try:
-            if not plain:
-                raise ValueError
-            data = json.dumps(message, default=_json_default, separators=(",", ":"),
-                              allow_nan=False).encode()
-        except ValueError:  # not plain, or NaN or inf in a plain message: clean it
+        data = None
+        if plain:
+            try:
+                data = json.dumps(message, default=_json_default, separators=(",", ":"),
+                                  allow_nan=False).encode()
+            except ValueError:  # NaN or inf in a plain message: clean it after all
+                data = None
+        if data is None:
             data = encode_json(message)
         self._writer.add_message(channel, log_time=t_ns, publish_time=t_ns, sequence=seq,
                                  data=data)
