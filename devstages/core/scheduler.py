@@ -218,6 +218,7 @@ class Scheduler:
         ctx.set_topics(cls.topics)
         if cls.needs_world:
             ctx.world.reset(stage_seed(self.cfg.seed, index))
+        cost_before = _world_cost(ctx)
         event("stage_start", stage=entry.label, stage_name=entry.stage,
               detail={"index": index, "max_attempts": entry.max_attempts})
         stage = cls(entry.params, ctx)
@@ -236,6 +237,9 @@ class Scheduler:
             summary["failed"] = _failure(entry.label, record, failures)
         if ctx.world_is_open:  # where a resume of this run sets the clock (continue_clock)
             record["world_steps_end"] = ctx.world.steps_done
+        # what the stage paid the simulator for, over all its attempts (the bench's floor)
+        cost_after = _world_cost(ctx)
+        record.update({k: cost_after[k] - cost_before[k] for k in cost_after})
         event("stage_end", stage=entry.label, stage_name=entry.stage, passed=record["passed"],
               metrics=record["metrics"], wall_s=record["wall_s"])
         save_summary()
@@ -326,6 +330,13 @@ class Scheduler:
                                 "application/octet-stream", ctx.time_ns)
             event("product", stage=entry.label, detail={"name": name, "file": rel})
         return saved
+
+
+def _world_cost(ctx: RunContext) -> dict[str, int]:
+    """Stereo pairs rendered and physics steps simulated so far (none before the world opens)."""
+    world = ctx.world if ctx.world_is_open else None
+    return {"stereo_pairs": int(getattr(world, "stereo_pairs_rendered", 0)),
+            "physics_steps": int(getattr(world, "physics_steps_simulated", 0))}
 
 
 def _failure(label: str, record: dict, failures: list[str]) -> dict:

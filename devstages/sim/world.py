@@ -49,6 +49,10 @@ class World:
         self._gui = gui
         with c_output_silenced():
             self._client = CachedClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        # what the run paid for, kept across reset() and never moved by continue_clock(): the
+        # bench's per-stage floor (pairs x the cost of a pair + steps x the cost of a step)
+        self._physics_steps_simulated = 0
+        self._stereo_pairs_rendered = 0
         try:
             self._run_seed = int(seed)
             self._build(scene, robot, seed, gui)
@@ -195,6 +199,16 @@ class World:
         self._steps, self._callbacks = steps, callbacks
 
     @property
+    def physics_steps_simulated(self) -> int:
+        """stepSimulation calls since the world opened (resets included; not the clock)."""
+        return self._physics_steps_simulated
+
+    @property
+    def stereo_pairs_rendered(self) -> int:
+        """render_eyes() calls since the world opened: each is one image per eye."""
+        return self._stereo_pairs_rendered
+
+    @property
     def steps_done(self) -> int:
         """Physics steps since the world opened (the clock, in steps)."""
         return self._steps
@@ -231,6 +245,7 @@ class World:
                 self.demonstrator.advance(self.dt_s)
             c.stepSimulation()
             self._steps += 1
+            self._physics_steps_simulated += 1
             if self._callbacks:
                 now = self.time_ns
                 for cb in self._callbacks:
@@ -334,6 +349,7 @@ class World:
 
     def render_eyes(self) -> dict[str, np.ndarray]:
         """{eye: (H, W, 3) uint8} from each eye's true link pose (pixel noise if configured)."""
+        self._stereo_pairs_rendered += 1
         return {eye: self._render_eye(eye) for eye in self._intrinsics}
 
     def _render_eye(self, eye: str) -> np.ndarray:
