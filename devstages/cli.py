@@ -221,7 +221,7 @@ def _sweep_timing_line(data: dict) -> str:
 
 
 def cmd_bench(args) -> int:
-    from devstages.bench.runner import main as bench_main
+    from devstages.bench.command import main as bench_main
 
     return bench_main(args)
 

@@ -12,17 +12,34 @@ DESCRIPTION = ("Run, check, replay, report, sweep and time gated curricula of th
                "pathway in pybullet, logged to MCAP.")
 
 
-BENCH_HELP = """Time whole runs and each layer on this machine, and print the figures as a table.
+BENCH_HELP = """Measure the curricula and each layer on this machine, print the figures, and
+optionally keep them as a results file that a later `--compare` judges.
 
 The curricula (configs/quick.yaml, pathway.yaml, pathway_realistic.yaml and
-pathway_noisiest.yaml, or --config): wall and CPU time per run and per stage, stereo pairs
-rendered, simulated time and log size; the noisy pathways' cost as a ratio to the clean one.
-Each layer's own figures (devstages/bench/<area>.py): rendering and physics steps, the reaching
-controller, the self-awareness stages, near_space_map, reach and visual_grasp per trial, the
-reaching-imitation game per round, watching a demonstration per frame, imitate_task per task.
-Nothing is asserted: the figures are for reading and comparing machines. --results FILE.md also
-writes them as a page with the commit, date and machine, each figure under the command that
-measures it again (docs/results.md is that page for the full bench)."""
+pathway_noisiest.yaml, or --config), each over --seeds N seeds (the config's seed and the N-1
+after it): every stage's gate metrics with their spread over the seeds (the value at the config's
+seed, median, min, max); the timing of the config's seed's run, which runs alone after the
+others: wall and CPU time per run and per stage, stereo pairs rendered, physics steps, each
+stage's floor (pairs x the CPU cost of a stereo pair + steps x the CPU cost of a physics step,
+both measured on the curriculum's robot and scene) and its CPU over that floor, simulated time
+and log size; the noisy pathways' cost as a ratio to the clean one. Each layer's own figures
+(devstages/bench/<area>.py): rendering and physics steps, the reaching controller and the
+reaching study (its gate metrics and D5.2's claims over the same seeds), the self-awareness
+stages, near_space_map, reach and visual_grasp per trial, the reaching-imitation game per
+round, watching a demonstration per frame, imitate_task per task.
+
+The default of 3 seeds makes the full bench cost about three times the CPU of one pass over the
+curricula and the reaching study, shared by --workers processes; --seeds 1 is one pass.
+
+--out FILE.json writes the results file: every figure with its spread, its gate (and so which
+direction is worse) and the command that measures it again; --results FILE.md writes it beside
+the page generated from it (docs/results.md and docs/results.json for the full bench).
+--compare FILE measures again what FILE holds (or the part --config, --curricula-only or --area
+selects), on the seeds it holds, and exits 1 naming every gate metric that fell beyond its
+stored spread (worse than the stored min of a `min` gate, above the stored max of a `max` gate;
+a tolerance of 1e-6 relative, for float noise only), every claim that no longer holds and every
+figure that is missing; timing figures are printed beside the stored ones and never fail. A
+file that is not a results file: one line, exit 2."""
 
 
 class UsageError(InputError):
@@ -146,12 +163,23 @@ def _add_bench(sub) -> None:
     bench = sub.add_parser("bench", help="time the curricula and each layer on this machine",
                            description=BENCH_HELP,
                            formatter_class=argparse.RawDescriptionHelpFormatter)
-    bench.add_argument("--out", type=Path, help="also write the figures as JSON")
+    bench.add_argument("--out", type=Path, metavar="FILE.json",
+                       help="also write the results file (what --compare reads)")
     bench.add_argument("--results", type=Path, metavar="FILE.md",
-                       help="also write the figures as a Markdown page: commit, date (UTC), "
-                       "machine, and each figure under the command that measures it again "
-                       "(docs/results.md is this page for the full bench; written only when "
-                       "asked)")
+                       help="also write the results file as FILE.json and the Markdown page "
+                       "generated from it: commit, date (UTC), machine, and each figure under "
+                       "the command that measures it again (docs/results.md is this page for "
+                       "the full bench; written only when asked)")
+    bench.add_argument("--seeds", type=int, metavar="N",
+                       help="seeds per curriculum: the config's seed and the N-1 after it "
+                       "(default 3; --compare uses the file's)")
+    bench.add_argument("--workers", type=int, metavar="K",
+                       help="runs of the other seeds at once, each its own process (default: "
+                       "2, or 1 on a single CPU)")
+    bench.add_argument("--compare", type=Path, metavar="FILE",
+                       help="measure again what the results file FILE holds (or what --config, "
+                       "--curricula-only or --area select of it) and exit 1 naming each figure "
+                       "beyond its stored spread, each claim no longer holding")
     bench.add_argument("--area", action="append", metavar="NAME",
                        choices=[m.rsplit(".", 1)[1] for m in BENCH_AREAS],
                        help="time only this layer's figures, no curricula (repeatable): "

@@ -221,3 +221,38 @@ def registered_stages(stages: dict):
     finally:
         registry.STAGES.clear()
         registry.STAGES.update(saved)
+
+
+@dataclass(frozen=True)
+class ClaimerParams:
+    holds_below_cm: float = param(0.5, unit="cm", help="the claim holds when the measured error "
+                                  "is below this")
+
+
+class ClaimerStage(Stage):
+    """A study in miniature: a seeded error (it spreads over seeds), gated, and one claim about
+    it written as a claims table beside the log, as the reaching study writes its own."""
+
+    name = "claimer"
+    Params = ClaimerParams
+    needs_world = False
+    default_gate = {"error_cm": {"max": 2.0}}
+
+    @classmethod
+    def metric_names(cls, params):
+        return ("error_cm", "claims_held")
+
+    def run(self, ctx, attempt):
+        from devstages.metrics.claims import ClaimResult, ClaimsTable
+
+        error_cm = float(ctx.rng.uniform(0.2, 0.8))
+        row = ClaimResult(id="small_error", claim="the error is small", seed_words="small",
+                          measure="error_cm below holds_below_cm", value=error_cm,
+                          interval=(error_cm, error_cm),
+                          holds=error_cm < self.params.holds_below_cm)
+        table = ClaimsTable([row], title="a tiny study")
+        table.save(ctx.out_dir / f"{ctx.label}_claims.json")
+        return {"error_cm": error_cm, **table.metrics()}
+
+
+TABLE["claimer"] = ClaimerStage

@@ -19,9 +19,16 @@ def test_realistic_profile_is_benched_and_its_cost_is_a_ratio():
 def test_curricula_only_skips_the_layers_figures(monkeypatch):
     from devstages.bench import runner
 
+    from devstages.bench.results_file import new_group, reported
+
+    def measured(path, seeds, workers):
+        timed.append(path)
+        group = new_group("c", {"kind": "curriculum"})
+        group["figures"]["pathway_cpu_s"] = reported(1.0, 0, "c")
+        return group
+
     timed, asked = [], []
-    monkeypatch.setattr(runner, "curriculum_figures",
-                        lambda path: timed.append(path) or {"pathway_cpu_s": 1.0})
+    monkeypatch.setattr(runner, "measure_curriculum", measured)
     monkeypatch.setattr(runner.importlib, "import_module", lambda name: asked.append(name))
     figures = runner.collect(Path("configs/pathway.yaml"), areas=False)
     assert timed == [Path("configs/pathway.yaml")] and asked == []

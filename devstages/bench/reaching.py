@@ -1,9 +1,9 @@
-"""Bench figures for the reaching controller: controller speed and the study's wall time."""
+"""Bench figures for the reaching controller: controller speed; and the reaching study, run by the
+bench like a curriculum (its gate metrics and D5.2's claims over seeds, its timing)."""
 
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from pathlib import Path
 
@@ -42,29 +42,16 @@ def controller_steps_per_s(controller: str, steps: int = 2000) -> float:
     return steps / (time.perf_counter() - started)
 
 
-def study_wall_s(config: Path) -> float:
-    from devstages.config.loader import load_config
-    from devstages.core.progress import Progress
-    from devstages.core.scheduler import Scheduler
-
-    cfg = load_config(config)
-    with tempfile.TemporaryDirectory(prefix="devstages-bench-reaching-") as tmp:
-        started = time.perf_counter()
-        Scheduler(cfg, Path(tmp) / "run", progress=Progress(quiet=True)).run()
-        return time.perf_counter() - started
+def curricula() -> list[Path]:
+    """The full study (configs/reaching_study.yaml: 3 draws x 2 sets x 20 movements x 5
+    controllers, each until settled, plus the Figure 4 grid) takes minutes per seed on 2 cores;
+    set DEVSTAGES_BENCH_QUICK=1 to run configs/reaching_study_quick.yaml instead."""
+    name = "reaching_study_quick.yaml" if os.environ.get("DEVSTAGES_BENCH_QUICK") \
+        else "reaching_study.yaml"
+    return [REPO_ROOT / "configs" / name]
 
 
 def figures() -> dict[str, float]:
-    """Controller steps/s (multimodal, adaptive) and the study's wall time.
-
-    The full study (configs/reaching_study.yaml: 3 draws x 2 sets x 20 movements x 5
-    controllers, each until settled, plus the Figure 4 grid) takes a few minutes on 2 cores; set
-    DEVSTAGES_BENCH_QUICK=1 to time configs/reaching_study_quick.yaml instead.
-    """
-    out = {"controller_steps_per_s": controller_steps_per_s("multimodal"),
-           "adaptive_controller_steps_per_s": controller_steps_per_s("adaptive")}
-    if os.environ.get("DEVSTAGES_BENCH_QUICK"):
-        out["reaching_study_quick_wall_s"] = study_wall_s(REPO_ROOT / "configs" / "reaching_study_quick.yaml")
-    else:
-        out["reaching_study_wall_s"] = study_wall_s(REPO_ROOT / "configs" / "reaching_study.yaml")
-    return out
+    """Controller steps/s (multimodal, adaptive), pure numpy on the HOAP-2 chain."""
+    return {"controller_steps_per_s": controller_steps_per_s("multimodal"),
+            "adaptive_controller_steps_per_s": controller_steps_per_s("adaptive")}

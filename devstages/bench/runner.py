@@ -1,21 +1,20 @@
-"""`devstages bench`: figures that matter, measured, printed as a table (never asserted in tests).
+"""`devstages bench`: figures that matter, measured, grouped under the command that measures
+them again (the results file, devstages/bench/results_file.py).
 
-It times whole runs of configs/quick.yaml, configs/pathway.yaml, configs/pathway_realistic.yaml
-(the same pathway under encoder and pixel noise and an erred self-model) and
-configs/pathway_noisiest.yaml (the top of the noise range: noise should cost at most 2x the clean
-time, so both ratios are reported), each of their stages (wall and CPU time,
-stereo pairs rendered), their log sizes, and asks each
-area's module (devstages/bench/<area>.py: figures() -> {name_with_unit: value}) for its own.
+It runs configs/quick.yaml, configs/pathway.yaml, configs/pathway_realistic.yaml (the same
+pathway under encoder and pixel noise and an erred self-model) and configs/pathway_noisiest.yaml
+(the top of the noise range: noise should cost at most 2x the clean time, so both ratios are
+reported), each over seeds: every stage's gate metrics with their spread, the timing of the
+config's seed (wall and CPU time per run and per stage, stereo pairs, physics steps, the floor,
+log size). Then it asks each area's module (devstages/bench/<area>.py: figures() ->
+{name_with_unit: value}, and optionally curricula() -> config paths it runs like the above,
+such as the reaching study with its claims) for its own.
 """
 
 from __future__ import annotations
 
 import importlib
-import json
 import os
-import platform
-import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -24,37 +23,6 @@ AREAS = ("devstages.bench.world", "devstages.bench.reaching", "devstages.bench.s
          "devstages.bench.imitation", "devstages.bench.task_observation",
          "devstages.bench.task_imitation")
 REPO_ROOT = Path(__file__).resolve().parents[2]
-
-
-def curriculum_figures(config: Path) -> dict[str, float]:
-    from devstages.config.loader import load_config
-    from devstages.core.progress import Progress
-    from devstages.core.scheduler import Scheduler
-
-    cfg = load_config(config)
-    with tempfile.TemporaryDirectory(prefix="devstages-bench-") as tmp:
-        out = Path(tmp) / "run"
-        started, cpu_started = time.perf_counter(), time.process_time()
-        summary = Scheduler(cfg, out, progress=Progress(quiet=False)).run()
-        wall = time.perf_counter() - started
-        cpu = time.process_time() - cpu_started
-        log_bytes = sum((out / name).stat().st_size for name in summary["logs"])
-        sim_s = _sim_seconds(out / "run.mcap")
-    # CPU time beside wall time: on a shared machine the wall clock also counts other jobs
-    figures = {f"{cfg.name}_run_wall_s": wall, f"{cfg.name}_run_cpu_s": cpu,
-               f"{cfg.name}_passed": float(summary["passed"]),
-               f"{cfg.name}_log_MB": log_bytes / 1e6}
-    if sim_s > 0:
-        figures[f"{cfg.name}_simulated_s"] = sim_s
-        figures[f"{cfg.name}_log_MB_per_sim_min"] = log_bytes / 1e6 / (sim_s / 60.0)
-    for s in summary["stages"]:
-        figures[f"{cfg.name}_stage_{s['name']}_wall_s"] = s["wall_s"]
-        if "cpu_s" in s:
-            figures[f"{cfg.name}_stage_{s['name']}_cpu_s"] = s["cpu_s"]
-        images = (s.get("metrics") or {}).get("images_rendered")
-        if images is not None:
-            figures[f"{cfg.name}_stage_{s['name']}_stereo_pairs"] = float(images)
-    return figures
 
 
 # (noisy curriculum, its clean counterpart): the noisy one's cost is reported as a ratio
@@ -71,16 +39,13 @@ def noise_ratios(figures: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def _sim_seconds(log: Path) -> float:
-    from devstages.record.reader import read_log
-
-    contents = read_log(log, keep=lambda topic: topic == "/run/events")
-    events = contents.on("/run/events")
-    return events[-1].log_time_ns / 1e9 if events else 0.0
-
-
 DEFAULT_CURRICULA = ("quick.yaml", "pathway.yaml", "pathway_realistic.yaml",
                      "pathway_noisiest.yaml")
+DEFAULT_SEEDS = 3
+
+
+def default_workers() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
 
 
 def area_name(module_name: str) -> str:
@@ -95,74 +60,110 @@ def _shown(path: Path) -> str:
         return str(path)
 
 
-def area_command(module_name: str) -> str:
-    # the reaching area times the short study when DEVSTAGES_BENCH_QUICK is set
+
+
+def stored_path(path: Path) -> str:
+    """A config as the results file keeps it: relative to the project when inside it (the file
+    is then valid in any checkout), else absolute."""
+    path = Path(path).resolve()
+    try:
+        return str(path.relative_to(REPO_ROOT))
+    except ValueError:
+        return str(path)
+
+
+def resolve_stored(text: str) -> Path:
+    path = Path(text)
+    return path if path.is_absolute() else REPO_ROOT / path
+
+
+def curriculum_command(path: Path, seeds: int) -> str:
+    return f"devstages bench --config {_shown(path)} --curricula-only --seeds {seeds}"
+
+
+def area_command(module_name: str, seeds: int | None = None) -> str:
+    # the reaching area runs the short study when DEVSTAGES_BENCH_QUICK is set
     env = "DEVSTAGES_BENCH_QUICK=1 " if os.environ.get("DEVSTAGES_BENCH_QUICK") else ""
-    return f"{env}devstages bench --area {area_name(module_name)}"
+    over = f" --seeds {seeds}" if seeds is not None else ""
+    return f"{env}devstages bench --area {area_name(module_name)}{over}"
 
 
-def collect_groups(config: Path | None, areas: bool = True,
-                   only_areas: tuple[str, ...] = ()) -> list[tuple[str, dict[str, float]]]:
-    """Each measured figure under the `devstages` command line that measures it again alone."""
-    groups: list[tuple[str, dict[str, float]]] = []
+def measure_curriculum(path: Path, seeds: int = 1, workers: int = 1,
+                       first_seed: int | None = None, command: str | None = None) -> dict:
+    """One curriculum over seeds as a results group."""
+    from devstages.bench.results_file import add_curriculum, new_group
+    from devstages.bench.seeds import run_curriculum
+
+    result = run_curriculum(Path(path), seeds, workers, first_seed)
+    group = new_group(command or curriculum_command(path, seeds),
+                      {"kind": "curriculum", "config": stored_path(path), "seeds": result.seeds})
+    add_curriculum(group, result)
+    return group
+
+
+def measure_area(module_name: str, seeds: int = 1, workers: int = 1,
+                 curricula: list[tuple[Path, int, int | None]] | None = None,
+                 command: str | None = None) -> dict | None:
+    """An area's figures (reported) and the curricula it runs (judged, over seeds) as a group;
+    None when the area's module is not installed. curricula: (config, seeds, first seed), by
+    default the module's own."""
+    from devstages.bench.results_file import add_curriculum, new_group, reported
+    from devstages.bench.seeds import run_curriculum
+
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError:
+        return None
+    if curricula is None:
+        curricula = [(p, seeds, None) for p in getattr(module, "curricula", lambda: ())()]
+    group = new_group(command or area_command(module_name, seeds if curricula else None),
+                      {"kind": "area", "area": area_name(module_name), "curricula": []})
+    started = time.perf_counter()
+    figures = dict(module.figures())
+    for path, n, first in curricula:
+        result = run_curriculum(Path(path), n, workers, first)
+        add_curriculum(group, result)
+        group["measure"]["curricula"].append({"config": stored_path(path),
+                                              "seeds": result.seeds})
+    figures[f"bench_{area_name(module_name)}_wall_s"] = time.perf_counter() - started
+    group["figures"].update({k: reported(v, None, group["command"]) for k, v in figures.items()})
+    return group
+
+
+def values(groups: list[dict]) -> dict[str, float]:
+    """Every figure's value (at the config's seed), by name."""
+    return {name: f["value"] for g in groups for name, f in g["figures"].items()}
+
+
+def ratio_group(groups: list[dict]) -> dict | None:
+    from devstages.bench.results_file import new_group, reported
+
+    ratios = noise_ratios({k: v for k, v in values(groups).items() if v is not None})
+    if not ratios:
+        return None
+    group = new_group("devstages bench --curricula-only", {"kind": "ratios"})
+    group["figures"] = {k: reported(v, None, group["command"]) for k, v in ratios.items()}
+    return group
+
+
+def collect_groups(config: Path | None, areas: bool = True, only_areas: tuple[str, ...] = (),
+                   seeds: int = 1, workers: int = 1) -> list[dict]:
+    """Each measured group under the `devstages` command line that measures it again."""
+    groups: list[dict] = []
     configs = [config] if config else [REPO_ROOT / "configs" / name for name in DEFAULT_CURRICULA]
-    curricula: dict[str, float] = {}
     for path in configs if not only_areas else ():
-        figures = curriculum_figures(path)
-        groups.append((f"devstages bench --config {_shown(path)} --curricula-only", figures))
-        curricula.update(figures)
-    ratios = noise_ratios(curricula)
+        groups.append(measure_curriculum(path, seeds, workers))
+    ratios = ratio_group(groups)
     if ratios:
-        groups.append(("devstages bench --curricula-only", ratios))
+        groups.append(ratios)
     for module_name in AREAS if areas else ():
         if only_areas and area_name(module_name) not in only_areas:
             continue
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError:
-            continue
-        started = time.perf_counter()
-        figures = dict(module.figures())
-        figures[f"bench_{area_name(module_name)}_wall_s"] = time.perf_counter() - started
-        groups.append((area_command(module_name), figures))
+        group = measure_area(module_name, seeds, workers)
+        if group is not None:
+            groups.append(group)
     return groups
 
 
 def collect(config: Path | None, areas: bool = True) -> dict[str, float]:
-    figures: dict[str, float] = {}
-    for _, group in collect_groups(config, areas):
-        figures.update(group)
-    return figures
-
-
-def _invocation(args) -> str:
-    parts = ["devstages bench"]
-    if args.config:
-        parts.append(f"--config {_shown(args.config)}")
-    if getattr(args, "curricula_only", False):
-        parts.append("--curricula-only")
-    parts += [f"--area {name}" for name in getattr(args, "area", None) or ()]
-    parts.append(f"--results {_shown(args.results)}")
-    return " ".join(parts)
-
-
-def main(args) -> int:
-    from devstages.bench.results_page import machine_info, write_results
-
-    groups = collect_groups(args.config, areas=not getattr(args, "curricula_only", False),
-                            only_areas=tuple(getattr(args, "area", None) or ()))
-    figures = {name: value for _, group in groups for name, value in group.items()}
-    machine = {"python": platform.python_version(), "cpus": os.cpu_count(),
-               "machine": platform.machine()}
-    width = max((len(k) for k in figures), default=0)
-    print(f"devstages bench on {machine['cpus']} CPU(s), Python {machine['python']}")
-    for name, value in figures.items():
-        print(f"  {name.ljust(width)}  {value:.4g}")
-    if args.out:
-        Path(args.out).write_text(json.dumps({"machine": machine, "figures": figures},
-                                             indent=2) + "\n")
-    if getattr(args, "results", None):
-        write_results(Path(args.results), groups, machine_info(), invocation=_invocation(args))
-        print(f"results page: {args.results}")
-    sys.stdout.flush()
-    return 0
+    return values(collect_groups(config, areas))
