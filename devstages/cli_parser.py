@@ -28,8 +28,9 @@ reaching study (its gate metrics and D5.2's claims over the same seeds), the sel
 stages, near_space_map, reach and visual_grasp per trial, the reaching-imitation game per
 round, watching a demonstration per frame, imitate_task per task.
 
-The default of 3 seeds makes the full bench cost about three times the CPU of one pass over the
-curricula and the reaching study, shared by --workers processes; --seeds 1 is one pass.
+The default of 3 seeds costs three times the CPU of one pass over the curricula and the
+reaching study; with the default 2 workers the two other seeds run side by side and the
+config's seed then alone, so the wall time is about twice one pass. --seeds 1 is one pass.
 
 --out FILE.json writes the results file: every figure with its spread, its gate (and so which
 direction is worse) and the command that measures it again; --results FILE.md writes it beside
