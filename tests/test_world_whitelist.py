@@ -50,6 +50,7 @@ EXPERIMENTER = frozenset({
     "set_joints", "reset", "continue_clock", "close", "open",  # trial set-up, run bookkeeping
     "scene", "table",                                        # the configured scene
     "on_state", "render_overview",                           # logging and the overview camera
+    "stereo_pairs_rendered", "physics_steps_simulated",      # the bench's cost counters
 })
 TRUTH = frozenset({
     "truth", "link_poses", "joint_state",                    # joint_state: true, for the log
