@@ -46,6 +46,7 @@ def _stage_entry(name: str, cls, source) -> dict:
         "metrics": list(cls.metric_names(params)),
         "default_gate": {m: dict(b) for m, b in cls.default_gate.items()},
         "retry_keeps_learning": bool(cls.retry_keeps_learning),
+        "robot_needs": {k: list(v) for k, v in getattr(cls, "robot_needs", {}).items()},
         "params": describe_fields(cls.Params),
     }
     return entry
@@ -111,6 +112,8 @@ def _stage_text(e: dict) -> list[str]:
            "  retry: " + ("keeps learning (an attempt continues from the last one)"
                          if e["retry_keeps_learning"] else
                          "re-measures only (nothing is learned between attempts)"),
+           "  robot: " + ("; ".join(f"{k} {', '.join(v)}" for k, v in e["robot_needs"].items())
+                          or "-"),
            "  params:"]
     out += [_param_text(p) for p in e["params"]]
     return out + [""]

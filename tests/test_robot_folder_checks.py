@@ -45,3 +45,84 @@ def test_a_copied_robot_folder_validates(tmp_path, capsys):
     config = tmp_path / "c.yaml"
     config.write_text(CONFIG.format(robot=tmp_path / "my_robot"))
     assert main(["validate", str(config)]) == 0
+
+
+def _broken_robot(tmp_path, file: str, old: str, new: str) -> Path:
+    """A copy of baltazar with `old` replaced by `new` in `file` (several pairs: '|' apart)."""
+    robot = tmp_path / "my_robot"
+    shutil.copytree(BALTAZAR, robot)
+    text = (robot / file).read_text()
+    for before, after in zip(old.split("|"), new.split("|")):
+        assert before in text, before
+        text = text.replace(before, after, 1)
+    (robot / file).write_text(text)
+    return robot
+
+
+EYES_GROUP = ("  eyes:\n    joints: [eye_tilt, left_eye_pan, right_eye_pan]\n"
+              "    max_velocity_rad_s: 6.0\n    max_force: 2.0\n")
+
+
+# what a run relies on (robot.yaml's shape, the URDF's links, numbers and meshes, the groups a
+# stage uses): each refused by validate and by run before anything is written
+@pytest.mark.parametrize("file, old, new, key, message", [
+    ("robot.yaml", EYES_GROUP + "|  eyes: [0.0, -0.08, 0.08]\n", "|", "robot.yaml: groups.eyes",
+     "is missing (groups of this robot: arm, hand, head); stage 'vergence'"),
+    ("robot.yaml", "left: {link: left_eye_optical, width_px: 128",
+     "left: {link: left_eye_optical, width_px: 0", "robot.yaml: cameras.left.width_px",
+     "expected an int from 1 to 1024, got 0"),
+    ("robot.yaml", "height_px: 96, fov_y_deg: 55.0}", "height_px: 96, fov_y_deg: .nan}",
+     "robot.yaml: cameras.left.fov_y_deg", "expected a number above 0"),
+    ("robot.yaml", "max_velocity_rad_s: 2.0", "max_velocity_rad_s: -2.0",
+     "robot.yaml: groups.head.max_velocity_rad_s", "expected a positive number"),
+    ("robot.yaml", "head: [-0.1, 0.75]", "head: [-0.1, abc]", "robot.yaml: home.head",
+     "expected a number (or one per joint), got 'abc'"),
+    ("robot.urdf", '<child link="hand_marker"/>', '<child link="hand_mark"/>',
+     "robot.urdf: joint[hand_marker_joint].child",
+     "link 'hand_mark' is not a <link> of the URDF"),
+    ("robot.urdf", '<parent link="torso"/>', '<parent link="torsoo"/>',
+     "robot.urdf: joint[neck_pan].parent", "link 'torsoo' is not a <link> of the URDF"),
+    ("robot.urdf", '<sphere radius="0.016"/>', '<mesh filename="meshes/eye.stl"/>',
+     "robot.urdf: link[left_eye].visual[0].geometry.mesh.filename",
+     "no such mesh file: meshes/eye.stl"),
+    ("robot.urdf", '<origin xyz="0 0 0" rpy="0 0 0"/>', '<origin xyz="0 zero 0" rpy="0 0 0"/>',
+     ".origin.xyz", "expected 3 finite numbers, got '0 zero 0'"),
+    ("robot.urdf", 'rpy="0 0 0"', 'rpy="0 0 nan"', ".rpy", "expected 3 finite numbers"),
+    ("robot.urdf", '<axis xyz="0 0 1"/>', '<axis xyz="0 0 0"/>', ".axis.xyz",
+     "the axis is zero"),
+])
+def test_validate_and_run_refuse_what_would_crash_the_run(tmp_path, capsys, file, old, new,
+                                                          key, message):
+    robot = _broken_robot(tmp_path, file, old, new)
+    config = tmp_path / "c.yaml"
+    config.write_text(CONFIG.format(robot=robot))
+    for argv in (["validate", str(config)], ["run", str(config), "--out",
+                                               str(tmp_path / "out"), "--quiet"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(f"devstages: {robot}/"), err
+        assert key in err and message in err, err
+        assert err.count("\n") == 1
+    assert not (tmp_path / "out").exists()  # nothing was written
+
+
+def test_a_stage_names_what_it_needs_of_the_robot():
+    """Every built-in stage declares the robot names it uses, from the names docs/robots.md
+    lists, so a robot without them is refused before it runs."""
+    from devstages.stages.registry import STAGES, stage_class
+
+    known = {"groups": {"head", "eyes", "arm", "hand"}, "cameras": {"left", "right"},
+             "tips": {"left_eye", "right_eye", "hand", "hand_marker"},
+             "touch": {"palm", "fingers", "thumb"}}
+    for name in STAGES:
+        needs = stage_class(name).robot_needs
+        assert needs, name
+        for section, names in needs.items():
+            assert set(names) <= known[section], (name, section)
+
+
+def test_the_shipped_robots_pass_every_check():
+    from devstages.config.robot_check import check_robot_folder
+
+    for robot in sorted((BALTAZAR.parent).glob("*/robot.yaml")):
+        check_robot_folder(robot.parent)

@@ -7,6 +7,8 @@ from pathlib import Path
 from typing import Any
 
 from devstages.config.errors import InputError, did_you_mean
+from devstages.config.robot_yaml_check import robot_yaml_problems
+from devstages.config.urdf_check import urdf_problems
 from devstages.config.yaml_io import read_yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -38,16 +40,36 @@ def check_robot_folder(robot_dir: Path):
     from devstages.sim.robot_spec import load_robot_spec
 
     shown = str(robot_dir / "robot.yaml")
-    read_yaml(robot_dir / "robot.yaml", shown)  # syntax errors with line numbers
+    raw = read_yaml(robot_dir / "robot.yaml", shown)  # syntax errors with line numbers
+    for key, message in robot_yaml_problems(raw):
+        raise InputError(shown, key, message)
     try:
         spec = load_robot_spec(robot_dir)
     except (KeyError, ValueError, TypeError, AttributeError) as exc:
         raise InputError(shown, "", f"invalid robot description: {exc}") from None
     if not spec.urdf_path.is_file():
         raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+    for key, message in urdf_problems(spec.urdf_path):
+        raise InputError(str(spec.urdf_path), key, message)
     for key, message in _robot_urdf_problems(spec):
         raise InputError(shown, key, message)
     return spec
+
+
+def robot_needs_problems(needs, spec) -> list[tuple[str, str]]:
+    """What a stage's `robot_needs` ({"groups": names, "tips": ..., "cameras": ...,
+    "touch": ...}) asks of the robot and robot.yaml does not declare, as (key, what is
+    missing)."""
+    have = {"groups": spec.groups, "tips": spec.tips, "cameras": spec.cameras,
+            "touch": spec.touch}
+    problems = []
+    for section, names in needs.items():
+        for name in names:
+            if name not in have[section]:
+                known = ", ".join(sorted(have[section])) or "none"
+                problems.append((f"{section}.{name}", f"is missing ({section} of this robot: "
+                                 f"{known})"))
+    return problems
 
 
 def _robot_urdf_problems(spec) -> list[tuple[str, str]]:

@@ -9,7 +9,8 @@ from typing import Any, Iterable, Mapping
 from devstages.config import dataclass_io
 from devstages.config.errors import InputError, did_you_mean, format_path
 from devstages.config.model import GateBound, LogConfig, RunConfig, StageEntry
-from devstages.config.robot_check import check_robot_folder, resolve_robot, robot_fingerprint
+from devstages.config.robot_check import (check_robot_folder, resolve_robot,
+                                          robot_fingerprint, robot_needs_problems)
 from devstages.config.tree import TOP_LEVEL_KEYS, Tree
 
 STAGE_KEYS = ("stage", "name", "params", "gate", "max_attempts")
@@ -86,6 +87,15 @@ def _stage_entries(raw_stages: Any, src, table: dict, scene, robot_spec, *, regi
     return entries, warnings
 
 
+def _check_robot_needs(cls, label: str, base: tuple, src, robot_spec) -> None:
+    """The groups, tips, cameras and touch sensors the stage uses are in robot.yaml (before
+    its check_params, which may look them up)."""
+    for key, message in robot_needs_problems(getattr(cls, "robot_needs", {}), robot_spec):
+        raise InputError(str(robot_spec.directory / "robot.yaml"), key,
+                         f"{message}; stage '{label}' ({src(base)}: "
+                         f"{format_path(base + ('stage',))}) needs it")
+
+
 def _check_products(cls, entry: StageEntry, i: int, src, provided: set,
                     provider: dict[str, str]) -> None:
     """Stage i's required products are provided earlier; its own are new (both updated)."""
@@ -155,6 +165,7 @@ def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
         raise InputError(src(base + ("name",)), format_path(base + ("name",)),
                          "expected a label without spaces or '/'")
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
+    _check_robot_needs(cls, label, base, src, robot)
     for key, message in cls.check_params(params, scene, robot):
         where = base + ("params", key)
         raise InputError(src(where), format_path(where), message)

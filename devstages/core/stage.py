@@ -32,6 +32,10 @@ class Stage:
     # "number" | "integer" | "string" | "boolean", a nested mapping, or a one-item list; a name
     # ending in "?" may be absent). See devstages.topic_schema.message_schema.
     topics: ClassVar[Mapping[str, Mapping[str, Any]]] = {}
+    # What the stage uses of the robot, by the names of docs/robots.md: {"groups": (...),
+    # "tips": (...), "cameras": (...), "touch": (...)}. Validation refuses a robot.yaml that
+    # lacks one, naming robot.yaml and the key, before anything runs.
+    robot_needs: ClassVar[Mapping[str, tuple[str, ...]]] = {}
 
     @classmethod
     def metric_names(cls, params: Any) -> tuple[str, ...]:

@@ -57,6 +57,8 @@ class ArmHeadMapStage(Stage):
     Params = ArmHeadMapParams
     requires = ()
     provides = ("arm_head_map",)
+    robot_needs = {"groups": ("head", "eyes", "arm"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand_marker")}
     retry_keeps_learning = True
     # reach_error_cm averages over the held-out targets the robot found: the found rates are
     # gated too, so a map is not judged on a handful of targets (or of babbled hands)

@@ -127,6 +127,8 @@ class ImitateReachStage(Stage):
     Params = ImitateReachParams
     requires = ()
     provides = ()
+    robot_needs = {"groups": ("head", "eyes", "arm"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker")}
     default_gate = {"goal_accuracy": {"min": 0.95}, "decision_time_frac": {"max": 0.8}}
     summary = "predict a demonstrator's reaching goal from the eyes and reach for it, in turns"
 

@@ -81,6 +81,9 @@ class ImitateTaskStage(Stage):
     Params = ImitateTaskParams
     requires = ("arm_head_map", "task_description")
     provides = ()
+    robot_needs = {"groups": ("head", "eyes", "arm", "hand"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker"),
+                   "touch": ("palm", "fingers", "thumb")}
     default_gate = {"task_success_rate": {"min": 0.8}, "turn_overlap_s": {"max": 0.0}}
     summary = "reproduce a described task with the robot's own objects: plan, pick, place, check"
     retry_keeps_learning = True  # the image_jacobian memory carries over

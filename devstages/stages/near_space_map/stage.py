@@ -127,6 +127,8 @@ class NearSpaceMapStage(Stage):
     Params = NearSpaceMapParams
     requires = ("arm_head_map",)
     provides = ("near_space_map",)
+    robot_needs = {"groups": ("head", "eyes", "arm"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker")}
     default_gate = {"detection_recall": {"min": 0.9}, "detection_precision": {"min": 0.9},
                     "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9}}
     summary = "saccade over the table, segment objects by colour and disparity, foveate each, " \

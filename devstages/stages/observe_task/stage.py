@@ -98,6 +98,8 @@ class ObserveTaskStage(Stage):
     Params = ObserveTaskParams
     requires = ()
     provides = ("task_description",)
+    robot_needs = {"groups": ("head", "eyes"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye")}
     default_gate = {"keyframe_precision": {"min": 0.9}, "keyframe_recall": {"min": 0.9},
                     "relation_accuracy": {"min": 0.95}, "track_id_switches": {"max": 0}}
     summary = "watch a demonstrated task, track objects and hand, mark task points, describe them"

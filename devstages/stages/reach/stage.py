@@ -41,6 +41,8 @@ class ReachStage(Stage):
     Params = ReachParams
     requires = ("arm_head_map",)
     provides = ()
+    robot_needs = {"groups": ("head", "eyes", "arm", "hand"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker")}
     default_gate = {"reach_error_cm": {"max": 10.0}, "found_rate": {"min": 0.9}}
     summary = "open-loop reach through the arm-head map to objects on the table (the baseline)"
 

@@ -50,6 +50,7 @@ class ReachingStudyStage(Stage):
     Params = ReachingStudyParams
     requires = ()
     provides = ("claims",)
+    robot_needs = {"groups": ("arm",), "tips": ("hand",)}
     summary = "D5.2's reaching-controller study (Figures 2-5) executed in pybullet"
     retry_keeps_learning = False  # a study measures fixed controllers: a retry re-measures
     default_gate = {f"claim_{c}": {"min": 1} for c in GATED_CLAIMS}

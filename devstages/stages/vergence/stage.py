@@ -128,6 +128,8 @@ class VergenceStage(Stage):
     Params = VergenceParams
     requires = ()
     provides = ()
+    robot_needs = {"groups": ("head", "eyes"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye")}
     default_gate = {"fixation_error_px": {"max": 1.0}, "pursuit_error_px": {"max": 3.0}}
     summary = "fixate and pursue a coloured target with eyes (version, vergence) and neck"
     retry_keeps_learning = False  # a retry re-measures: nothing is learned between attempts

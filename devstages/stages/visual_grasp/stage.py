@@ -55,6 +55,9 @@ class VisualGraspStage(Stage):
     Params = VisualGraspParams
     requires = ("arm_head_map",)
     provides = ("image_jacobian",)
+    robot_needs = {"groups": ("head", "eyes", "arm", "hand"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker"),
+                   "touch": ("palm", "fingers", "thumb")}
     default_gate = {"grasp_success_rate": {"min": 0.9},
                     "grasp_gain_over_open_loop": {"min": 0.05}}
     summary = "arm-head map to the object's vicinity, Broyden visual servoing, reflex grasp"
