@@ -35,19 +35,7 @@ def cmd_run(args) -> int:
         overrides.append(f"seed={args.seed}")
     cfg = load_config(args.config, overrides)
     _print_warnings(cfg)
-    resume = None
-    if args.resume is not None:
-        if args.out is not None and args.out.resolve() != args.resume.resolve():
-            raise InputError("--out", "", "--resume continues in its own folder; drop --out")
-        out_dir = args.resume
-        resume = load_resume(out_dir, cfg)
-    else:
-        out_dir = args.out or _default_run_dir(cfg.name)
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InputError(str(out_dir), "--out", "is a file, not a folder")
-        if out_dir.exists() and any(out_dir.iterdir()):
-            raise InputError(str(out_dir), "--out", "folder exists and is not empty; choose "
-                             "another --out or continue it with --resume")
+    out_dir, resume, lock = _hold_run_folder(args, cfg, load_resume)
     progress = Progress(quiet=args.quiet)
     _stop_gracefully_on_sigterm()
     try:
@@ -59,9 +47,13 @@ def cmd_run(args) -> int:
         import traceback
 
         traceback.print_exc()
-        print(f"devstages: the run crashed ({type(exc).__name__}: {exc}); {out_dir} keeps its "
-              "log and summary (continue with --resume once fixed)", file=sys.stderr)
+        kept = (f"{out_dir} keeps its log and summary (continue with --resume once fixed)"
+                if (out_dir / "summary.json").is_file() else f"nothing was written to {out_dir}")
+        print(f"devstages: the run crashed ({type(exc).__name__}: {exc}); {kept}",
+              file=sys.stderr)
         return EXIT_CRASH
+    finally:
+        lock.release()
     print(final_table(summary))
     print(f"run folder: {out_dir}")
     if summary["passed"]:
@@ -70,6 +62,52 @@ def cmd_run(args) -> int:
     print(f"stopped: stage '{failed.get('stage')}' failed its gate after "
           f"{failed.get('attempts')} attempt(s): {failed.get('reason')}", file=sys.stderr)
     return EXIT_GATE_FAILED
+
+
+def _hold_run_folder(args, cfg, load_resume):
+    """The run folder, the resumed state and the folder's lock, every check done before
+    anything is written: the folder is usable, empty (a new run) and no other run writes it."""
+    from devstages.core.run_folder import FolderBusy, RunFolderLock, create_folder, \
+        folder_problem, holds_only_lock
+
+    resume = None
+    if args.resume is not None:
+        if args.out is not None and args.out.resolve() != args.resume.resolve():
+            raise InputError("--out", "", "--resume continues in its own folder; drop --out")
+        out_dir, key = args.resume, "--resume"
+        _refuse_if_held(out_dir, key)
+        resume = load_resume(out_dir, cfg)
+    else:
+        out_dir, key = args.out or _default_run_dir(cfg.name), "--out"
+        problem = folder_problem(out_dir)
+        if problem:
+            raise InputError(str(out_dir), key, problem)
+        _refuse_if_held(out_dir, key)
+        if out_dir.exists() and not holds_only_lock(out_dir):
+            raise InputError(str(out_dir), key, "folder exists and is not empty; choose "
+                             "another --out or continue it with --resume")
+        problem = create_folder(out_dir)
+        if problem:
+            raise InputError(str(out_dir), key, problem)
+    lock = RunFolderLock(out_dir)
+    try:
+        lock.acquire("devstages resume" if resume is not None else "devstages run")
+    except FolderBusy as busy:
+        raise InputError(str(out_dir), key, _busy_text(str(busy))) from None
+    return out_dir, resume, lock
+
+
+def _refuse_if_held(out_dir: Path, key: str) -> None:
+    from devstages.core.run_folder import RunFolderLock
+
+    holder = RunFolderLock.holder(out_dir)
+    if holder is not None:
+        raise InputError(str(out_dir), key, _busy_text(holder))
+
+
+def _busy_text(holder: str) -> str:
+    return (f"another run is writing this folder: {holder}; wait for it or stop it (Ctrl-C) "
+            "first")
 
 
 def _run_and_report(scheduler, out_dir: Path, progress) -> dict:
@@ -191,6 +229,11 @@ def cmd_sweep(args) -> int:
     for line in plan.warnings:
         print(f"devstages: warning: {line}", file=sys.stderr)
     out_dir = args.out or _default_run_dir(f"sweep-{plan.config_name}")
+    from devstages.core.run_folder import folder_problem
+
+    problem = folder_problem(out_dir)
+    if problem:
+        raise InputError(str(out_dir), "--out", problem)
     _stop_gracefully_on_sigterm()
     sweep = Sweep(plan, out_dir, backend, stage_table=stage_table_strings(STAGES),
                   backend_name=args.backend, rerun_crashed=args.rerun_crashed,

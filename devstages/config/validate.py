@@ -3,6 +3,7 @@ into a RunConfig; every problem an InputError naming the file and the key path."
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -15,6 +16,9 @@ from devstages.config.tree import TOP_LEVEL_KEYS, Tree
 
 STAGE_KEYS = ("stage", "name", "params", "gate", "max_attempts")
 GATE_KEYS = ("min", "max")
+# a run's name names its folder (runs/<name>-<UTC time>): no path separators, no '..'
+MAX_NAME_CHARS = 64
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,%d}" % (MAX_NAME_CHARS - 1))
 
 
 def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None = None,
@@ -50,13 +54,27 @@ def _top_level(data: Mapping, path: Path, src) -> tuple[str, int, Any]:
         if key not in TOP_LEVEL_KEYS:
             raise InputError(src((key,)), str(key), "unknown key" + did_you_mean(str(key),
                                                                                  TOP_LEVEL_KEYS))
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name.strip():
-        raise InputError(src(("name",)), "name", "expected a non-empty string")
+    name = data["name"] if "name" in data else safe_name(path.stem)
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+        raise InputError(src(("name",)), "name", f"expected a folder name: 1 to "
+                         f"{MAX_NAME_CHARS} letters, digits, '.', '_' or '-', not starting "
+                         f"with '.' or '-'; got {_shown(name)}")
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
     return name, seed, data.get("robot", "baltazar")
+
+
+def safe_name(text: str) -> str:
+    """A config file's name made a run name (what NAME_PATTERN allows), for a config that
+    gives no `name`."""
+    name = re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip(".-")[:MAX_NAME_CHARS]
+    return name or "run"
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _stage_entries(raw_stages: Any, src, table: dict, scene, robot_spec, *, registered: bool,
