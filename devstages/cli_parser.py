@@ -120,7 +120,8 @@ def _add_sweep(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
     sweep.add_argument("config", type=Path, metavar="CONFIG")
     sweep.add_argument("--seeds", type=int, required=True, metavar="N",
-                       help="seeds per grid point: the config's seed and the N-1 after it")
+                       help="seeds per grid point: the config's seed and the N-1 after it "
+                       "(1 to 1000)")
     sweep.add_argument("--grid", action="append", default=[], metavar="KEY.PATH=v1,v2,...",
                        help="a --set path and its values (YAML typed); repeat for a product")
     sweep.add_argument("--set", dest="overrides", action="append", default=[],

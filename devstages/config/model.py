@@ -21,7 +21,7 @@ class LogConfig:
                          help="link poses (foxglove.FrameTransforms) per simulated second")
     flush_s: float = param(2.0, min=0.1, unit="s",
                            help="wall time between flushes, so a killed run keeps its log")
-    chunk_kib: int = param(1024, min=16, unit="KiB", help="MCAP chunk size")
+    chunk_kib: int = param(1024, min=16, max=65536, unit="KiB", help="MCAP chunk size")
     compression: str = param("zstd", choices=("zstd", "lz4", "none"),
                              help="MCAP chunk compression")
     image_format: str = param("png", choices=("png", "raw"),

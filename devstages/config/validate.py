@@ -19,6 +19,8 @@ GATE_KEYS = ("min", "max")
 # a run's name names its folder (runs/<name>-<UTC time>): no path separators, no '..'
 MAX_NAME_CHARS = 64
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,%d}" % (MAX_NAME_CHARS - 1))
+MAX_SEED = 2**32 - 1  # numpy's and pybullet's seeds are 32-bit
+MAX_ATTEMPTS = 100
 
 
 def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None = None,
@@ -60,8 +62,9 @@ def _top_level(data: Mapping, path: Path, src) -> tuple[str, int, Any]:
                          f"{MAX_NAME_CHARS} letters, digits, '.', '_' or '-', not starting "
                          f"with '.' or '-'; got {_shown(name)}")
     seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InputError(src(("seed",)), "seed", f"expected an int from 0 to {MAX_SEED}, "
+                         f"got {_shown(seed)}")
     return name, seed, data.get("robot", "baltazar")
 
 
@@ -208,9 +211,13 @@ def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
         built = dataclass_io.build(GateBound, bound, gpath, src)
         if built.min is None and built.max is None:
             raise InputError(src(gpath), format_path(gpath), "give min, max or both")
+        if built.min is not None and built.max is not None and built.min > built.max:
+            raise InputError(src(gpath), format_path(gpath), f"min {built.min:g} is above max "
+                             f"{built.max:g}: no value can pass this gate")
         gate[metric] = built
     attempts = item.get("max_attempts", 1)
-    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+    if isinstance(attempts, bool) or not isinstance(attempts, int) \
+            or not 1 <= attempts <= MAX_ATTEMPTS:
         raise InputError(src(base + ("max_attempts",)), format_path(base + ("max_attempts",)),
-                         f"expected an int >= 1, got {attempts!r}")
+                         f"expected an int from 1 to {MAX_ATTEMPTS}, got {_shown(attempts)}")
     return StageEntry(stage=stage, label=label, params=params, gate=gate, max_attempts=attempts)

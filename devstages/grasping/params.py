@@ -13,7 +13,8 @@ from devstages.core.stage import param
 class GraspBenchParams:
     """The workbench's parameters (placements, the open-loop reach, the reflex grasp, scoring)."""
 
-    trials: int = param(20, min=1, help="randomized placements (each perceived by the robot)")
+    trials: int = param(20, min=1, max=10000,
+                        help="randomized placements (each perceived by the robot)")
     objects: tuple[str, ...] = param((), help="scene objects to place (default: every dynamic "
                                                "object of the scene)")
     region_x_m: tuple[float, float] = param((0.24, 0.34), unit="m",
@@ -69,12 +70,12 @@ class GraspBenchParams:
     cartesian_influence: float = param(1.0, min=0.0, help="multimodal kappa")
     reach_control_period_s: float = param(0.02, min=0.004, unit="s",
                                           help="VITE control period")
-    max_reach_steps: int = param(120, min=10, help="VITE steps per movement (cap)")
+    max_reach_steps: int = param(120, min=10, max=100000, help="VITE steps per movement (cap)")
     gaze_control_period_s: float = param(0.04, min=0.005, unit="s",
                                          help="time between eye images while foveating")
     fixation_tolerance_px: float = param(0.5, min=0.0, unit="px",
                                          help="centroid error that ends a foveation")
-    max_fixation_steps: int = param(60, min=2, help="gaze steps to find and foveate")
+    max_fixation_steps: int = param(60, min=2, max=100000, help="gaze steps to find and foveate")
 
 
 @dataclass(frozen=True)
@@ -100,10 +101,10 @@ class ServoParams(GraspBenchParams):
     align_tolerance_px: float = param(1.5, min=0.0, unit="px",
                                       help="largest coordinate error that counts as aligned at "
                                            "the pre-grasp point")
-    max_servo_steps: int = param(20, min=1, help="servo steps to align (cap)")
+    max_servo_steps: int = param(20, min=1, max=100000, help="servo steps to align (cap)")
     approach_step_m: float = param(0.012, min=0.001, unit="m",
                                    help="how far the servo target slides forward per step")
-    max_approach_steps: int = param(14, min=1, help="servo steps of the approach (cap)")
+    max_approach_steps: int = param(14, min=1, max=100000, help="servo steps of the approach (cap)")
     blocked_rad: float = param(0.03, min=0.0, unit="rad",
                                help="an approach move that stops this far from its command, "
                                     "twice in a row, is felt as contact (proprioception) and "
@@ -112,7 +113,7 @@ class ServoParams(GraspBenchParams):
                                        help="a refined Jacobian more ill-conditioned than this is "
                                             "not kept in the image_jacobian memory")
     move_timeout_s: float = param(0.4, min=0.02, unit="s", help="time allowed for a servo move")
-    grasp_attempts: int = param(3, min=1,
+    grasp_attempts: int = param(3, min=1, max=100,
                                 help="grasps per placement: after one the hand feels fail (no "
                                      "touch, or the jaws hold nothing after the lift) the robot "
                                      "withdraws, finds the object again and restarts; the "

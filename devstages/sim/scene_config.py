@@ -113,7 +113,8 @@ class ModelErrorConfig:
     camera_centre_px: float = param(0.0, min=0.0, max=50.0, unit="px",
                                     help="principal-point error of each eye, per axis, up to "
                                          "+-this")
-    seed: int | None = param(None, min=0, help="draw of the error (null: the run's seed)")
+    seed: int | None = param(None, min=0, max=2**32 - 1,
+                             help="draw of the error (null: the run's seed)")
 
 
 def _default_objects() -> tuple[ObjectConfig, ...]:

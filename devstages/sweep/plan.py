@@ -6,6 +6,7 @@ from __future__ import annotations
 import hashlib
 import itertools
 import json
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,11 @@ import yaml
 
 from devstages.config.errors import InputError
 from devstages.config.loader import load_config, parse_override
+from devstages.config.validate import MAX_SEED
+
+MAX_SEEDS = 1000  # --seeds
+MAX_POINTS = 1000  # grid points (each is validated before anything runs)
+MAX_RUNS = 10000  # grid points x seeds
 
 
 @dataclass(frozen=True)
@@ -99,9 +105,14 @@ def _run_ids(axes: Sequence[GridAxis], points: list[tuple], seeds: Sequence[int]
 def build_plan(config: Path, seeds: int, grid: Sequence[str] = (),
                overrides: Sequence[str] = ()) -> SweepPlan:
     """Validate every grid point (as `run --set` would) and list the runs."""
-    if seeds < 1:
-        raise InputError("--seeds", "", f"expected at least 1, got {seeds}")
+    if not 1 <= seeds <= MAX_SEEDS:
+        raise InputError("--seeds", "", f"expected 1 to {MAX_SEEDS}, got {seeds}")
     axes = tuple(parse_grid(g) for g in grid)
+    points_n = math.prod(len(a.values) for a in axes)
+    if points_n > MAX_POINTS or points_n * seeds > MAX_RUNS:
+        raise InputError("--grid", "", f"{points_n} grid point(s) x {seeds} seed(s) = "
+                         f"{points_n * seeds} runs; a sweep has at most {MAX_POINTS} points "
+                         f"and {MAX_RUNS} runs")
     keys = [a.key for a in axes]
     if len(set(keys)) != len(keys):
         raise InputError("--grid", next(k for k in keys if keys.count(k) > 1),
@@ -112,6 +123,9 @@ def build_plan(config: Path, seeds: int, grid: Sequence[str] = (),
             raise InputError("--grid", key, "is also given by --set; the grid's values would "
                              "replace it: drop one")
     base = load_config(config, overrides)
+    if base.seed + seeds - 1 > MAX_SEED:
+        raise InputError("--seeds", "", f"seeds {base.seed} to {base.seed + seeds - 1} go past "
+                         f"the largest seed {MAX_SEED}")
     seed_list = tuple(base.seed + k for k in range(seeds))
     points = list(itertools.product(*(a.values for a in axes)))
     ids = _run_ids(axes, points, seed_list)

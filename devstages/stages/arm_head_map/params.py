@@ -46,15 +46,16 @@ DEFAULT_AXES = (
 class ArmHeadMapParams:
     babbling: str = param("motor", choices=("motor", "goal"),
                           help="random motor babbling, or goal babbling with the current map")
-    samples: int = param(300, min=1, help="babbling samples per attempt (a retry adds more)")
+    samples: int = param(300, min=1, max=100000,
+                         help="babbling samples per attempt (a retry adds more)")
     compare_babbling: bool = param(False, help="also babble a second map in the other mode, "
                                                "for the learning-curve comparison (doubles "
                                                "the babbling time; the product is unaffected)")
     curve_samples: tuple[float, ...] = param(
         (10, 25, 50, 100, 150, 200, 300, 400, 600, 800), unit="samples",
         help="sample counts at which the learning curve is evaluated")
-    test_targets: int = param(25, min=1, help="held-out targets for reach_error_cm")
-    test_postures: int = param(25, min=1, help="held-out arm postures for look_error_px")
+    test_targets: int = param(25, min=1, max=10000, help="held-out targets for reach_error_cm")
+    test_postures: int = param(25, min=1, max=10000, help="held-out arm postures for look_error_px")
     test_region_lower_m: tuple[float, ...] = param(
         (0.14, -0.31, 0.69), unit="m",
         help="corner of the box reach targets (hand-marker positions) are drawn from, "
@@ -83,13 +84,14 @@ class ArmHeadMapParams:
         help="held elevation of the approach axis (0: horizontal, negative: pointing down)")
     palm_level_axis: tuple[float, ...] = param(
         (0.0, 1.0, 0.0), help="palm-frame axis held horizontal (the axis the jaws close along)")
-    neighbours: int = param(16, min=2, help="k of the locally weighted regression")
+    neighbours: int = param(16, min=2, max=1000, help="k of the locally weighted regression")
     robust_regression: bool = param(True, help="down-weight samples that disagree with their "
                                                "neighbours (a wrong fixation) in each local fit")
     goal_exploration: float = param(0.15, min=0.0, max=1.0,
                                     help="std of the exploration noise of goal babbling "
                                          "(synergy units, range [-1, 1])")
-    goal_bootstrap: int = param(20, min=1, help="motor-babbling samples before goal babbling")
+    goal_bootstrap: int = param(20, min=1, max=100000,
+                                help="motor-babbling samples before goal babbling")
     control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
                                     help="time between two eye images / gaze commands")
     neck_gain: float = param(0.3, min=0.0, max=1.0,
@@ -102,23 +104,26 @@ class ArmHeadMapParams:
                                  help="encoder reads (one per physics step, at least 3) are "
                                       "averaged until their mean's standard error is below "
                                       "this, or their count reaches the limit below")
-    joint_reads: int = param(24, min=1, help="most encoder reads per babbled hand point")
-    test_joint_reads: int = param(64, min=1, help="most encoder reads per held-out target point "
-                                                  "(its error is not averaged by the "
-                                                  "regression, so it may take more)")
+    joint_reads: int = param(24, min=1, max=10000, help="most encoder reads per babbled hand point")
+    test_joint_reads: int = param(64, min=1, max=10000,
+                                  help="most encoder reads per held-out target point "
+                                       "(its error is not averaged by the "
+                                       "regression, so it may take more)")
     centroid_sem_px: float = param(0.15, min=0.01, unit="px",
                                    help="images per measurement: enough for this standard "
                                         "error of the centroids, given their learned scatter")
-    max_measure_frames: int = param(6, min=1, help="most images averaged per measurement")
-    noise_probe_dof: int = param(10, min=1, help="centroid-scatter degrees of freedom gathered "
-                                                 "(3 images per measurement) before the "
-                                                 "image count is chosen from it")
-    test_fixation_frames: int = param(3, min=1,
+    max_measure_frames: int = param(6, min=1, max=1000, help="most images averaged per measurement")
+    noise_probe_dof: int = param(10, min=1, max=1000,
+                                 help="centroid-scatter degrees of freedom gathered "
+                                      "(3 images per measurement) before the "
+                                      "image count is chosen from it")
+    test_fixation_frames: int = param(3, min=1, max=1000,
                                       help="least images per held-out target measurement")
-    max_fixation_steps: int = param(40, min=2, help="control steps to find and foveate")
-    give_up_steps: int = param(8, min=1, help="with the head pointed by the map, control steps "
-                                              "after which a hand not yet seen by both eyes "
-                                              "is given up (its marker is occluded)")
+    max_fixation_steps: int = param(40, min=2, max=100000, help="control steps to find and foveate")
+    give_up_steps: int = param(8, min=1, max=100000,
+                               help="with the head pointed by the map, control steps "
+                                    "after which a hand not yet seen by both eyes "
+                                    "is given up (its marker is occluded)")
     move_timeout_s: float = param(3.0, min=0.1, unit="s", help="time allowed for a movement")
     arrive_tolerance_rad: float = param(
         0.03, min=0.0, unit="rad",

@@ -44,13 +44,14 @@ from devstages.stages.imitate_reach.topics import TOPICS, loggable_round
 
 @dataclass(frozen=True)
 class ImitateReachParams:
-    rounds: int = param(20, min=1, help="rounds of the game: one randomized demonstration each")
+    rounds: int = param(20, min=1, max=10000,
+                        help="rounds of the game: one randomized demonstration each")
     targets: tuple[str, ...] = param(("red_ball", "green_block", "blue_cylinder"),
                                      help="scene objects used as candidate targets (distinct "
                                           "colours); the others are put away")
     targets_per_round: tuple[int, ...] = param(
-        (2, 3), help="(min, max) targets on the table (fewer when no layout of more fits the "
-                     "region at min_separation_m)")
+        (2, 3), max=10, help="(min, max) targets on the table (fewer when no layout of more "
+                             "fits the region at min_separation_m)")
     target_region_m: tuple[float, ...] = param(
         (0.32, 0.38, -0.20, 0.0), unit="m",
         help="(x_min, x_max, y_min, y_max) where targets are laid out: baltazar's right arm "
@@ -100,8 +101,9 @@ class ImitateReachParams:
                                                 "(out of the targets' way)")
     reach_timeout_s: float = param(4.0, min=0.1, unit="s", help="longest reach")
     settle_m: float = param(0.015, min=0.0, unit="m", help="reach ends within this of its goal")
-    idle_frame_every: int = param(3, min=1, help="while neither player moves (the robot's "
-                                                 "return, waiting), look every n-th step only")
+    idle_frame_every: int = param(3, min=1, max=1000,
+                                  help="while neither player moves (the robot's "
+                                       "return, waiting), look every n-th step only")
     turn_gap_s: float = param(0.2, min=0.0, max=5.0, unit="s",
                               help="turn mode: the robot starts this long after it saw the "
                                    "partner's hand come to rest")

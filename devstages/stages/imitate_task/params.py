@@ -12,8 +12,9 @@ from devstages.grasping.params import ServoParams
 
 @dataclass(frozen=True)
 class ImitateTaskParams(ServoParams):
-    tasks: int = param(10, min=1, help="randomized tasks: the described demonstrations in turn, "
-                                       "each on a fresh layout of the robot's own objects")
+    tasks: int = param(10, min=1, max=1000,
+                       help="randomized tasks: the described demonstrations in turn, "
+                            "each on a fresh layout of the robot's own objects")
     compare_open_loop: bool = param(False, help="(unused here) visual_grasp's paired baseline")
     approach_down_rad: float = param(0.9, min=0.0, max=1.5, unit="rad",
                                      help="grasp orientation: hand axis below the horizontal. "

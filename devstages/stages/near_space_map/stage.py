@@ -35,8 +35,8 @@ from devstages.stages.near_space_map.topics import TOPICS
 
 @dataclass(frozen=True)
 class NearSpaceMapParams:
-    scenes: int = param(12, min=0, help="randomized scenes mapped and scored")
-    objects_per_scene: tuple[int, ...] = param((3, 6), help="objects per scene (min, max)")
+    scenes: int = param(12, min=0, max=1000, help="randomized scenes mapped and scored")
+    objects_per_scene: tuple[int, ...] = param((3, 6), max=20, help="objects per scene (min, max)")
     colours: tuple[str, ...] = param(
         ("red", "green", "blue", "yellow", "orange", "purple", "cyan"),
         help="palette the scenes are painted from and the robot looks for (not the hand "
@@ -76,7 +76,8 @@ class NearSpaceMapParams:
     channel_far_m: float = param(1.5, min=0.2, unit="m", help="farthest disparity channel")
     channel_step_px: float = param(1.0, min=0.25, unit="px",
                                    help="disparity between neighbouring channels")
-    min_area_px: int = param(4, min=1, unit="px", help="smallest colour region considered")
+    min_area_px: int = param(4, min=1, max=1048576, unit="px",
+                             help="smallest colour region considered")
     merge_radius_m: float = param(0.035, min=0.0, unit="m",
                                   help="two sightings of one colour closer than this are one "
                                        "object")
@@ -91,13 +92,13 @@ class NearSpaceMapParams:
                                   "further the robot's own shoulder can block an eye)")
     fixation_tolerance_px: float = param(1.0, min=0.0, unit="px",
                                          help="centroid error counted as foveated")
-    hold_steps: int = param(3, min=1, help="foveated frames averaged for the estimate")
-    max_fixation_steps: int = param(20, min=2, help="control steps allowed per object")
+    hold_steps: int = param(3, min=1, max=100000, help="foveated frames averaged for the estimate")
+    max_fixation_steps: int = param(20, min=2, max=100000, help="control steps allowed per object")
     saccade_timeout_s: float = param(1.0, min=0.05, unit="s", help="time allowed per saccade")
     reach_lift_m: float = param(0.01, min=0.0, unit="m",
                                 help="reachability: the palm is aimed this far above the "
                                      "object's centre")
-    calibration_looks: int = param(0, min=0,
+    calibration_looks: int = param(0, min=0, max=10000,
                                    help="looks at the own hand (at babbled postures spread over "
                                         "the arm-head map) to learn offsets of the head joint "
                                         "readings before mapping; 0: none. Under model error the "
@@ -112,7 +113,7 @@ class NearSpaceMapParams:
                                    "extra images. Each parameter is a physical error of "
                                    "the head model, so the correction holds beyond the hand's "
                                    "reach; on an exact model it is about the identity")
-    coverage_k: int = param(5, min=1, help="reachability: k-th nearest babbled point")
+    coverage_k: int = param(5, min=1, max=1000, help="reachability: k-th nearest babbled point")
     coverage_slack_m: float = param(0.02, min=0.0, unit="m",
                                     help="reachability: distance allowed beyond the babbled "
                                          "points' own spacing")

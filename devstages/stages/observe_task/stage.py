@@ -41,7 +41,7 @@ WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")
 
 @dataclass(frozen=True)
 class ObserveTaskParams:
-    demonstrations: int = param(5, min=1, help="randomized demonstrations watched")
+    demonstrations: int = param(5, min=1, max=1000, help="randomized demonstrations watched")
     moves: int = param(3, min=1, max=8, help="pick-and-place moves per demonstration (one of "
                                              "them changes no ordering)")
     objects: tuple[str, ...] = param((), help="scene objects the task uses (empty: every "

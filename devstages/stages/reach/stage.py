@@ -31,7 +31,8 @@ from devstages.stages.reach.topics import TOPICS
 
 @dataclass(frozen=True)
 class ReachParams(GraspBenchParams):
-    trials: int = param(20, min=1, help="randomized placements (each perceived by the robot)")
+    trials: int = param(20, min=1, max=10000,
+                        help="randomized placements (each perceived by the robot)")
 
 
 

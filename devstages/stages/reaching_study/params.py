@@ -25,7 +25,7 @@ class MovementSet:
     start_high: tuple[float, ...] = param((0.7,), help="start posture: highest fraction of range")
     target_low: tuple[float, ...] = param((0.3,), help="target posture: lowest fraction of range")
     target_high: tuple[float, ...] = param((0.7,), help="target posture: highest fraction of range")
-    near_limit_joints: int = param(0, min=0, help="target joints placed near a limit")
+    near_limit_joints: int = param(0, min=0, max=100, help="target joints placed near a limit")
     near_limit_fraction: float = param(0.05, min=0.0, max=0.5,
                                        help="how near (fraction of range) those joints are")
     min_distance_m: float = param(0.06, min=0.0, unit="m", help="shortest hand movement accepted")
@@ -58,10 +58,12 @@ class ReachingStudyParams:
         (0.5,), help="rest posture theta_r as fractions of the joint ranges (workspace centre)")
     levers_m: tuple[float, ...] | None = param(
         None, unit="m", help="per-joint lever for W^theta (None: chain length beyond the joint)")
-    go_ramp_steps: int = param(40, min=0, help="GO-signal ramp (control steps); 0 = no GO signal")
+    go_ramp_steps: int = param(40, min=0, max=20000,
+                               help="GO-signal ramp (control steps); 0 = no GO signal")
     go_compare_ramp_steps: int = param(
-        0, min=0, help="also run seed 0's movements with the GO setting toggled (this ramp when "
-                       "the study runs without GO); 0 = skip the comparison")
+        0, min=0, max=20000, help="also run seed 0's movements with the GO setting toggled "
+                                  "(this ramp when the study runs without GO); 0 = skip the "
+                                  "comparison")
     tolerance_m: float = param(0.01, min=1e-4, unit="m",
                                help="reach tolerance: T of the dimensionless jerk is the time "
                                     "until the hand is first this close to the target")
@@ -95,10 +97,12 @@ class ReachingStudyParams:
         help="Figure 4 abscissa: Cartesian influences kappa (and adaptive amplitudes A)")
     grid_rest_influence: tuple[float, ...] = param(
         (0.0, 0.0003, 0.001), help="Figure 4 lines: rest influences rho (0 = multimodal)")
-    grid_movements: int = param(3, min=0, help="boundary movements per seed in every Figure-4 "
-                                               "cell (0: skip the grid)")
-    switch_trials: int = param(3, min=0, help="Figure 5: target-switch movements (0: skip)")
-    switch_step: int = param(60, min=1, help="control step of the target switch")
+    grid_movements: int = param(3, min=0, max=500,
+                                help="boundary movements per seed in every Figure-4 "
+                                     "cell (0: skip the grid)")
+    switch_trials: int = param(3, min=0, max=500,
+                               help="Figure 5: target-switch movements (0: skip)")
+    switch_step: int = param(60, min=1, max=20000, help="control step of the target switch")
     switch_controller: str = param("adaptive", choices=CONTROLLERS,
                                    help="controller used for the switch movements")
     plots: bool = param(True, help="draw Figures 2-5 and the summary (a smoke run may skip them)")

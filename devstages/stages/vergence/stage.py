@@ -39,7 +39,7 @@ from devstages.stages.vergence.topics import TOPICS
 
 @dataclass(frozen=True)
 class VergenceParams:
-    trials: int = param(20, min=1, help="number of target placements")
+    trials: int = param(20, min=1, max=10000, help="number of target placements")
     target: str = param("target", help="scene object fixated (a kinematic, coloured sphere)")
     distance_range_m: tuple[float, ...] = param(
         (0.2, 0.8), unit="m", help="target distance from the eyes' midpoint (min, max)")
@@ -55,11 +55,13 @@ class VergenceParams:
                                      help="speed of a moving target along its circle")
     pursuit_radius_m: float = param(0.05, min=0.005, max=0.3, unit="m",
                                     help="radius of the moving target's circle")
-    pursuit_steps: int = param(40, min=1, help="control steps of pursuit per moving trial")
+    pursuit_steps: int = param(40, min=1, max=100000,
+                               help="control steps of pursuit per moving trial")
     control_period_s: float = param(0.04, min=0.005, max=0.5, unit="s",
                                     help="time between two eye images / gaze commands")
-    max_settle_steps: int = param(60, min=2, help="control steps allowed to find and fixate")
-    hold_steps: int = param(4, min=1,
+    max_settle_steps: int = param(60, min=2, max=100000,
+                                  help="control steps allowed to find and fixate")
+    hold_steps: int = param(4, min=1, max=100000,
                             help="consecutive steps within tolerance that end a fixation")
     settle_tolerance_px: float = param(1.0, min=0.0, unit="px",
                                        help="centroid distance from the image centre counted "

@@ -45,7 +45,8 @@ from devstages.stages.visual_grasp.topics import TOPICS, loggable_trial
 
 @dataclass(frozen=True)
 class VisualGraspParams(ServoParams):
-    trials: int = param(20, min=1, help="randomized placements (each perceived by the robot)")
+    trials: int = param(20, min=1, max=10000,
+                        help="randomized placements (each perceived by the robot)")
     compare_open_loop: bool = param(True, help="also run the open-loop grasp on each placement")
 
 
