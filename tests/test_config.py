@@ -65,6 +65,10 @@ def test_good_config_loads_with_defaults_filled(write_config, fake_registry):
      "stage (or --resume folder) provides"),
     ("- just\n- a list\n", "the top level must be a mapping"),
     ("extends: nowhere.yaml\n", "extends: no such file"),
+    ("extends: " + "a" * 300 + ".yaml\n", "extends: no such file"),  # a name the OS refuses
+    (GOOD.replace("robot: hoap2_arm", "robot: " + "r" * 300),
+     "robot: no robot folder with a robot.yaml for 'rrrr"),
+    (GOOD.replace("seed: 1", "seed: 1\x00"), "YAML syntax error: unacceptable character #x0000"),
     (GOOD.replace("gate: {seen: {min: 0.1}}", "gate: {}"),
      "stages[1].gate: stage 'consumer' needs a gate: at least one metric with min or max"),
     ("a: &x [*x]\n", "YAML is nested too deeply"),

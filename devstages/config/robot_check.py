@@ -8,6 +8,7 @@ from typing import Any
 
 from devstages.config.errors import InputError, did_you_mean
 from devstages.config.robot_yaml_check import robot_yaml_problems
+from devstages.config.tree import is_file
 from devstages.config.urdf_check import urdf_problems
 from devstages.config.yaml_io import read_yaml
 
@@ -27,7 +28,7 @@ def resolve_robot(name: Any, config_path: Path, where: tuple[str, str]) -> Path:
                        config_path.parent / "robots" / name,
                        Path.cwd() / "robots" / name, REPO_ROOT / "robots" / name]
     for folder in candidates:
-        if (folder / "robot.yaml").is_file():
+        if is_file(folder / "robot.yaml"):
             return folder.resolve()
     known = sorted({p.parent.name for root in {REPO_ROOT / "robots", Path.cwd() / "robots"}
                     if root.is_dir() for p in root.glob("*/robot.yaml")})

@@ -119,6 +119,14 @@ def _drop_origins(origin: dict, prefix: tuple) -> None:
         del origin[p]
 
 
+def is_file(path: Path) -> bool:
+    """Path.is_file, also False for a name the OS refuses (too long, a NUL byte)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
 def load_tree(path: Path, shown: str, chain: tuple = ()) -> Tree:
     resolved = path.resolve()
     if resolved in chain:
@@ -137,7 +145,7 @@ def load_tree(path: Path, shown: str, chain: tuple = ()) -> Tree:
         raise InputError(shown, "extends", "expected a file name (string)")
     parent_path = (path.parent / parent)
     parent_shown = str(Path(shown).parent / parent) if shown else parent
-    if not parent_path.is_file():
+    if not is_file(parent_path):
         raise InputError(shown, "extends", f"no such file: {parent_shown}")
     base = load_tree(parent_path, parent_shown, chain + (resolved,))
     base.data.pop("extends", None)

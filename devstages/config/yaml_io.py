@@ -47,7 +47,10 @@ def read_yaml(path: Path, shown: str) -> Any:
         raise InputError(shown, "", "no such file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(shown, "", f"cannot read: {exc}") from None
-    loader = _UniqueKeyLoader(text)
+    try:
+        loader = _UniqueKeyLoader(text)  # refuses control characters (a NUL) at once
+    except yaml.YAMLError as exc:
+        raise InputError(shown, "", f"YAML syntax error: {str(exc).splitlines()[0]}") from None
     try:
         node = loader.get_single_node()
         if node is None:
