@@ -79,7 +79,7 @@ def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
     misnamed joint is bad input before a simulator opens, not a crash when the world loads."""
     import xml.etree.ElementTree as ET
 
-    from devstages.sim.urdf_chain import parse_joints
+    from devstages.sim.urdf_chain import MOVABLE, parse_joints
 
     try:
         joints = parse_joints(spec.urdf_path)
@@ -93,6 +93,13 @@ def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
         if unknown:
             problems.append((f"groups.{group.name}.joints", "not joints of the URDF: "
                              + ", ".join(unknown) + did_you_mean(unknown[0], by_name)))
+            continue
+        fixed = [j for j in group.joints if by_name[j].kind not in MOVABLE]
+        twice = sorted({j for j in group.joints if group.joints.count(j) > 1})
+        if fixed or twice:
+            problems.append((f"groups.{group.name}.joints",
+                             f"fixed joints cannot be driven: {', '.join(fixed)}" if fixed
+                             else f"listed twice: {', '.join(twice)}"))
             continue
         for joint, q in zip(group.joints, spec.home.get(group.name, ())):
             j = by_name[joint]
