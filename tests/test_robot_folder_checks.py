@@ -130,3 +130,16 @@ def test_the_shipped_robots_pass_every_check():
 
     for robot in sorted((BALTAZAR.parent).glob("*/robot.yaml")):
         check_robot_folder(robot.parent)
+
+
+@pytest.mark.parametrize("needs", [{"groups": "eyes"}, {"joints": ("eyes",)}, ["eyes"],
+                                   {"tips": ("hand", 3)}])
+def test_a_malformed_robot_needs_breaks_the_stage_contract(needs):
+    from devstages.core.contract import stage_contract_problems
+    from devstages.stages.registry import stage_class
+
+    base = stage_class("vergence")
+    broken = type("Broken", (base,), {"robot_needs": needs})
+    assert any("'robot_needs' must map groups, tips, cameras, touch" in p
+               for p in stage_contract_problems(broken))
+    assert stage_contract_problems(base) == []

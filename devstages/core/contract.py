@@ -15,6 +15,17 @@ from devstages.core.stage import Stage
 _GATE_KEYS = ("min", "max")
 
 
+ROBOT_NEED_SECTIONS = ("groups", "tips", "cameras", "touch")
+
+
+def _robot_needs_problems(needs: Any) -> list[str]:
+    ok = isinstance(needs, Mapping) and all(
+        section in ROBOT_NEED_SECTIONS and isinstance(names, (tuple, list))
+        and all(isinstance(n, str) and n for n in names) for section, names in needs.items())
+    return [] if ok else [f"'robot_needs' must map {', '.join(ROBOT_NEED_SECTIONS)} to tuples "
+                          f"of robot.yaml names, got {needs!r}"]
+
+
 def stage_contract_problems(cls: Any) -> list[str]:
     """Problems with a stage class, one short text each (empty when it keeps the contract)."""
     if not isinstance(cls, type) or not issubclass(cls, Stage):
@@ -33,6 +44,7 @@ def stage_contract_problems(cls: Any) -> list[str]:
     for attr in ("needs_world", "retry_keeps_learning"):
         if not isinstance(getattr(cls, attr, None), bool):
             problems.append(f"'{attr}' must be True or False")
+    problems += _robot_needs_problems(getattr(cls, "robot_needs", {}))
     params_cls = getattr(cls, "Params", None)
     params = None
     if not (isinstance(params_cls, type) and dataclasses.is_dataclass(params_cls)):
