@@ -209,8 +209,8 @@ def cmd_sweep(args) -> int:
     from devstages.sweep.plan import build_plan
     from devstages.sweep.task import stage_table_strings
 
-    if args.workers is not None and args.workers < 1:
-        raise InputError("--workers", "", f"expected at least 1, got {args.workers}")
+    if args.workers is not None and not 1 <= args.workers <= 1024:
+        raise InputError("--workers", "", f"expected 1 to 1024, got {args.workers}")
     if args.address and args.backend != "ray":
         raise InputError("--address", "", "only with --backend ray")
     if args.backend == "ray":

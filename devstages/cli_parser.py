@@ -130,7 +130,8 @@ def _add_sweep(sub) -> None:
                        metavar="local|ray", help="local (the default): a process pool on this "
                        "machine; ray: each run a Ray task, on --address or a local Ray")
     sweep.add_argument("--workers", type=int, metavar="K",
-                       help="runs at once (default: the CPUs of this machine or the cluster)")
+                       help="runs at once, 1 to 1024 (default: the CPUs of this machine or the "
+                       "cluster)")
     sweep.add_argument("--address", metavar="RAY_ADDRESS",
                        help="with --backend ray: the cluster (default: a local Ray)")
     sweep.add_argument("--out", type=Path, metavar="DIR",

@@ -73,6 +73,7 @@ def test_validation_refuses_counts_past_their_bound(capsys, override, expected):
     (["--seeds", "20", "--grid", "stages.vergence.params.trials=" + ",".join(
         map(str, range(1, 1001)))], "1000 grid point(s) x 20 seed(s) = 20000 runs"),
     (["--seeds", "2", "--set", "seed=4294967295"], "go past the largest seed 4294967295"),
+    (["--seeds", "2", "--workers", "100000"], "--workers: expected 1 to 1024, got 100000"),
 ])
 def test_a_sweep_is_bounded_before_it_validates_its_points(tmp_path, capsys, argv, expected):
     assert main(["sweep", QUICK, "--out", str(tmp_path / "s"), *argv]) == 2
