@@ -138,7 +138,8 @@ def _add_sweep(sub) -> None:
     sweep = sub.add_parser("sweep", help="run a curriculum over seeds and grid values")
     sweep.add_argument("config", type=Path, metavar="CONFIG")
     sweep.add_argument("--seeds", type=int, required=True, metavar="N",
-                       help="seeds per grid point: the config's seed and the N-1 after it")
+                       help="seeds per grid point: the config's seed and the N-1 after it "
+                       "(1 to 1000)")
     sweep.add_argument("--grid", action="append", default=[], metavar="KEY.PATH=v1,v2,...",
                        help="a --set path and its values (YAML typed); repeat for a product")
     sweep.add_argument("--set", dest="overrides", action="append", default=[],
@@ -147,7 +148,8 @@ def _add_sweep(sub) -> None:
                        metavar="local|ray", help="local (the default): a process pool on this "
                        "machine; ray: each run a Ray task, on --address or a local Ray")
     sweep.add_argument("--workers", type=int, metavar="K",
-                       help="runs at once (default: the CPUs of this machine or the cluster)")
+                       help="runs at once, 1 to 1024 (default: the CPUs of this machine or the "
+                       "cluster)")
     sweep.add_argument("--address", metavar="RAY_ADDRESS",
                        help="with --backend ray: the cluster (default: a local Ray)")
     sweep.add_argument("--out", type=Path, metavar="DIR",

@@ -7,6 +7,9 @@ from pathlib import Path
 from typing import Any
 
 from devstages.config.errors import InputError, did_you_mean
+from devstages.config.robot_yaml_check import robot_yaml_problems
+from devstages.config.tree import is_file
+from devstages.config.urdf_check import urdf_problems
 from devstages.config.yaml_io import read_yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -25,7 +28,7 @@ def resolve_robot(name: Any, config_path: Path, where: tuple[str, str]) -> Path:
                        config_path.parent / "robots" / name,
                        Path.cwd() / "robots" / name, REPO_ROOT / "robots" / name]
     for folder in candidates:
-        if (folder / "robot.yaml").is_file():
+        if is_file(folder / "robot.yaml"):
             return folder.resolve()
     known = sorted({p.parent.name for root in {REPO_ROOT / "robots", Path.cwd() / "robots"}
                     if root.is_dir() for p in root.glob("*/robot.yaml")})
@@ -38,16 +41,36 @@ def check_robot_folder(robot_dir: Path):
     from devstages.sim.robot_spec import load_robot_spec
 
     shown = str(robot_dir / "robot.yaml")
-    read_yaml(robot_dir / "robot.yaml", shown)  # syntax errors with line numbers
+    raw = read_yaml(robot_dir / "robot.yaml", shown)  # syntax errors with line numbers
+    for key, message in robot_yaml_problems(raw):
+        raise InputError(shown, key, message)
     try:
         spec = load_robot_spec(robot_dir)
     except (KeyError, ValueError, TypeError, AttributeError) as exc:
         raise InputError(shown, "", f"invalid robot description: {exc}") from None
     if not spec.urdf_path.is_file():
         raise InputError(shown, "urdf", f"no such file: {spec.urdf_path}")
+    for key, message in urdf_problems(spec.urdf_path):
+        raise InputError(str(spec.urdf_path), key, message)
     for key, message in _robot_urdf_problems(spec):
         raise InputError(shown, key, message)
     return spec
+
+
+def robot_needs_problems(needs, spec) -> list[tuple[str, str]]:
+    """What a stage's `robot_needs` ({"groups": names, "tips": ..., "cameras": ...,
+    "touch": ...}) asks of the robot and robot.yaml does not declare, as (key, what is
+    missing)."""
+    have = {"groups": spec.groups, "tips": spec.tips, "cameras": spec.cameras,
+            "touch": spec.touch}
+    problems = []
+    for section, names in needs.items():
+        for name in names:
+            if name not in have[section]:
+                known = ", ".join(sorted(have[section])) or "none"
+                problems.append((f"{section}.{name}", f"is missing ({section} of this robot: "
+                                 f"{known})"))
+    return problems
 
 
 def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
@@ -56,7 +79,7 @@ def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
     misnamed joint is bad input before a simulator opens, not a crash when the world loads."""
     import xml.etree.ElementTree as ET
 
-    from devstages.sim.urdf_chain import parse_joints
+    from devstages.sim.urdf_chain import MOVABLE, parse_joints
 
     try:
         joints = parse_joints(spec.urdf_path)
@@ -70,6 +93,13 @@ def _robot_urdf_problems(spec) -> list[tuple[str, str]]:
         if unknown:
             problems.append((f"groups.{group.name}.joints", "not joints of the URDF: "
                              + ", ".join(unknown) + did_you_mean(unknown[0], by_name)))
+            continue
+        fixed = [j for j in group.joints if by_name[j].kind not in MOVABLE]
+        twice = sorted({j for j in group.joints if group.joints.count(j) > 1})
+        if fixed or twice:
+            problems.append((f"groups.{group.name}.joints",
+                             f"fixed joints cannot be driven: {', '.join(fixed)}" if fixed
+                             else f"listed twice: {', '.join(twice)}"))
             continue
         for joint, q in zip(group.joints, spec.home.get(group.name, ())):
             j = by_name[joint]

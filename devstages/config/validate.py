@@ -3,17 +3,24 @@ into a RunConfig; every problem an InputError naming the file and the key path."
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from devstages.config import dataclass_io
 from devstages.config.errors import InputError, did_you_mean, format_path
 from devstages.config.model import GateBound, LogConfig, RunConfig, StageEntry
-from devstages.config.robot_check import check_robot_folder, resolve_robot, robot_fingerprint
+from devstages.config.robot_check import (check_robot_folder, resolve_robot,
+                                          robot_fingerprint, robot_needs_problems)
 from devstages.config.tree import TOP_LEVEL_KEYS, Tree
 
 STAGE_KEYS = ("stage", "name", "params", "gate", "max_attempts")
 GATE_KEYS = ("min", "max")
+# a run's name names its folder (runs/<name>-<UTC time>): no path separators, no '..'
+MAX_NAME_CHARS = 64
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]{0,%d}" % (MAX_NAME_CHARS - 1))
+MAX_SEED = 2**32 - 1  # numpy's and pybullet's seeds are 32-bit
+MAX_ATTEMPTS = 100
 
 
 def validate_tree(tree: Tree, path: Path, stage_table: Mapping[str, Any] | None = None,
@@ -49,13 +56,28 @@ def _top_level(data: Mapping, path: Path, src) -> tuple[str, int, Any]:
         if key not in TOP_LEVEL_KEYS:
             raise InputError(src((key,)), str(key), "unknown key" + did_you_mean(str(key),
                                                                                  TOP_LEVEL_KEYS))
-    name = data.get("name", path.stem)
-    if not isinstance(name, str) or not name.strip():
-        raise InputError(src(("name",)), "name", "expected a non-empty string")
+    name = data["name"] if "name" in data else safe_name(path.stem)
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
+        raise InputError(src(("name",)), "name", f"expected a folder name: 1 to "
+                         f"{MAX_NAME_CHARS} letters, digits, '.', '_' or '-', not starting "
+                         f"with '.' or '-'; got {_shown(name)}")
     seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InputError(src(("seed",)), "seed", f"expected a non-negative int, got {seed!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+        raise InputError(src(("seed",)), "seed", f"expected an int from 0 to {MAX_SEED}, "
+                         f"got {_shown(seed)}")
     return name, seed, data.get("robot", "baltazar")
+
+
+def safe_name(text: str) -> str:
+    """A config file's name made a run name (what NAME_PATTERN allows), for a config that
+    gives no `name`."""
+    name = re.sub(r"[^A-Za-z0-9._-]+", "-", text).strip(".-")[:MAX_NAME_CHARS]
+    return name or "run"
+
+
+def _shown(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
 
 
 def _stage_entries(raw_stages: Any, src, table: dict, scene, robot_spec, *, registered: bool,
@@ -84,6 +106,15 @@ def _stage_entries(raw_stages: Any, src, table: dict, scene, robot_spec, *, regi
                 f"{entry.max_attempts} attempts only re-measure: a second draw at the gate, "
                 "not more learning (devstages stages shows which stages keep learning)")).line())
     return entries, warnings
+
+
+def _check_robot_needs(cls, label: str, base: tuple, src, robot_spec) -> None:
+    """The groups, tips, cameras and touch sensors the stage uses are in robot.yaml (before
+    its check_params, which may look them up)."""
+    for key, message in robot_needs_problems(getattr(cls, "robot_needs", {}), robot_spec):
+        raise InputError(str(robot_spec.directory / "robot.yaml"), key,
+                         f"{message}; stage '{label}' ({src(base)}: "
+                         f"{format_path(base + ('stage',))}) needs it")
 
 
 def _check_products(cls, entry: StageEntry, i: int, src, provided: set,
@@ -155,6 +186,7 @@ def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
         raise InputError(src(base + ("name",)), format_path(base + ("name",)),
                          "expected a label without spaces or '/'")
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
+    _check_robot_needs(cls, label, base, src, robot)
     for key, message in cls.check_params(params, scene, robot):
         where = base + ("params", key)
         raise InputError(src(where), format_path(where), message)
@@ -179,9 +211,13 @@ def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
         built = dataclass_io.build(GateBound, bound, gpath, src)
         if built.min is None and built.max is None:
             raise InputError(src(gpath), format_path(gpath), "give min, max or both")
+        if built.min is not None and built.max is not None and built.min > built.max:
+            raise InputError(src(gpath), format_path(gpath), f"min {built.min:g} is above max "
+                             f"{built.max:g}: no value can pass this gate")
         gate[metric] = built
     attempts = item.get("max_attempts", 1)
-    if isinstance(attempts, bool) or not isinstance(attempts, int) or attempts < 1:
+    if isinstance(attempts, bool) or not isinstance(attempts, int) \
+            or not 1 <= attempts <= MAX_ATTEMPTS:
         raise InputError(src(base + ("max_attempts",)), format_path(base + ("max_attempts",)),
-                         f"expected an int >= 1, got {attempts!r}")
+                         f"expected an int from 1 to {MAX_ATTEMPTS}, got {_shown(attempts)}")
     return StageEntry(stage=stage, label=label, params=params, gate=gate, max_attempts=attempts)

@@ -41,7 +41,7 @@ WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")
 
 @dataclass(frozen=True)
 class ObserveTaskParams:
-    demonstrations: int = param(5, min=1, help="randomized demonstrations watched")
+    demonstrations: int = param(5, min=1, max=1000, help="randomized demonstrations watched")
     moves: int = param(3, min=1, max=8, help="pick-and-place moves per demonstration (one of "
                                              "them changes no ordering)")
     objects: tuple[str, ...] = param((), help="scene objects the task uses (empty: every "
@@ -98,6 +98,8 @@ class ObserveTaskStage(Stage):
     Params = ObserveTaskParams
     requires = ()
     provides = ("task_description",)
+    robot_needs = {"groups": ("head", "eyes"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye")}
     default_gate = {"keyframe_precision": {"min": 0.9}, "keyframe_recall": {"min": 0.9},
                     "relation_accuracy": {"min": 0.95}, "track_id_switches": {"max": 0}}
     summary = "watch a demonstrated task, track objects and hand, mark task points, describe them"

@@ -31,7 +31,8 @@ from devstages.stages.reach.topics import TOPICS
 
 @dataclass(frozen=True)
 class ReachParams(GraspBenchParams):
-    trials: int = param(20, min=1, help="randomized placements (each perceived by the robot)")
+    trials: int = param(20, min=1, max=10000,
+                        help="randomized placements (each perceived by the robot)")
 
 
 
@@ -41,6 +42,8 @@ class ReachStage(Stage):
     Params = ReachParams
     requires = ("arm_head_map",)
     provides = ()
+    robot_needs = {"groups": ("head", "eyes", "arm", "hand"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker")}
     default_gate = {"reach_error_cm": {"max": 10.0}, "found_rate": {"min": 0.9}}
     summary = "open-loop reach through the arm-head map to objects on the table (the baseline)"
 

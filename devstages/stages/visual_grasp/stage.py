@@ -45,7 +45,8 @@ from devstages.stages.visual_grasp.topics import TOPICS, loggable_trial
 
 @dataclass(frozen=True)
 class VisualGraspParams(ServoParams):
-    trials: int = param(20, min=1, help="randomized placements (each perceived by the robot)")
+    trials: int = param(20, min=1, max=10000,
+                        help="randomized placements (each perceived by the robot)")
     compare_open_loop: bool = param(True, help="also run the open-loop grasp on each placement")
 
 
@@ -55,6 +56,9 @@ class VisualGraspStage(Stage):
     Params = VisualGraspParams
     requires = ("arm_head_map",)
     provides = ("image_jacobian",)
+    robot_needs = {"groups": ("head", "eyes", "arm", "hand"), "cameras": ("left", "right"),
+                   "tips": ("left_eye", "right_eye", "hand", "hand_marker"),
+                   "touch": ("palm", "fingers", "thumb")}
     default_gate = {"grasp_success_rate": {"min": 0.9},
                     "grasp_gain_over_open_loop": {"min": 0.05}}
     summary = "arm-head map to the object's vicinity, Broyden visual servoing, reflex grasp"
