@@ -60,6 +60,8 @@ def test_good_config_loads_with_defaults_filled(write_config, fake_registry):
     (GOOD.replace("seed: 1", "seed: 1\nseed: 2"), "duplicate key 'seed'"),
     (GOOD.replace("  - stage: consumer", "  - stage: learner\n  - stage: consumer"),
      "stages[1].name: label 'learner' is used twice"),
+    (GOOD.replace("  - stage: consumer", "  - stage: consumer\n    name: '..'"),
+     "stages[1].name: expected a label: 1 to 64 letters"),
     ("name: t\nrobot: hoap2_arm\nstages:\n  - stage: consumer\n",
      "stages[0].stage: stage 'consumer' requires product 'counter_product', which no earlier "
      "stage (or --resume folder) provides"),

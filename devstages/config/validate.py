@@ -182,9 +182,11 @@ def _stage_entry(item: Any, i: int, src, table: dict, scene, robot, *,
     cls = _resolve_stage(stage, table, src, base, registered)
     # a stage named by its class path is labelled by the class's name unless given one
     label = item.get("name", cls.name if ":" in stage else stage)
-    if not isinstance(label, str) or not label or "/" in label or " " in label:
+    # a label names topics (/<label>/...), plots and products: the run name's rule
+    if not isinstance(label, str) or not NAME_PATTERN.fullmatch(label):
         raise InputError(src(base + ("name",)), format_path(base + ("name",)),
-                         "expected a label without spaces or '/'")
+                         f"expected a label: 1 to {MAX_NAME_CHARS} letters, digits, '.', '_' "
+                         f"or '-', not starting with '.' or '-'; got {_shown(label)}")
     params = dataclass_io.build(cls.Params, item.get("params"), base + ("params",), src)
     _check_robot_needs(cls, label, base, src, robot)
     for key, message in cls.check_params(params, scene, robot):
