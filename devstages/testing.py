@@ -33,6 +33,8 @@ from typing import Any
 
 import yaml
 
+from devstages.core.gates import metric_value
+
 __all__ = ["StageRun", "StageCheck", "run_stage", "run_single_stage", "check_stage",
            "contract_problems"]
 
@@ -104,7 +106,7 @@ def run_stage(stage: Any, out_dir: Path, params: dict | None = None, *,
                           initial_products=products)
     summary = scheduler.run()
     record = summary["stages"][0]
-    metrics = {k: (float("nan") if v is None else v) for k, v in record["metrics"].items()}
+    metrics = {k: metric_value(v) for k, v in record["metrics"].items()}
     provided = {k: v for k, v in scheduler.products.items() if k not in (products or {})}
     return StageRun(metrics=metrics, products=provided, passed=bool(record["passed"]),
                     summary=summary, out_dir=out_dir / "run")

@@ -208,6 +208,32 @@ class ExitStage(Stage):
 TABLE["exiter"] = ExitStage
 
 
+@dataclass(frozen=True)
+class NonFiniteParams:
+    fine: float = param(1.0, help="the value of the one finite metric")
+
+
+class NonFiniteStage(Stage):
+    """Measures NaN, +inf and -inf (a measurement that found nothing, an error without bound)
+    beside one finite metric: whether the gate, the log and its readers keep them as they are."""
+
+    name = "nonfinite"
+    Params = NonFiniteParams
+    needs_world = False
+    default_gate = {"fine": {"min": 0.5}}
+
+    @classmethod
+    def metric_names(cls, params):
+        return ("nan_metric", "pos_inf", "neg_inf", "fine")
+
+    def run(self, ctx, attempt):
+        return {"nan_metric": float("nan"), "pos_inf": float("inf"), "neg_inf": float("-inf"),
+                "fine": self.params.fine}
+
+
+TABLE["nonfinite"] = NonFiniteStage
+
+
 @contextmanager
 def registered_stages(stages: dict):
     """Stages added to the registry for the block only (for module-scoped fixtures, which

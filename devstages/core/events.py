@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 
+from devstages.core.gates import is_metric, metric_value
+
 
 def encode_event(name: str, *, metrics: dict | None = None, gate: dict | None = None,
                  detail: dict | None = None, **fields) -> dict:
@@ -12,19 +14,40 @@ def encode_event(name: str, *, metrics: dict | None = None, gate: dict | None = 
     rejects free-form objects): metrics and gate as lists, details as JSON text."""
     message = {"event": name, **fields}
     if metrics is not None:
-        message["metrics"] = [{"name": k, "value": v} for k, v in metrics.items()]
+        message["metrics"] = [{"name": k, **_value_fields(v)} for k, v in metrics.items()]
     if gate is not None:
-        message["gate"] = [{"metric": k, **d} for k, d in gate.items()]
+        message["gate"] = [{"metric": k, **d, **_value_fields(d.get("value"))}
+                           for k, d in gate.items()]
     if detail is not None:
         message["detail_json"] = json.dumps(detail, sort_keys=True, default=str)
     return message
 
 
+def _value_fields(value) -> dict:
+    """A metric's JSON form (core.gates.json_metric) as the schema's fixed fields: a number as
+    `value`, "nan"/"inf"/"-inf" as `nonfinite` (the number fields hold numbers only)."""
+    if isinstance(value, str):
+        return {"value": None, "nonfinite": value}
+    return {"value": value}
+
+
+def _stored(item: dict):
+    """An item's metric in its JSON form: the number, its nonfinite text, or "nan"."""
+    value = item.get("value")
+    if value is None and item.get("nonfinite") is not None:
+        value = item["nonfinite"]
+    if not is_metric(value) or value is None:
+        return "nan"
+    return value if isinstance(value, str) else metric_value(value)
+
+
 def decode_event(message: dict) -> dict:
-    """The inverse of encode_event, for readers."""
+    """The inverse of encode_event, for readers: metric values in their JSON form (a number,
+    or "nan", "inf", "-inf")."""
     out = dict(message)
-    out["metrics"] = {m["name"]: m["value"] for m in message.get("metrics", [])}
-    out["gate"] = {g["metric"]: {k: v for k, v in g.items() if k != "metric"}
+    out["metrics"] = {m["name"]: _stored(m) for m in message.get("metrics", [])}
+    out["gate"] = {g["metric"]: {**{k: v for k, v in g.items()
+                                    if k not in ("metric", "nonfinite")}, "value": _stored(g)}
                    for g in message.get("gate", [])}
     out["detail"] = json.loads(message.get("detail_json", "{}"))
     return out

@@ -13,7 +13,7 @@ import yaml
 
 from devstages.config.errors import InputError
 from devstages.config.model import RunConfig
-from devstages.core.gates import evaluate_gate
+from devstages.core.gates import evaluate_gate, is_metric, metric_value
 from devstages.core.products import product_class
 
 
@@ -61,8 +61,7 @@ def _stored_metrics(record: dict) -> dict[str, float]:
     metrics = record.get("metrics")
     if not isinstance(metrics, dict):
         return {}
-    return {k: float("nan") if v is None else v for k, v in metrics.items()
-            if v is None or isinstance(v, (int, float))}
+    return {k: metric_value(v) for k, v in metrics.items() if is_metric(v)}
 
 
 def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:

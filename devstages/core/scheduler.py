@@ -18,12 +18,12 @@ import yaml
 from devstages.config.model import RunConfig, StageEntry
 from devstages.core.context import RunContext, stage_seed
 from devstages.core.events import encode_event
-from devstages.core.gates import evaluate_gate, json_number
+from devstages.core.gates import evaluate_gate, json_metric, metric_value
 from devstages.core.progress import Progress
 from devstages.core.resume import ResumeState
 from devstages.core.versions import versions
 from devstages.record.scene import SceneLogger
-from devstages.record.schemas import metrics_schema
+from devstages.record.schemas import metrics_message, metrics_schema
 from devstages.record.writer import Recorder
 from devstages.stages.registry import stage_class
 
@@ -270,7 +270,7 @@ class Scheduler:
         attempt_started = time.monotonic()
         metrics = self._checked_metrics(cls, entry, stage.run(ctx, attempt))
         passed, gate_detail, failures = evaluate_gate(entry, metrics)
-        record.update(attempts=attempt, metrics={k: json_number(v) for k, v in metrics.items()},
+        record.update(attempts=attempt, metrics={k: json_metric(v) for k, v in metrics.items()},
                       gate=gate_detail, passed=passed,
                       wall_s=round(time.monotonic() - stage_started, 3),
                       cpu_s=round(time.process_time() - stage_cpu_started, 3))
@@ -282,7 +282,7 @@ class Scheduler:
             names = dict.fromkeys([*cls.metric_names(entry.params), *record["metrics"]])
             ctx.recorder.declare(metrics_topic, metrics_schema(
                 f"devstages.{entry.stage}.metrics", names))
-        ctx.recorder.write(metrics_topic, {"attempt": attempt, **record["metrics"]},
+        ctx.recorder.write(metrics_topic, metrics_message(attempt, record["metrics"]),
                            ctx.time_ns)
         event("gate", stage=entry.label, attempt=attempt, passed=passed,
               metrics=record["metrics"], gate=gate_detail,
@@ -331,15 +331,16 @@ class Scheduler:
 def _failure(label: str, record: dict, failures: list[str]) -> dict:
     """summary.json's `failed`: the first failing metric of the last attempt's gate."""
     metric, info = next((m, d) for m, d in record["gate"].items() if not d["passed"])
-    threshold = info["min"] if info["min"] is not None and (
-        info["value"] is None or info["value"] < info["min"]) else info["max"]
+    value = metric_value(info["value"])
+    threshold = info["min"] if info["min"] is not None and not value >= info["min"] \
+        else info["max"]
     return {"stage": label, "metric": metric, "value": info["value"], "threshold": threshold,
             "attempts": record["attempts"], "reason": "; ".join(failures)}
 
 
 def _gate_text(detail: dict) -> str:
-    return "  ".join(f"{m}={d['value']:.4g}" if d["value"] is not None else f"{m}=nan"
-                     for m, d in detail.items())
+    return "  ".join(f"{m}={d['value']:.4g}" if isinstance(d["value"], float)
+                     else f"{m}={d['value']}" for m, d in detail.items())
 
 
 def _schema(name: str) -> dict:

@@ -13,6 +13,9 @@ PASS_COLOUR, FAIL_COLOUR = "#1e8e3e", "#c5221f"
 
 
 def _number(v) -> float:
+    """A stored metric (a number, or "nan", "inf", "-inf") as a float."""
+    if v in ("nan", "inf", "-inf"):
+        return float(v)
     return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
 
 

@@ -20,6 +20,8 @@ def foxglove_schema(name: str) -> bytes:
 
 
 _NUMBER_OR_NULL = {"type": "number", "description": "absent when not a finite number"}
+_NONFINITE = {"type": "string", "description": "nan, inf or -inf when the value is not a finite "
+              "number (value is then absent)"}
 
 EVENT_SCHEMA = {
     "title": "devstages.Event",
@@ -34,11 +36,13 @@ EVENT_SCHEMA = {
         "wall_s": {"type": "number"},
         "metrics": {"type": "array", "items": {
             "type": "object", "properties": {"name": {"type": "string"},
-                                             "value": _NUMBER_OR_NULL},
+                                             "value": _NUMBER_OR_NULL,
+                                             "nonfinite": _NONFINITE},
             "required": ["name"], "additionalProperties": False}},
         "gate": {"type": "array", "items": {
             "type": "object", "properties": {
-                "metric": {"type": "string"}, "value": _NUMBER_OR_NULL, "min": _NUMBER_OR_NULL,
+                "metric": {"type": "string"}, "value": _NUMBER_OR_NULL, "nonfinite": _NONFINITE,
+                "min": _NUMBER_OR_NULL,
                 "max": _NUMBER_OR_NULL, "passed": {"type": "boolean"}},
             "required": ["metric", "passed"], "additionalProperties": False}},
         "detail_json": {"type": "string", "description": "event-specific details as JSON text"},
@@ -73,6 +77,18 @@ def schema_bytes(schema: dict) -> bytes:
 
 def metrics_schema(title: str, metric_names) -> dict:
     """A stage's /<label>/metrics messages: the attempt and each metric (absent when not a
-    finite number)."""
+    finite number; `nonfinite` then names it, e.g. "spread=nan, error_m=inf")."""
     return message_schema(title, {"attempt": "integer",
-                                  **{f"{name}?": "number" for name in metric_names}})
+                                  **{f"{name}?": "number" for name in metric_names},
+                                  "nonfinite?": "string"})
+
+
+def metrics_message(attempt: int, metrics: dict) -> dict:
+    """The /<label>/metrics message of metrics in their JSON form (core.gates.json_metric):
+    finite ones as fields, the others named in `nonfinite`."""
+    message = {"attempt": attempt}
+    message.update((k, v) for k, v in metrics.items() if not isinstance(v, str))
+    nonfinite = [f"{k}={v}" for k, v in metrics.items() if isinstance(v, str)]
+    if nonfinite:
+        message["nonfinite"] = ", ".join(nonfinite)
+    return message

@@ -13,6 +13,9 @@ import numpy as np
 
 
 def _number(value) -> float:
+    """A stored metric (a number, or "nan", "inf", "-inf") as a float."""
+    if value in ("nan", "inf", "-inf"):
+        return float(value)
     return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) \
         else float("nan")
 
