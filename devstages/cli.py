@@ -49,7 +49,6 @@ def cmd_run(args) -> int:
             raise InputError(str(out_dir), "--out", "folder exists and is not empty; choose "
                              "another --out or continue it with --resume")
     progress = Progress(quiet=args.quiet)
-    _stop_gracefully_on_sigterm()
     try:
         summary = _run_and_report(Scheduler(cfg, out_dir, gui=args.gui, progress=progress,
                                             resume=resume), out_dir, progress)
@@ -82,20 +81,6 @@ def _run_and_report(scheduler, out_dir: Path, progress) -> dict:
     finally:
         if (out_dir / "summary.json").is_file():
             write_report_after(out_dir, progress.message)
-
-
-def _stop_gracefully_on_sigterm() -> None:
-    """A cluster that pre-empts a job sends SIGTERM: stop like Ctrl-C, so the summary and the log
-    are closed properly and the run can be continued with --resume."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (e.g. called from a test runner thread)
-        pass
 
 
 def cmd_validate(args) -> int:
@@ -191,7 +176,9 @@ def cmd_sweep(args) -> int:
     for line in plan.warnings:
         print(f"devstages: warning: {line}", file=sys.stderr)
     out_dir = args.out or _default_run_dir(f"sweep-{plan.config_name}")
-    _stop_gracefully_on_sigterm()
+    from devstages.core.signals import install_stop_handlers
+
+    install_stop_handlers(hold_after_first=False)  # Ctrl-C again kills the runs at once
     sweep = Sweep(plan, out_dir, backend, stage_table=stage_table_strings(STAGES),
                   backend_name=args.backend, rerun_crashed=args.rerun_crashed,
                   progress=SweepProgress(len(plan.runs), quiet=args.quiet))
@@ -232,6 +219,10 @@ COMMANDS = {"run": cmd_run, "validate": cmd_validate, "stages": cmd_stages,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from devstages.core.signals import install_stop_handlers
+
+    # before anything is read or written: a SIGTERM during start-up stops like Ctrl-C (exit 130)
+    restore_signals = install_stop_handlers()
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -250,6 +241,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    finally:
+        restore_signals()
 
 
 def entry_point() -> None:

@@ -36,7 +36,7 @@ def timeline(logs: list[LogContents]) -> dict:
     meta = first.metadata.get("devstages.run", {})
     result = {"config": meta.get("config_name"), "seed": _int(meta.get("seed")),
               "versions": json.loads(meta.get("versions", "{}")), "logs": [], "stages": [],
-              "complete": all(log.complete for log in logs), "passed": None}
+              "complete": all(log.complete for log in logs), "passed": None, "status": None}
     stages: dict[str, dict] = {}
     for log in logs:
         result["logs"].append({"file": str(log.path), "complete": log.complete,
@@ -67,6 +67,8 @@ def timeline(logs: list[LogContents]) -> dict:
                 stages[label]["passed"] = ev.get("passed")
             elif kind == "run_end":
                 result["passed"] = ev.get("passed")
+                status = ev["detail"].get("status")
+                result["status"] = status if isinstance(status, str) else None
     return result
 
 
@@ -98,9 +100,20 @@ def format_timeline(t: dict) -> str:
                                                    for k, val in s["metrics"].items()))
         if s["passed"] is None:
             lines.append("  (no gate decision in the log: the run stopped inside this stage)")
-    verdict = {True: "PASSED", False: "FAILED", None: "unfinished"}[t["passed"]]
-    lines.append(f"run: {verdict}")
+    lines.append(f"run: {_verdict(t)}")
     return "\n".join(lines)
+
+
+# a run that did not pass, by the status its run_end event gives
+_NOT_PASSED = {"interrupted": "INTERRUPTED", "error": "CRASHED", "failed": "FAILED"}
+
+
+def _verdict(t: dict) -> str:
+    if t["passed"]:
+        return "PASSED"
+    if t["passed"] is None:
+        return "unfinished"
+    return _NOT_PASSED.get(t.get("status"), "FAILED")
 
 
 def _fmt(v) -> str:

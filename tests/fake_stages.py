@@ -165,9 +165,12 @@ TABLE["sleeper"] = SleeperStage
 @dataclass(frozen=True)
 class ExitParams:
     mode: str = param("none", choices=("none", "raise", "kill_self", "kill_parent_once",
-                                       "fail", "kill_parent"),
+                                       "fail", "kill_parent", "exit_0", "exit_message",
+                                       "exit_1", "keyboard_interrupt"),
                       help="none: pass; raise: crash; kill_self: SIGKILL this process (a run "
-                      "that is killed); fail: fail the gate; "
+                      "that is killed); fail: fail the gate; exit_0, exit_1, exit_message: "
+                      "sys.exit(0), sys.exit(1), sys.exit('...'); keyboard_interrupt: raise "
+                      "KeyboardInterrupt; "
                       "kill_parent_once: SIGKILL the parent process once (a lost worker), "
                       "remembered by a file in marker_dir; kill_parent: every time")
     marker_dir: str = param("", help="folder for kill_parent_once's marker file")
@@ -189,8 +192,15 @@ class ExitStage(Stage):
         import os
         import signal
 
+        import sys
+
         if self.params.mode == "raise":
             raise RuntimeError("exiter crashed on purpose")
+        exits = {"exit_0": 0, "exit_1": 1, "exit_message": "exiter leaves on purpose"}
+        if self.params.mode in exits:
+            sys.exit(exits[self.params.mode])
+        if self.params.mode == "keyboard_interrupt":
+            raise KeyboardInterrupt
         if self.params.mode == "kill_self":
             os.kill(os.getpid(), signal.SIGKILL)
         if self.params.mode == "kill_parent_once":

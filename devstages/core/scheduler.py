@@ -21,6 +21,7 @@ from devstages.core.events import encode_event
 from devstages.core.gates import evaluate_gate, json_metric, metric_value
 from devstages.core.progress import Progress
 from devstages.core.resume import ResumeState
+from devstages.core.signals import defer_stops
 from devstages.core.versions import versions
 from devstages.record.scene import SceneLogger
 from devstages.record.schemas import metrics_message, metrics_schema
@@ -30,6 +31,11 @@ from devstages.stages.registry import stage_class
 
 class StageDefect(RuntimeError):
     """A stage broke its contract (missing metric, product not provided): a bug, not bad input."""
+
+
+class StageExited(StageDefect):
+    """A stage raised SystemExit (sys.exit, exit()): the run crashed, whatever the exit code
+    asked for, so that neither 0 (passed) nor 1 (gate failed) can come from a stage."""
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -93,6 +99,13 @@ class Scheduler:
 
     # -- the run ------------------------------------------------------------------------------------
     def run(self) -> dict:
+        release_stops = defer_stops()  # a stop while setting up waits for the summary
+        try:
+            return self._run(release_stops)
+        finally:
+            release_stops()
+
+    def _run(self, release_stops: Callable[[], None]) -> dict:
         cfg = self.cfg
         self.out_dir.mkdir(parents=True, exist_ok=True)
         (self.out_dir / "products").mkdir(exist_ok=True)
@@ -125,7 +138,12 @@ class Scheduler:
                                    "resumed": self.resume is not None})
         save_summary()
         try:
-            self._run_stages(ctx, event, save_summary, summary)
+            release_stops()  # a signal held back until now stops the run here, cleanly
+            try:
+                self._run_stages(ctx, event, save_summary, summary)
+            except SystemExit as exc:
+                raise StageExited(f"a stage ended the process (SystemExit({exc.code!r}))"
+                                  f"{_during(summary)}") from None
         except KeyboardInterrupt:
             summary["status"] = "interrupted"
             raise
@@ -135,12 +153,16 @@ class Scheduler:
             recorder.log_line("error", traceback.format_exc(), ctx.time_ns)
             raise
         finally:
-            event("run_end", passed=bool(summary["passed"]),
-                  detail={"status": summary["status"], "failed": summary["failed"]})
-            save_summary()
-            ctx.close()
-            recorder.close()
-            self._write_layout(recorder.topics)
+            release_after_closing = defer_stops()  # a second Ctrl-C waits for the log to close
+            try:
+                event("run_end", passed=bool(summary["passed"]),
+                      detail={"status": summary["status"], "failed": summary["failed"]})
+                save_summary()
+                ctx.close()
+                recorder.close()
+                self._write_layout(recorder.topics)
+            finally:
+                release_after_closing()
         return summary
 
     def _write_layout(self, topics: dict[str, str]) -> None:
@@ -341,6 +363,12 @@ def _failure(label: str, record: dict, failures: list[str]) -> dict:
 def _gate_text(detail: dict) -> str:
     return "  ".join(f"{m}={d['value']:.4g}" if isinstance(d["value"], float)
                      else f"{m}={d['value']}" for m, d in detail.items())
+
+
+def _during(summary: dict) -> str:
+    """' in stage X' for the stage that was running, if any."""
+    stages = summary.get("stages") or []
+    return f" in stage '{stages[-1]['name']}'" if stages else ""
 
 
 def _schema(name: str) -> dict:
