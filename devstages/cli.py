@@ -73,14 +73,19 @@ def cmd_run(args) -> int:
 
 def _run_and_report(scheduler, out_dir: Path, progress) -> dict:
     """The run, then report.html beside its summary, also when the run was interrupted or
-    crashed (the summary says so); a report that cannot be drawn is a warning line."""
+    crashed (the summary says so); a report that cannot be drawn is a warning line (shown
+    with --quiet too)."""
     from devstages.html_report import write_report_after
 
     try:
         return scheduler.run()
     finally:
         if (out_dir / "summary.json").is_file():
-            write_report_after(out_dir, progress.message)
+            write_report_after(out_dir, _warn)
+
+
+def _warn(line: str) -> None:
+    print(f"devstages: warning: {line}", file=sys.stderr)
 
 
 def cmd_validate(args) -> int:
@@ -135,7 +140,7 @@ def cmd_replay(args) -> int:
 def cmd_report(args) -> int:
     from devstages.html_report import write_report
 
-    print(f"report: {write_report(args.folder, args.out)}")
+    print(f"report: {write_report(args.folder, args.out, warn=_warn)}")
     return EXIT_OK
 
 

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from devstages.config.errors import InputError
-from devstages.core.events import decode_event
+from devstages.core.events import EventShapeError, decode_event
 from devstages.record import run_logs
 from devstages.record.reader import LogContents
 
@@ -30,46 +30,78 @@ def read_logs(path: Path, keep=lambda topic: True) -> list[LogContents]:
         raise InputError(exc.source, "", exc.message) from None
 
 
+def _json_object_text(text) -> dict | None:
+    """Metadata JSON text as a dict ({} when absent); None for text that is not a JSON object."""
+    try:
+        value = json.loads(text) if text is not None else {}
+    except (TypeError, ValueError):
+        return None
+    return value if isinstance(value, dict) else None
+
+
+def _events(log: LogContents, warnings: list[str]):
+    """(message, decoded event) of each /run/events message of the log's shape; one warning
+    line for those of another shape, which are skipped."""
+    odd = 0
+    for msg in log.on("/run/events"):
+        try:
+            yield msg, decode_event(msg.data)
+        except EventShapeError:
+            odd += 1
+    if odd:
+        warnings.append(f"{log.path}: {odd} event(s) on /run/events of another shape: skipped")
+
+
 def timeline(logs: list[LogContents]) -> dict:
-    """Config, seed, versions, then per stage its attempts, gate decisions and metrics."""
+    """Config, seed, versions, then per stage its attempts, gate decisions and metrics; what was
+    skipped as unreadable is listed in `warnings`."""
     first = logs[0]
     meta = first.metadata.get("devstages.run", {})
+    warnings = [w for log in logs for w in log.warnings]
+    versions = _json_object_text(meta.get("versions"))
+    if versions is None:
+        warnings.append(f"{first.path}: metadata 'versions' is not a JSON object: skipped")
+        versions = {}
     result = {"config": meta.get("config_name"), "seed": _int(meta.get("seed")),
-              "versions": json.loads(meta.get("versions", "{}")), "logs": [], "stages": [],
-              "complete": all(log.complete for log in logs), "passed": None, "status": None}
+              "versions": versions, "logs": [], "stages": [],
+              "complete": all(log.complete for log in logs), "passed": None, "status": None,
+              "warnings": warnings}
     stages: dict[str, dict] = {}
     for log in logs:
         result["logs"].append({"file": str(log.path), "complete": log.complete,
                                "problem": log.problem, "messages": sum(log.counts.values()),
                                "topics": log.counts})
-        for msg in log.on("/run/events"):
-            ev = decode_event(msg.data)
-            kind = ev.get("event")
-            label = ev.get("stage")
-            if kind in ("stage_start", "stage_resumed"):
-                earlier = next((s for s in result["stages"] if s["name"] == label), None)
-                if kind == "stage_resumed" and earlier is not None:
-                    stages[label] = earlier  # its own log already told this stage's story
-                    continue
-                resumed = kind == "stage_resumed"
-                stages[label] = {"name": label, "stage": ev.get("stage_name"), "attempts": [],
-                                 "passed": True if resumed else None, "resumed": resumed,
-                                 "metrics": ev.get("metrics", {}) if resumed else {},
-                                 "start_s": msg.log_time_ns / 1e9}
-                result["stages"] = [s for s in result["stages"] if s["name"] != label]
-                result["stages"].append(stages[label])
-            elif kind == "gate" and label in stages:
-                stages[label]["attempts"].append({
-                    "attempt": ev.get("attempt"), "passed": ev.get("passed"),
-                    "metrics": ev.get("metrics", {}), "gate": ev.get("gate", {}),
-                    "sim_time_s": msg.log_time_ns / 1e9, "wall_s": ev.get("wall_s")})
-                stages[label]["metrics"] = ev.get("metrics", {})
-                stages[label]["passed"] = ev.get("passed")
-            elif kind == "run_end":
-                result["passed"] = ev.get("passed")
-                status = ev["detail"].get("status")
-                result["status"] = status if isinstance(status, str) else None
+        for msg, ev in _events(log, warnings):
+            _add_event(result, stages, ev, msg.log_time_ns)
     return result
+
+
+def _add_event(result: dict, stages: dict, ev: dict, t_ns: int) -> None:
+    kind = ev.get("event")
+    label = ev.get("stage")
+    if kind in ("stage_start", "stage_resumed"):
+        earlier = next((s for s in result["stages"] if s["name"] == label), None)
+        if kind == "stage_resumed" and earlier is not None:
+            stages[label] = earlier  # its own log already told this stage's story
+            return
+        resumed = kind == "stage_resumed"
+        stages[label] = {"name": label, "stage": ev.get("stage_name"), "attempts": [],
+                         "passed": True if resumed else None, "resumed": resumed,
+                         "metrics": ev.get("metrics", {}) if resumed else {},
+                         "start_s": t_ns / 1e9}
+        result["stages"] = [s for s in result["stages"] if s["name"] != label]
+        result["stages"].append(stages[label])
+    elif kind == "gate" and label in stages:
+        stages[label]["attempts"].append({
+            "attempt": ev.get("attempt"), "passed": ev.get("passed"),
+            "metrics": ev.get("metrics", {}), "gate": ev.get("gate", {}),
+            "sim_time_s": t_ns / 1e9, "wall_s": ev.get("wall_s")})
+        stages[label]["metrics"] = ev.get("metrics", {})
+        stages[label]["passed"] = ev.get("passed")
+    elif kind == "run_end":
+        result["passed"] = ev.get("passed")
+        status = ev["detail"].get("status")
+        result["status"] = status if isinstance(status, str) else None
 
 
 def _int(text):
@@ -127,7 +159,13 @@ def config_from_log(meta: dict, folder: Path):
 
     from devstages.config.loader import load_config
 
-    data = yaml.safe_load(meta["config_yaml"])
+    try:
+        data = yaml.safe_load(meta["config_yaml"])
+    except yaml.YAMLError:
+        data = None
+    if not isinstance(data, dict):
+        raise InputError(str(meta.get("log", "run.mcap")), "devstages.run.config_yaml",
+                         "the log's metadata holds no readable config")
     robot_dir = meta.get("robot_dir")
     if robot_dir and (Path(robot_dir) / "robot.yaml").is_file():
         data["robot"] = robot_dir
@@ -228,6 +266,8 @@ def main(args) -> int:
             or (pattern is not None and fnmatch.fnmatch(topic, pattern)))
     logs = read_logs(args.log, keep)
     t = timeline(logs)
+    for line in t["warnings"]:
+        print(f"devstages: warning: {line}", file=sys.stderr)
     if pattern is not None:
         for log in logs:
             for msg in log.messages:

@@ -31,23 +31,43 @@ def _value_fields(value) -> dict:
     return {"value": value}
 
 
+class EventShapeError(ValueError):
+    """A /run/events message that is not of the shape encode_event writes."""
+
+
 def _stored(item: dict):
     """An item's metric in its JSON form: the number, its nonfinite text, or "nan"."""
     value = item.get("value")
     if value is None and item.get("nonfinite") is not None:
         value = item["nonfinite"]
-    if not is_metric(value) or value is None:
-        return "nan"
-    return value if isinstance(value, str) else metric_value(value)
+    if not is_metric(value):
+        raise EventShapeError(f"metric value {value!r} is not a number")
+    return "nan" if value is None else (value if isinstance(value, str)
+                                        else metric_value(value))
 
 
 def decode_event(message: dict) -> dict:
     """The inverse of encode_event, for readers: metric values in their JSON form (a number,
-    or "nan", "inf", "-inf")."""
+    or "nan", "inf", "-inf"). EventShapeError for a message of another shape."""
+    if not isinstance(message, dict) or not isinstance(message.get("event"), str):
+        raise EventShapeError("not an event (no 'event' name)")
+    metrics, gate = message.get("metrics", []), message.get("gate", [])
+    if not (isinstance(metrics, list) and all(isinstance(m, dict) and isinstance(
+            m.get("name"), str) for m in metrics)):
+        raise EventShapeError("'metrics' is not a list of {name, value}")
+    if not (isinstance(gate, list) and all(isinstance(g, dict) and isinstance(
+            g.get("metric"), str) for g in gate)):
+        raise EventShapeError("'gate' is not a list of {metric, value, min, max, passed}")
     out = dict(message)
-    out["metrics"] = {m["name"]: _stored(m) for m in message.get("metrics", [])}
+    out["metrics"] = {m["name"]: _stored(m) for m in metrics}
     out["gate"] = {g["metric"]: {**{k: v for k, v in g.items()
                                     if k not in ("metric", "nonfinite")}, "value": _stored(g)}
-                   for g in message.get("gate", [])}
-    out["detail"] = json.loads(message.get("detail_json", "{}"))
+                   for g in gate}
+    try:
+        detail = json.loads(message.get("detail_json", "{}"))
+    except (TypeError, ValueError):
+        raise EventShapeError("'detail_json' is not JSON text") from None
+    if not isinstance(detail, dict):
+        raise EventShapeError("'detail_json' is not a JSON object")
+    out["detail"] = detail
     return out

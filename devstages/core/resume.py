@@ -14,7 +14,7 @@ import yaml
 from devstages.config.errors import InputError
 from devstages.config.model import RunConfig
 from devstages.core.gates import evaluate_gate, is_metric, metric_value
-from devstages.core.products import product_class
+from devstages.core.products import product_sources
 
 
 @dataclass
@@ -99,7 +99,7 @@ def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
             rerun[i] = (f"passed in the earlier run, but its stored metrics fail the gate now "
                         f"({'; '.join(failures)}): run again")
             break
-        products.update(_load_products(run_dir, old))
+        products.update(_load_products(run_dir, old, cfg, f"stages[{i}].product_types"))
         kept = dict(old, config=new_cfg["stages"][i], gate=detail)
         if old.get("gate") != detail:
             kept["gate_passed_earlier"] = old.get("gate")
@@ -108,16 +108,49 @@ def load_resume(run_dir: Path, cfg: RunConfig) -> ResumeState:
                        logs=list(summary.get("logs", [])), rerun=rerun)
 
 
-def _load_products(run_dir: Path, record: dict) -> dict[str, Any]:
+def _allowed_product_types(name: str, cfg: RunConfig) -> dict[str, Any]:
+    """The classes a stored product `name` may be loaded as, by "module:Class": the product types
+    registered under that name, and product classes of the modules whose stages the config runs
+    (a plugin's own product); a summary cannot make resume import anything else."""
+    import sys
+
+    allowed: dict[str, Any] = {}
+    for source in product_sources().get(name, []):
+        allowed[source.target_text] = source.target
+    for stage_cls in cfg.stage_table.values():
+        module = sys.modules.get(getattr(stage_cls, "__module__", ""))
+        for attr, value in vars(module).items() if module is not None else ():
+            if isinstance(value, type) and hasattr(value, "load") and hasattr(value, "save"):
+                allowed.setdefault(f"{module.__name__}:{attr}", value)
+    return allowed
+
+
+def _product_type(run_dir: Path, name: str, types: Any, cfg: RunConfig, key: str):
+    """The class to load product `name` with; InputError for one that is not registered."""
+    from devstages.core.plugins import load_target
+
+    allowed = _allowed_product_types(name, cfg)
+    wanted = types.get(name) if isinstance(types, dict) else None
+    registered = product_sources().get(name, [])
+    if wanted is None and registered:  # an older summary without product_types
+        wanted = registered[0].target_text
+    if not isinstance(wanted, str) or wanted not in allowed:
+        raise InputError(str(run_dir / "summary.json"), f"{key}.{name}",
+                         f"{wanted!r} is not a registered product type of '{name}' (see "
+                         "devstages stages --products)")
+    try:
+        return load_target(allowed[wanted])
+    except Exception as exc:  # noqa: BLE001 - a registered type that does not import
+        raise InputError(str(run_dir / "summary.json"), f"{key}.{name}",
+                         f"cannot import {wanted!r}: {type(exc).__name__}: {exc}") from None
+
+
+def _load_products(run_dir: Path, record: dict, cfg: RunConfig, key: str) -> dict[str, Any]:
     loaded = {}
     types = record.get("product_types", {})
     for name, rel in record.get("products", {}).items():
         path = run_dir / rel
-        try:
-            cls = product_class(name, {name: types[name]} if name in types else None)
-        except (ImportError, AttributeError, KeyError, ValueError):
-            raise InputError(str(run_dir / "summary.json"), f"product_types.{name}",
-                             f"unknown product type {types.get(name)!r}") from None
+        cls = _product_type(run_dir, name, types, cfg, key)
         try:
             loaded[name] = cls.load(path)
         except Exception as exc:  # noqa: BLE001 - a damaged product file is bad input

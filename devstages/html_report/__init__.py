@@ -11,19 +11,25 @@ from the network), so it opens from disk, in a mail attachment or on an offline 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Callable
 
 REPORT_NAME = "report.html"
 
 
-def write_report(folder: Path, out: Path | None = None) -> Path:
-    """Write the report of a run folder (or a sweep folder) and return its path."""
+def write_report(folder: Path, out: Path | None = None,
+                 warn: Callable[[str], None] | None = None) -> Path:
+    """Write the report of a run folder (or a sweep folder) and return its path; `warn` hears
+    each problem of the run's logs (what was skipped or cut short), one line each."""
     from devstages.html_report import load, page
 
     folder = Path(folder)
     if load.is_sweep_folder(folder):
         html = page.sweep_page(load.load_sweep(folder))
     else:
-        html = page.run_page(load.load_run(folder))
+        run = load.load_run(folder)
+        for line in run.log_problems if warn is not None else ():
+            warn(line)
+        html = page.run_page(run)
     target = Path(out) if out is not None else folder / REPORT_NAME
     tmp = target.with_suffix(target.suffix + ".tmp")
     tmp.write_text(html, encoding="utf-8")

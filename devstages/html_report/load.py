@@ -88,7 +88,7 @@ def load_run(folder: Path) -> RunData:
 def _read_events(run: RunData) -> None:
     """The timeline from the run's logs (events and log lines); a damaged log is noted, the
     report is still written from the summary."""
-    from devstages.core.events import decode_event
+    from devstages.core.events import EventShapeError, decode_event
     from devstages.record.run_logs import RunLogsError, read_run_logs
 
     try:
@@ -96,22 +96,30 @@ def _read_events(run: RunData) -> None:
     except RunLogsError as exc:
         run.log_problems.append(str(exc))
         return
+    odd = 0
     for log in logs:
         if log.problem and not log.complete:
             run.log_problems.append(f"{log.path.name}: {log.problem} (read up to its last "
                                     "complete chunk)")
+        run.log_problems += log.warnings
         for msg in log.messages:
             t_s = msg.log_time_ns / 1e9
             if msg.topic == EVENT_TOPIC:
-                ev = decode_event(msg.data)
+                try:
+                    ev = decode_event(msg.data)
+                except EventShapeError:
+                    odd += 1
+                    continue
                 run.events.append({"t_s": t_s, "log": log.path.name, "kind": ev.get("event"),
-                                   "stage": ev.get("stage", ""), "attempt": ev.get("attempt"),
-                                   "text": _event_text(ev)})
+                                   "stage": str(ev.get("stage", "")),
+                                   "attempt": ev.get("attempt"), "text": _event_text(ev)})
             else:
                 level = LOG_LEVELS.get(msg.data.get("level"), "info")
                 run.events.append({"t_s": t_s, "log": log.path.name, "kind": f"log {level}",
-                                   "stage": msg.data.get("name", ""), "attempt": None,
+                                   "stage": str(msg.data.get("name", "")), "attempt": None,
                                    "text": str(msg.data.get("message", ""))})
+    if odd:
+        run.log_problems.append(f"{odd} event(s) on {EVENT_TOPIC} of another shape: skipped")
 
 
 def _event_text(ev: dict) -> str:

@@ -3,6 +3,7 @@ run-resume-N.mcap. Read by `devstages replay` and by the run report."""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Callable
 
@@ -18,6 +19,15 @@ class RunLogsError(Exception):
         super().__init__(f"{self.source}: {message}")
 
 
+_RESUME_LOG = re.compile(r"^run-resume-[1-9][0-9]{0,8}\.mcap$")
+
+
+def stray_logs(folder: Path) -> list[Path]:
+    """MCAP files in a run folder that are none of its logs (e.g. run-resume-x.mcap)."""
+    return sorted(p for p in Path(folder).glob("*.mcap")
+                  if p.name != "run.mcap" and not _RESUME_LOG.match(p.name))
+
+
 def log_files(path: Path) -> list[Path]:
     """The log and, for a run folder or its run.mcap, the resume logs beside it, in order."""
     path = Path(path)
@@ -28,7 +38,8 @@ def log_files(path: Path) -> list[Path]:
     else:
         return [path]
     files = [folder / "run.mcap"] if (folder / "run.mcap").exists() else []
-    files += sorted(folder.glob("run-resume-*.mcap"), key=lambda p: int(p.stem.rsplit("-", 1)[1]))
+    files += sorted((p for p in folder.glob("run-resume-*.mcap") if _RESUME_LOG.match(p.name)),
+                    key=lambda p: int(p.stem.rsplit("-", 1)[1]))
     if not files:
         raise RunLogsError(path, "no run.mcap in that folder")
     return files
@@ -47,4 +58,8 @@ def read_run_logs(path: Path, keep: Callable[[str], bool] = lambda topic: True
             out.append(read_log(file, keep))
         except LogReadError as exc:
             raise RunLogsError(file, str(exc)) from None
+    folder = path if path.is_dir() else path.parent if path.name == "run.mcap" else None
+    if folder is not None and out:
+        out[0].warnings += [f"{p}: not a log of this run (its logs are run.mcap and "
+                            "run-resume-N.mcap): skipped" for p in stray_logs(folder)]
     return out
