@@ -28,6 +28,7 @@ stages:
 
 def figures() -> dict[str, float]:
     from devstages.config.loader import load_config
+    from devstages.core.gates import metric_value
     from devstages.core.progress import Progress
     from devstages.core.scheduler import Scheduler
 
@@ -51,7 +52,7 @@ def figures() -> dict[str, float]:
         out["near_space_map_ms_per_pair"] = 1000.0 * wall / max(m["images_rendered"], 1.0)
         for key in ("detection_recall", "detection_precision", "localization_error_cm",
                     "reachable_accuracy", "shape_accuracy"):
-            out[f"near_space_map_{key}"] = float("nan") if m[key] is None else m[key]
+            out[f"near_space_map_{key}"] = metric_value(m[key])
         out["bench_near_space_cpu_s"] = time.process_time() - started
     return out
 
