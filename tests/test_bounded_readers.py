@@ -84,6 +84,7 @@ def odd_log(path):
     rec.write("/run/events", {"event": "stage_start", "stage": "a", "stage_name": "learner"},
               0, schema_name="devstages.Event", schema=EVENT_SCHEMA)
     rec.write("/run/events", {"event": "gate", "stage": "a", "metrics": "oops"}, 1)
+    rec.write("/run/events", {"event": "stage_start", "stage": ["a", "list"]}, 1)
     rec._writer.add_message(rec._channels["/run/events"], log_time=2, publish_time=2,
                             sequence=9, data=b"\xff not json")
     rec.write("/run/events", {"event": "run_end", "passed": False,
@@ -101,7 +102,7 @@ def test_odd_metadata_and_events_are_reported_and_skipped(tmp_path, capsys):
     assert len(err) == 3 and all(line.startswith("devstages: warning: ") for line in err)
     assert "1 message(s) on /run/events are not JSON objects: skipped" in err[0]
     assert "metadata 'versions' is not a JSON object: skipped" in err[1]
-    assert "1 event(s) on /run/events of another shape: skipped" in err[2]
+    assert "2 event(s) on /run/events of another shape: skipped" in err[2]
     assert main(["replay", str(path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["status"] == "interrupted"
 
@@ -113,7 +114,7 @@ def test_the_report_skips_events_of_another_shape(write_config, fake_registry, t
     capsys.readouterr()
     assert main(["report", str(out)]) == 0
     err = capsys.readouterr().err
-    assert "1 event(s) on /run/events of another shape: skipped" in err
+    assert "2 event(s) on /run/events of another shape: skipped" in err
     assert "learner" in (out / "report.html").read_text()
 
 
@@ -155,3 +156,16 @@ def test_read_log_bound_is_a_log_read_error(write_config, fake_registry, tmp_pat
         assert "chunk 1 is corrupt" in str(exc)
     else:
         raise AssertionError("a chunk declaring 1 TiB was read")
+
+
+def test_every_compression_reads_back_within_the_bound(tmp_path):
+    for compression in ("zstd", "lz4", "none"):
+        path = tmp_path / f"{compression}.mcap"
+        rec = Recorder(path, compression=compression, chunk_kib=1)  # many small chunks
+        for i in range(300):
+            rec.write("/run/events", {"event": "tick", "attempt": i}, i,
+                      schema_name="devstages.Event", schema=EVENT_SCHEMA)
+        rec.close()
+        log = read_log(path)
+        assert log.complete and log.problem is None and not log.warnings
+        assert [m.data["attempt"] for m in log.messages] == list(range(300))

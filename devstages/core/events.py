@@ -31,6 +31,11 @@ def _value_fields(value) -> dict:
     return {"value": value}
 
 
+# the scalar fields of EVENT_SCHEMA (record/schemas.py) and their Python types
+_FIELD_TYPES = {"stage": str, "stage_name": str, "attempt": int, "passed": bool,
+                "wall_s": (int, float)}
+
+
 class EventShapeError(ValueError):
     """A /run/events message that is not of the shape encode_event writes."""
 
@@ -51,6 +56,9 @@ def decode_event(message: dict) -> dict:
     or "nan", "inf", "-inf"). EventShapeError for a message of another shape."""
     if not isinstance(message, dict) or not isinstance(message.get("event"), str):
         raise EventShapeError("not an event (no 'event' name)")
+    for key, kind in _FIELD_TYPES.items():
+        if key in message and not isinstance(message[key], kind):
+            raise EventShapeError(f"'{key}' is a {type(message[key]).__name__}")
     metrics, gate = message.get("metrics", []), message.get("gate", [])
     if not (isinstance(metrics, list) and all(isinstance(m, dict) and isinstance(
             m.get("name"), str) for m in metrics)):

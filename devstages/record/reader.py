@@ -8,12 +8,14 @@ file cannot make the reader allocate or decompress hundreds of megabytes."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 from mcap.records import Attachment, Channel, Chunk, Footer, Message, Metadata, Schema
+from mcap import stream_reader
 from mcap.stream_reader import StreamReader, breakup_chunk
 
 # the logs this project writes compress about 15:1 (JSON samples; images much less)
@@ -87,6 +89,12 @@ def _checked_chunk(chunk: Chunk, index: int) -> list:
                            f"bytes uncompressed from {len(chunk.data)} compressed (at most "
                            f"{MAX_CHUNK_RATIO}x, or {MIN_CHUNK_BOUND_BYTES // 2**20} MiB, is "
                            "read)")
+    lz4_frame = getattr(stream_reader, "lz4", None)  # mcap's own optional lz4.frame
+    if chunk.compression == "lz4" and lz4_frame is not None:
+        # its frame may declare a size of its own: read only what the chunk declares
+        data = lz4_frame.LZ4FrameDecompressor().decompress(chunk.data,
+                                                           max_length=chunk.uncompressed_size)
+        chunk = dataclasses.replace(chunk, compression="", data=data)
     return breakup_chunk(chunk)
 
 
