@@ -54,6 +54,12 @@ def cmd_run(args) -> int:
                                             resume=resume), out_dir, progress)
     except InputError:
         raise
+    except KeyboardInterrupt:
+        if not (out_dir / "summary.json").is_file():
+            raise  # stopped before the run folder was begun
+        print(f"devstages: interrupted; {out_dir} keeps its log and summary (continue with "
+              "--resume)", file=sys.stderr)
+        return 130
     except Exception as exc:  # noqa: BLE001 - a bug in a stage: show it, keep exit codes distinct
         import traceback
 
@@ -237,9 +243,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"devstages: {exc.line()}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("devstages: interrupted; the run folder keeps what was written (use --resume)",
-              file=sys.stderr)
+    except KeyboardInterrupt:  # before a run folder was begun (a run's own says where it is)
+        print("devstages: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `devstages replay --topic ... | head`: the reader has had enough
         import os

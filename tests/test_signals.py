@@ -32,6 +32,9 @@ def assert_closed_interruption(out: Path, proc: subprocess.Popen) -> None:
     err = proc.stderr.read().decode()
     assert code == 130, err
     assert "Traceback" not in err
+    assert err.splitlines()[-1] == (f"devstages: interrupted; {out} keeps its log and summary "
+                                    "(continue with --resume)" if (out / "summary.json").exists()
+                                    else "devstages: interrupted")
     if out.exists():  # the run folder was begun: its summary and log say it was interrupted
         summary = json.loads((out / "summary.json").read_text())
         assert summary["status"] == "interrupted"
