@@ -35,7 +35,7 @@ def assert_closed_interruption(out: Path, proc: subprocess.Popen) -> None:
     assert err.splitlines()[-1] == (f"devstages: interrupted; {out} keeps its log and summary "
                                     "(continue with --resume)" if (out / "summary.json").exists()
                                     else "devstages: interrupted")
-    if out.exists():  # the run folder was begun: its summary and log say it was interrupted
+    if (out / "run.mcap").exists():  # the run was begun: summary and log say it was stopped
         summary = json.loads((out / "summary.json").read_text())
         assert summary["status"] == "interrupted"
         assert read_log(out / "run.mcap").complete
@@ -57,12 +57,12 @@ def test_sigterm_while_the_run_folder_is_set_up(write_config, tmp_path):
     out = tmp_path / "run"
     proc = start(write_config(CONFIG), out)
     deadline = time.monotonic() + 30
-    while not out.exists():
+    while not (out / "run.mcap").exists():  # the scheduler is opening the log
         assert proc.poll() is None and time.monotonic() < deadline
         time.sleep(0.001)
     proc.send_signal(signal.SIGTERM)
     assert_closed_interruption(out, proc)
-    assert out.exists()
+    assert (out / "summary.json").exists()
 
 
 def test_a_second_sigint_right_after_the_first_still_closes_everything(write_config,
