@@ -37,12 +37,17 @@ def cmd_run(args) -> int:
     _print_warnings(cfg)
     out_dir, resume, lock = _hold_run_folder(args, cfg, load_resume)
     progress = Progress(quiet=args.quiet)
-    _stop_gracefully_on_sigterm()
     try:
         summary = _run_and_report(Scheduler(cfg, out_dir, gui=args.gui, progress=progress,
                                             resume=resume), out_dir, progress)
     except InputError:
         raise
+    except KeyboardInterrupt:
+        if not (out_dir / "summary.json").is_file():
+            raise  # stopped before the run folder was begun
+        print(f"devstages: interrupted; {out_dir} keeps its log and summary (continue with "
+              "--resume)", file=sys.stderr)
+        return 130
     except Exception as exc:  # noqa: BLE001 - a bug in a stage: show it, keep exit codes distinct
         import traceback
 
@@ -112,28 +117,19 @@ def _busy_text(holder: str) -> str:
 
 def _run_and_report(scheduler, out_dir: Path, progress) -> dict:
     """The run, then report.html beside its summary, also when the run was interrupted or
-    crashed (the summary says so); a report that cannot be drawn is a warning line."""
+    crashed (the summary says so); a report that cannot be drawn is a warning line (shown
+    with --quiet too)."""
     from devstages.html_report import write_report_after
 
     try:
         return scheduler.run()
     finally:
         if (out_dir / "summary.json").is_file():
-            write_report_after(out_dir, progress.message)
+            write_report_after(out_dir, _warn)
 
 
-def _stop_gracefully_on_sigterm() -> None:
-    """A cluster that pre-empts a job sends SIGTERM: stop like Ctrl-C, so the summary and the log
-    are closed properly and the run can be continued with --resume."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread (e.g. called from a test runner thread)
-        pass
+def _warn(line: str) -> None:
+    print(f"devstages: warning: {line}", file=sys.stderr)
 
 
 def cmd_validate(args) -> int:
@@ -188,7 +184,7 @@ def cmd_replay(args) -> int:
 def cmd_report(args) -> int:
     from devstages.html_report import write_report
 
-    print(f"report: {write_report(args.folder, args.out)}")
+    print(f"report: {write_report(args.folder, args.out, warn=_warn)}")
     return EXIT_OK
 
 
@@ -230,11 +226,12 @@ def cmd_sweep(args) -> int:
         print(f"devstages: warning: {line}", file=sys.stderr)
     out_dir = args.out or _default_run_dir(f"sweep-{plan.config_name}")
     from devstages.core.run_folder import folder_problem
+    from devstages.core.signals import install_stop_handlers
 
     problem = folder_problem(out_dir)
     if problem:
         raise InputError(str(out_dir), "--out", problem)
-    _stop_gracefully_on_sigterm()
+    install_stop_handlers(hold_after_first=False)  # Ctrl-C again kills the runs at once
     sweep = Sweep(plan, out_dir, backend, stage_table=stage_table_strings(STAGES),
                   backend_name=args.backend, rerun_crashed=args.rerun_crashed,
                   progress=SweepProgress(len(plan.runs), quiet=args.quiet))
@@ -275,6 +272,10 @@ COMMANDS = {"run": cmd_run, "validate": cmd_validate, "stages": cmd_stages,
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    from devstages.core.signals import install_stop_handlers
+
+    # before anything is read or written: a SIGTERM during start-up stops like Ctrl-C (exit 130)
+    restore_signals = install_stop_handlers()
     try:
         args = build_parser().parse_args(argv)
         return COMMANDS[args.command](args)
@@ -284,15 +285,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as exc:
         print(f"devstages: {exc.line()}", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("devstages: interrupted; the run folder keeps what was written (use --resume)",
-              file=sys.stderr)
+    except KeyboardInterrupt:  # before a run folder was begun (a run's own says where it is)
+        print("devstages: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:  # `devstages replay --topic ... | head`: the reader has had enough
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    finally:
+        restore_signals()
 
 
 def entry_point() -> None:
