@@ -56,6 +56,49 @@ class Experimenter:
         t = self._world.table
         return None if t is None else t.top_z_m
 
+    def self_clearance_m(self, group: str, q, within_m: float = 0.05) -> float:
+        """The least distance between two of the robot's links that the simulation lets collide
+        (every pair but a link and its parent), with `group` at posture `q`: negative when they
+        interpenetrate, `within_m` when no pair is closer. A trial asks only for postures the
+        body can take. The group is put back as it was (position and velocity); servo targets
+        and the clock are untouched."""
+        w = self._world
+        c = w._client
+        motor = w._group(group)
+        q = np.asarray(q, dtype=float).reshape(-1)
+        if q.shape != motor.target.shape:
+            raise ValueError(f"group {group!r} has {motor.target.size} joints, got {q.size}")
+        saved = c.getJointStates(w._body, motor.indices)
+        for i, qi in zip(motor.indices, q):
+            c.resetJointState(w._body, i, float(qi), 0.0)
+        least = float(within_m)
+        for a, b in self._colliding_pairs(group):
+            for point in c.getClosestPoints(bodyA=w._body, bodyB=w._body, distance=within_m,
+                                            linkIndexA=a, linkIndexB=b):
+                least = min(least, float(point[8]))
+        for i, state in zip(motor.indices, saved):
+            c.resetJointState(w._body, i, state[0], state[1])
+        return least
+
+    def _colliding_pairs(self, group: str) -> list[tuple[int, int]]:
+        """(moved link, other link) pairs the group's joints can bring together: both with a
+        collision shape and not a link and its parent (URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)."""
+        cache = self.__dict__.setdefault("_pairs", {})
+        if group not in cache:
+            w = self._world
+            c = w._client
+            parent = {i: c.getJointInfo(w._body, i)[16] for i in range(c.getNumJoints(w._body))}
+            solid = [i for i in [-1, *parent] if c.getCollisionShapeData(w._body, i)]
+            moved = set(w._group(group).indices)
+            changed = True
+            while changed:
+                grown = moved | {i for i, p in parent.items() if p in moved}
+                changed, moved = grown != moved, grown
+            cache[group] = sorted({tuple(sorted((a, b))) for a in solid if a in moved
+                                   for b in solid if b != a and parent.get(a) != b
+                                   and parent.get(b) != a})
+        return cache[group]
+
     def resting_position_m(self, name: str, x_m: float, y_m: float) -> np.ndarray:
         """Centre position for the object resting on the table at (x, y)."""
         from devstages.sim.scene_builder import object_half_height_m
