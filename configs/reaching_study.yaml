@@ -34,12 +34,15 @@ stages:
           target_high: [0.5, 0.65, 0.85, 0.7]
           min_distance_m: 0.06
           max_distance_m: 0.25
-        - name: boundary          # from in front to behind the neck: arm raised, elbow fully bent
+        # from in front to behind the head, beside it: arm raised and abducted, elbow fully
+        # bent (SFE and EB within 3-15 % of their upper limits, SAA within 5-30 % of its upper
+        # one); across the body, behind the neck, the arm would be inside the head or the torso
+        - name: boundary
           movements: 20
           start_low: [0.2, 0.45, 0.5, 0.4]
           start_high: [0.4, 0.6, 0.8, 0.65]
-          target_low: [0.88, 0.1, 0.3, 0.85]
-          target_high: [0.97, 0.35, 0.8, 0.97]
+          target_low: [0.88, 0.7, 0.3, 0.85]
+          target_high: [0.97, 0.95, 0.8, 0.97]
           min_distance_m: 0.1
           max_distance_m: 0.4
       # Figure 4: kappa (A for adaptive) from 0.01 to 30 (Hersch's own weights are kappa 10-22),

@@ -21,8 +21,8 @@ stages:
           movements: 8
           start_low: [0.2, 0.45, 0.5, 0.4]
           start_high: [0.4, 0.6, 0.8, 0.65]
-          target_low: [0.88, 0.1, 0.3, 0.85]
-          target_high: [0.97, 0.35, 0.8, 0.97]
+          target_low: [0.88, 0.7, 0.3, 0.85]
+          target_high: [0.97, 0.95, 0.8, 0.97]
           min_distance_m: 0.1
           max_distance_m: 0.4
       grid_cartesian_influence: [0.03, 0.3, 3.0, 30.0]

@@ -18,6 +18,7 @@ Protocol (stated because the jerk integral depends on it, FACTS.md):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -65,13 +66,26 @@ def fractions(values: tuple[float, ...], n: int, what: str) -> np.ndarray:
     return arr
 
 
-def draw_movements(chain, mset, rng, clears=lambda a, b: True) -> list[tuple[np.ndarray, np.ndarray]]:
-    """(start posture, target hand position) pairs of one set, drawn from `rng`."""
+class Movement(NamedTuple):
+    """One movement the experimenter asks for."""
+
+    start_rad: np.ndarray            # the arm's start posture (set up at rest)
+    target_m: np.ndarray             # the target: the hand position of ...
+    target_posture_rad: np.ndarray   # ... this posture (the experimenter's, never a controller's)
+
+
+def draw_movements(chain, mset, rng, clears=lambda a, b: True,
+                   body_allows=lambda q: True) -> list[Movement]:
+    """The movements of one set, drawn from `rng`.
+
+    A movement counts only when both postures are ones the body can take (`body_allows`: no
+    link inside another) and it clears the scene (`clears`); the draws from `rng` are the same
+    whichever movements are refused."""
     lower, upper = np.asarray(chain.lower), np.asarray(chain.upper)
     n, span = lower.size, upper - lower
     lo_s, hi_s = (fractions(v, n, mset.name) for v in (mset.start_low, mset.start_high))
     lo_t, hi_t = (fractions(v, n, mset.name) for v in (mset.target_low, mset.target_high))
-    out: list[tuple[np.ndarray, np.ndarray]] = []
+    out: list[Movement] = []
     for _ in range(200 * mset.movements):
         q0 = lower + rng.uniform(lo_s, hi_s) * span
         qt = lower + rng.uniform(lo_t, hi_t) * span
@@ -80,12 +94,37 @@ def draw_movements(chain, mset, rng, clears=lambda a, b: True) -> list[tuple[np.
             qt[j] = lower[j] + depth if rng.random() < 0.5 else upper[j] - depth
         start, target = chain.position(q0), chain.position(qt)
         d = np.linalg.norm(target - start)
-        if mset.min_distance_m <= d <= mset.max_distance_m and clears(start, target):
-            out.append((q0, target))
+        if (mset.min_distance_m <= d <= mset.max_distance_m and clears(start, target)
+                and body_allows(q0) and body_allows(qt)):
+            out.append(Movement(q0, target, qt))
             if len(out) == mset.movements:
                 return out
     raise ValueError(f"movement set {mset.name!r}: could not draw {mset.movements} movements "
-                     f"with hand distance in [{mset.min_distance_m}, {mset.max_distance_m}] m")
+                     f"with hand distance in [{mset.min_distance_m}, {mset.max_distance_m}] m and "
+                     f"both postures free of self-contact")
+
+
+def free_of_self_contact(world, group: str = "arm"):
+    """The experimenter's test of a posture: no link of the robot inside another (it knows the
+    body's geometry as it knows the table's). A movement to a posture the body cannot take would
+    measure the collision, not the controller."""
+    return lambda q: world.experimenter.self_clearance_m(group, q) >= 0.0
+
+
+def draw_sets(world, chain, params, draw_seeds, clears=lambda a, b: True
+              ) -> tuple[dict[str, list[Movement]], dict[str, list[int]]]:
+    """Every set's movements for each draw seed (a generator per seed, the sets in order), and
+    the index of the draw each movement came from."""
+    body_allows = free_of_self_contact(world)
+    sets: dict[str, list[Movement]] = {s.name: [] for s in params.movement_sets}
+    seed_of: dict[str, list[int]] = {s.name: [] for s in params.movement_sets}
+    for k, seed in enumerate(draw_seeds):
+        rng = np.random.default_rng(int(seed))
+        for mset in params.movement_sets:
+            moves = draw_movements(chain, mset, rng, clears, body_allows)
+            sets[mset.name] += moves
+            seed_of[mset.name] += [k] * len(moves)
+    return sets, seed_of
 
 
 def measure_sample(world) -> tuple[np.ndarray, np.ndarray]:

@@ -17,6 +17,7 @@ class MovementSet:
     A tuple with one value applies to every joint; otherwise one value per joint. Targets are the
     hand positions of the target postures, so every target is reachable; `near_limit_joints`
     random joints of the target posture are put within `near_limit_fraction` of a random limit.
+    A start or target posture that puts a link of the robot inside another is drawn again.
     """
 
     name: str = param("centre", help="set name used in metric names")

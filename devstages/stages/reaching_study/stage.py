@@ -24,8 +24,9 @@ from devstages.metrics.stats import paired_compare
 from devstages.stages.reaching_study import analysis, plots
 from devstages.stages.reaching_study.analysis import Grid
 from devstages.stages.reaching_study.claims import StudyData, evaluate_claims
-from devstages.stages.reaching_study.experiment import (Trace, draw_movements, execute,
-                                                        fractions, score_trace)
+from devstages.stages.reaching_study.experiment import (Trace, draw_movements, draw_sets,
+                                                        execute, fractions,
+                                                        free_of_self_contact, score_trace)
 from devstages.stages.reaching_study.params import ReachingStudyParams, check_params
 from devstages.stages.reaching_study.topics import TOPICS
 
@@ -128,7 +129,7 @@ class ReachingStudyStage(Stage):
         """Execute and score `moves` with one controller; returns (traces, scores)."""
         traces, scores = [], []
         chain = self._chain
-        for i, (q0, target) in enumerate(moves):
+        for i, (q0, target, _) in enumerate(moves):
             tr = execute(ctx.world, self._reacher(gains, i), q0, target, self.params, self._n_phys)
             sc = score_trace(tr, chain.lower, chain.upper, self.params)
             traces.append(tr)
@@ -156,14 +157,7 @@ class ReachingStudyStage(Stage):
 
         # the movements: movement_seeds independent draws, each from a generator of ctx.rng
         draw_seeds = ctx.rng.integers(2 ** 31, size=p.movement_seeds)
-        sets: dict[str, list] = {s.name: [] for s in p.movement_sets}
-        seed_of: dict[str, list] = {s.name: [] for s in p.movement_sets}
-        for k, seed in enumerate(draw_seeds):
-            rng = np.random.default_rng(int(seed))
-            for mset in p.movement_sets:
-                moves = draw_movements(self._chain, mset, rng, self._clears_table)
-                sets[mset.name] += moves
-                seed_of[mset.name] += [k] * len(moves)
+        sets, seed_of = draw_sets(world, self._chain, p, draw_seeds, self._clears_table)
         boundary = sets[p.boundary_set]
         grid_index = [i for i, k in enumerate(seed_of[p.boundary_set])
                       if i - seed_of[p.boundary_set].index(k) < p.grid_movements]
@@ -275,10 +269,11 @@ class ReachingStudyStage(Stage):
         rng = np.random.default_rng(ctx.rng.integers(2 ** 31))
         centre = next(s for s in p.movement_sets if s.name == p.centre_set)
         moves = draw_movements(self._chain, dataclasses.replace(
-            centre, movements=2 * p.switch_trials), rng, self._clears_table)
+            centre, movements=2 * p.switch_trials), rng, self._clears_table,
+            free_of_self_contact(ctx.world))
         jumps, jumps_median, errors, ratios, first = [], [], [], [], None
         for k in range(p.switch_trials):
-            (q0, t1), (_, t2) = moves[2 * k], moves[2 * k + 1]
+            (q0, t1, _), (_, t2, _) = moves[2 * k], moves[2 * k + 1]
             reacher = self._reacher(self._gains(p.switch_controller), 10_000 + k)
             tr = execute(ctx.world, reacher, q0, t1, p, self._n_phys, switch_to=t2)
             jump, jump_median = velocity_jump(tr.qd_meas, p.switch_step)
