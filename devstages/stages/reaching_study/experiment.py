@@ -104,18 +104,18 @@ def draw_movements(chain, mset, rng, clears=lambda a, b: True,
                      f"both postures free of self-contact")
 
 
-def free_of_self_contact(world, group: str = "arm"):
-    """The experimenter's test of a posture: no link of the robot inside another (it knows the
-    body's geometry as it knows the table's). A movement to a posture the body cannot take would
-    measure the collision, not the controller."""
-    return lambda q: world.experimenter.self_clearance_m(group, q) >= 0.0
+def free_of_self_contact(world, clearance_m: float, group: str = "arm"):
+    """The experimenter's test of a posture: no link of the robot within `clearance_m` of
+    another (it knows the body's geometry as it knows the table's). A movement to a posture the
+    body cannot take would measure the collision, not the controller."""
+    return lambda q: world.experimenter.self_clearance_m(group, q) >= clearance_m
 
 
 def draw_sets(world, chain, params, draw_seeds, clears=lambda a, b: True
               ) -> tuple[dict[str, list[Movement]], dict[str, list[int]]]:
     """Every set's movements for each draw seed (a generator per seed, the sets in order), and
     the index of the draw each movement came from."""
-    body_allows = free_of_self_contact(world)
+    body_allows = free_of_self_contact(world, params.body_clearance_m)
     sets: dict[str, list[Movement]] = {s.name: [] for s in params.movement_sets}
     seed_of: dict[str, list[int]] = {s.name: [] for s in params.movement_sets}
     for k, seed in enumerate(draw_seeds):

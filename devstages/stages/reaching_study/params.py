@@ -84,6 +84,10 @@ class ReachingStudyParams:
     table_clearance_m: float = param(
         0.06, min=0.0, unit="m", help="with a table in the scene: least height of the hand "
         "above it at the start, the target and along the straight line between them")
+    body_clearance_m: float = param(
+        0.005, min=0.0, max=0.05, unit="m", help="least distance between two links of the robot "
+        "at every start and target posture (the experimenter's margin: the controllers know the "
+        "joint limits, not the body)")
     movement_sets: tuple[MovementSet, ...] = param(
         (MovementSet(name="centre"),
          MovementSet(name="boundary", start_low=(0.35,), start_high=(0.65,), near_limit_joints=2,

@@ -270,7 +270,7 @@ class ReachingStudyStage(Stage):
         centre = next(s for s in p.movement_sets if s.name == p.centre_set)
         moves = draw_movements(self._chain, dataclasses.replace(
             centre, movements=2 * p.switch_trials), rng, self._clears_table,
-            free_of_self_contact(ctx.world))
+            free_of_self_contact(ctx.world, p.body_clearance_m))
         jumps, jumps_median, errors, ratios, first = [], [], [], [], None
         for k in range(p.switch_trials):
             (q0, t1, _), (_, t2, _) = moves[2 * k], moves[2 * k + 1]

@@ -77,7 +77,7 @@ def test_postures_inside_the_body_are_pushed_out_and_never_drawn(study):
     assert _drift_rad(world, posture) > PUSHED_RAD   # the simulated body does block it
     with pytest.raises(ValueError, match="self-contact"):
         draw_movements(chain, inside, np.random.default_rng(1),
-                       body_allows=free_of_self_contact(world))
+                       body_allows=free_of_self_contact(world, 0.0))
 
 
 def test_an_adaptive_reach_to_a_boundary_target_ends_within_the_claim_threshold(study):
