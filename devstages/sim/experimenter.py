@@ -81,22 +81,30 @@ class Experimenter:
         return least
 
     def _colliding_pairs(self, group: str) -> list[tuple[int, int]]:
-        """(moved link, other link) pairs the group's joints can bring together: both with a
-        collision shape and not a link and its parent (URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)."""
+        """The link pairs the group's joints move relative to each other (a joint of the group
+        lies between them: a finger and the palm under the wrist do not count) that the
+        simulation lets collide: both with a collision shape, not a link and its parent
+        (URDF_USE_SELF_COLLISION_EXCLUDE_PARENT)."""
         cache = self.__dict__.setdefault("_pairs", {})
         if group not in cache:
             w = self._world
             c = w._client
             parent = {i: c.getJointInfo(w._body, i)[16] for i in range(c.getNumJoints(w._body))}
+            joints = set(w._group(group).indices)
+
+            def moved_by(link: int) -> frozenset:
+                """The group's joints between the base and `link` (a link's index is its
+                joint's)."""
+                out = set()
+                while link >= 0:
+                    out |= {link} & joints
+                    link = parent[link]
+                return frozenset(out)
+
             solid = [i for i in [-1, *parent] if c.getCollisionShapeData(w._body, i)]
-            moved = set(w._group(group).indices)
-            changed = True
-            while changed:
-                grown = moved | {i for i, p in parent.items() if p in moved}
-                changed, moved = grown != moved, grown
-            cache[group] = sorted({tuple(sorted((a, b))) for a in solid if a in moved
-                                   for b in solid if b != a and parent.get(a) != b
-                                   and parent.get(b) != a})
+            cache[group] = [(a, b) for n, a in enumerate(solid) for b in solid[n + 1:]
+                            if moved_by(a) != moved_by(b) and parent.get(a) != b
+                            and parent.get(b) != a]
         return cache[group]
 
     def resting_position_m(self, name: str, x_m: float, y_m: float) -> np.ndarray:

@@ -101,7 +101,7 @@ def draw_movements(chain, mset, rng, clears=lambda a, b: True,
                 return out
     raise ValueError(f"movement set {mset.name!r}: could not draw {mset.movements} movements "
                      f"with hand distance in [{mset.min_distance_m}, {mset.max_distance_m}] m and "
-                     f"both postures free of self-contact")
+                     f"both postures clear of the robot's own links")
 
 
 def free_of_self_contact(world, clearance_m: float, group: str = "arm"):

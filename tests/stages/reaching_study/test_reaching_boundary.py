@@ -75,7 +75,7 @@ def test_postures_inside_the_body_are_pushed_out_and_never_drawn(study):
     posture = lower + rng.uniform(lo, hi) * (upper - lower)
     assert world.experimenter.self_clearance_m("arm", posture) < -0.005
     assert _drift_rad(world, posture) > PUSHED_RAD   # the simulated body does block it
-    with pytest.raises(ValueError, match="self-contact"):
+    with pytest.raises(ValueError, match="clear of the robot"):
         draw_movements(chain, inside, np.random.default_rng(1),
                        body_allows=free_of_self_contact(world, 0.0))
 
