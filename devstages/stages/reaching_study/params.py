@@ -17,6 +17,7 @@ class MovementSet:
     A tuple with one value applies to every joint; otherwise one value per joint. Targets are the
     hand positions of the target postures, so every target is reachable; `near_limit_joints`
     random joints of the target posture are put within `near_limit_fraction` of a random limit.
+    A start or target posture that puts a link of the robot inside another is drawn again.
     """
 
     name: str = param("centre", help="set name used in metric names")
@@ -85,6 +86,10 @@ class ReachingStudyParams:
     table_clearance_m: float = param(
         0.06, min=0.0, unit="m", help="with a table in the scene: least height of the hand "
         "above it at the start, the target and along the straight line between them")
+    body_clearance_m: float = param(
+        0.005, min=0.0, max=0.05, unit="m", help="least distance between two links of the robot "
+        "at every start and target posture (the experimenter's margin: the controllers know the "
+        "joint limits, not the body)")
     movement_sets: tuple[MovementSet, ...] = param(
         (MovementSet(name="centre"),
          MovementSet(name="boundary", start_low=(0.35,), start_high=(0.65,), near_limit_joints=2,
