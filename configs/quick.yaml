@@ -30,7 +30,7 @@ stages:
   - stage: reach
     params: {trials: 4}
   - stage: visual_grasp
-    params: {trials: 4}
+    params: {trials: 4, heldout_placements: 1, learning_checkpoints: [0, 4]}
     gate:
       grasp_success_rate: {min: 0.75}
       grasp_gain_over_open_loop: {min: 0.0}    # 4 trials: at least not worse than open loop

@@ -93,7 +93,7 @@ class VisualServo:
         eyes = self.bench.eye_model(ctx.world)
         theta = np.array(pre, dtype=float)
         res = {"touched": False, "touch_step": -1, "aligned": False, "servo_steps": 0,
-               "servo_errors": [], "explored": False}
+               "probes": 0, "servo_errors": [], "explored": False}
         y, _ = self._look(ctx)
         if y is None:
             return res
@@ -125,7 +125,8 @@ class VisualServo:
             step = p.explore_step_rad * np.eye(3)[i]
             hit, _ = self._move(ctx, theta + step)
             y_new, _ = self._look(ctx)
-            res["servo_steps"] += 1
+            res["servo_steps"] += 1  # the exploratory moves count as steps, and apart as probes
+            res["probes"] += 1
             if y_new is None or hit:
                 return None
             moves.append(step)

@@ -9,7 +9,7 @@ import numpy as np
 
 from devstages.grasping.bench import GraspBench
 from devstages.grasping.servo import VisualServo
-from devstages.stages.visual_grasp.stage import VisualGraspParams
+from devstages.stages.visual_grasp.params import VisualGraspParams
 
 
 class BriefTouchWorld:

@@ -61,7 +61,8 @@ TINY = {
     "reach": dict(params={"trials": 2},
                   scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
                   gate={"trials": {"min": 0}}, products=_grasp_products),
-    "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0, "memory_radius": 1.0},
+    "visual_grasp": dict(params={"trials": 2, "align_tolerance_px": 1.0, "memory_radius": 1.0,
+                                 "heldout_placements": 0},
                          scene={"image": SMALL_IMAGES, "objects": [GRASP_BALL]},
                          gate={"trials": {"min": 0}}, products=_grasp_products),
     # full-size eyes: the objects are a few pixels wide at 64x48

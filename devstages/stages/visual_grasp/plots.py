@@ -37,3 +37,41 @@ def plot_servo(ctx, results, strip) -> None:
     fig.tight_layout()
     fig.savefig(ctx.plots_dir / f"{ctx.label}_servo_error.png", dpi=90)
     plt.close(fig)
+
+
+def plot_learning(ctx, records, marks) -> None:
+    """The held-out learning curve: servo steps (probes apart), final alignment error and
+    first-attempt success against the training grasps the frozen memory had seen."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ctx.plots_dir.mkdir(parents=True, exist_ok=True)
+    def per_mark(key, reduce=np.mean):
+        out = []
+        for m in marks:
+            vals = [r[key] for r in records if r["checkpoint"] == m and key in r]
+            out.append(float(reduce(vals)) if vals else np.nan)
+        return np.array(out)
+    steps, probes = per_mark("servo_steps"), per_mark("probes")
+    final = per_mark("final_alignment_px", np.median)
+    success = np.array([np.mean([r["lifted"] for r in records if r["checkpoint"] == m] or [np.nan])
+                        for m in marks])
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+    axes[0].plot(marks, steps, "o-", label="servo steps")
+    axes[0].plot(marks, steps + probes, "s--", label="+ exploratory probes")
+    axes[0].set_ylabel("steps to align (mean)")
+    axes[0].legend(fontsize=8)
+    axes[1].plot(marks, final, "o-")
+    axes[1].set_ylabel("final alignment error (px, median)")
+    axes[2].plot(marks, success, "o-")
+    axes[2].set_ylim(-0.05, 1.05)
+    axes[2].set_ylabel("first-attempt success")
+    for ax in axes:
+        ax.set_xlabel("training grasps before the memory froze")
+    n = len({r["placement"] for r in records})
+    fig.suptitle(f"{ctx.label}: {n} held-out placements, memory frozen at each checkpoint",
+                 fontsize=10)
+    fig.tight_layout()
+    fig.savefig(ctx.plots_dir / f"{ctx.label}_learning.png", dpi=90)
+    plt.close(fig)

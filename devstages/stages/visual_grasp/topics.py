@@ -1,5 +1,5 @@
-"""What visual_grasp logs: one message per trial, and the grasping code's servo, attempt and
-touch signals (devstages.grasping.topics)."""
+"""What visual_grasp logs: one message per training trial, one per held-out grasp, and the
+grasping code's servo, attempt and touch signals (devstages.grasping.topics)."""
 
 from __future__ import annotations
 
@@ -13,13 +13,21 @@ TOPICS = {
     "trial": {
         "trial": "integer", "object": "string", "found": "boolean", "lifted": "boolean",
         "open_loop_lifted": "boolean", "attempts": "integer", "open_loop_attempts": "integer",
+        "model_open_loop_lifted": "boolean", "model_open_loop_attempts": "integer",
         "object_belief_error_m?": "number", "open_loop_reach_error_m?": "number",
-        "open_loop_first_lifted?": "boolean", "touched?": "boolean", "touch_step?": "integer",
+        "open_loop_first_lifted?": "boolean", "model_open_loop_reach_error_m?": "number",
+        "model_open_loop_first_lifted?": "boolean", "probes?": "integer", "touched?": "boolean", "touch_step?": "integer",
         "aligned?": "boolean", "servo_steps?": "integer", "explored?": "boolean",
         "final_alignment_px?": "number", "touched_by?": "string", "condition?": "number",
         "touch_to_close_steps?": "integer", "lifted_hand?": "boolean",
         "grasp_touched?": "boolean", "held_felt?": "boolean", "min_rise_m?": "number",
         "first_lifted?": "boolean"},
+    # one grasp of a held-out placement by the memory frozen at a checkpoint (servo_steps
+    # without the exploratory probes, counted apart)
+    "heldout": {
+        "placement": "integer", "checkpoint": "integer", "object": "string", "found": "boolean",
+        "lifted": "boolean", "aligned?": "boolean", "probes?": "integer", "explored?": "boolean",
+        "servo_steps?": "integer", "memory_size?": "integer", "final_alignment_px?": "number"},
 }
 
 

@@ -13,7 +13,7 @@ SCENE = {"table": True, "image": {"width_px": 64, "height_px": 48},
                       "position_m": [0.3, -0.15, 0.0]},
                      {"name": "block", "shape": "box", "colour": "green", "size_m": 0.04,
                       "position_m": [0.3, -0.2, 0.0]}]}
-SMALL = {"trials": 3, "align_tolerance_px": 1.0}
+SMALL = {"trials": 3, "align_tolerance_px": 1.0, "heldout_placements": 0}
 
 
 @pytest.fixture(scope="module")
