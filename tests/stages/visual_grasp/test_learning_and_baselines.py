@@ -86,14 +86,17 @@ def test_a_memory_that_never_learns_fails_the_learning_gate(tmp_path, products, 
     assert (r.out_dir / "plots" / "visual_grasp_learning.png").exists()
 
 
-def test_the_strong_baseline_grasps_where_the_servo_does(tmp_path, products):
+def test_the_strong_baseline_grasps_and_a_learning_memory_passes(tmp_path, products):
     """With an exact own model the open loop to the servo's own target lifts the object too:
-    the servo is not credited with what knowing the object's position alone gives."""
-    params = {**LEARN, "trials": 1, "heldout_placements": 0, "compare_model_open_loop": True}
+    the servo is not credited with what knowing the object's position alone gives. The memory
+    that did learn steers the held-out grasp without probes and in fewer servo steps."""
+    params = {**LEARN, "compare_model_open_loop": True}
     r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products,
-                         gate={"grasp_gain_over_model_open_loop": {"min": 0.0}})
+                         gate={"grasp_gain_over_model_open_loop": {"min": 0.0},
+                               "learning_gain": {"min": 0.2}})
     m = r.metrics
     assert m["model_open_loop_success_rate"] == 1.0 and m["grasp_success_rate"] == 1.0, m
-    assert m["grasp_gain_over_model_open_loop"] == 0.0 and r.passed
-    assert m["model_open_loop_reach_error_cm"] < 2.0
-    assert np.isnan(m["open_loop_success_rate"]) and np.isnan(m["learning_gain"])
+    assert m["grasp_gain_over_model_open_loop"] == 0.0 and m["model_open_loop_reach_error_cm"] < 2
+    assert np.isnan(m["open_loop_success_rate"])
+    assert m["heldout_probes_after_0"] == 3.0 and m["heldout_probes_after_2"] == 0.0
+    assert m["learning_gain"] >= 0.2 and r.passed, m
