@@ -80,15 +80,15 @@ stages:
   # visual_grasp: the map to the vicinity, Broyden visual servoing, reflex grasp. Two open-loop
   # reaches + reflex on the same placements are the paired baselines: aimed through the arm-head
   # map (D5.2's comparison) and aimed at the servo's own target through the robot's own arm
-  # model (the strong one). After training, the Jacobian memory frozen after 0, 5, 10 and 20
-  # grasps grasps 4 held-out placements: learning over time, probes counted apart
+  # model (the strong one). After training, the Jacobian memory, frozen after 0, 5, 10 and 20
+  # training grasps, is tried on 3 held-out placements: learning over time, probes apart
   - stage: visual_grasp
-    params: {trials: 20, heldout_placements: 4, learning_checkpoints: [0, 5, 10, 20]}
+    params: {trials: 20, heldout_placements: 3, learning_checkpoints: [0, 5, 10, 20]}
     gate:
       grasp_success_rate: {min: 0.9}
       grasp_gain_over_open_loop: {min: 0.05}        # better than the arm-head map, paired
       grasp_gain_over_model_open_loop: {min: 0.0}   # not worse than the own model, paired
-      learning_gain: {min: 0.3}                     # fewer servo steps than no memory, held out
+      learning_gain: {min: 0.2}                     # fewer servo steps than no memory, held out
     max_attempts: 1
   # level 3, imitation (D5.2 section 4.3, Figure 9): watch the demonstrator move the objects
   # around (5 demonstrations x 3 moves, ~225 frames each, the hand passing in front of

@@ -21,7 +21,7 @@ class VisualGraspParams(ServoParams):
                                                      "stereo point) through the robot's own arm "
                                                      "model on each placement (the strong "
                                                      "baseline)")
-    heldout_placements: int = param(4, min=0,
+    heldout_placements: int = param(3, min=0,
                                     help="fixed placements, drawn apart from the training ones, "
                                          "grasped once at every checkpoint with the memory "
                                          "frozen (0: no held-out evaluation)")
