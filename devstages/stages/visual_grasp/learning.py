@@ -70,6 +70,9 @@ def evaluate_heldout(ctx, params, bench, snapshots: dict, placements, first_tria
 
 
 def learning_metric_names(marks) -> tuple[str, ...]:
+    """None without checkpoints (no held-out evaluation)."""
+    if not marks:
+        return ()
     return ("learning_gain",) + tuple(
         f"heldout_{what}_after_{m}" for m in marks
         for what in ("servo_steps", "probes", "final_alignment_px", "first_attempt_success"))
@@ -81,6 +84,8 @@ def learning_metrics(records, marks) -> dict[str, float]:
     `learning_gain`, the relative reduction of the mean servo steps from the first checkpoint
     to the last."""
     nan, out = float("nan"), {}
+    if not marks:
+        return out
     for m in marks:
         found = [r for r in records if r["checkpoint"] == m and r["found"]]
         done = [r for r in found if "servo_steps" in r]
@@ -93,7 +98,9 @@ def learning_metrics(records, marks) -> dict[str, float]:
         n = sum(r["checkpoint"] == m for r in records)
         out[f"heldout_first_attempt_success_after_{m}"] = (
             float(sum(r["lifted"] for r in found) / n) if n else nan)
-    first = out[f"heldout_servo_steps_after_{marks[0]}"] if marks else nan
-    last = out[f"heldout_servo_steps_after_{marks[-1]}"] if marks else nan
-    out["learning_gain"] = float(1.0 - last / first) if first > 0 else nan
+    first = out[f"heldout_servo_steps_after_{marks[0]}"]
+    last = out[f"heldout_servo_steps_after_{marks[-1]}"]
+    # nothing left to save with no memory (aligned at once) is no gain; no grasp at all, unknown
+    out["learning_gain"] = (float(1.0 - last / first) if first > 0
+                            else 0.0 if first == 0 and last == 0 else nan)
     return out

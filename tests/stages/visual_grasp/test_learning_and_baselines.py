@@ -97,6 +97,6 @@ def test_the_strong_baseline_grasps_and_a_learning_memory_passes(tmp_path, produ
     m = r.metrics
     assert m["model_open_loop_success_rate"] == 1.0 and m["grasp_success_rate"] == 1.0, m
     assert m["grasp_gain_over_model_open_loop"] == 0.0 and m["model_open_loop_reach_error_cm"] < 2
-    assert np.isnan(m["open_loop_success_rate"])
+    assert np.isnan(m["open_loop_success_rate"])  # not run: compare_open_loop false
     assert m["heldout_probes_after_0"] == 3.0 and m["heldout_probes_after_2"] == 0.0
     assert m["learning_gain"] >= 0.2 and r.passed, m
