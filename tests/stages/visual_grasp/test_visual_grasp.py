@@ -13,7 +13,10 @@ SCENE = {"table": True, "image": {"width_px": 64, "height_px": 48},
                       "position_m": [0.3, -0.15, 0.0]},
                      {"name": "block", "shape": "box", "colour": "green", "size_m": 0.04,
                       "position_m": [0.3, -0.2, 0.0]}]}
-SMALL = {"trials": 3, "align_tolerance_px": 1.0, "heldout_placements": 0}
+SMALL = {"trials": 3, "align_tolerance_px": 1.0, "heldout_placements": 0,
+         "compare_model_open_loop": False}  # test_learning_and_baselines.py covers both
+# the default gate without the learning gate (no held-out evaluation here)
+GATE = {"grasp_success_rate": {"min": 0.9}, "grasp_gain_over_open_loop": {"min": 0.05}}
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +45,8 @@ def test_the_gate_fails_when_the_servo_cannot_align(tmp_path, products):
     """One servo step allowed: the exploratory moves use it up, nothing aligns, no grasp."""
     params = {**SMALL, "trials": 2, "max_servo_steps": 1, "compare_open_loop": False,
               "grasp_attempts": 1}
-    r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products)
+    r = run_single_stage("visual_grasp", params, scene=SCENE, out_dir=tmp_path, products=products,
+                         gate=GATE)
     assert not r.passed
     assert r.metrics["grasp_success_rate"] == 0.0 and r.metrics["aligned_rate"] == 0.0
 
@@ -65,11 +69,11 @@ def test_a_grasp_the_hand_felt_fail_is_restarted(tmp_path, products, monkeypatch
     monkeypatch.setattr(VisualServo, "run", first_misses)
     params = {**SMALL, "trials": 1, "compare_open_loop": False}
     once = run_single_stage("visual_grasp", {**params, "grasp_attempts": 1}, scene=SCENE,
-                            out_dir=tmp_path / "once", products=products)
+                            out_dir=tmp_path / "once", products=products, gate=GATE)
     assert once.metrics["grasp_success_rate"] == 0.0
     calls.clear()
     r = run_single_stage("visual_grasp", {**params, "grasp_attempts": 2}, scene=SCENE,
-                         out_dir=tmp_path / "twice", products=products)
+                         out_dir=tmp_path / "twice", products=products, gate=GATE)
     m = r.metrics
     assert m["grasp_first_attempt_success_rate"] == 0.0 and m["grasp_attempts_mean"] == 2.0
     assert m["grasp_success_rate"] == 1.0, m
