@@ -46,8 +46,9 @@ class Demonstrator:
         self._c = c
         spec = load_robot_spec(ROBOT_DIR)
         self._shoulder_m = np.array(config.shoulder_m, dtype=float)
-        # facing -x: yaw by pi about z
-        self._orn = c.getQuaternionFromEuler([0.0, 0.0, math.pi])
+        self._yaw_rad = math.pi  # facing -x (across the table); `seat` turns it
+        self._rest_m = np.array(config.rest_hand_m, dtype=float)
+        self._orn = c.getQuaternionFromEuler([0.0, 0.0, self._yaw_rad])
         self._body = c.loadURDF(str(spec.urdf_path), basePosition=self._shoulder_m.tolist(),
                                 baseOrientation=self._orn, useFixedBase=True)
         self._joints = {}
@@ -72,9 +73,49 @@ class Demonstrator:
         self.timeline: list[dict] = []  # GROUND TRUTH (metrics only): movement starts and ends
         self._held: str | None = None
         self._held_offset_m = np.zeros(3)
-        self._hand_m = np.array(config.rest_hand_m, dtype=float)
+        self._hand_m = self._rest_m.copy()
         self._apply_hand(self._hand_m)
         self._present = True
+
+    def seat(self, turn_rad: float = 0.0, about_xy_m=None) -> None:
+        """Seat the demonstrator turned by `turn_rad` about the vertical through `about_xy_m`
+        (its configured seat, facing -x, turned around the table's task area): shoulder, resting
+        hand and facing direction all turn together. 0: the configured seat. Nothing held."""
+        about = np.zeros(2) if about_xy_m is None else np.asarray(about_xy_m, float)[:2]
+        c, s = math.cos(turn_rad), math.sin(turn_rad)
+        rot = np.array([[c, -s], [s, c]])
+
+        def turned(p) -> np.ndarray:
+            p = np.array(p, dtype=float)
+            p[:2] = about + rot @ (p[:2] - about)
+            return p
+        self.stop()
+        self._held = None
+        self._shoulder_m = turned(self.config.shoulder_m)
+        self._rest_m = turned(self.config.rest_hand_m)
+        self._yaw_rad = math.pi + float(turn_rad)
+        self._orn = self._c.getQuaternionFromEuler([0.0, 0.0, self._yaw_rad])
+        self._arm = DemonstratorArm(self._shoulder_m, yaw_rad=self._yaw_rad)
+        self._posed_key = None
+        self._hand_m = self._rest_m.copy()
+        if self._present:
+            self._c.resetBasePositionAndOrientation(self._body, self._shoulder_m.tolist(),
+                                                    self._orn)
+            self._apply_hand(self._hand_m)
+
+    @property
+    def shoulder_m(self) -> np.ndarray:
+        """Where the demonstrator's shoulder is now (its seat)."""
+        return self._shoulder_m.copy()
+
+    @property
+    def rest_hand_m(self) -> np.ndarray:
+        """Where its hand rests now (its seat)."""
+        return self._rest_m.copy()
+
+    def facing_yaw_rad(self) -> float:
+        """Ground truth (exposed through world.truth.demonstrator_yaw_rad): which way it faces."""
+        return self._yaw_rad
 
     # ---- public ------------------------------------------------------------------------------
     @property
@@ -139,7 +180,7 @@ class Demonstrator:
         self.stop()
         self.timeline = []
         self._held = None
-        self._hand_m = np.array(self.config.rest_hand_m, dtype=float)
+        self._hand_m = self._rest_m.copy()
         self._apply_hand(self._hand_m)
         if self.config.script:
             self.play(self.config.script)
@@ -325,7 +366,7 @@ class Demonstrator:
         if step.action == "pause":
             return [_Segment("pause", step.duration_s or self.config.pause_s)]
         if step.action == "rest":
-            return [self._move(here, self.config.rest_hand_m, step), pause]
+            return [self._move(here, self._rest_m, step), pause]
         if step.action == "reach":
             if step.object:
                 target = w.truth.object_position(step.object) + [0.0, 0.0, APPROACH_M]

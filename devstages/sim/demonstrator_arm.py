@@ -13,8 +13,10 @@ HAND_CENTRE_OFFSET_M = (0.03, -0.08)  # wrist -> hand centre in the hand frame (
 
 
 class DemonstratorArm:
-    def __init__(self, shoulder_m, upper_m: float = 0.28, fore_m: float = 0.25) -> None:
+    def __init__(self, shoulder_m, upper_m: float = 0.28, fore_m: float = 0.25,
+                 yaw_rad: float = math.pi) -> None:
         self.shoulder_m = np.asarray(shoulder_m, dtype=float)
+        self.yaw_rad = float(yaw_rad)  # which way the body faces (pi: -x, across the table)
         # shoulder to elbow, elbow to wrist (URDF)
         self.upper_m, self.fore_m = float(upper_m), float(fore_m)
 
@@ -37,7 +39,9 @@ class DemonstratorArm:
         """Closed form: yaw towards the target, hand held at a fixed pitch (forward-down), the
         wrist placed behind the hand centre, then a planar two-link pitch/elbow (elbow below)."""
         d_world = np.asarray(hand_m, dtype=float) - self.shoulder_m
-        d = np.array([-d_world[0], -d_world[1], d_world[2]])  # into the facing -x frame
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        d = np.array([c * d_world[0] + s * d_world[1], -s * d_world[0] + c * d_world[1],
+                      d_world[2]])  # into the body's facing frame
         yaw = math.atan2(d[1], d[0]) if abs(d[0]) + abs(d[1]) > 1e-9 else 0.0
         r, z = self.planar(hand_m)
         l1, l2 = self.upper_m, self.fore_m

@@ -101,6 +101,12 @@ class Truth:
         d = self._world.demonstrator
         return None if d is None else d.hand_position()
 
+    def demonstrator_yaw_rad(self) -> float | None:
+        """Which way the demonstrator faces (yaw about +z in the world frame; pi: across the
+        table): the true viewpoint its relations are spoken from."""
+        d = self._world.demonstrator
+        return None if d is None else d.facing_yaw_rad()
+
     def touching(self, object_name: str) -> dict[str, float]:
         """Normal force (N) each robot link exerts on the object (for grasp metrics)."""
         w = self._world
