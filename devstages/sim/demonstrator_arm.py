@@ -39,9 +39,12 @@ class DemonstratorArm:
         """Closed form: yaw towards the target, hand held at a fixed pitch (forward-down), the
         wrist placed behind the hand centre, then a planar two-link pitch/elbow (elbow below)."""
         d_world = np.asarray(hand_m, dtype=float) - self.shoulder_m
-        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        d = np.array([c * d_world[0] + s * d_world[1], -s * d_world[0] + c * d_world[1],
-                      d_world[2]])  # into the body's facing frame
+        if self.yaw_rad == math.pi:  # the usual seat, exactly (no rounding of sin(pi))
+            d = np.array([-d_world[0], -d_world[1], d_world[2]])
+        else:
+            c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+            d = np.array([c * d_world[0] + s * d_world[1], -s * d_world[0] + c * d_world[1],
+                          d_world[2]])  # into the body's facing frame
         yaw = math.atan2(d[1], d[0]) if abs(d[0]) + abs(d[1]) > 1e-9 else 0.0
         r, z = self.planar(hand_m)
         l1, l2 = self.upper_m, self.fore_m
