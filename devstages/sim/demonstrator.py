@@ -87,7 +87,8 @@ class Demonstrator:
 
         def turned(p) -> np.ndarray:
             p = np.array(p, dtype=float)
-            p[:2] = about + rot @ (p[:2] - about)
+            if turn_rad != 0.0:  # 0: the configured seat exactly
+                p[:2] = about + rot @ (p[:2] - about)
             return p
         self.stop()
         self._held = None
