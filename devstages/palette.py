@@ -20,9 +20,11 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "magenta": (255, 0, 255),
     "skin": (225, 175, 140),
     "table": (140, 105, 75),
+    "shirt": (51, 77, 115),
     "grey": (120, 120, 120),
 }
 OBJECT_COLOURS: tuple[str, ...] = ("red", "green", "blue", "yellow", "orange", "purple", "cyan",
                                    "white")
 HAND_MARKER_COLOUR = "magenta"
 DEMONSTRATOR_HAND_COLOUR = "skin"
+DEMONSTRATOR_SHIRT_COLOUR = "shirt"  # its torso and long sleeves
