@@ -20,11 +20,11 @@ import numpy as np
 from scipy import ndimage
 from scipy.optimize import linear_sum_assignment
 
-from devstages.imitation.relations import ROBOT, Viewer, across_the_table, describe, \
-    orderings_equal
+from devstages.imitation.relations import ROBOT, Viewer, describe, orderings_equal
 from devstages.imitation.task_description import ABSOLUTE, INITIAL, RELATIONAL
 from devstages.imitation.task_points import FrameCues, TaskPoint, TaskPointDetector
-from devstages.perception.camera import Intrinsics
+from devstages.imitation.viewpoint import ViewpointEstimator, ViewpointParams, colour_mask
+from devstages.perception.camera import Intrinsics, project
 from devstages.perception.multi_tracker import HandTracker, MultiObjectTracker, STATIC, \
     StereoView, TrackerParams
 from devstages.perception.scene_blobs import (NO_EVIDENCE, ColourBlob, ShapeEvidence,
@@ -42,7 +42,7 @@ EYES = ("left", "right")
 class ObserverParams:
     dt_s: float
     margin_m: float = 0.03
-    demonstrator_yaw_deg: float = 180.0
+    viewpoint: ViewpointParams = ViewpointParams()  # the demonstrator's facing, estimated
     confirm_frames: int = 3
     change_m: float = 0.03
     area_drop: float = 0.75
@@ -52,6 +52,8 @@ class ObserverParams:
     still_overlap: float = 0.7  # the hand is still while its skin region overlaps the last one
     #                             this much (intersection over union) in both eyes
     stereo_gap_m: float = 0.02
+    pairing_prior: float = 0.1  # metres of ray gap per metre from the nearest track of the
+    #                             colour, when same-coloured blobs could pair either way
     min_area_px: int = 4
     blur_px: float = 0.8  # Gaussian smoothing before segmentation: steadies blob edges in noise
     on_support: bool = True  # at a task point the objects rest on one horizontal surface: place
@@ -78,14 +80,19 @@ class ObservedFrame:
     message: dict  # for the log: tracks with their state, the hand, the cues
 
 
-def _merge_fragments(blobs: list[ColourBlob], reach_px: int = 3) -> list[ColourBlob]:
-    """Same-coloured components within a few pixels are one object cut by an arm in front."""
+def _merge_fragments(blobs: list[ColourBlob], bridge: np.ndarray,
+                     reach_px: int = 3) -> list[ColourBlob]:
+    """Same-coloured components within a few pixels, both touching the demonstrator (`bridge`:
+    its skin and shirt), are one object cut by an arm in front. Two with only table between
+    them are two objects of one colour."""
     out: list[ColourBlob] = []
     for blob in sorted(blobs, key=lambda b: -b.area_px):
         for k, kept in enumerate(out):
             a, b = kept.bbox_px, blob.bbox_px
             if kept.colour == blob.colour and a[0] - reach_px <= b[2] and \
-                    b[0] - reach_px <= a[2] and a[1] - reach_px <= b[3] and b[1] - reach_px <= a[3]:
+                    b[0] - reach_px <= a[2] and a[1] - reach_px <= b[3] and \
+                    b[1] - reach_px <= a[3] and touches(bridge, kept, reach_px) and \
+                    touches(bridge, blob, reach_px):
                 out[k] = merge_blobs(kept, blob)
                 break
         else:
@@ -102,7 +109,10 @@ class _TrackNotes:
 
 class TaskObserver:
     def __init__(self, params: ObserverParams, palette: dict[str, tuple[int, int, int]],
-                 skin_rgb: tuple[int, int, int], intrinsics: dict[str, Intrinsics]) -> None:
+                 skin_rgb: tuple[int, int, int], intrinsics: dict[str, Intrinsics],
+                 *, shirt_rgb: tuple[int, int, int], table_rgb: tuple[int, int, int]) -> None:
+        """`shirt_rgb`, `table_rgb`: the demonstrator's shirt and the table (the viewpoint is
+        estimated from the torso's outline against the table)."""
         self.p = params
         self.palette = dict(palette)
         self.skin_rgb = skin_rgb
@@ -111,7 +121,7 @@ class TaskObserver:
         self.tracker = MultiObjectTracker(tp)
         self.hand = HandTracker(tp)
         self.detector = TaskPointDetector(params.confirm_frames, params.change_m)
-        self.viewers: tuple[Viewer, ...] = (across_the_table(params.demonstrator_yaw_deg), ROBOT)
+        self.viewpoint = ViewpointEstimator(params.viewpoint, intrinsics, shirt_rgb, table_rgb)
         self.key_points: list[KeyPoint] = []
         self.notes: dict[int, _TrackNotes] = {}
         self._confuser: dict[str, float] = {}
@@ -127,14 +137,16 @@ class TaskObserver:
                 ) -> ObservedFrame:
         frame = self.frames
         self.frames += 1
-        blobs, skins, hand_px = {}, {}, {}
+        blobs, skins, hand_px, smoothed = {}, {}, {}, {}
         for eye in EYES:
-            img = self._smooth(images[eye])
+            img = smoothed[eye] = self._smooth(images[eye])
             if eye not in self._confuser:
                 self._confuser[eye] = skin_confuser_brightness(img, self.skin_rgb)
-            blobs[eye] = _merge_fragments(palette_blobs(img, self.palette,
-                                                        min_area_px=self.p.min_area_px))
             skins[eye] = skin_mask(img, self.skin_rgb, self._confuser[eye])
+            bridge = skins[eye] | colour_mask(img, self.viewpoint.shirt_rgb,
+                                              self.p.viewpoint.shirt_chroma)
+            blobs[eye] = _merge_fragments(palette_blobs(img, self.palette,
+                                                        min_area_px=self.p.min_area_px), bridge)
             if eye not in self._rest_px:
                 self._rest_px[eye] = hand_point_px(skins[eye], None)
             hand_px[eye] = hand_point_px(skins[eye], self._rest_px[eye])
@@ -152,13 +164,14 @@ class TaskObserver:
             if ray is not None and ray.gap_m < 3 * self.p.stereo_gap_m:
                 hand_point = ray.point_m
         self.hand.step(hand_point)
+        self.viewpoint.observe(smoothed, skins, hand_point, hand_still, eye_poses)
         pairs = self.tracker.step(measurements, self.hand,
                                   weigh=self._weigher(pairs_blobs, skins),
                                   view=StereoView(eye_poses["left"][:3, 3],
                                                   eye_poses["right"][:3, 3]))
         self._prune()
         matched = {t.id: pairs_blobs[i] for t, i in pairs}
-        occluded = self._occlusion(matched, skins)
+        occluded = self._occlusion(matched, skins, blobs, eye_poses)
         positions = {t.id: t.position_m for t in self.tracker.tracks}
         cues = FrameCues(frame, all(t.state == STATIC for t in self.tracker.tracks),
                          hand_still, tuple(sorted(occluded)), positions)
@@ -171,6 +184,11 @@ class TaskObserver:
             return image
         out = ndimage.gaussian_filter(image.astype(np.float32), (self.p.blur_px, self.p.blur_px, 0))
         return np.clip(out + 0.5, 0, 255).astype(np.uint8)
+
+    @property
+    def viewers(self) -> tuple[Viewer, ...]:
+        """The demonstrator as the robot believes it faces (estimated so far), and itself."""
+        return (Viewer("demonstrator", self.viewpoint.yaw_rad), ROBOT)
 
     def _triangulate(self, uv_left, uv_right, poses):
         ray = triangulate(uv_left, uv_right, poses["left"], poses["right"], self.intr["left"],
@@ -189,9 +207,17 @@ class TaskObserver:
                 continue
             rays = [[self._triangulate(a.centroid_px, b.centroid_px, poses) for b in right]
                     for a in left]
-            cost = np.array([[r.gap_m if r is not None else 1e3 for r in row] for row in rays])
+            gap = np.array([[r.gap_m if r is not None else 1e3 for r in row] for row in rays])
+            cost = gap
+            tracked = [t.position_m for t in self.tracker.tracks if t.colour == colour]
+            if len(left) > 1 and len(right) > 1 and tracked:
+                # two same-coloured objects on one line of the image pair both ways with
+                # nearly meeting rays; the wrong pairing puts two phantoms where no object was
+                cost = gap + self.p.pairing_prior * np.array(
+                    [[min(min(np.linalg.norm(r.point_m - t) for t in tracked), 0.2)
+                      if r is not None else 0.0 for r in row] for row in rays])
             for i, j in zip(*linear_sum_assignment(cost)):
-                if cost[i, j] <= self.p.stereo_gap_m:
+                if gap[i, j] <= self.p.stereo_gap_m:
                     measurements.append((colour, rays[i][j].point_m))
                     pair_blobs.append({"left": left[i], "right": right[j]})
         return measurements, pair_blobs
@@ -208,8 +234,9 @@ class TaskObserver:
             notes = self.notes.get(track.id)
             if track.state == STATIC and notes is not None and any(
                     pair[e].area_px < self.p.area_drop * notes.ref_area.get(e, 0.0)
+                    or pair[e].area_px * self.p.area_drop > notes.ref_area.get(e, math.inf)
                     for e in EYES):
-                return math.inf
+                return math.inf  # shrunk: partly covered; grown: merged with another object
             if i not in touched:
                 touched[i] = any(touches(skins[e], pair[e], self.p.touch_px) for e in EYES)
             return self.p.touched_variance_scale if touched[i] else 1.0
@@ -222,21 +249,42 @@ class TaskObserver:
                                if not (t.frames_seen < 2 * self.tracker.p.birth_frames
                                        and t.misses > 10)]
 
-    def _occlusion(self, matched: dict[int, dict], skins) -> set[int]:
+    def _behind_its_colour(self, track, blobs, skins, eye_poses) -> bool:
+        """A still object not seen whose place lies, in both eyes, inside a blob of its own
+        colour that no skin touches: it is merged in the image with a same-coloured neighbour
+        (one in front of the other), not covered by the hand."""
+        if track.state != STATIC:
+            return False
+        for eye in EYES:
+            uv = project(track.position_m, eye_poses[eye], self.intr[eye])[0][0]
+            if not np.all(np.isfinite(uv)):
+                return False
+            u, v = int(uv[0]), int(uv[1])
+            inside = [b for b in blobs[eye] if b.colour == track.colour
+                      and b.bbox_px[0] <= u <= b.bbox_px[2] and b.bbox_px[1] <= v <= b.bbox_px[3]
+                      and b.crop[v - b.bbox_px[1], u - b.bbox_px[0]]]
+            if not inside or any(touches(skins[eye], b, self.p.touch_px) for b in inside):
+                return False
+        return True
+
+    def _occlusion(self, matched: dict[int, dict], skins, blobs, eye_poses) -> set[int]:
         occluded = set()
         for track in self.tracker.tracks:
             notes = self.notes.setdefault(track.id, _TrackNotes())
             pair = matched.get(track.id)
             notes.blobs = pair or {}
             if pair is None:
-                occluded.add(track.id)
+                if not self._behind_its_colour(track, blobs, skins, eye_poses):
+                    occluded.add(track.id)
                 continue
             covered = any(touches(skins[e], pair[e], self.p.touch_px) for e in EYES)
             shrunk = any(pair[e].area_px < self.p.area_drop * notes.ref_area.get(e, 0.0)
                          for e in EYES)
+            grown = any(pair[e].area_px * self.p.area_drop > notes.ref_area.get(e, math.inf)
+                        for e in EYES)  # merged with a same-coloured neighbour in the image
             if covered or shrunk:
                 occluded.add(track.id)
-            if track.state == STATIC and not covered:
+            if track.state == STATIC and not covered and not grown:
                 for e in EYES:
                     notes.ref_area[e] = max(0.97 * notes.ref_area.get(e, 0.0), pair[e].area_px)
             elif track.state != STATIC:

@@ -49,6 +49,9 @@ class TrackerParams:
     gate_min_m: float = 0.03  # never gate tighter than this (centroid jitter, partial views)
     gate_max_m: float = 0.35  # nor looser: a far blob of the same colour is another object
     reacquire_max_m: float = 0.6  # a lost track takes back its colour this far from where it was
+    reacquire_static_m: float = 0.12  # ... a track at rest only this far: an object that was
+    #                                   not seen moving has not gone far, and a wider reach lets a
+    #                                   covered one take a same-coloured object carried past it
     birth_frames: int = 3  # an unexplained measurement must persist this long to start a track
     static_window: int = 3  # frames over which "static" and "still" are judged
     static_radius_m: float = 0.012  # an object whose positions stay within this is static
@@ -248,8 +251,11 @@ class MultiObjectTracker:
             free_m = [k for k, i in enumerate(idx) if i not in used]
             if free_t and free_m:
                 sub = cost[np.ix_(free_t, free_m)]
+                reach = np.array([self.p.reacquire_static_m if tracks[r].state == STATIC
+                                  else self.p.reacquire_max_m for r in free_t])
+                sub = np.where(sub <= reach[:, None], sub, 1e6)
                 for r, c in zip(*linear_sum_assignment(sub)):
-                    if sub[r, c] <= self.p.reacquire_max_m:
+                    if sub[r, c] <= reach[r]:
                         pairs.append((tracks[free_t[r]], idx[free_m[c]]))
                         used.add(idx[free_m[c]])
         return pairs, used

@@ -1,6 +1,8 @@
 """The multi-object tracker on synthetic 3-D measurements (no simulator): identities survive
 occlusion, a carried object hidden in the hand follows the hand, motion states are right."""
 
+import math
+
 import numpy as np
 
 from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
@@ -168,3 +170,45 @@ def test_an_object_carried_across_the_line_of_sight_is_not_still():
     path = [np.array([0.50, 0.10 - 0.013 * k, 0.65 + 0.004 * k]) for k in range(20)]
     static = _static_frames(EYES, path)
     assert not static[3:].any()
+
+
+def _carry(start, end, frames: int, lift_m: float = 0.1):
+    """Object positions of a pick-and-place: lifted, carried, set down (min-jerk in between)."""
+    out = []
+    for k in range(frames):
+        s = k / (frames - 1)
+        s = 10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5
+        out.append(start + s * (end - start) + [0.0, 0.0, lift_m * math.sin(math.pi * s)])
+    return out
+
+
+def test_two_same_coloured_objects_swapping_places_behind_the_hand_keep_their_tracks():
+    """B is carried out of the way, A is carried over the place B left (hidden in the hand for
+    part of the way) and set down there, then B is set down where A was: the two objects of one
+    colour have traded places, and each track must follow its own object, not the places."""
+    tracker, hand = _tracker()
+    a, b, aside = (np.array([0.45, 0.00, 0.62]), np.array([0.47, 0.14, 0.62]),
+                   np.array([0.56, 0.26, 0.62]))
+    rest = np.array([0.62, 0.0, 0.72])
+    rng = np.random.default_rng(0)
+    where = {"A": a.copy(), "B": b.copy()}
+    script = [("B", _carry(b, aside, 14)), ("A", _carry(a, b, 14)), ("B", _carry(aside, a, 16))]
+    frames = [(None, None)] * 5
+    for name, path in script:
+        frames += [(name, p) for p in path] + [(None, None)] * 5
+    first = None
+    for k, (moving, point) in enumerate(frames):
+        if moving is not None:
+            where[moving] = point
+        hand.step(where[moving] + [0.0, 0.0, 0.04] if moving else rest)
+        meas = []
+        for name, p in where.items():
+            hidden = moving == name and 5 <= k % 19 < 9  # in the hand for a few frames
+            if not hidden:
+                meas.append(("red", p + rng.normal(0, 0.002, 3)))
+        tracker.step(meas, hand)
+        if first is None:
+            first = dict(zip(("A", "B"), _ids(tracker, [a, b])))
+    assert len(tracker.tracks) == 2
+    assert dict(zip(("A", "B"), _ids(tracker, [where["A"], where["B"]]))) == first
+    assert np.linalg.norm(where["A"] - b) < 1e-9 and np.linalg.norm(where["B"] - a) < 1e-9
