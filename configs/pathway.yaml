@@ -87,16 +87,20 @@ stages:
     max_attempts: 1
   # level 3, imitation (D5.2 section 4.3, Figure 9): watch the demonstrator move the objects
   # around (5 demonstrations x 3 moves, ~225 frames each, the hand passing in front of
-  # objects), track them and the hand with Kalman filters, mark the task points online and
-  # describe each by the objects' relations from both sides of the table (the task_description
-  # product)
+  # objects, and 3 more with two objects painted one colour; the demonstrator seated turned at
+  # random, layouts with a pair near the relation margin), track them and the hand with Kalman
+  # filters, estimate where the demonstrator faces, mark the task points online and describe
+  # each by the objects' relations from both sides of the table (the task_description product)
   - stage: observe_task
-    params: {demonstrations: 5, moves: 3}
+    params: {demonstrations: 5, same_colour_demonstrations: 3, moves: 3}
     gate:
       keyframe_precision: {min: 0.9}
       keyframe_recall: {min: 0.9}
-      relation_accuracy: {min: 0.95}
-      track_id_switches: {max: 0}
+      relation_accuracy: {min: 0.95}     # with the demonstrator's TRUE viewpoint
+      track_id_switches: {max: 0}        # against the truth, two objects of one colour included
+      viewpoint_error_deg: {max: 3.0}    # estimated from the torso; under 3 deg no scored
+      #                                    relation in the 18 cm deep task area can flip
+      objects_sharing_colour: {min: 2}   # the painted demonstrations are really there
     max_attempts: 1                   # a retry would only re-measure
   # the reaching-imitation game (D5.2 sections 2.6 and 3): 20 randomized demonstrations (layouts,
   # speeds, curved paths, goal switches); the robot predicts the goal from its eyes, waits for

@@ -35,7 +35,7 @@ stages:
       grasp_success_rate: {min: 0.75}
       grasp_gain_over_open_loop: {min: 0.0}    # 4 trials: at least not worse than open loop
   - stage: observe_task
-    params: {demonstrations: 1, moves: 2}
+    params: {demonstrations: 1, same_colour_demonstrations: 1, moves: 2}
   # the reaching-imitation game, a few rounds
   - stage: imitate_reach
     params: {rounds: 4}

@@ -46,6 +46,7 @@ EXPERIMENTER = frozenset({
     "demonstrator.random_script", "demonstrator.present", "demonstrator.busy",
     "demonstrator.waiting_for_robot",                        # seats, starts and waits for it
     "demonstrator.can_reach",                                # lays out targets both can reach
+    "demonstrator.seat",                                     # seats it, turned, for a trial
     "demonstrator",                                          # `if world.demonstrator is None`
     "set_joints", "reset", "continue_clock", "close", "open",  # trial set-up, run bookkeeping
     "scene", "table",                                        # the configured scene
@@ -56,6 +57,7 @@ TRUTH = frozenset({
     "truth", "link_poses", "joint_state",                    # joint_state: true, for the log
     "demonstrator.hand_position", "demonstrator.holding",
     "demonstrator.timeline", "demonstrator.link_poses",
+    "demonstrator.shoulder_m", "demonstrator.rest_hand_m",   # where it sits: trial set-up only
 })
 WORLD_NAMES = ("world", "_world")  # a name, or an attribute (ctx.world, self._world)
 TWO_LEVEL = ("demonstrator",)      # members classified by their own member

@@ -4,8 +4,11 @@ A task: objects laid out where the demonstrator can reach them, then `n_moves` m
 object, place it elsewhere, hand back to rest, hold the pose a moment, as a person showing a
 task does). Every move but one changes some ordering of the objects ("A left of B" becomes "B
 left of A"); one move, at a random place in the sequence, changes no ordering, only distances
-(D5.2 Figure 9, third to fourth image). Layouts keep every pair clearly ordered or clearly level
-(away from the relation margin), so a relation is a fact of the task, not a coin toss.
+(D5.2 Figure 9, third to fourth image). Layouts keep every separation out of the band around the
+relation margin that is not scored (`clear_m`), so a relation is a fact of the task, not a coin
+toss, and each initial layout puts some pair close to the margin on purpose (`near_m`, `near_pairs`):
+a left/right separation that a robot judging by eye with a few millimetres of error could get
+wrong.
 """
 
 from __future__ import annotations
@@ -27,7 +30,13 @@ class TaskArea:
     rest_clearance_m: float = 0.12
     min_distance_m: float = 0.09  # between object centres
     margin_m: float = 0.03  # the relation margin (relations.py)
-    clear_m: float = 0.015  # a separation is kept at least this far from the margin
+    clear_m: float = 0.01  # a separation is kept at least this far from the margin
+    near_m: float = 0.025  # ... and in each initial layout `near_pairs` pairs' left-right
+    near_pairs: int = 1  # separations are at most this far from it (0: no such demand)
+    # two objects of one colour are kept this far apart across the robot's view (its y): one
+    # behind the other they would be a single blob in its eyes, which colour cannot split
+    same_colour: tuple[tuple[str, str], ...] = ()
+    apart_m: float = 0.07
 
     def admits(self, xy: np.ndarray) -> bool:
         return (self.x_m[0] <= xy[0] <= self.x_m[1] and self.y_m[0] <= xy[1] <= self.y_m[1]
@@ -35,6 +44,9 @@ class TaskArea:
                 and np.linalg.norm(xy - self.rest_xy_m) >= self.rest_clearance_m)
 
     def clear_layout(self, layout: dict[str, np.ndarray]) -> bool:
+        for a, b in self.same_colour:
+            if a in layout and b in layout and abs(layout[a][1] - layout[b][1]) < self.apart_m:
+                return False
         names = sorted(layout)
         for i, a in enumerate(names):
             for b in names[i + 1:]:
@@ -53,6 +65,12 @@ class TaskArea:
                     if abs(inside - self.margin_m) < self.clear_m:
                         return False
         return True
+
+    def near_count(self, layout: dict[str, np.ndarray]) -> int:
+        """Pairs whose left-right (robot's y) separation lies within `near_m` of the margin."""
+        names = sorted(layout)
+        return sum(abs(abs(layout[a][1] - layout[b][1]) - self.margin_m) < self.near_m
+                   for i, a in enumerate(names) for b in names[i + 1:])
 
 
 @dataclass(frozen=True)
@@ -89,7 +107,7 @@ class _NoMove(Exception):
 
 
 def _draw_task(rng, names, n_moves, area, hold_s, tries) -> PlannedTask:
-    for _ in range(50):
+    for _ in range(200):
         layout = {}
         for n in names:
             for _ in range(200):
@@ -99,7 +117,8 @@ def _draw_task(rng, names, n_moves, area, hold_s, tries) -> PlannedTask:
             else:
                 break
         else:
-            break
+            if area.near_count(layout) >= min(area.near_pairs, len(names) - 1):
+                break
     else:
         raise ValueError("no clear initial layout found in the task area")
     initial = {n: tuple(float(v) for v in xy) for n, xy in layout.items()}

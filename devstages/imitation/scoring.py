@@ -8,6 +8,11 @@ stretches over one arrangement of the objects are one task state. A state must b
 lasted long enough for an online detector to confirm it (`required_frames`); a detection within
 `tolerance` frames of a state's stretch finds it; a second detection of one state, or one far
 from every state, is a false positive. Detections in short, optional states count neither way.
+
+Relations are scored against what the demonstrator truly saw: the robot's relations come from
+its own positions and its own estimate of where the demonstrator faces (`seen_viewers`), the
+true ones from the true positions and the true facing (`true_viewers`), viewer by viewer (by
+name), so a wrong viewpoint costs relation accuracy.
 """
 
 from __future__ import annotations
@@ -60,6 +65,8 @@ class DemoScore:
     kinds_judged: int = 0
     absolute_errors_m: list = field(default_factory=list)
     position_errors_m: list = field(default_factory=list)
+    near_correct: int = 0  # the relations among them whose true separation is near the margin
+    near_judged: int = 0
     id_switches: int = 0
     occluded_frames: int = 0
     states_correct: int = 0
@@ -122,11 +129,15 @@ def identity_map(tracks: dict[int, tuple], positions_m: dict[str, np.ndarray],
 
 
 def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_points: list,
-                        viewers: tuple[Viewer, ...], *, colours: dict[str, str], dt_s: float,
-                        margin_m: float,
+                        seen_viewers: tuple[Viewer, ...], *, true_viewers: tuple[Viewer, ...],
+                        colours: dict[str, str], dt_s: float, margin_m: float,
                         band_m: float, change_m: float, required_frames: int,
-                        tolerance: int) -> tuple[DemoScore, list[TruthState], dict[int, str]]:
-    """Everything but shape; `key_points` are the observer's KeyPoint objects."""
+                        tolerance: int, near_m: float = 0.0
+                        ) -> tuple[DemoScore, list[TruthState], dict[int, str]]:
+    """Everything but shape; `key_points` are the observer's KeyPoint objects. `near_m`: a
+    scored relation whose true separation is within this of the margin is also counted in
+    `near_correct` / `near_judged`."""
+    true_by_name = {v.name: v for v in true_viewers}
     score = DemoScore()
     quiet = true_quiet_frames(truth, dt_s)
     states = true_states(truth, quiet, change_m, required_frames)
@@ -155,9 +166,17 @@ def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_poin
         seen_pos = {names[i]: p for i, p in key.positions_m.items() if i in names}
         for n, p in seen_pos.items():
             score.position_errors_m.append(float(np.linalg.norm(p - true_pos[n])))
-        for viewer in viewers:
+        for viewer in seen_viewers:
+            true_viewer = true_by_name[viewer.name]
             seen_slots = ordering_slots(seen_pos, viewer, margin_m)
-            true_slots = ordering_slots(true_pos, viewer, margin_m, band_m)
+            true_slots = ordering_slots(true_pos, true_viewer, margin_m, band_m)
+            if near_m > band_m:
+                far = ordering_slots(true_pos, true_viewer, margin_m, near_m)
+                near = {k: v for k, v in true_slots.items()
+                        if k[0] != "depth" and v is not None and far[k] is None}
+                ok, judged = slot_agreement(seen_slots, near)
+                score.near_correct += ok
+                score.near_judged += judged
             for depth in (False, True):
                 ok, judged = slot_agreement(seen_slots, {k: v for k, v in true_slots.items()
                                                          if (k[0] == "depth") == depth})
@@ -167,7 +186,7 @@ def score_demonstration(truth: list[TruthFrame], seen: list[SeenFrame], key_poin
                 else:
                     score.relations_correct += ok
                     score.relations_judged += judged
-    _score_steps(score, key_points, states, truth, names, viewers, margin_m)
+    _score_steps(score, key_points, states, truth, names, true_viewers, margin_m)
     return score, states, names
 
 

@@ -19,77 +19,29 @@ demonstration: scores and the description).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import numpy as np
 
 from devstages.control.gaze import solve_eyes, solve_neck
 from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
-from devstages.core.stage import Stage, param
+from devstages.core.stage import Stage
 from devstages.imitation.demo_scripts import TaskArea, random_task
 from devstages.imitation.observer import ObserverParams, TaskObserver
+from devstages.imitation.relations import ROBOT, Viewer
 from devstages.imitation.scoring import SeenFrame, TruthFrame, score_demonstration
 from devstages.imitation.task_description import TaskDescription
 from devstages.perception.multi_tracker import TrackerParams
-from devstages.palette import COLOURS, DEMONSTRATOR_HAND_COLOUR, OBJECT_COLOURS
-from devstages.topic_schema import named
+from devstages.palette import (COLOURS, DEMONSTRATOR_HAND_COLOUR, DEMONSTRATOR_SHIRT_COLOUR,
+                               OBJECT_COLOURS)
+from devstages.stages.observe_task.metrics import (demo_summary, gate_values,
+                                                   loggable_description, loggable_relations,
+                                                   observe_metrics)
+from devstages.stages.observe_task.params import ObserveTaskParams, _check_range
 from devstages.stages.observe_task.topics import TOPICS
 
 # white is left out: grey walls and the specular highlights of every object match it
 WATCHED_COLOURS = tuple(c for c in OBJECT_COLOURS if c != "white")
-
-
-@dataclass(frozen=True)
-class ObserveTaskParams:
-    demonstrations: int = param(5, min=1, max=1000, help="randomized demonstrations watched")
-    moves: int = param(3, min=1, max=8, help="pick-and-place moves per demonstration (one of "
-                                             "them changes no ordering)")
-    objects: tuple[str, ...] = param((), help="scene objects the task uses (empty: every "
-                                              "non-kinematic object)")
-    frame_period_s: float = param(0.0875, min=0.01, max=0.5, unit="s",
-                                  help="time between two stereo frames (0.0875: about D5.2's "
-                                       "234 frames for three moves)")
-    hold_s: float = param(0.8, min=0.0, max=5.0, unit="s",
-                          help="how long the demonstrator holds still after each move")
-    look_at_m: tuple[float, ...] = param((0.52, 0.08, 0.66), unit="m",
-                                         help="where the head points and the eyes verge (the "
-                                              "middle of the demonstrator's task area)")
-    arm_rest_rad: tuple[float, ...] = param((0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
-                                            help="the robot's arm while it watches (out of view)")
-    area_x_m: tuple[float, ...] = param((0.40, 0.58), unit="m",
-                                        help="task area along the robot's x (min, max)")
-    area_y_m: tuple[float, ...] = param((-0.16, 0.32), unit="m",
-                                        help="task area along the robot's y (min, max)")
-    demonstrator_yaw_deg: float = param(180.0, min=-360.0, max=360.0, unit="deg",
-                                        help="which way the demonstrator faces in the robot's "
-                                             "frame (180: across the table)")
-    margin_m: float = param(0.03, min=0.0, max=0.2, unit="m",
-                            help="separation below which two objects are level (no relation)")
-    relation_band_m: float = param(0.01, min=0.0, max=0.1, unit="m",
-                                   help="true separations this close to the margin are not "
-                                        "scored (no eye could judge them)")
-    confirm_frames: int = param(3, min=1, max=100,
-                                help="quiet frames in a row that mark a task point")
-    keyframe_tolerance_frames: int = param(3, min=0, max=30,
-                                           help="a key frame this near a true task state counts")
-    min_state_s: float = param(0.5, min=0.0, max=10.0, unit="s",
-                               help="a true task state held at least this long must be found "
-                                    "(shorter ones may be, uncounted)")
-    head_reads: int = param(120, min=1, max=10000,
-                            help="joint readings of the still head averaged (one per physics "
-                                 "step) before the first demonstration; every frame adds one. "
-                                 "Stereo depth is the vergence angle: one reading's encoder "
-                                 "noise (0.01 rad) alone moves a point 0.6 m away by ~7 cm")
-    max_demo_s: float = param(60.0, min=1.0, max=600.0, unit="s",
-                              help="a demonstration longer than this is cut (a stuck script)")
-
-
-def _check_range(key: str, values, n: int = 2) -> list[tuple[str, str]]:
-    if len(values) != n:
-        return [(key, f"expected {n} values, got {len(values)}: {list(values)}")]
-    if n == 2 and values[0] >= values[1]:
-        return [(key, f"min {values[0]} is not below max {values[1]}")]
-    return []
 
 
 class ObserveTaskStage(Stage):
@@ -101,7 +53,8 @@ class ObserveTaskStage(Stage):
     robot_needs = {"groups": ("head", "eyes"), "cameras": ("left", "right"),
                    "tips": ("left_eye", "right_eye")}
     default_gate = {"keyframe_precision": {"min": 0.9}, "keyframe_recall": {"min": 0.9},
-                    "relation_accuracy": {"min": 0.95}, "track_id_switches": {"max": 0}}
+                    "relation_accuracy": {"min": 0.95}, "track_id_switches": {"max": 0},
+                    "viewpoint_error_deg": {"max": 3.0}, "objects_sharing_colour": {"min": 2}}
     summary = "watch a demonstrated task, track objects and hand, mark task points, describe them"
 
     @classmethod
@@ -109,6 +62,9 @@ class ObserveTaskStage(Stage):
         problems = _check_range("look_at_m", params.look_at_m, 3)
         problems += _check_range("area_x_m", params.area_x_m)
         problems += _check_range("area_y_m", params.area_y_m)
+        if len(params.seat_turn_deg) != 2 or params.seat_turn_deg[0] > params.seat_turn_deg[1]:
+            problems.append(("seat_turn_deg", "expected (min, max) with min <= max, got "
+                             f"{list(params.seat_turn_deg)}"))
         if scene.demonstrator is None:
             problems.append(("demonstrations", "the scene has no demonstrator: add "
                              "`demonstrator: {}` under scene"))
@@ -138,7 +94,11 @@ class ObserveTaskStage(Stage):
                 "keyframe_delay_frames", "step_kind_accuracy", "depth_relation_accuracy",
                 "absolute_position_error_cm",
                 "position_error_cm", "shape_accuracy", "motion_state_accuracy",
-                "hand_error_cm", "relations_judged", "images_rendered")
+                "hand_error_cm", "relations_judged", "images_rendered",
+                "viewpoint_error_deg", "viewpoint_error_max_deg", "viewpoint_frames",
+                "objects_sharing_colour", "same_colour_demonstrations",
+                "same_colour_relation_accuracy", "near_margin_relations",
+                "near_margin_accuracy")
 
     @classmethod
     def metric_help(cls):
@@ -158,6 +118,15 @@ class ObserveTaskStage(Stage):
             "shape_accuracy": "objects whose shape (from shading) is right",
             "motion_state_accuracy": "frames x objects whose static/moving/being-moved state "
                                      "is right (objects not covered)",
+            "viewpoint_error_deg": "mean over demonstrations of |estimated - true| facing of "
+                                   "the demonstrator (the robot is not told where it sits)",
+            "objects_sharing_colour": "the most objects of one colour in a demonstration "
+                                      "(identities tracked through motion and occlusion)",
+            "same_colour_relation_accuracy": "relation_accuracy over the painted "
+                                             "demonstrations alone",
+            "near_margin_relations": "scored relations whose true separation is within "
+                                     "near_margin_m of the margin",
+            "near_margin_accuracy": "of those, the share the robot got right",
         }
 
     def __init__(self, params: ObserveTaskParams, ctx) -> None:
@@ -194,13 +163,28 @@ class ObserveTaskStage(Stage):
             self._head.add({g: world.read_joints(g) for g in (NECK, EYES)})
         self._ready = True
 
-    def _setup_trial(self, world, rng) -> object:
-        """Lay the objects out and start the demonstrator's script."""
+    def _setup_trial(self, world, rng, paint: bool) -> dict[str, str]:
+        """Seat the demonstrator (turned at random), paint two objects one colour if asked, lay
+        the objects out and start the demonstrator's script. Returns each object's colour."""
         p = self.params
         names = self._names(world)
+        exp = world.experimenter
+        turn = math.radians(float(rng.uniform(*p.seat_turn_deg)))
+        world.demonstrator.seat(turn, (float(np.mean(p.area_x_m)), float(np.mean(p.area_y_m))))
+        colours = {n: exp.object_spec(n).colour for n in names}
+        same: tuple[tuple[str, str], ...] = ()
+        if paint:
+            a, b = (names[int(i)] for i in rng.choice(len(names), 2, replace=False))
+            exp.recolour(b, colours[a])
+            colours[b] = colours[a]
+            same = ((a, b),)
         area = TaskArea(x_m=tuple(p.area_x_m), y_m=tuple(p.area_y_m), margin_m=p.margin_m,
-                        shoulder_xy_m=tuple(world.scene.demonstrator.shoulder_m[:2]),
-                        rest_xy_m=tuple(world.scene.demonstrator.rest_hand_m[:2]))
+                        clear_m=p.relation_band_m, near_m=p.near_margin_m,
+                        near_pairs=int(p.near_margin_m > p.relation_band_m and
+                                       (len(names) > 2 or not paint)),  # one pair: kept apart
+                        same_colour=same,
+                        shoulder_xy_m=tuple(world.demonstrator.shoulder_m[:2]),
+                        rest_xy_m=tuple(world.demonstrator.rest_hand_m[:2]))
         plan = random_task(rng, names, n_moves=p.moves, area=area, hold_s=p.hold_s)
         world.demonstrator.reset()
         world.demonstrator.stop()
@@ -209,48 +193,74 @@ class ObserveTaskStage(Stage):
                                      yaw_rad=float(rng.uniform(0, np.pi / 2)))
         world.step(int(round(0.2 / world.dt_s)))
         world.demonstrator.play(plan.steps)
-        return plan
+        return colours
 
     # ---- one attempt --------------------------------------------------------------------------
     def run(self, ctx, attempt: int) -> dict[str, float]:
-        p, world, rng = self.params, ctx.world, ctx.rng
+        p, world = self.params, ctx.world
         if not self._ready:
             self._prepare(ctx)
         steps = max(1, int(round(p.frame_period_s / world.dt_s)))
         dt = steps * world.dt_s
-        palette = {c: COLOURS[c] for c in WATCHED_COLOURS}
-        intr = {e: world.camera_intrinsics(e) for e in ("left", "right")}
-        tracker = TrackerParams(dt_s=dt)
         obs_params = ObserverParams(dt_s=dt, margin_m=p.margin_m,
-                                    demonstrator_yaw_deg=p.demonstrator_yaw_deg,
-                                    confirm_frames=p.confirm_frames, tracker=tracker)
-        required = int(np.ceil(p.min_state_s / dt - 1e-9))
+                                    confirm_frames=p.confirm_frames,
+                                    tracker=TrackerParams(dt_s=dt))
+        total = p.demonstrations + p.same_colour_demonstrations
         scores, descriptions, strips, images = [], [], [], 0
-        for demo in range(p.demonstrations):
-            self._setup_trial(world, rng)
-            observer = TaskObserver(obs_params, palette, COLOURS[DEMONSTRATOR_HAND_COLOUR], intr)
-            truth, seen, key_images, frames = self._watch(ctx, observer, steps, demo)
-            images += frames
-            score, states, names = score_demonstration(
-                truth, seen, observer.key_points, observer.viewers, dt_s=dt,
-                colours={n: world.experimenter.object_spec(n).colour for n in self._names(world)},
-                margin_m=p.margin_m,
-                band_m=p.relation_band_m, change_m=obs_params.change_m, required_frames=required,
-                tolerance=p.keyframe_tolerance_frames)
-            shapes = self._score_shapes(world, observer, names)
-            description = observer.description()
-            descriptions.append(description)
-            scores.append((score, shapes))
-            strips.append((key_images, description, states, seen, truth, score))
-            ctx.log("demonstration", {"demonstration": demo, "attempt": attempt,
-                                      "frames": len(truth), **_demo_summary(score, shapes),
-                                      "description": _loggable_description(description)})
-            ctx.progress(demo + 1, p.demonstrations, **_gate_values(scores))
+        try:
+            for demo in range(total):
+                result = self._demonstration(ctx, obs_params, steps, demo, attempt,
+                                             paint=demo >= p.demonstrations)
+                score, description, strip, frames = result
+                images += frames
+                scores.append(score)
+                if demo < p.demonstrations:
+                    descriptions.append(description)
+                strips.append(strip)
+                ctx.progress(demo + 1, total, **gate_values(scores))
+        finally:
+            world.demonstrator.seat(0.0)
+            for n in self._names(world):
+                world.experimenter.restore_colour(n)
         ctx.provide("task_description", TaskDescription(descriptions))
         from devstages.stages.observe_task.plots import plot_strip
         plot_strip(ctx.plots_dir / f"{ctx.label}_task_points.png", *strips[0], dt_s=dt,
-                   title=f"{ctx.label}: demonstration 0 of {p.demonstrations}")
-        return _metrics(scores, p.demonstrations, images)
+                   title=f"{ctx.label}: demonstration 0 of {total}")
+        return observe_metrics(scores, images)
+
+    def _demonstration(self, ctx, obs_params: ObserverParams, steps: int, demo: int,
+                       attempt: int, paint: bool):
+        """One demonstration watched and scored: (score, description, plot strip, frames)."""
+        p, world = self.params, ctx.world
+        dt = steps * world.dt_s
+        colours = self._setup_trial(world, ctx.rng, paint)
+        palette = {c: COLOURS[c] for c in WATCHED_COLOURS}
+        intr = {e: world.camera_intrinsics(e) for e in ("left", "right")}
+        observer = TaskObserver(obs_params, palette, COLOURS[DEMONSTRATOR_HAND_COLOUR], intr,
+                                shirt_rgb=COLOURS[DEMONSTRATOR_SHIRT_COLOUR],
+                                table_rgb=COLOURS["table"])
+        truth, seen, key_images, frames = self._watch(ctx, observer, steps, demo)
+        true_yaw = self._measure_viewpoint(world)
+        score, states, names = score_demonstration(
+            truth, seen, observer.key_points, observer.viewers,
+            true_viewers=(Viewer("demonstrator", true_yaw), ROBOT), dt_s=dt, colours=colours,
+            margin_m=p.margin_m, band_m=p.relation_band_m, change_m=obs_params.change_m,
+            required_frames=int(np.ceil(p.min_state_s / dt - 1e-9)),
+            tolerance=p.keyframe_tolerance_frames, near_m=p.near_margin_m)
+        shapes = self._score_shapes(world, observer, names)
+        error_deg = abs(math.degrees(math.remainder(observer.viewpoint.yaw_rad - true_yaw,
+                                                    2 * math.pi)))
+        sharing = max(list(colours.values()).count(c) for c in set(colours.values()))
+        extra = {"viewpoint_error_deg": error_deg, "viewpoint_frames": observer.viewpoint.frames,
+                 "objects_sharing_colour": sharing, "painted": paint}
+        description = observer.description()
+        ctx.log("demonstration", {"demonstration": demo, "attempt": attempt,
+                                  "frames": len(truth), **demo_summary(score, shapes),
+                                  "viewpoint_true_deg": math.degrees(true_yaw),
+                                  "viewpoint_seen_deg": math.degrees(observer.viewpoint.yaw_rad),
+                                  **extra, "description": loggable_description(description)})
+        strip = (key_images, description, states, seen, truth, score)
+        return (score, shapes, extra), description, strip, frames
 
     def _watch(self, ctx, observer: TaskObserver, steps: int, demo: int):
         """Frame by frame until the script is done: render, look, record the truth, step."""
@@ -277,7 +287,7 @@ class ObserveTaskStage(Stage):
                 ctx.log("task_point", {"demonstration": demo, "index": k.point.index,
                                        "frame": k.point.frame, "step": k.step,
                                        "moved": list(k.point.moved),
-                                       "relations": _loggable_relations(k.relations)})
+                                       "relations": loggable_relations(k.relations)})
             world.step(steps)
         return truth, seen, key_images, len(truth)
 
@@ -292,6 +302,10 @@ class ObserveTaskStage(Stage):
             cache["occlusion"] = {n: v for n, v in truth.demonstrator_occlusion().items()
                                   if n in positions}
         return TruthFrame(positions, hand, dict(cache["occlusion"]), world.demonstrator.holding)
+
+    def _measure_viewpoint(self, world) -> float:
+        """Which way the demonstrator truly faced (scoring only)."""
+        return float(world.truth.demonstrator_yaw_rad())
 
     def _score_shapes(self, world, observer: TaskObserver, names: dict[int, str]) -> list[bool]:
         return [observer.shape_of(i) == world.experimenter.object_spec(n).shape
@@ -313,86 +327,3 @@ class _StillHead:
 
     def mean(self) -> dict[str, np.ndarray]:
         return {g: s / max(self.reads, 1) for g, s in self.sums.items()}
-
-
-def _ratio(a: float, b: float) -> float:
-    return float(a / b) if b else float("nan")
-
-
-def _demo_summary(score, shapes) -> dict:
-    return {"keyframe_precision": _ratio(score.true_positives,
-                                         score.true_positives + score.false_positives),
-            "keyframe_recall": _ratio(score.true_positives, score.required_states),
-            "relation_accuracy": _ratio(score.relations_correct, score.relations_judged),
-            "track_id_switches": score.id_switches, "occluded_frames": score.occluded_frames,
-            "shape_accuracy": _ratio(sum(shapes), len(shapes))}
-
-
-def _gate_values(scores) -> dict[str, float]:
-    m = _metrics(scores, len(scores), 0)
-    return {k: m[k] for k in ("keyframe_precision", "keyframe_recall", "relation_accuracy")}
-
-
-def _metrics(scores, demonstrations: int, images: int) -> dict[str, float]:
-    s = [x for x, _ in scores]
-    shapes = [ok for _, sh in scores for ok in sh]
-    tp = sum(x.true_positives for x in s)
-    fp = sum(x.false_positives for x in s)
-
-    def mean_cm(attr: str) -> float:
-        values = [v for x in s for v in getattr(x, attr)]
-        return 100.0 * float(np.mean(values)) if values else float("nan")
-
-    delays = [d for x in s for d in x.delays]
-    frames = images
-    return {
-        "keyframe_precision": _ratio(tp, tp + fp),
-        "keyframe_recall": _ratio(tp, sum(x.required_states for x in s)),
-        "relation_accuracy": _ratio(sum(x.relations_correct for x in s),
-                                    sum(x.relations_judged for x in s)),
-        "track_id_switches": float(sum(x.id_switches for x in s)),
-        "occluded_frames": float(sum(x.occluded_frames for x in s)),
-        "demonstrations": float(demonstrations),
-        "frames": float(frames),
-        "frames_per_demonstration": float(frames / max(demonstrations, 1)),
-        "task_points_true": float(sum(x.required_states for x in s)),
-        "task_points_detected": float(tp + fp),
-        "keyframe_delay_frames": float(np.median(delays)) if delays else float("nan"),
-        "step_kind_accuracy": _ratio(sum(x.kinds_correct for x in s),
-                                     sum(x.kinds_judged for x in s)),
-        "depth_relation_accuracy": _ratio(sum(x.depth_correct for x in s),
-                                          sum(x.depth_judged for x in s)),
-        "absolute_position_error_cm": mean_cm("absolute_errors_m"),
-        "position_error_cm": mean_cm("position_errors_m"),
-        "shape_accuracy": _ratio(sum(shapes), len(shapes)),
-        "motion_state_accuracy": _ratio(sum(x.states_correct for x in s),
-                                        sum(x.states_judged for x in s)),
-        "hand_error_cm": mean_cm("hand_errors_m"),
-        "relations_judged": float(sum(x.relations_judged for x in s)),
-        "images_rendered": float(2 * frames),
-    }
-
-
-def _loggable_relations(relations: dict) -> list[dict]:
-    """Relations as objects for the log ([{name: viewer, relations: [{subject, relation,
-    objects}]}]): Foxglove's schema parser cannot describe the product's lists of lists, and
-    viewer names are data, not fields."""
-    out = []
-    for viewer, items in relations.items():
-        rows = []
-        for subject, relation, *rest in items:
-            objects = [o for r in rest for o in (r if isinstance(r, (list, tuple)) else [r])]
-            rows.append({"subject": subject, "relation": relation, "objects": objects})
-        out.append({"name": viewer, "relations": rows})
-    return out
-
-
-def _loggable_description(description: dict) -> dict:
-    """The product's description with its name-keyed objects as lists of {name, ...}."""
-    points = [{**point, "relations": _loggable_relations(point["relations"]),
-               "positions_m": named(point.get("positions_m", {}), "position_m"),
-               "absolute_m": [{"name": obj, "viewers": named(where, "xy_m")}
-                              for obj, where in point.get("absolute_m", {}).items()]}
-              for point in description.get("task_points", [])]
-    return {**description, "viewers": named(description.get("viewers", {}), "yaw_rad"),
-            "task_points": points}

@@ -1,5 +1,6 @@
 """What observe_task logs: the tracker every frame, each key point it found, and each
-demonstration's scores with the task description it made of it."""
+demonstration's scores (with the demonstrator's true and estimated facing, and whether two
+objects were painted one colour) with the task description it made of it."""
 
 from __future__ import annotations
 
@@ -21,6 +22,9 @@ TOPICS = {
         "keyframe_precision?": "number", "keyframe_recall?": "number",
         "relation_accuracy?": "number", "track_id_switches": "integer",
         "occluded_frames": "integer", "shape_accuracy?": "number",
+        "painted": "boolean", "objects_sharing_colour": "integer",
+        "viewpoint_true_deg": "number", "viewpoint_seen_deg": "number",
+        "viewpoint_error_deg": "number", "viewpoint_frames": "integer",
         "description": {
             "viewers": [{"name": "string", "yaw_rad": "number"}], "margin_m": "number",
             "frames": "integer",

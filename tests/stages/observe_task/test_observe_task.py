@@ -9,6 +9,7 @@ import pytest
 
 from devstages.testing import run_single_stage
 from devstages.imitation.observer import ObserverParams, TaskObserver
+from devstages.imitation.relations import ROBOT, Viewer
 from devstages.imitation.scoring import score_demonstration
 from devstages.perception.multi_tracker import TrackerParams
 from devstages.sim.scene_config import (COLOURS, DemonstratorConfig, ObjectConfig, SceneConfig)
@@ -55,10 +56,12 @@ def watched():
         dt = steps * world.dt_s
         observer = TaskObserver(ObserverParams(dt_s=dt, tracker=TrackerParams(dt_s=dt)),
                                 {c: COLOURS[c] for c in WATCHED_COLOURS}, COLOURS["skin"],
-                                {e: world.camera_intrinsics(e) for e in ("left", "right")})
+                                {e: world.camera_intrinsics(e) for e in ("left", "right")},
+                                shirt_rgb=COLOURS["shirt"], table_rgb=COLOURS["table"])
         truth, seen, _, _ = stage._watch(ctx, observer, steps, 0)
         score, _, names = score_demonstration(
             truth, seen, observer.key_points, observer.viewers, dt_s=dt, margin_m=0.03,
+            true_viewers=(Viewer("demonstrator", world.truth.demonstrator_yaw_rad()), ROBOT),
             colours={o.name: o.colour for o in OBJECTS},
             band_m=0.01, change_m=0.03, required_frames=6, tolerance=3)
         yield observer.description(), score, names
@@ -106,6 +109,7 @@ def test_the_gate_fails_when_task_points_are_missed(tmp_path):
                         for o in scene["objects"]]
     # a detector that wants 30 quiet frames in a row never sees a hold that long
     result = run_single_stage("observe_task", {"demonstrations": 1, "moves": 1,
+                                               "same_colour_demonstrations": 0,
                                                "confirm_frames": 30},
                               scene=scene, seed=3, out_dir=tmp_path)
     assert not result.passed
@@ -130,3 +134,22 @@ def test_the_still_head_is_read_through_the_encoder_noise():
             true_q = truth[group]
             # 120 readings: std 0.0009 rad, against 0.01 for one
             assert np.abs(stage._head.mean()[group] - true_q).max() < 0.003, group
+
+
+def test_two_objects_painted_one_colour_keep_their_identities(tmp_path):
+    """The experimenter paints both objects one colour; the demonstrator, seated turned, moves
+    them (the hand passing in front): no identity switch against the truth, the relations
+    scored with the true viewpoint still hold, and the viewpoint was estimated, not given."""
+    scene = {"objects": [{k: (list(v) if isinstance(v, tuple) else v)
+                          for k, v in o.__dict__.items()} for o in OBJECTS],
+             "demonstrator": {"shoulder_m": [0.80, 0.0, 0.85], "rest_hand_m": [0.62, 0.0, 0.72]}}
+    result = run_single_stage("observe_task", {"demonstrations": 1,
+                                               "same_colour_demonstrations": 1, "moves": 2,
+                                               "seat_turn_deg": [-25.0, -15.0]},
+                              scene=scene, seed=4, out_dir=tmp_path)
+    m = result.metrics
+    assert m["objects_sharing_colour"] == 2 and m["same_colour_demonstrations"] == 1
+    assert m["track_id_switches"] == 0
+    assert m["same_colour_relation_accuracy"] >= 0.95
+    assert m["viewpoint_error_deg"] < 3.0
+    assert m["keyframe_recall"] >= 0.9
