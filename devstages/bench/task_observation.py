@@ -43,7 +43,8 @@ def figures() -> dict[str, float]:
         dt = steps * world.dt_s
         observer = TaskObserver(ObserverParams(dt_s=dt, tracker=TrackerParams(dt_s=dt)),
                                 {c: COLOURS[c] for c in WATCHED_COLOURS}, COLOURS["skin"],
-                                {e: world.camera_intrinsics(e) for e in ("left", "right")})
+                                {e: world.camera_intrinsics(e) for e in ("left", "right")},
+                                shirt_rgb=COLOURS["shirt"], table_rgb=COLOURS["table"])
         spent = {"render": 0.0, "perception": 0.0, "truth": 0.0, "physics": 0.0}
         cache: dict = {}
         frames = 0
