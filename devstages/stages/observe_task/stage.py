@@ -1,13 +1,15 @@
 """Stage `observe_task`: watch a demonstrated table task and describe it (D5.2 section 4.3,
 Figure 9).
 
-Each demonstration: the experimenter lays the objects out in the demonstrator's reach, the
-demonstrator moves them (a few pick-and-place moves, one of which changes no ordering, only
+Each demonstration: the experimenter seats the demonstrator (turned about the task area by a
+random angle the robot is not told), lays the objects out in its reach (for the extra
+same-colour demonstrations, two of them painted one colour), the demonstrator moves them (a few pick-and-place moves, one of which changes no ordering, only
 distances), and the robot, head still and eyes verged on the demonstrator's side of the table
 (the whole task area, hand at rest included, is in both eyes' view), watches online: multi-object
 Kalman tracking of every palette-coloured object and of the skin-coloured hand, static / moving
-/ being-moved states, task points, and at each task point the objects (colour, shape) and their
-relations from the demonstrator's side and its own. Ground truth (the script's objects, hand,
+/ being-moved states, the demonstrator's facing (imitation/viewpoint.py), task points, and at
+each task point the objects (colour, shape) and their relations from the demonstrator's side
+(as estimated) and its own. Ground truth (the script's objects, hand,
 what covers what) is recorded next to what the robot believed, in `_measure*` functions only,
 and scored at the end.
 
