@@ -199,7 +199,7 @@ class TaskObserver:
 
     def _stereo(self, blobs, poses):
         """Pairs of same-coloured blobs whose rays nearly meet, as 3-D measurements."""
-        measurements, pair_blobs = [], []
+        measurements, pair_blobs, ambiguous = [], [], []
         for colour in self.palette:
             left = [b for b in blobs["left"] if b.colour == colour]
             right = [b for b in blobs["right"] if b.colour == colour]
@@ -207,20 +207,37 @@ class TaskObserver:
                 continue
             rays = [[self._triangulate(a.centroid_px, b.centroid_px, poses) for b in right]
                     for a in left]
-            gap = np.array([[r.gap_m if r is not None else 1e3 for r in row] for row in rays])
-            cost = gap
+            if len(left) > 1 and len(right) > 1:
+                ambiguous.append((colour, left, right, rays))
+                continue
+            self._pair(colour, left, right, rays, None, measurements, pair_blobs)
+        heights = [m[1][2] for m in measurements] or [t.position_m[2]
+                                                      for t in self.tracker.tracks]
+        height = float(np.median(heights)) if heights else None
+        for colour, left, right, rays in ambiguous:
+            # two same-coloured objects on one line of the image pair both ways with nearly
+            # meeting rays; the wrong pairing puts two phantoms where no object was: prefer
+            # points near the colour's tracks, or (none yet) at the other objects' height
             tracked = [t.position_m for t in self.tracker.tracks if t.colour == colour]
-            if len(left) > 1 and len(right) > 1 and tracked:
-                # two same-coloured objects on one line of the image pair both ways with
-                # nearly meeting rays; the wrong pairing puts two phantoms where no object was
-                cost = gap + self.p.pairing_prior * np.array(
-                    [[min(min(np.linalg.norm(r.point_m - t) for t in tracked), 0.2)
-                      if r is not None else 0.0 for r in row] for row in rays])
-            for i, j in zip(*linear_sum_assignment(cost)):
-                if gap[i, j] <= self.p.stereo_gap_m:
-                    measurements.append((colour, rays[i][j].point_m))
-                    pair_blobs.append({"left": left[i], "right": right[j]})
+            if tracked:
+                def off(point): return min(min(np.linalg.norm(point - t) for t in tracked), 0.2)
+            elif height is not None:
+                def off(point): return min(abs(point[2] - height), 0.2)
+            else:
+                def off(point): return 0.0
+            prior = np.array([[off(r.point_m) if r is not None else 0.0 for r in row]
+                              for row in rays])
+            self._pair(colour, left, right, rays, prior, measurements, pair_blobs)
         return measurements, pair_blobs
+
+    def _pair(self, colour, left, right, rays, prior, measurements, pair_blobs) -> None:
+        """Least total ray gap (plus `pairing_prior` x `prior` m) pairing, gap-gated."""
+        gap = np.array([[r.gap_m if r is not None else 1e3 for r in row] for row in rays])
+        cost = gap if prior is None else gap + self.p.pairing_prior * prior
+        for i, j in zip(*linear_sum_assignment(cost)):
+            if gap[i, j] <= self.p.stereo_gap_m:
+                measurements.append((colour, rays[i][j].point_m))
+                pair_blobs.append({"left": left[i], "right": right[j]})
 
     def _weigher(self, pair_blobs: list[dict], skins):
         """How much each measurement is worth to a track. A still object's blob that shrank is

@@ -173,13 +173,14 @@ class ObserveTaskStage(Stage):
         exp = world.experimenter
         turn = math.radians(float(rng.uniform(*p.seat_turn_deg)))
         world.demonstrator.seat(turn, (float(np.mean(p.area_x_m)), float(np.mean(p.area_y_m))))
-        colours = {n: exp.object_spec(n).colour for n in names}
+        for n in names:
+            exp.restore_colour(n)  # the last demonstration's paint comes off
         same: tuple[tuple[str, str], ...] = ()
         if paint:
             a, b = (names[int(i)] for i in rng.choice(len(names), 2, replace=False))
-            exp.recolour(b, colours[a])
-            colours[b] = colours[a]
+            exp.recolour(b, exp.painted_colour(a))
             same = ((a, b),)
+        colours = {n: exp.painted_colour(n) for n in names}  # what the eyes will see
         area = TaskArea(x_m=tuple(p.area_x_m), y_m=tuple(p.area_y_m), margin_m=p.margin_m,
                         clear_m=p.relation_band_m, near_m=p.near_margin_m,
                         near_pairs=int(p.near_margin_m > p.relation_band_m and
