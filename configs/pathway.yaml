@@ -98,8 +98,8 @@ stages:
       keyframe_recall: {min: 0.9}
       relation_accuracy: {min: 0.95}     # with the demonstrator's TRUE viewpoint
       track_id_switches: {max: 0}        # against the truth, two objects of one colour included
-      viewpoint_error_deg: {max: 3.0}    # estimated from the torso; under 3 deg no scored
-      #                                    relation in the 18 cm deep task area can flip
+      viewpoint_error_deg: {max: 3.0}    # estimated from the torso; 3 deg shifts a pair 19 cm
+      #                                    apart in depth by the 1 cm unscored band
       objects_sharing_colour: {min: 2}   # the painted demonstrations are really there
     max_attempts: 1                   # a retry would only re-measure
   # the reaching-imitation game (D5.2 sections 2.6 and 3): 20 randomized demonstrations (layouts,
