@@ -18,21 +18,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import ndimage
-from scipy.optimize import linear_sum_assignment
 
+from devstages.imitation.blob_pairing import (behind_its_colour, merge_fragments,
+                                              stereo_measurements)
 from devstages.imitation.relations import ROBOT, Viewer, describe, orderings_equal
 from devstages.imitation.task_description import ABSOLUTE, INITIAL, RELATIONAL
 from devstages.imitation.task_points import FrameCues, TaskPoint, TaskPointDetector
 from devstages.imitation.viewpoint import ViewpointEstimator, ViewpointParams, colour_mask
-from devstages.perception.camera import Intrinsics, project
+from devstages.perception.camera import Intrinsics
 from devstages.perception.multi_tracker import HandTracker, MultiObjectTracker, STATIC, \
     StereoView, TrackerParams
 from devstages.perception.scene_blobs import (NO_EVIDENCE, ColourBlob, ShapeEvidence,
                                               classify_shape, hand_point_px, mask_overlap,
-                                              merge_blobs,
-                                              palette_blobs,
-                                              shape_evidence, skin_confuser_brightness,
-                                              skin_mask, touches)
+                                              palette_blobs, shape_evidence,
+                                              skin_confuser_brightness, skin_mask, touches)
 from devstages.perception.stereo import triangulate
 
 EYES = ("left", "right")
@@ -80,26 +79,6 @@ class ObservedFrame:
     message: dict  # for the log: tracks with their state, the hand, the cues
 
 
-def _merge_fragments(blobs: list[ColourBlob], bridge: np.ndarray,
-                     reach_px: int = 3) -> list[ColourBlob]:
-    """Same-coloured components within a few pixels, both touching the demonstrator (`bridge`:
-    its skin and shirt), are one object cut by an arm in front. Two with only table between
-    them are two objects of one colour."""
-    out: list[ColourBlob] = []
-    for blob in sorted(blobs, key=lambda b: -b.area_px):
-        for k, kept in enumerate(out):
-            a, b = kept.bbox_px, blob.bbox_px
-            if kept.colour == blob.colour and a[0] - reach_px <= b[2] and \
-                    b[0] - reach_px <= a[2] and a[1] - reach_px <= b[3] and \
-                    b[1] - reach_px <= a[3] and touches(bridge, kept, reach_px) and \
-                    touches(bridge, blob, reach_px):
-                out[k] = merge_blobs(kept, blob)
-                break
-        else:
-            out.append(blob)
-    return out
-
-
 @dataclass
 class _TrackNotes:
     ref_area: dict[str, float] = field(default_factory=dict)
@@ -145,7 +124,7 @@ class TaskObserver:
             skins[eye] = skin_mask(img, self.skin_rgb, self._confuser[eye])
             bridge = skins[eye] | colour_mask(img, self.viewpoint.shirt_rgb,
                                               self.p.viewpoint.shirt_chroma)
-            blobs[eye] = _merge_fragments(palette_blobs(img, self.palette,
+            blobs[eye] = merge_fragments(palette_blobs(img, self.palette,
                                                         min_area_px=self.p.min_area_px), bridge)
             if eye not in self._rest_px:
                 self._rest_px[eye] = hand_point_px(skins[eye], None)
@@ -199,45 +178,10 @@ class TaskObserver:
 
     def _stereo(self, blobs, poses):
         """Pairs of same-coloured blobs whose rays nearly meet, as 3-D measurements."""
-        measurements, pair_blobs, ambiguous = [], [], []
-        for colour in self.palette:
-            left = [b for b in blobs["left"] if b.colour == colour]
-            right = [b for b in blobs["right"] if b.colour == colour]
-            if not left or not right:
-                continue
-            rays = [[self._triangulate(a.centroid_px, b.centroid_px, poses) for b in right]
-                    for a in left]
-            if len(left) > 1 and len(right) > 1:
-                ambiguous.append((colour, left, right, rays))
-                continue
-            self._pair(colour, left, right, rays, None, measurements, pair_blobs)
-        heights = [m[1][2] for m in measurements] or [t.position_m[2]
-                                                      for t in self.tracker.tracks]
-        height = float(np.median(heights)) if heights else None
-        for colour, left, right, rays in ambiguous:
-            # two same-coloured objects on one line of the image pair both ways with nearly
-            # meeting rays; the wrong pairing puts two phantoms where no object was: prefer
-            # points near the colour's tracks, or (none yet) at the other objects' height
-            tracked = [t.position_m for t in self.tracker.tracks if t.colour == colour]
-            if tracked:
-                def off(point): return min(min(np.linalg.norm(point - t) for t in tracked), 0.2)
-            elif height is not None:
-                def off(point): return min(abs(point[2] - height), 0.2)
-            else:
-                def off(point): return 0.0
-            prior = np.array([[off(r.point_m) if r is not None else 0.0 for r in row]
-                              for row in rays])
-            self._pair(colour, left, right, rays, prior, measurements, pair_blobs)
-        return measurements, pair_blobs
-
-    def _pair(self, colour, left, right, rays, prior, measurements, pair_blobs) -> None:
-        """Least total ray gap (plus `pairing_prior` x `prior` m) pairing, gap-gated."""
-        gap = np.array([[r.gap_m if r is not None else 1e3 for r in row] for row in rays])
-        cost = gap if prior is None else gap + self.p.pairing_prior * prior
-        for i, j in zip(*linear_sum_assignment(cost)):
-            if gap[i, j] <= self.p.stereo_gap_m:
-                measurements.append((colour, rays[i][j].point_m))
-                pair_blobs.append({"left": left[i], "right": right[j]})
+        return stereo_measurements(blobs, self.palette,
+                                   lambda l, r: self._triangulate(l, r, poses),
+                                   self.tracker.tracks, self.p.pairing_prior,
+                                   self.p.stereo_gap_m)
 
     def _weigher(self, pair_blobs: list[dict], skins):
         """How much each measurement is worth to a track. A still object's blob that shrank is
@@ -266,24 +210,6 @@ class TaskObserver:
                                if not (t.frames_seen < 2 * self.tracker.p.birth_frames
                                        and t.misses > 10)]
 
-    def _behind_its_colour(self, track, blobs, skins, eye_poses) -> bool:
-        """A still object not seen whose place lies, in both eyes, inside a blob of its own
-        colour that no skin touches: it is merged in the image with a same-coloured neighbour
-        (one in front of the other), not covered by the hand."""
-        if track.state != STATIC:
-            return False
-        for eye in EYES:
-            uv = project(track.position_m, eye_poses[eye], self.intr[eye])[0][0]
-            if not np.all(np.isfinite(uv)):
-                return False
-            u, v = int(uv[0]), int(uv[1])
-            inside = [b for b in blobs[eye] if b.colour == track.colour
-                      and b.bbox_px[0] <= u <= b.bbox_px[2] and b.bbox_px[1] <= v <= b.bbox_px[3]
-                      and b.crop[v - b.bbox_px[1], u - b.bbox_px[0]]]
-            if not inside or any(touches(skins[eye], b, self.p.touch_px) for b in inside):
-                return False
-        return True
-
     def _occlusion(self, matched: dict[int, dict], skins, blobs, eye_poses) -> set[int]:
         occluded = set()
         for track in self.tracker.tracks:
@@ -291,7 +217,8 @@ class TaskObserver:
             pair = matched.get(track.id)
             notes.blobs = pair or {}
             if pair is None:
-                if not self._behind_its_colour(track, blobs, skins, eye_poses):
+                if not behind_its_colour(track, blobs, skins, eye_poses, self.intr,
+                                         self.p.touch_px):
                     occluded.add(track.id)
                 continue
             covered = any(touches(skins[e], pair[e], self.p.touch_px) for e in EYES)
