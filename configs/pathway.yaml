@@ -67,8 +67,11 @@ stages:
       detection_recall: {min: 0.9}
       detection_precision: {min: 0.9}
       localization_error_cm: {max: 2.0}
-      reachable_accuracy: {min: 0.9}  # in/out of the babbled region as the truth says (an
-                                      # object within 1 cm of its edge is right either way)
+      reachable_accuracy: {min: 0.9}  # in/out of the babbled region as the truth says (every
+                                      # object counts, at the edge too)
+      reachability_confirmed_rate: {min: 0.8}  # reached for through the arm-head map (up to
+                                      # 15 judged in, 15 out): the palm got there exactly
+                                      # when the robot judged it could
     max_attempts: 1                   # a retry would only re-measure: nothing is learned
   # reach: the arm-head map's crude open-loop reach to objects on the table, the measured baseline
   - stage: reach

@@ -27,7 +27,7 @@ from devstages.perception.near_space_map import NearSpaceMap
 from devstages.control.gaze_loop import head_model_from_world
 from devstages.perception.head_calibration import FixationCorrection, correction_from_babbling
 from devstages.perception.reachability import babbled_palm_coverage
-from devstages.stages.near_space_map import trials as trials
+from devstages.stages.near_space_map import reach_check, trials as trials
 from devstages.stages.near_space_map.calibrate import look_at_own_hand
 from devstages.stages.near_space_map.explore import NearSpaceMapper
 from devstages.stages.near_space_map.topics import TOPICS
@@ -59,10 +59,16 @@ class NearSpaceMapParams:
                                            "arm truly reaches (the rest fall where they fall)")
     min_gap_m: float = param(0.01, min=0.0, unit="m", help="least gap between two objects")
     reachable_borderline_m: float = param(
-        0.01, min=0.0, unit="m", help="scoring: an object whose centre lies this close to the "
-        "edge of the true babbled region counts as judged right either way (its in/out answer "
-        "is decided by localisation error, which localization_error_cm already measures); "
-        "reachable_accuracy_strict counts it too")
+        0.01, min=0.0, unit="m", help="report only: reachable_borderline_objects counts the "
+        "matched objects whose centre lies this close to the edge of the true babbled region "
+        "(every object counts in reachable_accuracy)")
+    reach_checks_per_class: int = param(
+        1, min=0, help="reachability tested by reaching: per scene, this many matched objects "
+        "judged reachable and as many judged unreachable (when the scene has them) are reached "
+        "for through the arm-head map, in physics; 0: no reaches")
+    reach_check_tolerance_m: float = param(
+        0.03, min=0.0, unit="m", help="a reach for an object reached it when the true palm "
+        "ended this close to its true surface (centre less half its largest extent)")
     match_radius_m: float = param(0.05, min=0.005, unit="m",
                                   help="scoring: a mapped object further from a true one of "
                                        "its colour is a false detection")
@@ -119,6 +125,11 @@ class NearSpaceMapParams:
     arm_rest_rad: tuple[float, ...] = param(
         (0.0, 0.15, 0.0, 0.0, 0.0, 0.0), unit="rad",
         help="arm posture while mapping (hanging down, out of sight)")
+    reach_start_rad: tuple[float, ...] = param(
+        (0.3, 0.9, 0.5, 2.0, 0.0, 0.0), unit="rad",
+        help="arm posture a reach for a reachability check starts from: raised to the right "
+             "above the table, as the reaching stages start (a hanging arm would catch the "
+             "table's edge from below)")
 
 
 class NearSpaceMapStage(Stage):
@@ -128,7 +139,8 @@ class NearSpaceMapStage(Stage):
     requires = ("arm_head_map",)
     provides = ("near_space_map",)
     default_gate = {"detection_recall": {"min": 0.9}, "detection_precision": {"min": 0.9},
-                    "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9}}
+                    "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9},
+                    "reachability_confirmed_rate": {"min": 0.8}}
     summary = "saccade over the table, segment objects by colour and disparity, foveate each, " \
               "map them in head coordinates"
 
@@ -184,8 +196,10 @@ class NearSpaceMapStage(Stage):
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("detection_recall", "detection_precision", "localization_error_cm",
-                "localization_error_p90_cm", "reachable_accuracy", "reachable_accuracy_strict",
-                "reachable_borderline_objects", "shape_accuracy",
+                "localization_error_p90_cm", "reachable_accuracy", "reachable_borderline_objects",
+                "reachability_confirmed_rate", "reachability_confirmed_in_rate",
+                "reachability_confirmed_out_rate", "reachability_checks_in",
+                "reachability_checks_out", "shape_accuracy",
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
                 "images_rendered", "images_per_object") + cls._calibration_metric_names(params)
@@ -210,12 +224,18 @@ class NearSpaceMapStage(Stage):
             "localization_error_cm": "mean 3-D distance, mapped estimate to true centre",
             "localization_error_p90_cm": "90th percentile of the same",
             "reachable_accuracy": "matched objects classified reachable exactly when the true "
-                                  "object lies in the true babbled region (either answer is "
-                                  "right within reachable_borderline_m of its edge)",
-            "reachable_accuracy_strict": "the same with no borderline: every matched object "
-                                         "counts",
+                                  "object lies in the true babbled region (every one counts)",
             "reachable_borderline_objects": "matched objects within reachable_borderline_m of "
-                                            "the region's edge",
+                                            "the region's edge (they count like any other)",
+            "reachability_confirmed_rate": "of the objects reached for (a sample of both "
+                                           "judgements), the fraction whose reach agreed: "
+                                           "judged reachable and the palm got within "
+                                           "reach_check_tolerance_m, or judged unreachable "
+                                           "and it did not",
+            "reachability_confirmed_in_rate": "the same over the objects judged reachable",
+            "reachability_confirmed_out_rate": "the same over the objects judged unreachable",
+            "reachability_checks_in": "objects judged reachable that were reached for",
+            "reachability_checks_out": "objects judged unreachable that were reached for",
             "shape_accuracy": "matched objects given their true shape (not gated)",
             "size_error_cm": "mean |estimated - true| size (diameter or edge)",
             "objects_total": "true objects over all scenes",
@@ -236,6 +256,7 @@ class NearSpaceMapStage(Stage):
     def __init__(self, params: NearSpaceMapParams, ctx) -> None:
         super().__init__(params, ctx)
         self.mapper: NearSpaceMapper | None = None
+        self.checks: list[dict] = []
 
     def _prepare(self, ctx) -> None:
         from devstages.palette import COLOURS
@@ -275,6 +296,7 @@ class NearSpaceMapStage(Stage):
         self._plot(ctx, final, scores)
         metrics = trials.pooled_metrics(scores, p.reachable_borderline_m) if scores else \
             trials.pooled_metrics([configured_score], p.reachable_borderline_m)
+        metrics.update(reach_check.pooled_checks(self.checks))
         images = mapper.images_rendered - images_before
         metrics.update({
             "scenes": float(p.scenes),
@@ -292,7 +314,7 @@ class NearSpaceMapStage(Stage):
     def _map_random_scenes(self, ctx, true_coverage) -> list[dict]:
         """`scenes` random scenes of the pool's objects, each mapped and scored."""
         p, world, mapper = self.params, ctx.world, self.mapper
-        scores = []
+        scores, self.checks = [], []
         for scene in range(p.scenes):
             placed = trials._setup_trial_scene(world, ctx.rng, self.pool, p, mapper.origin_m,
                                                true_coverage)
@@ -307,10 +329,36 @@ class NearSpaceMapStage(Stage):
             score = trials._score_scene(placed, smap, p.match_radius_m)
             scores.append(score)
             ctx.log("trial", {"trial": scene, **score})
+            self._check_by_reaching(ctx, scene, score, smap)
             pooled = trials.pooled_metrics(scores, p.reachable_borderline_m)
             ctx.progress(scene + 1, p.scenes, detection_recall=pooled["detection_recall"],
                          localization_error_cm=pooled["localization_error_cm"])
         return scores
+
+    def _check_by_reaching(self, ctx, scene: int, score: dict, smap) -> None:
+        """Reach for a sample of the scene's objects judged in and out of reach; the truth
+        says whether the palm got there."""
+        p, world = self.params, ctx.world
+        if p.reach_checks_per_class == 0 or "arm" not in world.groups:
+            return
+        # its own random stream: the scenes after it are those of a run without reaches
+        rng = np.random.default_rng([_stage_seed(ctx), scene])
+        sample = reach_check._setup_reach_sample(rng, score["matches"], smap.objects,
+                                                 p.reach_checks_per_class)
+        for match, obj in sample:
+            reach_check._setup_arm(world, p.reach_start_rad)
+            reach_check.reach_for(world, self.arm_head_map, obj, p.reach_lift_m,
+                                  p.control_period_s)
+            distance = reach_check._score_reach(world, match["true"])
+            check = {"trial": scene, "object": match["true"], "mapped_id": obj.id,
+                     "judged_reachable": bool(obj.reachable),
+                     "truly_reachable": bool(match["reach_true"]),
+                     "distance_cm": round(100.0 * distance, 2),
+                     "confirmed": reach_check.confirmed(obj.reachable, distance,
+                                                        p.reach_check_tolerance_m)}
+            self.checks.append(check)
+            ctx.log("reach_check", check)
+            reach_check._setup_arm(world, p.arm_rest_rad)
 
     def _map_configured_scene(self, ctx, configured: list[str], true_coverage):
         """The scene as configured (for the stages that act on it) mapped and scored: (the

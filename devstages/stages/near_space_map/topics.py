@@ -38,7 +38,8 @@ TOPICS = {
                   "position_head_model_m": ["number"], "shape_scores": _SHAPE_SCORES}}],
         "candidates": "integer", "images": "integer"},
     "trial": {**_TRIAL, "true": "integer", "mapped": "integer", "tp": "integer",
-              "matches": [{"true": "string", "colour": "string", "error_cm": "number",
+              "matches": [{"true": "string", "mapped_id?": "integer", "colour": "string",
+                           "error_cm": "number",
                            "reach_true": "boolean", "reach_mapped": "boolean",
                            "reach_margin_cm?": "number", "shape_true": "string",
                            "shape_mapped": "string", "size_true_m": "number",
@@ -47,6 +48,10 @@ TOPICS = {
               "missed": [{"name": "string", "colour": "string", "position_m": ["number"],
                           "hidden_fraction": "number"}],
               "false": [{"colour": "string", "position_m": ["number"]}]},
+    # a reach for a mapped object, to test its in/out judgement (truth: where the palm got)
+    "reach_check": {"trial": "integer", "object": "string", "mapped_id": "integer",
+                    "judged_reachable": "boolean", "truly_reachable": "boolean",
+                    "distance_cm": "number", "confirmed": "boolean"},
 }
 
 

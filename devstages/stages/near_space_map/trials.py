@@ -165,7 +165,8 @@ def _score_scene(placed: list[PlacedObject], mapped, match_radius_m: float) -> d
     matches = []
     for i, j in pairs:
         t, m = placed[i], mapped.objects[j]
-        matches.append({"true": t.name, "colour": t.colour, "error_cm": 100.0 * cost[i, j],
+        matches.append({"true": t.name, "mapped_id": int(m.id), "colour": t.colour,
+                        "error_cm": 100.0 * cost[i, j],
                         "reach_true": t.reachable, "reach_mapped": m.reachable,
                         "reach_margin_cm": 100.0 * t.reach_margin_m,
                         "shape_true": t.shape, "shape_mapped": m.shape,
@@ -206,15 +207,9 @@ def _score_reach_margin(true_coverage: Coverage, centre_m, lift_m: float) -> flo
 
 
 def _reach_borderline(match: dict, borderline_m: float) -> bool:
-    """The object lies within borderline_m of the true babbled region's edge: there a
-    localisation error smaller than the gate's flips the in/out answer, so a hard score would
-    measure that error a second time."""
+    """The object lies within borderline_m of the true babbled region's edge (reported: there a
+    small localisation error flips the in/out answer; it still counts)."""
     return abs(match.get("reach_margin_cm", math.inf)) < 100.0 * borderline_m
-
-
-def _reach_judged_right(match: dict, borderline_m: float) -> bool:
-    """The robot's in/out answer is the truth's, or the object is borderline."""
-    return match["reach_true"] == match["reach_mapped"] or _reach_borderline(match, borderline_m)
 
 
 def pooled_metrics(scores: list[dict], borderline_m: float = 0.0) -> dict[str, float]:
@@ -229,10 +224,8 @@ def pooled_metrics(scores: list[dict], borderline_m: float = 0.0) -> dict[str, f
         "detection_precision": tp / mapped if mapped else (1.0 if true == 0 else 0.0),
         "localization_error_cm": float(errors.mean()) if len(errors) else nan,
         "localization_error_p90_cm": float(np.percentile(errors, 90)) if len(errors) else nan,
-        "reachable_accuracy": float(np.mean([_reach_judged_right(m, borderline_m)
+        "reachable_accuracy": float(np.mean([m["reach_true"] == m["reach_mapped"]
                                              for m in matches])) if matches else nan,
-        "reachable_accuracy_strict": float(np.mean([m["reach_true"] == m["reach_mapped"]
-                                                    for m in matches])) if matches else nan,
         "reachable_borderline_objects": float(sum(_reach_borderline(m, borderline_m)
                                                   for m in matches)),
         "shape_accuracy": float(np.mean([m["shape_true"] == m["shape_mapped"]

@@ -120,3 +120,22 @@ def test_a_stray_uncentred_foveation_next_to_a_centred_one_of_its_colour_is_drop
     other = F(colour="blue", centred=False, point_m=np.array([0.26, 0.02, 0.65]))
     kept = drop_strays([good, stray, far, other], 0.12)
     assert kept == [good, far, other]
+
+
+def test_reaching_refutes_a_robot_that_calls_everything_reachable(tmp_path, ahm):
+    """Two scenes of objects mostly far out of the babbled region: reached for through the
+    arm-head map, the objects judged unreachable are not reached. With a coverage slack of
+    50 cm the robot calls everything reachable; the coverage score shares the rule and is
+    fooled (accuracy 1), the reaches are not: the palm never gets to the far objects."""
+    pool = [_obj("a", "sphere", "red", 0.05, 0.3, -0.1),
+            _obj("b", "box", "green", 0.04, 0.5, 0.2),
+            _obj("c", "cylinder", "blue", 0.04, 0.35, -0.1, height_m=0.06)]
+    params = {"scenes": 2, "objects_per_scene": [3, 3], "reach_checks_per_class": 2}
+    honest = _run(tmp_path / "honest", ahm, pool, params).metrics
+    assert honest["reachability_checks_in"] + honest["reachability_checks_out"] >= 2
+    assert honest["reachability_confirmed_rate"] >= 0.75
+    boastful = _run(tmp_path / "boastful", ahm, pool, {**params, "coverage_slack_m": 0.5})
+    m = boastful.metrics
+    assert m["reachability_checks_out"] == 0 and m["reachability_checks_in"] >= 2
+    assert m["reachable_accuracy"] == 1.0
+    assert m["reachability_confirmed_rate"] < 0.5 and not boastful.passed

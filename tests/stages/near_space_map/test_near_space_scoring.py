@@ -1,8 +1,9 @@
-"""Reachability scoring: a wrong in/out answer counts unless the object lies within the
-borderline band of the true babbled region's edge; the strict figure counts every object."""
+"""Reachability scoring: every matched object counts, at the region's edge too (objects near
+it are only reported); a reach for an object confirms or refutes its in/out judgement."""
 
 import pytest
 
+from devstages.stages.near_space_map.reach_check import confirmed, pooled_checks
 from devstages.stages.near_space_map.trials import pooled_metrics
 
 
@@ -18,22 +19,36 @@ def _scores(matches):
              "matches": matches, "missed": [], "false": []}]
 
 
-def test_a_wrong_answer_at_the_edge_is_borderline_and_a_clear_one_counts():
+def test_a_wrong_answer_at_the_edge_counts_as_wrong():
     matches = [_match(True, True, 5.0), _match(False, False, -6.0),
-               _match(True, False, 0.4),    # 4 mm inside: borderline, not held against it
-               _match(False, True, -3.0)]   # 3 cm outside, judged reachable: a real error
+               _match(True, False, 0.4),    # 4 mm inside, judged out: wrong, near the edge
+               _match(False, True, -3.0)]   # 3 cm outside, judged reachable: wrong
     m = pooled_metrics(_scores(matches), borderline_m=0.01)
-    assert m["reachable_accuracy"] == pytest.approx(0.75)
-    assert m["reachable_accuracy_strict"] == pytest.approx(0.5)
+    assert m["reachable_accuracy"] == pytest.approx(0.5)
     assert m["reachable_borderline_objects"] == 1.0
+    assert "reachable_accuracy_strict" not in m
 
 
-def test_without_a_band_every_object_counts_and_a_robot_saying_all_reachable_fails():
-    matches = [_match(False, True, -m) for m in (2.0, 4.0, 8.0)] + [_match(True, True, 3.0)]
-    strict = pooled_metrics(_scores(matches))
-    assert strict["reachable_accuracy"] == strict["reachable_accuracy_strict"] == 0.25
-    banded = pooled_metrics(_scores(matches), borderline_m=0.01)
-    assert banded["reachable_accuracy"] == 0.25  # nothing near the edge: the band changes nothing
+def test_a_robot_saying_all_reachable_fails_whatever_the_band():
+    matches = [_match(False, True, -m) for m in (0.2, 0.5, 8.0)] + [_match(True, True, 3.0)]
+    assert pooled_metrics(_scores(matches))["reachable_accuracy"] == 0.25
+    assert pooled_metrics(_scores(matches), borderline_m=0.01)["reachable_accuracy"] == 0.25
+
+
+def test_a_reach_confirms_a_judgement_only_when_it_agrees():
+    assert confirmed(True, 0.01, 0.03) and not confirmed(True, 0.05, 0.03)
+    assert confirmed(False, 0.20, 0.03) and not confirmed(False, 0.02, 0.03)
+    checks = [{"judged_reachable": True, "confirmed": True},
+              {"judged_reachable": True, "confirmed": False},
+              {"judged_reachable": False, "confirmed": True},
+              {"judged_reachable": False, "confirmed": True}]
+    m = pooled_checks(checks)
+    assert m["reachability_confirmed_rate"] == 0.75
+    assert m["reachability_confirmed_in_rate"] == 0.5
+    assert m["reachability_confirmed_out_rate"] == 1.0
+    assert m["reachability_checks_in"] == 2 and m["reachability_checks_out"] == 2
+    assert pooled_checks([])["reachability_confirmed_rate"] != \
+        pooled_checks([])["reachability_confirmed_rate"]  # nan: no reaches fail a gate
 
 
 def test_only_the_calibration_the_robot_fits_reports_a_residual():
