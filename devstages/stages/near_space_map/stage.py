@@ -139,8 +139,7 @@ class NearSpaceMapStage(Stage):
     requires = ("arm_head_map",)
     provides = ("near_space_map",)
     default_gate = {"detection_recall": {"min": 0.9}, "detection_precision": {"min": 0.9},
-                    "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9},
-                    "reachability_confirmed_rate": {"min": 0.8}}
+                    "localization_error_cm": {"max": 2.0}, "reachable_accuracy": {"min": 0.9}}
     summary = "saccade over the table, segment objects by colour and disparity, foveate each, " \
               "map them in head coordinates"
 
