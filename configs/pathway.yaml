@@ -101,15 +101,17 @@ stages:
       relation_accuracy: {min: 0.95}
       track_id_switches: {max: 0}
     max_attempts: 1                   # a retry would only re-measure
-  # the reaching-imitation game (D5.2 sections 2.6 and 3): 20 randomized demonstrations (layouts,
-  # speeds, curved paths, goal switches); the robot predicts the goal from its eyes, waits for
-  # its turn and reaches for it with the multimodal VITE controller
+  # the reaching-imitation game (D5.2 section 2.6): 20 randomized demonstrations among three
+  # targets 8 cm apart (layouts, speeds, curved paths, goal switches); the robot predicts the
+  # goal from its eyes and reaches for it with the multimodal VITE controller as soon as it has
+  # decided, before the demonstrator's hand arrives, following a changed mind
   - stage: imitate_reach
-    params: {rounds: 20, predictor: nearest, response: turn}
+    params: {rounds: 20, predictor: lookahead, response: anticipate}
     gate:
-      goal_accuracy: {min: 0.95}        # D5.2's nearest-target rule, final decisions
-      decision_time_frac: {max: 0.8}    # median final decision / reach duration
-      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+      goal_accuracy: {min: 0.95}        # final decisions (chance: 1 in 3)
+      decision_time_frac: {max: 0.6}    # median final decision / demonstrator's reach duration
+      anticipation_rate: {min: 0.8}     # the robot starts before the partner's hand arrives
+      targets_per_round_min: {min: 3}   # every round has three targets
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
   # imitation of tasks (D5.2 section 4.3): reproduce each described demonstration with the

@@ -41,7 +41,8 @@ stages:
     params: {rounds: 4}
     gate:
       goal_accuracy: {min: 0.75}
-      turn_overlap_s: {max: 0.0}
+      anticipation_rate: {min: 0.75}
+      targets_per_round_min: {min: 3}
       reach_success_rate: {min: 0.75}
     max_attempts: 1
   # two imitated tasks: the whole pick / place / check loop runs, the rate means little

@@ -14,7 +14,13 @@ comparison) and let one of them act:
   time constant `memory_s`, so a hand that turns to another target wins that target back (a goal
   switch). It decides when one target's posterior passes `decide_probability`.
 
-Both switch their decision when the evidence says so (a demonstrator who changes its mind), and
+- `LookaheadPredictor`, D5.2's rule on where the hand is going rather than where it is: the
+  hand's horizontal position extrapolated `lookahead_s` along its velocity; the nearest target
+  is chosen once it lies within `threshold_m` of that point and `margin_m` nearer than the next.
+  A hand that slows down over another target (within `over_m`, a changed mind) wins that
+  target.
+
+All switch their decision when the evidence says so (a demonstrator who changes its mind), and
 record every decision with its time: the *final* decision is the one that counts.
 Pure numpy: positions in any common frame (the robot's own estimate of the world frame).
 """
@@ -26,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-PREDICTORS = ("nearest", "direction")
+PREDICTORS = ("nearest", "direction", "lookahead")
 
 
 @dataclass
@@ -139,10 +145,52 @@ class DirectionPredictor(_Base):
         return GoalEstimate(self.goal, self.engaged, post)
 
 
+@dataclass
+class LookaheadPredictor(_Base):
+    """D5.2's nearest-target rule applied to where the hand is going: its position extrapolated
+    `lookahead_s` along its velocity, horizontally; a clear winner only, and the target the hand
+    slows down over has the last word."""
+
+    lookahead_s: float = 0.3
+    threshold_m: float = 0.15  # the extrapolated hand this close (horizontally) to the target
+    margin_m: float = 0.02  # ... and this much closer to it than to the next one
+    over_m: float = 0.05  # horizontally this close and slowing down, the hand is over a target
+    name: str = "lookahead"
+    _peak_m_s: float = 0.0
+
+    def reset(self) -> None:
+        super().reset()
+        self._peak_m_s = 0.0
+
+    def update(self, t_s: float, hand_m, hand_velocity_m_s, targets: dict) -> GoalEstimate:
+        hand = np.asarray(hand_m, dtype=float)
+        velocity = np.asarray(hand_velocity_m_s, dtype=float)[:2]
+        speed = float(np.linalg.norm(velocity))
+        self._peak_m_s = max(self._peak_m_s, speed)
+        self._engage(hand)
+        ahead = hand[:2] + self.lookahead_s * velocity
+        distances = {n: float(np.linalg.norm(ahead - np.asarray(p, float)[:2]))
+                     for n, p in targets.items()}
+        if not self.engaged or not targets:
+            return GoalEstimate(self.goal, self.engaged, distances)
+        over = {n: float(np.linalg.norm(hand[:2] - np.asarray(p, float)[:2]))
+                for n, p in targets.items()}
+        closest = min(over, key=over.get)
+        ranked = sorted(distances, key=distances.get)
+        clear = len(ranked) == 1 or distances[ranked[1]] - distances[ranked[0]] > self.margin_m
+        if over[closest] < self.over_m and speed < 0.5 * self._peak_m_s:
+            self._decide(t_s, closest)  # a changed mind: the hand came to this one
+        elif self.goal is None and distances[ranked[0]] < self.threshold_m and clear:
+            self._decide(t_s, ranked[0])
+        return GoalEstimate(self.goal, self.engaged, distances)
+
+
 def make_predictor(name: str, *, threshold_m: float, engage_m: float, **direction):
     """A predictor by name ('nearest': D5.2's, 'direction': the posterior)."""
     if name == "nearest":
         return NearestTargetPredictor(engage_m=engage_m, threshold_m=threshold_m)
     if name == "direction":
         return DirectionPredictor(engage_m=engage_m, **direction)
+    if name == "lookahead":
+        return LookaheadPredictor(engage_m=engage_m, threshold_m=threshold_m)
     raise ValueError(f"unknown goal predictor {name!r}; choose one of {PREDICTORS}")

@@ -24,7 +24,8 @@ SCENE_TOPICS = ("/scene/robot", "/scene/demonstrator", "/scene/table", "/scene/o
 BELIEF_NAMESPACES = {"near_space_map": ("near_space_map",),
                      "visual_grasp": ("servo_target",),
                      "imitate_task": ("servo_target",),
-                     "imitate_reach": ("predicted_goal_nearest", "predicted_goal_direction")}
+                     "imitate_reach": ("predicted_goal_nearest", "predicted_goal_direction",
+                                       "predicted_goal_lookahead")}
 EYES = ("left", "right")
 LAYOUT_FILE = "foxglove_layout.json"  # in every run folder, beside run.mcap
 

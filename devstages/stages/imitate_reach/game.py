@@ -28,7 +28,8 @@ from devstages.control.ik import nearest_ik
 from devstages.control.multimodal import MultimodalReacher, ReachingGains
 from devstages.control.turn_taking import PartnerWatcher, TurnPolicy
 from devstages.control.vite import Vite
-from devstages.perception.goal_prediction import DirectionPredictor, NearestTargetPredictor
+from devstages.perception.goal_prediction import (DirectionPredictor, LookaheadPredictor,
+                                                  NearestTargetPredictor)
 from devstages.perception.multi_tracker import StereoView
 from devstages.perception.proprioception import FilteredJoints
 from devstages.perception.skin import SKIN_MODEL
@@ -40,6 +41,7 @@ HAND = "hand"  # the partner's hand track
 OWN_HAND = "own_hand_marker"  # the robot's own hand marker, for the visual correction
 ARM = "arm"
 SELF_OCCLUSION_M = 0.2  # targets nearer the robot's own hand than this are not measured
+OWN_HAND_NEAR_M = 0.15  # a partner's hand nearer the robot's own than this is no evidence
 GAZE_DEADBAND_M = 0.03  # the gaze moves only when its aim point moved farther than this
 MAX_EYE_ARM_OFFSET_M = 0.1  # a larger eye-arm disagreement is a misdetection
 BLOCKED_LAG_RAD = 0.05  # a joint this far from its command when the reach ends is blocked
@@ -69,6 +71,8 @@ class PlayerConfig:
     idle_frame_every: int = 1
     hand_feedback: bool = True
     turn_gap_s: float = 0.2
+    over_m: float = 0.05
+    lookahead_s: float = 0.3
 
 
 @dataclass
@@ -116,7 +120,9 @@ class RobotPlayer:
             "direction": DirectionPredictor(engage_m=0.0,
                                             concentration=cfg.direction_concentration,
                                             memory_s=cfg.direction_memory_s,
-                                            decide_probability=cfg.decide_probability)}
+                                            decide_probability=cfg.decide_probability),
+            "lookahead": LookaheadPredictor(engage_m=cfg.engage_m, threshold_m=cfg.threshold_m,
+                                            over_m=cfg.over_m, lookahead_s=cfg.lookahead_s)}
         self.model_chain = world.chain("hand")  # the arm model as the robot was given it
         self.chain = self.model_chain  # ... bounded further where the arm meets the body
         self._rng = rng
@@ -219,7 +225,7 @@ class RobotPlayer:
         estimates = {}
         predicting = self.partner.acting and not self.partner.arrived and self.partner_turn_seen \
             and (not own_turn or cfg.response == "anticipate") and not self.partner_turn_over
-        if hand.active and predicting and targets:
+        if hand.active and predicting and targets and not self._near_own_hand(hand.position_m):
             for name, p in self.predictors.items():
                 before = p.goal
                 estimates[name] = p.update(t, hand.position_m, hand.velocity_m_s, targets)
@@ -231,13 +237,26 @@ class RobotPlayer:
                         {"id": p.goal, "position_m": targets[p.goal], "label": name}])
         return estimates
 
+    def _own_hand_m(self) -> np.ndarray | None:
+        """Where the robot's own hand is by its arm model (None while it watches at rest)."""
+        if self.phase not in ("reach", "hold", "return"):
+            return None
+        return self.reacher.x if self.phase != "return" else self.chain.position(
+            self._return_vite.position)
+
+    def _near_own_hand(self, partner_m: np.ndarray) -> bool:
+        """The partner's hand is next to the robot's own (both near one target when the robot
+        anticipates): its blob is partly hidden by the robot's arm and its stereo point drifts,
+        so it is no evidence of the goal."""
+        own = self._own_hand_m()
+        return own is not None and float(np.linalg.norm(own - partner_m)) < OWN_HAND_NEAR_M
+
     def _behind_own_arm(self) -> frozenset:
         """Targets the robot's own hand (its model, from the arm commands) is near: their blobs
         are partly hidden by its arm and their centroids are off, so they are not measured."""
-        if self.phase not in ("reach", "hold", "return"):
+        hand = self._own_hand_m()
+        if hand is None:
             return frozenset()
-        hand = self.reacher.x if self.phase != "return" else self.chain.position(
-            self._return_vite.position)
         return frozenset(n for n in self.target_names if self.tracks.tracks[n].active and float(
             np.linalg.norm(self.tracks.tracks[n].position_m - hand)) < SELF_OCCLUSION_M)
 

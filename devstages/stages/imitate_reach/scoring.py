@@ -12,6 +12,8 @@ Definitions:
 - a reach succeeds when the true palm, when the robot's reach ends, is within
   `success_tolerance_m` of the demonstrated target's pre-grasp point (`hover_m` above its
   centre).
+- a round is anticipated when the robot's reach started (its own record) before the
+  demonstrator's hand truly arrived at its final goal (script time).
 - turn overlap: time when both the demonstrator's hand and the robot's palm truly move (faster
   than MOVING_M_S); response latency: from the demonstrator's hand back at rest (script) to the
   robot's palm starting to move.
@@ -26,14 +28,16 @@ import numpy as np
 from devstages.metrics.motion import MOVING_M_S
 
 NO_DECISION_FRAC = 2.0
-PREDICTOR_NAMES = ("nearest", "direction")
+PREDICTOR_NAMES = ("nearest", "direction", "lookahead")
 
 METRICS = ("goal_accuracy", "decision_time_frac",
            "goal_accuracy_nearest", "decision_time_frac_nearest",
            "goal_accuracy_direction", "decision_time_frac_direction",
+           "goal_accuracy_lookahead", "decision_time_frac_lookahead",
            "paired_both_right", "paired_only_nearest_right", "paired_only_direction_right",
            "decision_time_gain_frac", "switch_rounds", "switch_followed_rate",
            "reach_success_rate", "reach_error_cm", "reach_start_frac", "started_before_end_rate",
+           "anticipation_rate", "targets_per_round_min",
            "turn_overlap_s", "response_latency_s", "hand_track_error_cm", "blocked_reaches", "rounds",
            "images_rendered", "rest_reachable")
 
@@ -58,6 +62,9 @@ METRIC_HELP = {
                         "started before the demonstration ended)",
     "started_before_end_rate": "fraction of rounds where the robot started before the "
                                "demonstration ended",
+    "anticipation_rate": "fraction of rounds where the robot started its reach (its own log) "
+                         "before the demonstrator's hand truly arrived at its final goal",
+    "targets_per_round_min": "fewest candidate targets laid out in a round",
     "turn_overlap_s": "total time both the demonstrator's hand and the robot's palm moved",
     "response_latency_s": "median time from the demonstrator's hand back at rest to the robot's "
                           "palm starting to move",
@@ -128,7 +135,8 @@ def score_round(script: RoundScript, trace: Trace, record, params) -> dict:
     arrival = _event(trace.timeline, "move_end", after_s=onset or 0.0, goal=script.final_goal)
     back = _event(trace.timeline, "move_end", after_s=(arrival or 0.0) + 1e-9, goal="")
     duration = (arrival - onset) if onset is not None and arrival is not None else None
-    out: dict = {"onset_s": onset, "arrival_s": arrival, "partner_rest_s": back}
+    out: dict = {"onset_s": onset, "arrival_s": arrival, "partner_rest_s": back,
+                 "targets": len(script.layout)}
     for name in PREDICTOR_NAMES:
         decisions = record.decisions.get(name, [])
         final = decisions[-1] if decisions else None
@@ -155,6 +163,9 @@ def score_round(script: RoundScript, trace: Trace, record, params) -> dict:
     out["latency_s"] = (palm_onset - back) if palm_onset is not None and back is not None else None
     out["start_frac"] = ((palm_onset - onset) / duration) if palm_onset is not None and duration \
         else None
+    out["robot_start_s"] = record.reach_start_s
+    out["anticipated"] = record.reach_start_s is not None and arrival is not None and \
+        record.reach_start_s < arrival
     out["reach_error_m"] = out["success"] = None
     out["target_error_m"] = out["palm_to_own_target_m"] = None
     if record.reach_end_s is not None and len(t):
@@ -223,6 +234,9 @@ class RoundScores:
         m["reach_start_frac"] = self._median("start_frac")
         m["started_before_end_rate"] = float(np.mean(
             [r["start_frac"] is not None and r["start_frac"] < 1.0 for r in self.rounds]))
+        m["anticipation_rate"] = self._rate("anticipated")
+        m["targets_per_round_min"] = float(min(r["targets"] for r in self.rounds)) \
+            if self.rounds else float("nan")
         m["turn_overlap_s"] = float(sum(r["overlap_s"] for r in self.rounds))
         m["response_latency_s"] = self._median("latency_s")
         m["hand_track_error_cm"] = 100.0 * self._median("hand_track_error_m")

@@ -1,7 +1,7 @@
 """Stage `imitate_reach`: predict the goal of a demonstrator's reach and reach for it too (D5.2
 section 2.6, Figure 6 right), as a game of turns (D5.2 section 3).
 
-Each round the experimenter lays out 2-3 candidate targets (distinct colours) on the table
+Each round the experimenter lays out 3 candidate targets (distinct colours, 8 cm apart) on the table
 between the robot and the demonstrator, where both can reach them, and the demonstrator reaches
 for one: at its own speed, on a path that may bow sideways, and in some rounds heading first for
 one target and then switching to another. The robot sees only its eye images (`game`): it
@@ -11,8 +11,9 @@ off under pathway_realistic), predicts the goal with both predictors on the
 same tracks (D5.2's nearest-target rule and a direction-of-motion posterior; `predictor`
 chooses which one acts), and reaches for the predicted target with the multimodal VITE
 controller, the palm to `hover_m` above it (the demonstrator's own pre-grasp height). With
-`response: turn` it waits until it sees the partner's hand back at rest; with `anticipate` it
-starts as soon as it has decided, before the demonstration ends (D5.2's reactive game). The
+`response: anticipate` (the default) it starts as soon as it has decided, before the
+demonstration ends (D5.2's reactive game); with `turn` it waits until it sees the partner's
+hand back at rest. The
 demonstrator waits for the robot's arm to come back to rest before the next round.
 
 Ground truth (the script's goal, true positions) is read only in `_setup_trial*` (the layout
@@ -49,16 +50,16 @@ class ImitateReachParams:
                                      help="scene objects used as candidate targets (distinct "
                                           "colours); the others are put away")
     targets_per_round: tuple[int, ...] = param(
-        (2, 3), help="(min, max) targets on the table (fewer when no layout of more fits the "
-                     "region at min_separation_m)")
+        (3, 3), help="(min, max) targets on the table (fewer when no layout of more fits the "
+                     "region at min_separation_m: targets_per_round_min reports it)")
     target_region_m: tuple[float, ...] = param(
-        (0.32, 0.38, -0.20, 0.0), unit="m",
+        (0.31, 0.39, -0.21, 0.0), unit="m",
         help="(x_min, x_max, y_min, y_max) where targets are laid out: baltazar's right arm "
              "reaches the pre-grasp points here without its forearm meeting the table, and "
              "without its upper arm meeting its torso (past y 0.02 m it does: blocked_reaches); "
              "points the robot's arm model or the demonstrator cannot reach are redrawn")
-    min_separation_m: float = param(0.12, min=0.0, unit="m", help="least distance between targets")
-    predictor: str = param("nearest", choices=PREDICTORS,
+    min_separation_m: float = param(0.08, min=0.0, unit="m", help="least distance between targets")
+    predictor: str = param("lookahead", choices=PREDICTORS,
                            help="which goal predictor the robot acts on (both are measured)")
     threshold_m: float = param(0.15, min=0.0, unit="m",
                                help="D5.2 section 2.6: the robot decides when the hand is this "
@@ -71,7 +72,14 @@ class ImitateReachParams:
                                       help="direction predictor: evidence decay time")
     decide_probability: float = param(0.9, min=0.5, max=1.0,
                                       help="direction predictor: posterior needed to decide")
-    response: str = param("turn", choices=RESPONSES,
+    lookahead_s: float = param(0.3, min=0.0, unit="s",
+                               help="lookahead predictor: the hand's position is extrapolated "
+                                    "this far along its velocity before the nearest target "
+                                    "within threshold_m is taken")
+    over_m: float = param(0.05, min=0.0, unit="m",
+                          help="lookahead predictor: a hand slowing down horizontally this close "
+                               "to a target is over it (a changed mind wins that target)")
+    response: str = param("anticipate", choices=RESPONSES,
                           help="turn: act once the partner's hand is back at rest (the game of "
                                "turns); anticipate: act on the decision, before the "
                                "demonstration ends (D5.2 section 2.6)")
@@ -127,8 +135,10 @@ class ImitateReachStage(Stage):
     Params = ImitateReachParams
     requires = ()
     provides = ()
-    default_gate = {"goal_accuracy": {"min": 0.95}, "decision_time_frac": {"max": 0.8}}
-    summary = "predict a demonstrator's reaching goal from the eyes and reach for it, in turns"
+    default_gate = {"goal_accuracy": {"min": 0.95}, "decision_time_frac": {"max": 0.6},
+                    "anticipation_rate": {"min": 0.8}, "targets_per_round_min": {"min": 3}}
+    summary = "predict a demonstrator's reaching goal from the eyes and reach for it, " \
+              "before the demonstrator's hand arrives"
 
     @classmethod
     def check_params(cls, params, scene, robot) -> list[tuple[str, str]]:
@@ -191,7 +201,7 @@ class ImitateReachStage(Stage):
             reach_timeout_s=p.reach_timeout_s, settle_m=p.settle_m, hold_s=p.hold_s,
             neck_gain=p.neck_gain, gaze_target_weight=p.gaze_target_weight,
             idle_frame_every=p.idle_frame_every, hand_feedback=p.hand_feedback,
-            turn_gap_s=p.turn_gap_s)
+            turn_gap_s=p.turn_gap_s, over_m=p.over_m, lookahead_s=p.lookahead_s)
         marker = COLOURS[HAND_MARKER_COLOUR] if "hand_marker" in world.robot.tips else None
         return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng,
                            marker_rgb=marker, correction=self._correction(ctx))

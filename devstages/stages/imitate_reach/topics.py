@@ -40,6 +40,7 @@ TOPICS = {
         "switch": "boolean", "arm_lag_rad?": "number", "blocked": "integer",
         "vite_goals": ["string"], "followed": "boolean", "overlap_s?": "number",
         "palm_onset_s?": "number", "latency_s?": "number", "start_frac?": "number",
+        "targets": "integer", "robot_start_s?": "number", "anticipated": "boolean",
         "reach_error_m?": "number", "success": "boolean", "target_error_m?": "number",
         "palm_to_own_target_m?": "number", "hand_track_error_m?": "number"},
 }

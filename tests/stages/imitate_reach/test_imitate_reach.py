@@ -32,8 +32,9 @@ def _rounds(result):
 
 def test_seed_predictor_picks_the_goal_of_straight_reaches_and_turns_do_not_overlap(tmp_path):
     result = run_single_stage(
-        "imitate_reach", {"rounds": 2, "switch_fraction": 0.0,
-                          "lateral_curvature_range": [0.0, 0.0], "targets_per_round": [2, 3]},
+        "imitate_reach", {"rounds": 2, "switch_fraction": 0.0, "predictor": "nearest",
+                          "response": "turn", "lateral_curvature_range": [0.0, 0.0],
+                          "targets_per_round": [2, 3]},
         scene=SCENE, seed=3, out_dir=tmp_path, gate=PASS, log=LOG)
     m = result.metrics
     assert m["goal_accuracy_nearest"] == 1.0 and m["goal_accuracy"] == 1.0
@@ -72,11 +73,44 @@ def test_a_switch_of_goal_is_followed_with_continuous_velocity(tmp_path):
 def test_the_gate_fails_when_the_seed_threshold_is_never_reached(tmp_path):
     # the demonstrator's hand stops 8 cm above its goal: a 3 cm threshold never decides
     result = run_single_stage(
-        "imitate_reach", {"rounds": 1, "threshold_m": 0.03, "reach_timeout_s": 1.0},
+        "imitate_reach", {"rounds": 1, "threshold_m": 0.03, "reach_timeout_s": 1.0,
+                          "predictor": "nearest"},
         scene=SCENE, seed=0, out_dir=tmp_path, log=LOG)
     assert not result.passed
     assert result.metrics["goal_accuracy"] == 0.0
     assert result.metrics["decision_time_frac"] == 2.0  # no decision counts as late
+
+
+def test_three_targets_every_round_and_the_robot_starts_before_the_hand_arrives(tmp_path):
+    """The default game: three targets a round, the robot reaches as soon as it decided; its
+    logged start is before the demonstrator's true arrival."""
+    result = run_single_stage("imitate_reach", {"rounds": 2, "switch_fraction": 0.0},
+                              scene=SCENE, seed=2, out_dir=tmp_path, gate=PASS, log=LOG)
+    m = result.metrics
+    rounds, _ = _rounds(result)
+    assert [len(r["layout"]) for r in rounds] == [3, 3] and m["targets_per_round_min"] == 3.0
+    assert m["anticipation_rate"] == 1.0
+    assert all(r["robot_start_s"] < r["arrival_s"] for r in rounds)
+    assert m["turn_overlap_s"] > 0.0  # both moved at once: the point of anticipating
+
+
+def test_a_robot_that_waits_for_the_end_of_the_demonstration_fails_anticipation(tmp_path):
+    result = run_single_stage("imitate_reach", {"rounds": 1, "switch_fraction": 0.0,
+                                                "response": "turn"},
+                              scene=SCENE, seed=2, out_dir=tmp_path, log=LOG)
+    assert result.metrics["anticipation_rate"] == 0.0
+    assert result.metrics["targets_per_round_min"] == 3.0
+    assert result.record["gate"]["anticipation_rate"]["passed"] is False
+    assert not result.passed
+
+
+def test_two_targets_a_round_fail_the_default_gate(tmp_path):
+    result = run_single_stage("imitate_reach", {"rounds": 1, "targets_per_round": [2, 2],
+                                                "switch_fraction": 0.0},
+                              scene=SCENE, seed=2, out_dir=tmp_path, log=LOG)
+    assert result.metrics["targets_per_round_min"] == 2.0
+    assert result.record["gate"]["targets_per_round_min"]["passed"] is False
+    assert not result.passed
 
 
 def test_bad_targets_are_rejected_before_running(tmp_path):

@@ -89,7 +89,7 @@ def test_self_calibrated_stereo_gets_the_reach_to_the_target(tmp_path, babbled_m
     assert np.median(raw) > np.median(calibrated) + 0.01
     m = runs[True].metrics
     assert m["reach_success_rate"] == 1.0 and m["reach_error_cm"] < 1.5
-    assert m["goal_accuracy"] == 1.0 and m["turn_overlap_s"] == 0.0
+    assert m["goal_accuracy"] == 1.0 and m["anticipation_rate"] == 1.0
     log = read_log(runs[True].out_dir / "run.mcap")
     assert log.on("/imitate_reach/fixation_correction")  # what the robot learnt is logged
     assert not read_log(runs[False].out_dir / "run.mcap").on("/imitate_reach/fixation_correction")
