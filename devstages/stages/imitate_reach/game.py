@@ -73,6 +73,8 @@ class PlayerConfig:
     turn_gap_s: float = 0.2
     over_m: float = 0.05
     lookahead_s: float = 0.3
+    lookahead_threshold_m: float = 0.1
+    lookahead_margin_m: float = 0.03
 
 
 @dataclass
@@ -121,7 +123,9 @@ class RobotPlayer:
                                             concentration=cfg.direction_concentration,
                                             memory_s=cfg.direction_memory_s,
                                             decide_probability=cfg.decide_probability),
-            "lookahead": LookaheadPredictor(engage_m=cfg.engage_m, threshold_m=cfg.threshold_m,
+            "lookahead": LookaheadPredictor(engage_m=cfg.engage_m,
+                                            threshold_m=cfg.lookahead_threshold_m,
+                                            margin_m=cfg.lookahead_margin_m,
                                             over_m=cfg.over_m, lookahead_s=cfg.lookahead_s)}
         self.model_chain = world.chain("hand")  # the arm model as the robot was given it
         self.chain = self.model_chain  # ... bounded further where the arm meets the body

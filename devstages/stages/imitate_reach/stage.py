@@ -75,7 +75,13 @@ class ImitateReachParams:
     lookahead_s: float = param(0.3, min=0.0, unit="s",
                                help="lookahead predictor: the hand's position is extrapolated "
                                     "this far along its velocity before the nearest target "
-                                    "within threshold_m is taken")
+                                    "within lookahead_threshold_m is taken")
+    lookahead_threshold_m: float = param(0.1, min=0.0, unit="m",
+                                         help="lookahead predictor: the extrapolated hand this "
+                                              "close (horizontally) to a target decides it")
+    lookahead_margin_m: float = param(0.03, min=0.0, unit="m",
+                                      help="lookahead predictor: ... when it is this much "
+                                           "nearer that target than the next one")
     over_m: float = param(0.05, min=0.0, unit="m",
                           help="lookahead predictor: a hand slowing down horizontally this close "
                                "to a target is over it (a changed mind wins that target)")
@@ -201,7 +207,8 @@ class ImitateReachStage(Stage):
             reach_timeout_s=p.reach_timeout_s, settle_m=p.settle_m, hold_s=p.hold_s,
             neck_gain=p.neck_gain, gaze_target_weight=p.gaze_target_weight,
             idle_frame_every=p.idle_frame_every, hand_feedback=p.hand_feedback,
-            turn_gap_s=p.turn_gap_s, over_m=p.over_m, lookahead_s=p.lookahead_s)
+            turn_gap_s=p.turn_gap_s, over_m=p.over_m, lookahead_s=p.lookahead_s,
+            lookahead_threshold_m=p.lookahead_threshold_m, lookahead_margin_m=p.lookahead_margin_m)
         marker = COLOURS[HAND_MARKER_COLOUR] if "hand_marker" in world.robot.tips else None
         return RobotPlayer(world, cfg, colours, COLOURS[DEMONSTRATOR_HAND_COLOUR], ctx.rng,
                            marker_rgb=marker, correction=self._correction(ctx))
