@@ -86,16 +86,13 @@ def confirmed(judged_reachable: bool, distance_m: float, tolerance_m: float) -> 
 
 
 def pooled_checks(checks: list[dict]) -> dict[str, float]:
-    """Metrics of the reaches: confirmed rate overall and per judged class, and the sample."""
-    nan = float("nan")
+    """Metrics of the reaches: the confirmed rate (undefined without reaches: a gate on it
+    fails), and per judged class the sample and how many of it the reaches confirmed."""
     inside = [c for c in checks if c["judged_reachable"]]
     outside = [c for c in checks if not c["judged_reachable"]]
-
-    def rate(items):
-        return float(np.mean([c["confirmed"] for c in items])) if items else nan
-
-    return {"reachability_confirmed_rate": rate(checks),
-            "reachability_confirmed_in_rate": rate(inside),
-            "reachability_confirmed_out_rate": rate(outside),
+    return {"reachability_confirmed_rate": float(np.mean([c["confirmed"] for c in checks]))
+            if checks else float("nan"),
             "reachability_checks_in": float(len(inside)),
-            "reachability_checks_out": float(len(outside))}
+            "reachability_confirmed_in": float(sum(c["confirmed"] for c in inside)),
+            "reachability_checks_out": float(len(outside)),
+            "reachability_confirmed_out": float(sum(c["confirmed"] for c in outside))}

@@ -196,9 +196,9 @@ class NearSpaceMapStage(Stage):
     def metric_names(cls, params) -> tuple[str, ...]:
         return ("detection_recall", "detection_precision", "localization_error_cm",
                 "localization_error_p90_cm", "reachable_accuracy", "reachable_borderline_objects",
-                "reachability_confirmed_rate", "reachability_confirmed_in_rate",
-                "reachability_confirmed_out_rate", "reachability_checks_in",
-                "reachability_checks_out", "shape_accuracy",
+                "reachability_confirmed_rate", "reachability_checks_in",
+                "reachability_confirmed_in", "reachability_checks_out",
+                "reachability_confirmed_out", "shape_accuracy",
                 "size_error_cm", "objects_total", "scenes", "hidden_objects", "hidden_found",
                 "reachable_objects", "configured_objects", "configured_recall",
                 "images_rendered", "images_per_object") + cls._calibration_metric_names(params)
@@ -231,10 +231,10 @@ class NearSpaceMapStage(Stage):
                                            "judged reachable and the palm got within "
                                            "reach_check_tolerance_m, or judged unreachable "
                                            "and it did not",
-            "reachability_confirmed_in_rate": "the same over the objects judged reachable",
-            "reachability_confirmed_out_rate": "the same over the objects judged unreachable",
             "reachability_checks_in": "objects judged reachable that were reached for",
+            "reachability_confirmed_in": "of those, how many the palm reached",
             "reachability_checks_out": "objects judged unreachable that were reached for",
+            "reachability_confirmed_out": "of those, how many the palm did not reach",
             "shape_accuracy": "matched objects given their true shape (not gated)",
             "size_error_cm": "mean |estimated - true| size (diameter or edge)",
             "objects_total": "true objects over all scenes",

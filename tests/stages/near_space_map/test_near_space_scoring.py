@@ -44,9 +44,8 @@ def test_a_reach_confirms_a_judgement_only_when_it_agrees():
               {"judged_reachable": False, "confirmed": True}]
     m = pooled_checks(checks)
     assert m["reachability_confirmed_rate"] == 0.75
-    assert m["reachability_confirmed_in_rate"] == 0.5
-    assert m["reachability_confirmed_out_rate"] == 1.0
-    assert m["reachability_checks_in"] == 2 and m["reachability_checks_out"] == 2
+    assert m["reachability_checks_in"] == 2 and m["reachability_confirmed_in"] == 1
+    assert m["reachability_checks_out"] == 2 and m["reachability_confirmed_out"] == 2
     assert pooled_checks([])["reachability_confirmed_rate"] != \
         pooled_checks([])["reachability_confirmed_rate"]  # nan: no reaches fail a gate
 
