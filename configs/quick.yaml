@@ -41,6 +41,7 @@ stages:
     params: {rounds: 4}
     gate:
       goal_accuracy: {min: 0.75}
+      decision_time_frac: {max: 0.7}   # the median of 4 rounds
       anticipation_rate: {min: 0.75}
       targets_per_round_min: {min: 3}
       reach_success_rate: {min: 0.75}
