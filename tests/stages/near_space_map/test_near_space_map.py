@@ -134,7 +134,9 @@ def test_reaching_refutes_a_robot_that_calls_everything_reachable(tmp_path, ahm)
     honest = _run(tmp_path / "honest", ahm, pool, params).metrics
     assert honest["reachability_checks_in"] + honest["reachability_checks_out"] >= 2
     assert honest["reachability_confirmed_rate"] >= 0.75
-    boastful = _run(tmp_path / "boastful", ahm, pool, {**params, "coverage_slack_m": 0.5})
+    boastful = _run(tmp_path / "boastful", ahm, pool, {**params, "coverage_slack_m": 0.5},
+                    gate={"reachable_accuracy": {"min": 0.9},
+                          "reachability_confirmed_rate": {"min": 0.8}})  # the pathway's
     m = boastful.metrics
     assert m["reachability_checks_out"] == 0 and m["reachability_checks_in"] >= 2
     assert m["reachable_accuracy"] == 1.0
