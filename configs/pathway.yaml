@@ -67,8 +67,11 @@ stages:
       detection_recall: {min: 0.9}
       detection_precision: {min: 0.9}
       localization_error_cm: {max: 2.0}
-      reachable_accuracy: {min: 0.9}  # in/out of the babbled region as the truth says (an
-                                      # object within 1 cm of its edge is right either way)
+      reachable_accuracy: {min: 0.9}  # in/out of the babbled region as the truth says (every
+                                      # object counts, at the edge too)
+      reachability_confirmed_rate: {min: 0.8}  # reached for through the arm-head map (up to
+                                      # 15 judged in, 15 out): the palm got there exactly
+                                      # when the robot judged it could
     max_attempts: 1                   # a retry would only re-measure: nothing is learned
   # reach: the arm-head map's crude open-loop reach to objects on the table, the measured baseline
   - stage: reach
@@ -107,15 +110,17 @@ stages:
       #                                    apart in depth by the 1 cm unscored band
       objects_sharing_colour: {min: 2}   # the painted demonstrations are really there
     max_attempts: 1                   # a retry would only re-measure
-  # the reaching-imitation game (D5.2 sections 2.6 and 3): 20 randomized demonstrations (layouts,
-  # speeds, curved paths, goal switches); the robot predicts the goal from its eyes, waits for
-  # its turn and reaches for it with the multimodal VITE controller
+  # the reaching-imitation game (D5.2 section 2.6): 20 randomized demonstrations among three
+  # targets 8 cm apart (layouts, speeds, curved paths, goal switches); the robot predicts the
+  # goal from its eyes and reaches for it with the multimodal VITE controller as soon as it has
+  # decided, before the demonstrator's hand arrives, following a changed mind
   - stage: imitate_reach
-    params: {rounds: 20, predictor: nearest, response: turn}
+    params: {rounds: 20, predictor: lookahead, response: anticipate}
     gate:
-      goal_accuracy: {min: 0.95}        # D5.2's nearest-target rule, final decisions
-      decision_time_frac: {max: 0.8}    # median final decision / reach duration
-      turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
+      goal_accuracy: {min: 0.95}        # final decisions (chance: 1 in 3)
+      decision_time_frac: {max: 0.6}    # median final decision / demonstrator's reach duration
+      anticipation_rate: {min: 0.8}     # the robot starts before the partner's hand arrives
+      targets_per_round_min: {min: 3}   # every round has three targets
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
   # imitation of tasks (D5.2 section 4.3): reproduce each described demonstration with the
