@@ -63,7 +63,7 @@ class NearSpaceMapParams:
         "matched objects whose centre lies this close to the edge of the true babbled region "
         "(every object counts in reachable_accuracy)")
     reach_checks_per_class: int = param(
-        1, min=0, help="reachability tested by reaching: per scene, this many matched objects "
+        1, min=0, max=100, help="reachability tested by reaching: per scene, this many matched objects "
         "judged reachable and as many judged unreachable (when the scene has them) are reached "
         "for through the arm-head map, in physics; 0: no reaches")
     reach_check_tolerance_m: float = param(

@@ -27,7 +27,7 @@ class VisualGraspParams(ServoParams):
                                          "grasped once at every checkpoint with the memory "
                                          "frozen (0: no held-out evaluation)")
     learning_checkpoints: tuple[int, ...] = param(
-        (0, 5, 10, 20), help="training grasps after which the memory is frozen and evaluated on "
+        (0, 5, 10, 20), max=10000, help="training grasps after which the memory is frozen and evaluated on "
                              "the held-out placements (0: no memory; each at most `trials`)")
 
 
