@@ -91,7 +91,7 @@ stages:
   # describe each by the objects' relations from both sides of the table (the task_description
   # product)
   - stage: observe_task
-    params: {demonstrations: 5, moves: 3}
+    params: {demonstrations: 10, moves: 3}   # one per imitated task (imitate_task: 10)
     gate:
       keyframe_precision: {min: 0.9}
       keyframe_recall: {min: 0.9}
@@ -109,14 +109,15 @@ stages:
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
-  # imitation of tasks (D5.2 section 4.3): reproduce each described demonstration with the
-  # robot's own objects on its side of the table (the same relations at every key point from the
-  # demonstrator's point of view, the demonstrated displacement for a step that changed no
-  # ordering): pick by visual servoing and reflex grasp, place by carry / lower / open /
-  # retract, check by re-mapping; in turns with the demonstrator
+  # imitation of tasks (D5.2 section 4.3): reproduce each watched demonstration (each once)
+  # with the robot's own objects on its side of the table (the relations the demonstrator truly
+  # produced at every step, the demonstrated displacement for a step that changed no ordering):
+  # pick by visual servoing and reflex grasp, place by carry / lower / open / retract, check by
+  # re-mapping; in turns with the demonstrator. Scored against the demonstration's truth
   - stage: imitate_task
     params: {tasks: 10}
     gate:
-      task_success_rate: {min: 0.8}     # every key point's stated relations hold (truth)
+      task_success_rate: {min: 0.8}     # every true step reproduced (truth, README)
+      tasks: {min: 10}                  # ten distinct demonstrations
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
     max_attempts: 1                     # a retry would only re-measure

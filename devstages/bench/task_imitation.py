@@ -22,6 +22,7 @@ def scripted_description():
     """Three objects: red sphere left of green box left of blue cylinder (demonstrator's view);
     an absolute move of the red sphere (2 cm further to the demonstrator's left, no ordering
     changed), then the green box to the demonstrator's left of the red sphere."""
+    from devstages.imitation.demo_truth import truth_from_layouts
     from devstages.imitation.relations import ROBOT, across_the_table, describe
     from devstages.imitation.task_description import TaskDescription
 
@@ -44,7 +45,15 @@ def scripted_description():
                        "moved": moved, "positions_m": pos, "relations": rel, "absolute_m": {}})
     demo = {"viewers": {"robot": 0.0, "demonstrator": demo_view.yaw_rad}, "margin_m": 0.03,
             "frames": 30, "objects": objects, "task_points": points}
-    return TaskDescription([demo])
+    # what the demonstrator truly did, with the scene's objects (scoring only)
+    scene_name = {"red sphere": "red_ball", "green box": "green_block",
+                  "blue cylinder": "blue_cylinder"}
+    truth = truth_from_layouts([{scene_name[n]: xy for n, xy in layout.items()}
+                                for layout in layouts],
+                               [{"name": scene_name[o["name"]], "colour": o["colour"],
+                                 "shape": o["shape"]} for o in objects],
+                               demo_view.yaw_rad, 0.03, [10 * k for k in range(len(layouts))])
+    return TaskDescription([demo], [truth])
 
 
 def figures() -> dict[str, float]:
@@ -65,7 +74,7 @@ def figures() -> dict[str, float]:
     out.update({"imitate_task_wall_s": wall, "imitate_task_cpu_s": cpu,
                 "imitate_task_cpu_s_per_task": cpu / tasks,
                 "imitate_task_stereo_pairs_per_task": m["images_rendered"] / tasks})
-    for key in ("task_success_rate", "step_success_rate", "placement_error_cm",
+    for key in ("task_success_rate", "step_success_rate", "absolute_step_error_cm",
                 "pick_success_rate", "place_stay_rate", "turn_overlap_s", "response_latency_s"):
         out[f"imitate_task_{key}"] = m[key]
     return out

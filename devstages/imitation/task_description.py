@@ -17,13 +17,19 @@ File format (JSON, `task_description.json`):
                     "relations": {"demonstrator": [["red sphere", "left of", "green box"], ...],
                                   "robot": [...]},
                     "absolute_m": {"red sphere": {"robot": [x, y],
-                                                  "demonstrator": [lateral, depth]}}}]}]}
+                                                  "demonstrator": [lateral, depth]}}}]}],
+ "truth": [one record per demonstration, `demo_truth.demonstration_truth`]}
+
+`truth` is GROUND TRUTH, recorded beside the description by the stage that watched: what the
+demonstrator truly did, for scoring an imitation only (never an input to the robot; the
+truth-access test holds every read of an attribute named `truth` to scoring and trial set-up
+functions). A description without it cannot be scored against the demonstration.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 FORMAT_VERSION = 1
@@ -34,14 +40,16 @@ INITIAL, RELATIONAL, ABSOLUTE = "initial", "relational", "absolute"
 class TaskDescription:
     kind = "task_description"
     demonstrations: list[dict] = field(default_factory=list)
+    truth: list[dict] = field(default_factory=list)  # GROUND TRUTH, scoring only
 
     def save(self, path: Path) -> Path:
         path = Path(path)
         if path.suffix != ".json":
             path = path.with_suffix(".json")
-        path.write_text(json.dumps({"kind": self.kind, "version": FORMAT_VERSION,
-                                    "demonstrations": self.demonstrations}, indent=1,
-                                   sort_keys=True))
+        # (the fields as a dict: what is saved is not read here, the truth neither)
+        fields = {k: v for k, v in asdict(self).items() if v or k == "demonstrations"}
+        data = {"kind": self.kind, "version": FORMAT_VERSION, **fields}
+        path.write_text(json.dumps(data, indent=1, sort_keys=True))
         return path
 
     @classmethod
@@ -49,7 +57,7 @@ class TaskDescription:
         data = json.loads(Path(path).read_text())
         if data.get("kind") != cls.kind:
             raise ValueError(f"{path}: not a task description (kind {data.get('kind')!r})")
-        return cls(list(data["demonstrations"]))
+        return cls(list(data["demonstrations"]), list(data.get("truth", [])))
 
     def lines(self, demonstration: int = 0, viewer: str = "demonstrator") -> list[str]:
         """One line per key point: its step kind and relations from `viewer`."""

@@ -101,6 +101,16 @@ class Truth:
         d = self._world.demonstrator
         return None if d is None else d.hand_position()
 
+    def demonstrator_yaw_rad(self) -> float | None:
+        """Which way the demonstrator truly faces (yaw about +z in the world frame; pi: across
+        the table), None without one: the true viewpoint its relations are scored from."""
+        d = self._world.demonstrator
+        if d is None:
+            return None
+        c = self._world._client
+        orn = c.getBasePositionAndOrientation(d._body)[1]
+        return float(c.getEulerFromQuaternion(orn)[2])
+
     def touching(self, object_name: str) -> dict[str, float]:
         """Normal force (N) each robot link exerts on the object (for grasp metrics)."""
         w = self._world

@@ -116,10 +116,21 @@ class ImitateTaskParams(ServoParams):
                                    "way (lower, the forearm knocks standing cylinders over "
                                    "where the carry crosses them)")
     retract_m: float = param(0.03, min=0.0, unit="m", help="hand back-out after opening")
-    absolute_tolerance_m: float = param(0.03, min=0.0, unit="m",
-                                        help="an absolute step counts as reproduced when the "
-                                             "moved object is this near its planned place "
-                                             "(truth) and the relations hold")
+    absolute_tolerance_m: float = param(
+        0.02, min=0.0, unit="m",
+        help="scoring: an absolute step is reproduced when the demonstrated object's true "
+             "displacement on the robot's side is this near the true demonstrated one (in the "
+             "robot's frame) and no other object moved farther. Half the smallest object's "
+             "width (4 cm): within it the object still covers most of its demonstrated "
+             "footprint; the demonstrated hops are 6-16 cm")
+    layout_spacing_m: float = param(
+        0.09, min=0.03, max=0.3, unit="m",
+        help="the experimenter's set-up: least distance between object centres (as the "
+             "demonstrator's own layouts)")
+    layout_band_m: float = param(
+        0.015, min=0.0, max=0.05, unit="m",
+        help="the experimenter's set-up: every stated relation this far from the relation "
+             "margin (as the demonstrator's own layouts)")
     absolute_check_m: float = param(0.02, min=0.0, unit="m",
                                     help="the robot's own check of an absolute step: each moved "
                                          "object seen this near its planned place (else the "

@@ -1,16 +1,30 @@
-"""Scoring of stage `imitate_task` (ground truth: read only in `score*` / `measure*`) and its
-metrics: a key point is reproduced when every stated relation holds among the true object
-positions; an absolute step also when the moved object is within `absolute_tolerance_m` of its
-planned place; turn overlap and latency from the demonstrator's timeline."""
+"""Scoring of stage `imitate_task` against the demonstration (ground truth: read only in
+`score*` / `measure*`) and its metrics.
+
+The demonstration's truth (`demo_truth`: the true task states observe_task recorded) says what
+the robot must reproduce, never its own description or plan. A true step is attempted when the
+robot's description has key points in its two states (`demo_truth.align_key_points`); the
+robot's step between them is scored on the robot's true layout before and after it:
+- absolute (no ordering changed, D5.2 section 4.3): the demonstrated object's counterpart (the
+  same object, on the robot's side) truly moved by the true demonstrated displacement carried
+  into the robot's frame (`demo_truth.demonstrated_displacement`), within `absolute_tolerance_m`,
+  and no other object moved farther than that;
+- relational: every relation the demonstrator truly produced (the true state's stated slots of
+  `relation_kinds`, from its true viewpoint) holds among the robot's true object positions.
+Turn overlap and latency come from the demonstrator's timeline."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from devstages.imitation.demo_truth import (align_key_points, demonstrated_displacement,
+                                            true_slots)
 from devstages.imitation.placement import reproduced, stated
+from devstages.imitation.task_description import ABSOLUTE
 from devstages.metrics.motion import MOVING_M_S
 
-TRUTH_SLOT_BAND_M = 0.0  # truth scoring: the relation as the description states it, no band
+TRUTH_SLOT_BAND_M = 0.0  # truth scoring: the relation as it truly is, no band
+ALIGN_TOLERANCE_FRAMES = 3  # a key frame this near a true state's stretch is of that state
 
 
 class TaskScorer:
@@ -44,12 +58,89 @@ class TaskScorer:
         return {"palm_minus_object_m": (palm - obj).tolist(),
                 "touching": {n: v for n, v in others.items() if v}}
 
+    def measure_scene(self, world, names) -> dict:
+        """True (x, y) of the task's objects by their scene names (what the truth compares)."""
+        return {n: world.truth.object_position(n)[:2].copy() for n in names}
+
     def score_layout(self, world, scene, wanted) -> dict:
+        """The robot's layout against its own description's wanted relations (agreement)."""
         true_xy = self.measure_positions(world, scene)
         right, judged = reproduced(true_xy, stated(wanted), tuple(self.params.relation_kinds), 0.03,
                                    TRUTH_SLOT_BAND_M)
         return {"ok": bool(right == judged), "right": right, "judged": judged,
                 "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
+
+    def scored_demonstrations(self, td) -> list[int]:
+        """The demonstrations of the task description `td` that can be scored: those whose
+        truth has a step (a description without its truth cannot be scored at all)."""
+        states = [truth["states"] for truth in td.truth]
+        if len(states) != len(td.demonstrations):
+            raise ValueError("the task description carries no truth of its demonstrations "
+                             "(what the demonstrator truly did): imitation cannot be scored "
+                             "against it")
+        return [i for i, s in enumerate(states) if len(s) >= 2]
+
+    def score_initial(self, world, td, i: int, names) -> dict:
+        """The set-up layout against the demonstration's true first state."""
+        xy = self.measure_scene(world, names)
+        right, judged = self._score_relations(xy, td.truth[i], 0)
+        return {"ok": bool(right == judged), "right": right, "judged": judged}
+
+    def _score_relations(self, xy: dict, truth: dict, j: int) -> tuple[int, int]:
+        """(right, judged): the relations the demonstrator truly produced at state j (stated
+        ones of `relation_kinds`) among the robot's true positions `xy` (scene names)."""
+        wanted = {k: v for k, v in stated(true_slots(truth, j)).items()
+                  if set(k[1:]) <= set(xy)}
+        return reproduced(xy, wanted, tuple(self.params.relation_kinds), 0.03, TRUTH_SLOT_BAND_M)
+
+    def score_demonstration(self, td, i: int, key_points: list, steps: list[dict],
+                            final_xy: dict | None) -> dict:
+        """The task (demonstration `i` of the task description `td`) scored against what the
+        demonstrator truly did: one record per true step (`steps`: the robot's, each with the
+        true layout before and after it, `true_before_m` / `true_after_m`), and the final
+        layout against the true final relations."""
+        truth = td.truth[i]
+        match = align_key_points(truth, key_points, ALIGN_TOLERANCE_FRAMES)
+        by_state = {j: k for k, j in match.items()}
+        out = []
+        for j in range(1, len(truth["states"])):
+            k = by_state.get(j)
+            attempt = steps[k - 1] if k is not None and 1 <= k <= len(steps) \
+                and match.get(k - 1) == j - 1 else None
+            out.append(self._score_true_step(truth, j, attempt))
+        right = judged = 0
+        if final_xy is not None:
+            right, judged = self._score_relations(final_xy, truth, len(truth["states"]) - 1)
+        return {"true_steps": out, "final_right": right, "final_judged": judged}
+
+    def _score_true_step(self, truth: dict, j: int, attempt: dict | None) -> dict:
+        state = truth["states"][j]
+        rec = {"state": j, "kind": state["step"], "moved": list(state["moved"]),
+               "attempted": attempt is not None and bool(attempt.get("planned")), "ok": False}
+        if attempt is None:
+            return rec
+        rec["robot_step"] = attempt["index"]
+        before = {n: np.asarray(v, float) for n, v in attempt["true_before_m"].items()}
+        after = {n: np.asarray(v, float) for n, v in attempt["true_after_m"].items()}
+        if state["step"] != ABSOLUTE:
+            right, judged = self._score_relations(after, truth, j)
+            rec.update(ok=bool(right == judged), right=right, judged=judged)
+            return rec
+        tol = self.params.absolute_tolerance_m
+        errors, others = [], []
+        for name in before:
+            moved = after[name] - before[name]
+            if name in state["moved"]:
+                errors.append(float(np.linalg.norm(
+                    moved - demonstrated_displacement(truth, j, name))))
+            else:
+                others.append(float(np.linalg.norm(moved)))
+        if len(errors) != len(state["moved"]):
+            return rec  # the demonstrated object has no counterpart on the robot's side
+        rec["error_m"] = float(max(errors)) if errors else 0.0
+        rec["others_moved_m"] = float(max(others)) if others else 0.0
+        rec["ok"] = bool(rec["error_m"] <= tol and rec["others_moved_m"] <= tol)
+        return rec
 
     def score_held(self, world, scene_name: str) -> bool:
         top = world.experimenter.table_top_z_m() or 0.0
@@ -63,28 +154,24 @@ class TaskScorer:
         return bool(abs(pos[2] - top) < 0.08 and len(world.truth.touching(scene_name)) == 0)
 
     def score_step(self, world, scene, wanted, point, before_true, start_own, targets_own,
-                    preferred) -> dict:
+                   preferred) -> dict:
+        """The robot's step against its own description (agreement, not success): its wanted
+        relations among the true positions; an absolute step's planned move (how far the plan
+        had to shift from the described displacement); the true layout by scene name."""
         true_xy = self.measure_positions(world, scene)
         kinds = tuple(self.params.relation_kinds)
         right, judged = reproduced(true_xy, stated(wanted), kinds, 0.03, TRUTH_SLOT_BAND_M)
         e_right, e_judged = reproduced(true_xy, wanted, kinds, 0.03, TRUTH_SLOT_BAND_M)
         d_right, d_judged = reproduced(true_xy, wanted, ("depth",), 0.03, TRUTH_SLOT_BAND_M)
-        out = {"ok": bool(right == judged), "right": right, "judged": judged,
+        out = {"own_ok": bool(right == judged), "right": right, "judged": judged,
                "exact": bool(e_right == e_judged),
                "depth_right": d_right, "depth_judged": d_judged,
-               "true_xy": {n: v.tolist() for n, v in true_xy.items()}}
-        if point["step"] == "absolute" and not targets_own:
-            out["ok"] = False  # nothing was placed: the absolute position was not mimicked
-        if point["step"] == "absolute" and targets_own and start_own is not None:
-            errors, shifts = [], []
-            for n, target in targets_own.items():
-                planned = np.asarray(target) - start_own[n]
-                errors.append(float(np.linalg.norm(true_xy[n] - (before_true[n] + planned))))
-                if n in preferred:
-                    shifts.append(float(np.linalg.norm(np.asarray(target) - preferred[n])))
-            out["placement_error_m"] = float(np.mean(errors))
-            out["ok"] = bool(out["ok"] and out["placement_error_m"]
-                             <= self.params.absolute_tolerance_m)
+               "true_xy": {n: v.tolist() for n, v in true_xy.items()},
+               "true_after_m": {o: self.measure_scene(world, [o])[o].tolist()
+                                for o in before_true}}
+        if point["step"] == "absolute" and targets_own and preferred:
+            shifts = [float(np.linalg.norm(np.asarray(target) - preferred[n]))
+                      for n, target in targets_own.items() if n in preferred]
             if shifts:
                 out["absolute_shift_m"] = float(np.mean(shifts))
         return out
@@ -115,27 +202,34 @@ class TaskScorer:
     def metrics(self, tasks, images_rendered: int) -> dict[str, float]:
         nan = float("nan")
         steps = [s for t in tasks for s in t["steps"]]
+        true_steps = [s for t in tasks for s in t["true_steps"]]
         picks = [k for s in steps for k in s["picks"]]
+        scored = [s for s in steps if s.get("ok") is not None]  # attempting a true step
 
         def rate(items, key="ok"):
             return float(np.mean([bool(i.get(key, False)) for i in items])) if items else nan
 
-        absolute = [s for s in steps if s["kind"] == "absolute"]
-        relational = [s for s in steps if s["kind"] != "absolute"]
-        errors = [s["placement_error_m"] for s in absolute if "placement_error_m" in s]
-        shifts = [s["absolute_shift_m"] for s in absolute if "absolute_shift_m" in s]
+        absolute = [s for s in true_steps if s["kind"] == ABSOLUTE]
+        relational = [s for s in true_steps if s["kind"] != ABSOLUTE]
+        errors = [s["error_m"] for s in absolute if "error_m" in s]
+        shifts = [s["absolute_shift_m"] for s in steps if "absolute_shift_m" in s]
         d_judged = sum(s["depth_judged"] for s in steps)
         latencies = [t["latency_s"] for t in tasks if t.get("latency_s") is not None]
+        final_judged = sum(t["final_judged"] for t in tasks)
         return {
             "task_success_rate": rate(tasks, "success"),
-            "step_success_rate": rate(steps),
-            "placement_error_cm": 100 * float(np.median(errors)) if errors else nan,
+            "step_success_rate": rate(true_steps),
+            "absolute_step_error_cm": 100 * float(np.median(errors)) if errors else nan,
             "relational_step_success_rate": rate(relational),
-            "exact_step_success_rate": rate(steps, "exact"),
             "absolute_step_success_rate": rate(absolute),
+            "end_to_end_relation_accuracy": float(sum(t["final_right"] for t in tasks)
+                                                  / final_judged) if final_judged else nan,
+            "steps_not_attempted": float(sum(not s["attempted"] for s in true_steps)),
+            "own_description_agreement": rate(steps, "own_ok"),
+            "exact_step_success_rate": rate(steps, "exact"),
             "initial_point_rate": float(np.mean([t["initial"]["ok"] for t in tasks])),
-            "self_check_agreement": float(np.mean([s["self_check"] == s["ok"] for s in steps]))
-            if steps else nan,
+            "self_check_agreement": float(np.mean([s["self_check"] == s["ok"] for s in scored]))
+            if scored else nan,
             "depth_relation_rate": float(sum(s["depth_right"] for s in steps) / d_judged)
             if d_judged else nan,
             "absolute_shift_cm": 100 * float(np.median(shifts)) if shifts else nan,
@@ -148,7 +242,7 @@ class TaskScorer:
             "turns_seen_rate": float(np.mean([t["turn"]["seen_end"] for t in tasks]))
             if self.params.turn_taking else nan,
             "tasks": float(len(tasks)),
-            "steps": float(len(steps)),
+            "steps": float(len(true_steps)),
             "picks": float(len(picks)),
             "images_rendered": float(images_rendered),
         }

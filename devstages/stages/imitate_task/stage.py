@@ -5,9 +5,9 @@ is no difference in the ordering of objects [...], the robot will mimic the abso
 positions".
 
 Input: the `task_description` product (what the robot understood while watching, not the
-script). Each task, one described demonstration (in turn) on a fresh random layout of the
-robot's own objects on its side of the table, laid out by the experimenter so that the first
-key point holds:
+script). Each task, one demonstration (each once) on a fresh random layout of its objects on
+the robot's side of the table, laid out by the experimenter so that the demonstration's true
+first state holds (`layout.py`):
 1. turn-taking: the robot looks at the demonstrator and waits until its eyes see the partner's
    hand back at rest (`turns`);
 2. it maps its own objects with its eyes (foveation by colour; the arm-head map turns each
@@ -27,8 +27,10 @@ key point holds:
    the objects whose grasp the jaws felt close on nothing (something was in the way: a repair
    moves the others).
 
-Scored with the truth (in `TaskScorer` only): a key point is reproduced when every
-wanted relation holds among the true positions; a task when all its key points are.
+Scored against the demonstration's truth (in `TaskScorer` only, README "How it is scored"): an
+absolute step when the demonstrated object truly moved by the demonstrated displacement (robot's
+frame) and nothing else moved, a relational one when the relations the demonstrator truly
+produced hold among the true positions; a task when every true step is reproduced.
 
 Logged: `/<label>/plan` (each step's wanted relations, movers, targets), `/<label>/pick` (each
 pick and place with the truth diagnosis of every phase: the object's pose and contacts, the
@@ -48,7 +50,7 @@ from devstages.core.stage import Stage
 from devstages.imitation.placement import KINDS, correspondence, stated
 from devstages.stages.imitate_task.params import ImitateTaskParams
 from devstages.stages.imitate_task.keepout import KeepOut
-from devstages.stages.imitate_task.layout import lay_out, setup_trial
+from devstages.stages.imitate_task.layout import setup_trial, setup_trial_layout
 from devstages.stages.imitate_task.pick import DeferredMemory, Picker, believed_position
 from devstages.stages.imitate_task.planning import StepPlanner
 from devstages.stages.imitate_task.region import ReachableRegion
@@ -87,9 +89,10 @@ class ImitateTaskStage(Stage):
 
     @classmethod
     def metric_names(cls, params) -> tuple[str, ...]:
-        return ("task_success_rate", "step_success_rate", "placement_error_cm",
-                "relational_step_success_rate", "exact_step_success_rate",
-                "absolute_step_success_rate",
+        return ("task_success_rate", "step_success_rate", "absolute_step_error_cm",
+                "relational_step_success_rate", "absolute_step_success_rate",
+                "end_to_end_relation_accuracy", "steps_not_attempted",
+                "own_description_agreement", "exact_step_success_rate",
                 "initial_point_rate", "self_check_agreement", "depth_relation_rate",
                 "absolute_shift_cm", "pick_success_rate", "place_stay_rate", "corrections_used",
                 "unplanned_steps", "turn_overlap_s", "response_latency_s", "turns_seen_rate",
@@ -98,19 +101,32 @@ class ImitateTaskStage(Stage):
     @classmethod
     def metric_help(cls):
         return {
-            "task_success_rate": "tasks whose every key point's wanted relations hold among the "
-                                 "true object positions (truth) after the robot's step",
-            "step_success_rate": "key points after the first reproduced (truth)",
-            "placement_error_cm": "absolute steps: true final position against the true start "
-                                  "plus the robot's planned displacement (median)",
-            "exact_step_success_rate": "steps after which also no unstated relation holds (a "
-                                       "pair side by side in the description is side by side)",
-            "initial_point_rate": "tasks whose first key point held on the set-up layout",
+            "task_success_rate": "tasks whose every true step of the demonstration the robot "
+                                 "reproduced (truth: an absolute step's demonstrated "
+                                 "displacement, a relational step's true relations)",
+            "step_success_rate": "true steps of the demonstrations reproduced",
+            "absolute_step_error_cm": "absolute steps: the demonstrated object's true "
+                                      "displacement on the robot's side against the true "
+                                      "demonstrated displacement in the robot's frame (median)",
+            "relational_step_success_rate": "relational true steps after which the relations "
+                                            "the demonstrator truly produced hold (truth)",
+            "absolute_step_success_rate": "absolute true steps reproduced (displacement within "
+                                          "absolute_tolerance_m, no other object moved)",
+            "end_to_end_relation_accuracy": "relations of each demonstration's true final state "
+                                            "that hold on the robot's side at the task's end",
+            "steps_not_attempted": "true steps the robot made no move for (no key point of its "
+                                   "description in the step's two states, or no plan)",
+            "own_description_agreement": "robot steps after which the relations of its own "
+                                         "description hold (truth positions): what it meant "
+                                         "to do, not what was asked",
+            "exact_step_success_rate": "robot steps after which also no unstated relation of "
+                                       "its description holds (side by side stays so)",
+            "initial_point_rate": "tasks whose set-up layout holds the true first state",
             "self_check_agreement": "steps where the robot's own visual check agreed with the truth",
             "depth_relation_rate": "in front of / behind relations (not required unless in "
                                    "relation_kinds) that hold after the steps",
             "absolute_shift_cm": "how far an absolute step's plan had to move from the "
-                                 "demonstrated displacement (region, relations, clearance)",
+                                 "described displacement (region, relations, clearance)",
             "pick_success_rate": "picks after which the object was held off the table (truth)",
             "place_stay_rate": "placed objects at rest on the table a moment later (truth)",
             "turn_overlap_s": "time the robot's arm moved while the demonstrator's hand moved",
@@ -180,15 +196,25 @@ class ImitateTaskStage(Stage):
                 return own
         return [{"colour": d["colour"], "shape": d["shape"]} for d in demo["objects"]]
 
-    def _setup_trial(self, ctx, demo: dict, colours: dict[str, str], rng) -> dict:
-        """The experimenter lays the robot's objects out (first key point's stated relations
-        holding, random otherwise, clear of the hand's way in to each), hides the rest, robot
-        at home, the demonstrator starts its end of turn."""
-        names = [d["name"] for d in demo["objects"]]
-        # (the roomiest keep-out first: the one the plans try first)
-        layout = lay_out(rng, names, self.planner.wanted(demo, 0), self.region,
-                         self.keep_out.rule_sets)
-        return setup_trial(ctx.world, self.params, names, layout, colours, rng)
+    def _setup_trial(self, ctx, td, i: int, colours: dict[str, str], rng) -> tuple[dict, list]:
+        """The experimenter lays the demonstration's objects out on the robot's side so that
+        the relations the demonstrator truly started from hold (its own rules, not the
+        robot's: `setup_trial_layout`), hides the rest, robot at home, the demonstrator starts
+        its end of turn. (the robot's scene: description name -> the object of its colour,
+        the demonstration's objects first; the demonstration's object names)."""
+        truth = td.truth[i]
+        names = [o["name"] for o in truth["objects"]]
+        layout = setup_trial_layout(rng, truth, self.params)
+        scene = {}
+        for n, colour in colours.items():
+            pool = names + [o for o in ctx.world.experimenter.object_names() if o not in names]
+            found = [o for o in pool if ctx.world.experimenter.object_spec(o).colour == colour
+                     and not ctx.world.experimenter.object_spec(o).kinematic
+                     and o not in scene.values()]
+            if found:
+                scene[n] = found[0]
+        setup_trial(ctx.world, self.params, layout, rng)
+        return scene, names
 
     # ---- perception ---------------------------------------------------------------------------
     def _look_home(self, ctx) -> None:
@@ -214,68 +240,78 @@ class ImitateTaskStage(Stage):
         if self.watcher is not None:
             self.watcher.images = 0
         td = ctx.products["task_description"]
-        demos = [d for d in td.demonstrations if len(d["task_points"]) >= 2
-                 and len(d["objects"]) >= 2]
-        if not demos:
-            raise ValueError("the task description has no demonstration with two key points")
+        demos = self.scorer.scored_demonstrations(td)[:p.tasks]
         tasks = []
-        for t in range(p.tasks):
-            demo = demos[t % len(demos)]
-            tasks.append(self._task(ctx, t, demo))
-            ctx.progress(t + 1, p.tasks, task_success_rate=float(
+        for t, i in enumerate(demos):  # each demonstration once: distinct tasks
+            tasks.append(self._task(ctx, t, td, i))
+            ctx.progress(t + 1, len(demos), task_success_rate=float(
                 np.mean([x["success"] for x in tasks])))
         from devstages.stages.imitate_task.plots import plot_tasks
         plot_tasks(ctx, tasks, self.region)
         images = self.bench.images + (self.watcher.images if self.watcher else 0)
         return self.scorer.metrics(tasks, images)
 
-    def _task(self, ctx, t: int, demo: dict) -> dict:
+    def _task(self, ctx, t: int, td, i: int) -> dict:
         p, world = self.params, ctx.world
+        demo = td.demonstrations[i]
         own = self._own_objects(ctx, demo)
         match = correspondence(demo["objects"], own)
-        colours = {d["name"]: own[match[d["name"]]]["colour"] for d in demo["objects"]}
+        colours = {d["name"]: own[match[d["name"]]]["colour"] for d in demo["objects"]
+                   if d["name"] in match}
         try:
-            scene = self._setup_trial(ctx, demo, colours, ctx.rng)
-        except ValueError as problem:  # no layout of the robot's side makes the first point hold
+            scene, names = self._setup_trial(ctx, td, i, colours, ctx.rng)
+        except ValueError as problem:  # no layout of the robot's side holds the first state
             ctx.log("task", {"task": t, "laid_out": False, "problem": str(problem)})
-            return self._unlaid(t, demo)
+            return self._score_unlaid(t, td, i)
+        colours = {n: c for n, c in colours.items() if n in scene}
         turn = {"seen_end": False, "t_end_s": None}
         if self.watcher is not None:
             turn = self.watcher.watch(ctx, p.turn_timeout_s, p.turn_confirm_s)
         t_act = world.time_s
         seen = self._map(ctx, colours)
-        out = {"task": t, "steps": [], "turn": turn, "t_act_s": t_act,
-               "initial": self.scorer.score_layout(world, scene, self.planner.wanted(demo, 0))}
+        out = {"task": t, "demonstration": i, "steps": [], "turn": turn, "t_act_s": t_act,
+               "initial": self.scorer.score_initial(world, td, i, names)}
         for k in range(1, len(demo["task_points"])):
-            step = self._step(ctx, t, k, demo, scene, colours, seen)
+            step = self._step(ctx, t, k, demo, scene, colours, seen, names)
             seen = step.pop("seen")
             out["steps"].append(step)
         out["t_done_s"] = world.time_s
         out.update(self.scorer.measure_turn(world, t_act, out["t_done_s"]))
-        out["success"] = bool(out["initial"]["ok"] and all(s["ok"] for s in out["steps"]))
+        out.update(self._score_task(world, td, i, out, names))
         ctx.log("task", loggable_task(out))
         return out
 
-    @staticmethod
-    def _unlaid(t: int, demo: dict) -> dict:
-        """A task the experimenter could not lay out on the robot's side: failed, every step."""
-        steps = [{"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
-                  "planned": False, "picks": [], "corrections": 0, "ok": False, "exact": False,
-                  "self_check": False, "depth_right": 0, "depth_judged": 0}
-                 for k, point in enumerate(demo["task_points"]) if k > 0]
-        return {"task": t, "steps": steps, "turn": {"seen_end": False}, "overlap_s": 0.0,
-                "latency_s": None, "initial": {"ok": False}, "success": False,
-                "laid_out": False}
+    def _score_task(self, world, td, i: int, out: dict, names: list) -> dict:
+        """Against the demonstration: each true step, the final relations, the task."""
+        final = self.scorer.measure_scene(world, names)
+        score = self.scorer.score_demonstration(td, i, td.demonstrations[i]["task_points"],
+                                                out["steps"], final)
+        for rec in score["true_steps"]:  # the robot step that attempted it carries its outcome
+            for step in out["steps"]:
+                if step["index"] == rec.get("robot_step"):
+                    step["ok"] = rec["ok"]
+        score["success"] = bool(out["initial"]["ok"]
+                                and all(r["ok"] for r in score["true_steps"]))
+        return score
 
-    def _step(self, ctx, t, k, demo, scene, colours, seen) -> dict:
+    def _score_unlaid(self, t: int, td, i: int) -> dict:
+        """A task the experimenter could not lay out on the robot's side: failed, every step
+        not attempted."""
+        score = self.scorer.score_demonstration(td, i, [], [], None)
+        return {"task": t, "demonstration": i, "steps": [], "turn": {"seen_end": False},
+                "overlap_s": 0.0, "latency_s": None, "initial": {"ok": False},
+                "success": False, "laid_out": False, **score}
+
+    def _step(self, ctx, t, k, demo, scene, colours, seen, names) -> dict:
         p = self.params
         point = demo["task_points"][k]
         wanted = self.planner.wanted(demo, k)
         required = stated(wanted)
         kinds = tuple(p.relation_kinds)
-        before_true = self.scorer.measure_positions(ctx.world, scene)
+        before_true = self.scorer.measure_scene(ctx.world, names)
         res = {"task": t, "index": k, "kind": point["step"], "moved": list(point["moved"]),
-               "planned": False, "picks": [], "corrections": 0}
+               "planned": False, "picks": [], "corrections": 0, "ok": None,
+               "true_before_m": {n: v.tolist() for n, v in before_true.items()}}
         preferred = start_own = None
         ledger = StepLedger()
         for attempt in range(1 + p.corrections):
@@ -315,8 +351,10 @@ class ImitateTaskStage(Stage):
             own_xy, required, point, res.get("targets_own_m"), ledger.carried)
         res.update(self.scorer.score_step(ctx.world, scene, wanted, point, before_true,
                                           start_own, res.get("targets_own_m"), preferred))
-        ctx.log("step", loggable_positions({key: v for key, v in res.items() if key != "picks"},
-                                           "targets_own_m", "true_xy"))
+        ctx.log("step", loggable_positions({key: v for key, v in res.items()
+                                            if key not in ("picks", "ok")},
+                                           "targets_own_m", "true_xy", "true_before_m",
+                                           "true_after_m"))
         res["seen"] = seen
         return res
 

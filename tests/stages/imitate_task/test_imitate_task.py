@@ -9,6 +9,7 @@ from devstages.imitation.placement import (Clearance, PlanRules, Region, corresp
                                            plan_all, plan_step, reproduced, robot_displacement,
                                            sample_layout, stated, target_slots)
 from devstages.imitation.relations import ROBOT, across_the_table, describe
+from devstages.imitation.demo_truth import truth_from_layouts
 from devstages.imitation.task_description import TaskDescription
 from devstages.stages.imitate_task.pick import DeferredMemory
 from grasp_fixtures import kinematic_arm_head_map
@@ -211,24 +212,30 @@ SCENE = {"table": True, "image": {"width_px": 96, "height_px": 72},
 
 def _swap_description() -> TaskDescription:
     """Demonstrator's view: red left of green, then green left of red (a swap), then an
-    absolute move of the red ball 4 cm towards the demonstrator (no ordering changed)."""
+    absolute move of the red ball 5 cm to the demonstrator's left (no ordering changed)."""
     demo = across_the_table()
     layouts = [{"red sphere": (0.48, -0.12), "green box": (0.48, 0.04)},
                {"red sphere": (0.48, 0.16), "green box": (0.48, 0.04)},
-               {"red sphere": (0.52, 0.16), "green box": (0.48, 0.04)}]
+               {"red sphere": (0.48, 0.11), "green box": (0.48, 0.04)}]
     points = []
     for k, layout in enumerate(layouts):
-        points.append({"index": k, "frame": k, "time_s": float(k),
+        points.append({"index": k, "frame": 10 * k, "time_s": float(k),
                        "step": ("initial", "relational", "absolute")[k],
                        "moved": [] if k == 0 else ["red sphere"],
                        "positions_m": {n: [x, y, 0.655] for n, (x, y) in layout.items()},
                        "relations": {v.name: _relations(layout, v) for v in (demo, ROBOT)},
                        "absolute_m": {}})
+    # what the demonstrator truly did: the same layouts, with the scene's objects
+    truth = truth_from_layouts([{"ball": v["red sphere"], "block": v["green box"]}
+                                for v in layouts],
+                               [{"name": "ball", "colour": "red", "shape": "sphere"},
+                                {"name": "block", "colour": "green", "shape": "box"}],
+                               demo.yaw_rad, 0.03, [10 * k for k in range(len(layouts))])
     return TaskDescription([{
-        "viewers": {"robot": 0.0, "demonstrator": demo.yaw_rad}, "margin_m": 0.03, "frames": 3,
+        "viewers": {"robot": 0.0, "demonstrator": demo.yaw_rad}, "margin_m": 0.03, "frames": 30,
         "objects": [{"name": "red sphere", "colour": "red", "shape": "sphere", "track": 0},
                     {"name": "green box", "colour": "green", "shape": "box", "track": 1}],
-        "task_points": points}])
+        "task_points": points}], [truth])
 
 
 @pytest.fixture(scope="module")
@@ -278,10 +285,11 @@ def test_every_logged_message_is_one_foxgloves_json_schema_parser_can_describe(s
     assert not found
 
 
-def test_an_absolute_step_lands_near_its_plan(swap_run):
+def test_an_absolute_step_moves_the_demonstrated_object_by_the_demonstrated_displacement(
+        swap_run):
     m = swap_run.metrics
-    assert m["absolute_step_success_rate"] == 1.0
-    assert m["placement_error_cm"] < 3.0
+    assert m["absolute_step_success_rate"] == 1.0 and m["steps_not_attempted"] == 0
+    assert m["absolute_step_error_cm"] < 2.0
 
 
 def test_the_robot_waits_for_the_partners_turn(swap_run):

@@ -1,0 +1,150 @@
+"""Stage `imitate_task` scored against the demonstration's truth, not the robot's plan or
+description: the demonstrated object must move by the demonstrated displacement (in the robot's
+frame), another object moved instead or a lift-and-put-back fails, relations come from what the
+demonstrator truly did, and a step the robot's description missed is not attempted."""
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from devstages.imitation.demo_truth import (align_key_points, demonstrated_displacement,
+                                            demonstration_truth)
+from devstages.imitation.relations import across_the_table
+from devstages.imitation.scoring import TruthState
+from devstages.imitation.task_description import TaskDescription
+from devstages.stages.imitate_task.layout import setup_trial_layout
+from devstages.stages.imitate_task.params import ImitateTaskParams
+from devstages.stages.imitate_task.scoring import TaskScorer
+
+OBJECTS = [{"name": "ball", "colour": "red", "shape": "sphere"},
+           {"name": "block", "colour": "green", "shape": "box"},
+           {"name": "can", "colour": "blue", "shape": "cylinder"}]
+
+
+def _truth():
+    """Three true states (robot's world frame; the demonstrator faces it, its left is the
+    robot's -y): ball, block, can from the demonstrator's left to its right; an absolute move
+    of the ball 10 cm to the demonstrator's right (robot's +y in the world: no ordering
+    changed); then the can to the demonstrator's far left (a relational step)."""
+    states = [{"ball": (0.48, -0.12), "block": (0.50, 0.10), "can": (0.47, 0.25)},
+              {"ball": (0.48, -0.02), "block": (0.50, 0.10), "can": (0.47, 0.25)},
+              {"ball": (0.48, -0.02), "block": (0.50, 0.10), "can": (0.45, -0.15)}]
+    frames = [(10 * k, 10 * k + 5) for k in range(len(states))]
+    true_states = [TruthState(a, b, b - a + 1, {n: np.array([*xy, 0.65]) for n, xy in s.items()},
+                              required=True) for s, (a, b) in zip(states, frames)]
+    return demonstration_truth(true_states, OBJECTS, np.pi, 0.03)
+
+
+def _td(truth, key_frames=(0, 10, 20)):
+    points = [{"index": k, "frame": f, "step": "x", "moved": []} for k, f in enumerate(key_frames)]
+    return TaskDescription([{"objects": OBJECTS, "task_points": points}], [truth])
+
+
+def _step(index, before, after, planned=True):
+    return {"index": index, "planned": planned,
+            "true_before_m": {n: list(v) for n, v in before.items()},
+            "true_after_m": {n: list(v) for n, v in after.items()}}
+
+
+# the robot's side, the true first state holding from its own view (its left: +y)
+START = {"ball": (0.30, -0.05), "block": (0.29, -0.25), "can": (0.31, -0.34)}
+
+
+def _moved(layout, name, delta):
+    out = dict(layout)
+    out[name] = tuple(np.add(layout[name], delta))
+    return out
+
+
+def _score(steps, td=None, final=None):
+    td = td or _td(_truth())
+    scorer = TaskScorer(ImitateTaskParams())
+    return scorer.score_demonstration(td, 0, td.demonstrations[0]["task_points"], steps,
+                                      final)["true_steps"]
+
+
+def test_the_truth_record_knows_each_steps_kind_and_mover():
+    truth = _truth()
+    assert [s["step"] for s in truth["states"]] == ["initial", "absolute", "relational"]
+    assert truth["states"][1]["moved"] == ["ball"] and truth["states"][2]["moved"] == ["can"]
+    # 10 cm to the demonstrator's right (world +y) is 10 cm to the robot's right (-y)
+    assert np.allclose(demonstrated_displacement(truth, 1, "ball"), [0.0, -0.10], atol=1e-6)
+
+
+def test_the_demonstrated_displacement_passes_and_its_error_is_measured():
+    after = _moved(START, "ball", (0.005, -0.10))
+    rec = _score([_step(1, START, after)])[0]
+    assert rec["kind"] == "absolute" and rec["attempted"] and rec["ok"]
+    assert abs(rec["error_m"] - 0.005) < 1e-6
+
+
+def test_an_absolute_step_that_moves_another_object_fails():
+    after = _moved(START, "block", (0.0, -0.08))  # the block moved instead of the ball
+    rec = _score([_step(1, START, after)])[0]
+    assert not rec["ok"] and rec["error_m"] > 0.09 and rec["others_moved_m"] > 0.07
+
+
+def test_a_lift_and_put_back_fails():
+    after = _moved(START, "ball", (0.004, -0.003))
+    rec = _score([_step(1, START, after)])[0]
+    assert not rec["ok"] and rec["error_m"] > 0.09
+
+
+def test_the_right_move_with_a_neighbour_knocked_away_fails():
+    after = _moved(_moved(START, "ball", (0.0, -0.10)), "can", (-0.03, 0.0))
+    rec = _score([_step(1, START, after)])[0]
+    assert rec["error_m"] < 1e-6 and not rec["ok"]
+
+
+def test_relations_come_from_what_the_demonstrator_truly_did():
+    """At the third true state the can is on the demonstrator's far left (the robot's +y end
+    of the row). A layout with the can still at the other end fails, whatever the robot's
+    description said; with the can at the robot's left end it passes."""
+    s1 = _moved(START, "ball", (0.0, -0.10))
+    steps_wrong = [_step(1, START, s1), _step(2, s1, s1)]
+    steps_right = [_step(1, START, s1), _step(2, s1, dict(s1, can=(0.31, -0.04)))]
+    assert not _score(steps_wrong)[1]["ok"]
+    rec = _score(steps_right)[1]
+    assert rec["kind"] == "relational" and rec["ok"] and rec["judged"] > 0
+
+
+def test_a_step_missing_from_the_description_is_not_attempted_and_fails():
+    td = _td(_truth(), key_frames=(0, 20))  # the absolute step's key point was not seen
+    s1 = dict(START, can=(0.31, -0.04))
+    recs = _score([_step(1, START, s1)], td=td)
+    assert [r["attempted"] for r in recs] == [False, False]
+    assert not any(r["ok"] for r in recs)
+
+
+def test_key_points_align_to_the_true_states_by_frame():
+    truth = _truth()
+    points = [{"frame": 2}, {"frame": 13}, {"frame": 40}, {"frame": 24}]
+    assert align_key_points(truth, points, 3) == {0: 0, 1: 1, 3: 2}
+
+
+def test_the_experimenters_layout_holds_the_true_first_state_and_room_for_the_move():
+    truth = _truth()
+    params = ImitateTaskParams()
+    scorer = TaskScorer(params)
+    for seed in range(5):
+        layout = setup_trial_layout(np.random.default_rng(seed), truth, params)
+        right, judged = scorer._score_relations(layout, truth, 0)
+        assert right == judged > 0
+        end = layout["ball"] + demonstrated_displacement(truth, 1, "ball")
+        assert params.region_y_m[0] - 1e-9 <= end[1] <= params.region_y_m[1] + 1e-9
+        assert all(np.linalg.norm(end - layout[n]) >= params.layout_spacing_m
+                   for n in ("block", "can"))
+
+
+def test_the_truth_is_saved_with_the_description(tmp_path):
+    td = _td(_truth())
+    back = TaskDescription.load(td.save(tmp_path / "td"))
+    assert back.truth == [_truth()] and back.demonstrations == td.demonstrations
+    assert "truth" not in TaskDescription(td.demonstrations).save(tmp_path / "bare").read_text()
+
+
+def test_a_description_without_its_truth_cannot_be_scored():
+    import pytest
+    with pytest.raises(ValueError, match="no truth"):
+        TaskScorer(ImitateTaskParams()).scored_demonstrations(
+            TaskDescription([{"objects": OBJECTS, "task_points": []}]))
