@@ -44,9 +44,10 @@ stages:
       turn_overlap_s: {max: 0.0}
       reach_success_rate: {min: 0.75}
     max_attempts: 1
-  # two imitated tasks: the whole pick / place / check loop runs, the rate means little
+  # the one watched demonstration imitated: the whole pick / place / check loop runs, the rate
+  # means little
   - stage: imitate_task
-    params: {tasks: 2}
+    params: {tasks: 1}
     gate:
       task_success_rate: {min: 0.5}
       turn_overlap_s: {max: 0.0}

@@ -44,6 +44,8 @@ class StepPlanner:
         every object to a new place. `fixed`: objects the hand failed to pick where they are
         (a repair moves the others); `rng` draws plan_all's order."""
         rule_sets = self.keep_out.rule_sets
+        if movers and set(own_xy) - set(movers) <= set(fixed):
+            return self.plan_displacement(own_xy, required, preferred, movers, fixed)
         for rules in rule_sets:
             for slots in (wanted, required):
                 plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
@@ -57,6 +59,23 @@ class StepPlanner:
                 if plan is not None:
                     return plan
         return None
+
+    def plan_displacement(self, own_xy, required, preferred, movers, fixed) -> dict | None:
+        """An absolute step (only the movers move): the roomiest rule set whose plan puts them
+        within `absolute_check_m` of the demonstrated displacement, else the plan nearest to
+        it under any rule set (the hand's keep-out must not cost the displacement)."""
+        best, best_cost = None, np.inf
+        for rules in self.keep_out.rule_sets:
+            plan = plan_step(own_xy, required, preferred, movers, self.region, rules, fixed=fixed)
+            if plan is None:
+                continue
+            cost = max(float(np.linalg.norm(np.subtract(plan[m], preferred.get(m, own_xy[m]))))
+                       for m in plan)
+            if cost <= self.params.absolute_check_m:
+                return plan
+            if cost < best_cost - 1e-9:
+                best, best_cost = plan, cost
+        return best
 
     def sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
         """The robot's own check of a key point (its eyes): the stated relations hold, and for

@@ -69,12 +69,14 @@ class StepLedger:
     carried: set[str] = field(default_factory=set)  # felt held and put down
     roomed: set[str] = field(default_factory=set)  # a neighbour was moved away from
 
-    def keep(self, point: dict, movers: list[str]) -> tuple[str, ...]:
-        """The objects a repair leaves where they are: those the hand failed to pick (an
-        absolute step's mover must move: a repair does not leave it where it is)."""
+    def keep(self, point: dict, movers: list[str], names, repair: bool = True
+             ) -> tuple[str, ...]:
+        """The objects a plan leaves where they are: an absolute step moves only the
+        demonstrated object (any other moved changes the positions it is to mimic); with
+        `repair`, also those the hand failed to pick (something is in the way there)."""
         if point["step"] == "absolute":
-            return tuple(self.failed - set(movers))
-        return tuple(self.failed)
+            return tuple(sorted(set(names) - set(movers)))
+        return tuple(sorted(self.failed)) if repair else ()
 
 
 class ImitateTaskStage(Stage):
@@ -319,16 +321,18 @@ class ImitateTaskStage(Stage):
             if len(own_xy) < len(colours):
                 break  # an object not found: nothing to plan with
             if attempt > 0 and self.planner.sees_done(own_xy, required, point,
-                                                      res.get("targets_own_m"), ledger.carried):
+                                                      _goal(point, res, preferred),
+                                                      ledger.carried):
                 break  # the robot sees the key point holds (and an absolute move made)
             if preferred is None:
                 preferred = self.planner.preferred(demo, k, own_xy)
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
             plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng,
-                                     ledger.keep(point, movers))
+                                     ledger.keep(point, movers, own_xy))
             if plan is None and ledger.failed:  # nothing else to move: try those picks again
-                plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng)
+                plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng,
+                                         ledger.keep(point, movers, own_xy, repair=False))
             ctx.log("plan", loggable_positions({
                              "task": t, "index": k, "attempt": attempt, "kind": point["step"],
                              "keep_out_slack_m": self.keep_out.slack_m(),
@@ -340,15 +344,17 @@ class ImitateTaskStage(Stage):
                              "moves": [] if plan is None else
                              [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
                               for n, v in _moves(plan)]}, "seen_m", "preferred_m", "targets_m"))
-            if plan is None:
-                break
+            if plan is None or attempt > 0 and point["step"] == "absolute" and all(
+                    np.linalg.norm(np.subtract(xy, own_xy[n])) <= p.absolute_check_m
+                    for n, xy in _moves(plan)):
+                break  # (an absolute step: no place nearer the demonstrated one than here)
             res["planned"] = True
             res["corrections"] = attempt
             res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
             seen = self._carry_out(ctx, plan, scene, colours, seen, res, ledger)
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
         res["self_check"] = len(own_xy) == len(colours) and self.planner.sees_done(
-            own_xy, required, point, res.get("targets_own_m"), ledger.carried)
+            own_xy, required, point, _goal(point, res, preferred), ledger.carried)
         res.update(self.scorer.score_step(ctx.world, scene, wanted, point, before_true,
                                           start_own, res.get("targets_own_m"), preferred))
         ctx.log("step", loggable_positions({key: v for key, v in res.items()
@@ -412,6 +418,15 @@ def _jacobian_memory(params, bench, ctx) -> JacobianMemory:
         for key, jac in zip(earlier.keys, earlier.jacobians):
             memory.store(key, jac)
     return memory
+
+
+def _goal(point: dict, res: dict, preferred: dict | None) -> dict | None:
+    """Where the robot checks its moved objects: an absolute step's demonstrated displacement
+    (its description's, in its frame), a relational step's planned places."""
+    if point["step"] == "absolute":
+        return {n: np.asarray(v).tolist() for n, v in (preferred or {}).items()} \
+            if res.get("targets_own_m") else None
+    return res.get("targets_own_m")
 
 
 def _moves(plan) -> list[tuple[str, np.ndarray]]:

@@ -148,3 +148,27 @@ def test_a_description_without_its_truth_cannot_be_scored():
     with pytest.raises(ValueError, match="no truth"):
         TaskScorer(ImitateTaskParams()).scored_demonstrations(
             TaskDescription([{"objects": OBJECTS, "task_points": []}]))
+
+
+def test_an_absolute_plan_moves_only_the_demonstrated_object_to_its_displacement():
+    """The robot's plan of an absolute step: only the mover moves (any other object moved
+    spoils the positions to mimic), and the hand's roomiest keep-out does not push it off the
+    demonstrated place when a tighter one reaches it."""
+    from devstages.imitation.placement import Region
+    from devstages.stages.imitate_task.keepout import KeepOut
+    from devstages.stages.imitate_task.planning import StepPlanner
+    from devstages.stages.imitate_task.stage import StepLedger
+
+    params = ImitateTaskParams()
+    region = Region((0.25, 0.34), (-0.34, -0.02))
+    planner = StepPlanner(params, region, KeepOut(params, ((0.3, -0.2, 0.3),)))
+    own = {"A": np.array([0.30, -0.30]), "B": np.array([0.34, -0.13]),
+           "C": np.array([0.26, -0.04])}
+    wanted = {("lateral", "A", "B"): "-", ("lateral", "B", "C"): "-"}
+    preferred = {"A": own["A"] + np.array([0.0, 0.08])}  # 8 cm to its left, 9 cm from B
+    point = {"step": "absolute", "moved": ["A"]}
+    fixed = StepLedger().keep(point, ["A"], own)
+    assert fixed == ("B", "C")
+    plan = planner.plan(own, wanted, wanted, preferred, ["A"], np.random.default_rng(0), fixed)
+    assert plan is not None and set(plan) == {"A"}
+    assert np.linalg.norm(plan["A"] - preferred["A"]) <= params.absolute_check_m
