@@ -3,13 +3,14 @@ the robot's side of the table so that the relations the demonstrator truly start
 by the experimenter's own rules (not the robot's keep-out: the robot must cope with the layout
 it is given), the other objects hidden, the robot at home, the demonstrator ending its turn.
 
-The experimenter's rules: the rectangle `region_x_m` x `region_y_m` (the robot's side of the
-table, not the cells the robot's own arm model solves), object centres at least
-`layout_spacing_m` apart (as the demonstrator's own layouts are), every stated relation (of
-`relation_kinds`) at least `layout_band_m` clear of the relation margin (a relation is a fact of
-the layout, not a coin toss). When the demonstration's first step is absolute, the layout leaves
-the moved object room for the demonstrated displacement (its end inside the rectangle, as far
-from the others), so the step can be done at all."""
+The experimenter's rules: the rectangle `layout_x_m` x `layout_y_m` (a fixed part of the
+robot's side within its arm's reach, not the cells the robot's own arm model solves), object
+centres at least `layout_spacing_m` apart (as the demonstrator's own layouts are), every stated
+relation (of `relation_kinds`) at least `layout_band_m` clear of the relation margin (a relation
+is a fact of the layout, not a coin toss). When the demonstration's first step is absolute, the
+layout leaves the moved object room for the demonstrated displacement (its end inside the
+robot's side `region_x_m` x `region_y_m`, as far from the others), so the step can be done at
+all."""
 
 from __future__ import annotations
 
@@ -29,7 +30,8 @@ def setup_trial_layout(rng, truth: dict, params) -> dict:
     names = [o["name"] for o in truth["objects"]]
     kinds = tuple(params.relation_kinds)
     wanted = {k: v for k, v in stated(true_slots(truth, 0)).items() if k[0] in kinds}
-    region = Region(tuple(params.region_x_m), tuple(params.region_y_m), params.grid_m)
+    area = Region(tuple(params.layout_x_m), tuple(params.layout_y_m), params.grid_m)
+    side = Region(tuple(params.region_x_m), tuple(params.region_y_m), params.grid_m)
     rules = PlanRules(margin_m=truth["margin_m"], band_m=params.layout_band_m,
                       min_distance_m=params.layout_spacing_m, kinds=kinds)
     first = truth["states"][1] if len(truth["states"]) > 1 else None
@@ -37,16 +39,16 @@ def setup_trial_layout(rng, truth: dict, params) -> dict:
     layout = None
     for _ in range(ROOM_DRAWS if movers else 1):
         try:
-            draw = sample_layout(rng, names, wanted, region, rules)
+            draw = sample_layout(rng, names, wanted, area, rules)
         except ValueError:
             break
         layout = layout or draw
-        if all(_room_for(draw, m, draw[m] + demonstrated_displacement(truth, 1, m), region,
+        if all(_room_for(draw, m, draw[m] + demonstrated_displacement(truth, 1, m), side,
                          params.layout_spacing_m) for m in movers if m in draw):
             return draw
     if layout is None:
         raise ValueError("no layout of the robot's side of the table holds the demonstration's "
-                         "first state: widen region_x_m / region_y_m")
+                         "first state: widen layout_x_m / layout_y_m")
     return layout
 
 

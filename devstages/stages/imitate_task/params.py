@@ -123,6 +123,14 @@ class ImitateTaskParams(ServoParams):
              "robot's frame) and no other object moved farther. Half the smallest object's "
              "width (4 cm): within it the object still covers most of its demonstrated "
              "footprint; the demonstrated hops are 6-16 cm")
+    layout_x_m: tuple[float, float] = param(
+        (0.25, 0.32), unit="m",
+        help="the experimenter's set-up: where on the robot's side it puts the objects, forward "
+             "range (within the arm's reach on baltazar: farther, the far corners are out of it)")
+    layout_y_m: tuple[float, float] = param(
+        (-0.34, -0.10), unit="m",
+        help="the experimenter's set-up: where on the robot's side it puts the objects, left "
+             "range (farther left the arm does not reach the far half of the side)")
     layout_spacing_m: float = param(
         0.09, min=0.03, max=0.3, unit="m",
         help="the experimenter's set-up: least distance between object centres (as the "

@@ -24,11 +24,11 @@ OBJECTS = [{"name": "ball", "colour": "red", "shape": "sphere"},
 def _truth():
     """Three true states (robot's world frame; the demonstrator faces it, its left is the
     robot's -y): ball, block, can from the demonstrator's left to its right; an absolute move
-    of the ball 10 cm to the demonstrator's right (robot's +y in the world: no ordering
+    of the ball 6 cm to the demonstrator's right (robot's +y in the world: no ordering
     changed); then the can to the demonstrator's far left (a relational step)."""
     states = [{"ball": (0.48, -0.12), "block": (0.50, 0.10), "can": (0.47, 0.25)},
-              {"ball": (0.48, -0.02), "block": (0.50, 0.10), "can": (0.47, 0.25)},
-              {"ball": (0.48, -0.02), "block": (0.50, 0.10), "can": (0.45, -0.15)}]
+              {"ball": (0.48, -0.06), "block": (0.50, 0.10), "can": (0.47, 0.25)},
+              {"ball": (0.48, -0.06), "block": (0.50, 0.10), "can": (0.45, -0.15)}]
     frames = [(10 * k, 10 * k + 5) for k in range(len(states))]
     true_states = [TruthState(a, b, b - a + 1, {n: np.array([*xy, 0.65]) for n, xy in s.items()},
                               required=True) for s, (a, b) in zip(states, frames)]
@@ -67,12 +67,12 @@ def test_the_truth_record_knows_each_steps_kind_and_mover():
     truth = _truth()
     assert [s["step"] for s in truth["states"]] == ["initial", "absolute", "relational"]
     assert truth["states"][1]["moved"] == ["ball"] and truth["states"][2]["moved"] == ["can"]
-    # 10 cm to the demonstrator's right (world +y) is 10 cm to the robot's right (-y)
-    assert np.allclose(demonstrated_displacement(truth, 1, "ball"), [0.0, -0.10], atol=1e-6)
+    # 6 cm to the demonstrator's right (world +y) is 6 cm to the robot's right (-y)
+    assert np.allclose(demonstrated_displacement(truth, 1, "ball"), [0.0, -0.06], atol=1e-6)
 
 
 def test_the_demonstrated_displacement_passes_and_its_error_is_measured():
-    after = _moved(START, "ball", (0.005, -0.10))
+    after = _moved(START, "ball", (0.005, -0.06))
     rec = _score([_step(1, START, after)])[0]
     assert rec["kind"] == "absolute" and rec["attempted"] and rec["ok"]
     assert abs(rec["error_m"] - 0.005) < 1e-6
@@ -81,17 +81,17 @@ def test_the_demonstrated_displacement_passes_and_its_error_is_measured():
 def test_an_absolute_step_that_moves_another_object_fails():
     after = _moved(START, "block", (0.0, -0.08))  # the block moved instead of the ball
     rec = _score([_step(1, START, after)])[0]
-    assert not rec["ok"] and rec["error_m"] > 0.09 and rec["others_moved_m"] > 0.07
+    assert not rec["ok"] and rec["error_m"] > 0.05 and rec["others_moved_m"] > 0.07
 
 
 def test_a_lift_and_put_back_fails():
     after = _moved(START, "ball", (0.004, -0.003))
     rec = _score([_step(1, START, after)])[0]
-    assert not rec["ok"] and rec["error_m"] > 0.09
+    assert not rec["ok"] and rec["error_m"] > 0.05
 
 
 def test_the_right_move_with_a_neighbour_knocked_away_fails():
-    after = _moved(_moved(START, "ball", (0.0, -0.10)), "can", (-0.03, 0.0))
+    after = _moved(_moved(START, "ball", (0.0, -0.06)), "can", (-0.03, 0.0))
     rec = _score([_step(1, START, after)])[0]
     assert rec["error_m"] < 1e-6 and not rec["ok"]
 
@@ -100,7 +100,7 @@ def test_relations_come_from_what_the_demonstrator_truly_did():
     """At the third true state the can is on the demonstrator's far left (the robot's +y end
     of the row). A layout with the can still at the other end fails, whatever the robot's
     description said; with the can at the robot's left end it passes."""
-    s1 = _moved(START, "ball", (0.0, -0.10))
+    s1 = _moved(START, "ball", (0.0, -0.06))
     steps_wrong = [_step(1, START, s1), _step(2, s1, s1)]
     steps_right = [_step(1, START, s1), _step(2, s1, dict(s1, can=(0.31, -0.04)))]
     assert not _score(steps_wrong)[1]["ok"]
@@ -128,6 +128,8 @@ def test_the_experimenters_layout_holds_the_true_first_state_and_room_for_the_mo
     scorer = TaskScorer(params)
     for seed in range(5):
         layout = setup_trial_layout(np.random.default_rng(seed), truth, params)
+        assert all(params.layout_y_m[0] - 1e-9 <= xy[1] <= params.layout_y_m[1] + 1e-9
+                   for xy in layout.values())
         right, judged = scorer._score_relations(layout, truth, 0)
         assert right == judged > 0
         end = layout["ball"] + demonstrated_displacement(truth, 1, "ball")
