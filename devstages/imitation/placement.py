@@ -41,12 +41,13 @@ __all__ = ["ABSENT", "KINDS", "VIEWPOINTS", "Clearance", "PlanRules", "Region", 
 def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
               preferred: dict[str, np.ndarray], movers: list[str], region: Region,
               rules: PlanRules, coarse_grid_m: float = 0.02,
-              fixed: tuple[str, ...] = ()) -> dict[str, np.ndarray] | None:
+              fixed: tuple[str, ...] = (), also=None) -> dict[str, np.ndarray] | None:
     """New (x, y) for the fewest objects (the `movers` first, then any one, then any two) making
     every wanted slot hold clearly; None when no placement in the region does. The returned
     dict is in the order the objects are to be moved (each put down clear of the others where
     they are then). Objects in `fixed` stay where they are (a pick of them failed: the hand
-    cannot get at them there until a neighbour is moved)."""
+    cannot get at them there until a neighbour is moved). `also(xy)`: one more test the final
+    layout (name -> (x, y)) must pass (room left for a later step)."""
     names = [n for n in sorted(current) if n not in fixed]
     movers = [m for m in movers if m not in fixed]
     order = list(dict.fromkeys([*movers, *names]))
@@ -56,7 +57,8 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
 
     def ok(xy, moved) -> bool:  # _clear and every wanted slot right (`reproduced`)
         return (_clear_xy(xy, rules, moved)
-                and _holds_xy(xy, checks, rules.margin_m, rules.band_m))
+                and _holds_xy(xy, checks, rules.margin_m, rules.band_m)
+                and (also is None or also(xy)))
 
     def cost(layout, moved) -> float:
         return float(sum(np.linalg.norm(layout[m] - preferred.get(m, current[m])) for m in moved))

@@ -27,6 +27,20 @@ class StepPlanner:
     def viewer(self, demo: dict) -> Viewer:
         return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
 
+    def next_absolute(self, demo, k) -> tuple | None:
+        """(mover, displacement in the robot's frame) when key point k+1 is an absolute step of
+        one object, else None."""
+        points = demo["task_points"]
+        if k + 1 >= len(points) or points[k + 1]["step"] != "absolute" \
+                or len(points[k + 1]["moved"]) != 1:
+            return None
+        m = points[k + 1]["moved"][0]
+        before, after = points[k]["positions_m"], points[k + 1]["positions_m"]
+        if m not in before or m not in after:
+            return None
+        delta = np.subtract(after[m][:2], before[m][:2])
+        return m, robot_displacement(delta, self.viewer(demo))
+
     def preferred(self, demo, k, own_xy) -> dict:
         """Where the moved objects would go if the demonstrated displacement carried over."""
         before, after = demo["task_points"][k - 1], demo["task_points"][k]
@@ -38,20 +52,25 @@ class StepPlanner:
         return out
 
     def plan(self, own_xy, wanted, required, preferred, movers, rng,
-             fixed: tuple[str, ...] = ()) -> dict | None:
+             fixed: tuple[str, ...] = (), room: tuple | None = None) -> dict | None:
         """Where the objects go: the roomiest rule set that has a plan; in each, the wanted
         slots (side-by-side pairs too), else only the stated relations; then, with move_all,
         every object to a new place. `fixed`: objects the hand failed to pick where they are
-        (a repair moves the others); `rng` draws plan_all's order."""
+        (a repair moves the others); `rng` draws plan_all's order; `room` (name, displacement):
+        the next step is that object's absolute move, so plans that leave room for it come
+        first (`room_for`)."""
         rule_sets = self.keep_out.rule_sets
         if movers and set(own_xy) - set(movers) <= set(fixed):
             return self.plan_displacement(own_xy, required, preferred, movers, fixed)
-        for rules in rule_sets:
-            for slots in (wanted, required):
-                plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
-                                 fixed=fixed)
-                if plan is not None:
-                    return plan
+        tests = (self.room_for(*room), None) if room is not None and room[0] in own_xy \
+            else (None,)
+        for also in tests:
+            for rules in rule_sets:
+                for slots in (wanted, required):
+                    plan = plan_step(own_xy, slots, preferred, movers, self.region, rules,
+                                     fixed=fixed, also=also)
+                    if plan is not None:
+                        return plan
         if self.params.move_all and not fixed:
             for rules in (rule_sets[0], rule_sets[-1]):
                 plan = plan_all(own_xy, required, self.region, rules, rng,
@@ -59,6 +78,21 @@ class StepPlanner:
                 if plan is not None:
                     return plan
         return None
+
+    def room_for(self, name: str, displacement_m):
+        """A test of a layout (name -> (x, y)): `name` moved by `displacement_m` would land on a
+        cell of the region, `min_distance_m` clear of the others."""
+        cells = self.region.grid()
+        d = np.asarray(displacement_m, float)[:2]
+        reach = 0.75 * self.params.grid_m * np.sqrt(2.0)
+
+        def test(xy) -> bool:
+            end = np.asarray(xy[name], float) + d
+            if np.min(np.sum((cells - end) ** 2, axis=1)) > reach ** 2:
+                return False
+            return all(np.hypot(end[0] - q[0], end[1] - q[1]) >= self.params.min_distance_m
+                       for n, q in xy.items() if n != name)
+        return test
 
     def plan_displacement(self, own_xy, required, preferred, movers, fixed) -> dict | None:
         """An absolute step (only the movers move): the roomiest rule set whose plan puts them

@@ -329,7 +329,8 @@ class ImitateTaskStage(Stage):
                 start_own = {n: v.copy() for n, v in own_xy.items()}
             movers = [m for m in point["moved"] if m in own_xy]
             plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng,
-                                     ledger.keep(point, movers, own_xy))
+                                     ledger.keep(point, movers, own_xy),
+                                     room=self.planner.next_absolute(demo, k))
             if plan is None and ledger.failed:  # nothing else to move: try those picks again
                 plan = self.planner.plan(own_xy, wanted, required, preferred, movers, ctx.rng,
                                          ledger.keep(point, movers, own_xy, repair=False))

@@ -174,3 +174,28 @@ def test_an_absolute_plan_moves_only_the_demonstrated_object_to_its_displacement
     plan = planner.plan(own, wanted, wanted, preferred, ["A"], np.random.default_rng(0), fixed)
     assert plan is not None and set(plan) == {"A"}
     assert np.linalg.norm(plan["A"] - preferred["A"]) <= params.absolute_check_m
+
+
+def test_a_relational_plan_leaves_room_for_the_next_absolute_step():
+    """A to the left of B, next A 10 cm farther left (absolute): the demonstrated displacement
+    would put A at the region's left edge now, leaving no room for the next move; with the
+    look ahead A stops where the next move still lands on the region."""
+    from devstages.imitation.placement import Region
+    from devstages.stages.imitate_task.keepout import KeepOut
+    from devstages.stages.imitate_task.planning import StepPlanner
+
+    params = ImitateTaskParams()
+    region = Region((0.25, 0.34), (-0.34, -0.02))
+    planner = StepPlanner(params, region, KeepOut(params, ((0.3, -0.2, 0.3),)))
+    own = {"A": np.array([0.30, -0.30]), "B": np.array([0.30, -0.20])}
+    wanted = {("lateral", "A", "B"): "+"}
+    preferred = {"A": np.array([0.30, -0.02])}
+    room = ("A", np.array([0.0, 0.10]))
+    rng = np.random.default_rng(0)
+    test = planner.room_for(*room)
+    blind = planner.plan(own, wanted, wanted, preferred, ["A"], rng)
+    assert blind is not None and not test({**own, **blind})
+    ahead = planner.plan(own, wanted, wanted, preferred, ["A"], rng, room=room)
+    assert ahead is not None and test({**own, **ahead})
+    layout = {**own, **ahead}
+    assert layout["A"][1] - layout["B"][1] >= 0.03
