@@ -242,7 +242,9 @@ def _swap_description() -> TaskDescription:
 def swap_run(tmp_path_factory):
     products = {"arm_head_map": kinematic_arm_head_map(samples=300),
                 "task_description": _swap_description()}
-    return run_single_stage("imitate_task", {"tasks": 1, "align_tolerance_px": 1.0},
+    # (the experimenter's set-up kept off the region's near edge, where the forearm passes)
+    return run_single_stage("imitate_task", {"tasks": 1, "align_tolerance_px": 1.0,
+                                             "layout_x_m": [0.27, 0.32]},
                             scene=SCENE, out_dir=tmp_path_factory.mktemp("imitate_task"),
                             products=products, gate={"tasks": {"min": 1}})
 

@@ -241,16 +241,18 @@ def test_making_room_moves_the_blocker_to_the_nearest_clear_cell():
 
 
 # ---- the robot's own check of a step -------------------------------------------------------------
-def test_a_repair_leaves_the_failed_picks_in_place_but_never_an_absolute_steps_mover():
+def test_a_repair_leaves_the_failed_picks_in_place_and_an_absolute_step_moves_its_mover_only():
     """The objects the hand touched but could not pick stay where they are in the next plan
-    (the others are moved to make room), except the mover of an absolute step: the step is
-    that object's move."""
+    (the others are moved to make room); an absolute step moves its mover and nothing else
+    (the step is that object's move), whatever failed."""
     from devstages.stages.imitate_task.stage import StepLedger
 
+    names = ["A", "B", "C"]
     ledger = StepLedger(failed={"A", "B"})
-    assert sorted(ledger.keep({"step": "relational"}, ["A"])) == ["A", "B"]
-    assert ledger.keep({"step": "absolute"}, ["A"]) == ("B",)
-    assert StepLedger().keep({"step": "absolute"}, ["A"]) == ()
+    assert ledger.keep({"step": "relational"}, ["A"], names) == ("A", "B")
+    assert ledger.keep({"step": "relational"}, ["A"], names, repair=False) == ()
+    assert ledger.keep({"step": "absolute"}, ["A"], names) == ("B", "C")
+    assert StepLedger().keep({"step": "absolute"}, ["A"], names) == ("B", "C")
 
 
 def test_an_absolute_step_whose_object_did_not_move_is_seen_as_not_done():
