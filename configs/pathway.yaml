@@ -94,13 +94,14 @@ stages:
       learning_gain: {min: 0.2}                     # fewer servo steps than no memory, held out
     max_attempts: 1
   # level 3, imitation (D5.2 section 4.3, Figure 9): watch the demonstrator move the objects
-  # around (5 demonstrations x 3 moves, ~225 frames each, the hand passing in front of
+  # around (10 demonstrations x 3 moves, ~225 frames each, the hand passing in front of
   # objects, and 3 more with two objects painted one colour; the demonstrator seated turned at
   # random, layouts with a pair near the relation margin), track them and the hand with Kalman
   # filters, estimate where the demonstrator faces, mark the task points online and describe
   # each by the objects' relations from both sides of the table (the task_description product)
   - stage: observe_task
-    params: {demonstrations: 5, same_colour_demonstrations: 3, moves: 3}
+    # 10 demonstrations, one per imitated task (imitate_task: 10), and 3 painted ones
+    params: {demonstrations: 10, same_colour_demonstrations: 3, moves: 3}
     gate:
       keyframe_precision: {min: 0.9}
       keyframe_recall: {min: 0.9}
@@ -123,14 +124,15 @@ stages:
       targets_per_round_min: {min: 3}   # every round has three targets
       reach_success_rate: {min: 0.85}   # and its own reach gets there (20 rounds: 17)
     max_attempts: 1
-  # imitation of tasks (D5.2 section 4.3): reproduce each described demonstration with the
-  # robot's own objects on its side of the table (the same relations at every key point from the
-  # demonstrator's point of view, the demonstrated displacement for a step that changed no
-  # ordering): pick by visual servoing and reflex grasp, place by carry / lower / open /
-  # retract, check by re-mapping; in turns with the demonstrator
+  # imitation of tasks (D5.2 section 4.3): reproduce each watched demonstration (each once)
+  # with the robot's own objects on its side of the table (the relations the demonstrator truly
+  # produced at every step, the demonstrated displacement for a step that changed no ordering):
+  # pick by visual servoing and reflex grasp, place by carry / lower / open / retract, check by
+  # re-mapping; in turns with the demonstrator. Scored against the demonstration's truth
   - stage: imitate_task
     params: {tasks: 10}
     gate:
-      task_success_rate: {min: 0.8}     # every key point's stated relations hold (truth)
+      task_success_rate: {min: 0.8}     # every true step reproduced (truth, README)
+      tasks: {min: 10}                  # ten distinct demonstrations
       turn_overlap_s: {max: 0.0}        # the robot waits for the partner's hand to rest
     max_attempts: 1                     # a retry would only re-measure

@@ -103,7 +103,7 @@ class Truth:
 
     def demonstrator_yaw_rad(self) -> float | None:
         """Which way the demonstrator faces (yaw about +z in the world frame; pi: across the
-        table): the true viewpoint its relations are spoken from."""
+        table), None without one: the true viewpoint its relations are scored from."""
         d = self._world.demonstrator
         return None if d is None else d.facing_yaw_rad()
 

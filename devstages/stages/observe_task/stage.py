@@ -29,6 +29,7 @@ from devstages.control.gaze import solve_eyes, solve_neck
 from devstages.control.gaze_loop import EYES, NECK, head_model_from_world
 from devstages.core.stage import Stage
 from devstages.imitation.demo_scripts import TaskArea, random_task
+from devstages.imitation.demo_truth import demonstration_truth
 from devstages.imitation.observer import ObserverParams, TaskObserver
 from devstages.imitation.relations import ROBOT, Viewer
 from devstages.imitation.scoring import SeenFrame, TruthFrame, score_demonstration
@@ -209,23 +210,24 @@ class ObserveTaskStage(Stage):
                                     confirm_frames=p.confirm_frames,
                                     tracker=TrackerParams(dt_s=dt))
         total = p.demonstrations + p.same_colour_demonstrations
-        scores, descriptions, strips, images = [], [], [], 0
+        scores, descriptions, truths, strips, images = [], [], [], [], 0
         try:
             for demo in range(total):
                 result = self._demonstration(ctx, obs_params, steps, demo, attempt,
                                              paint=demo >= p.demonstrations)
-                score, description, strip, frames = result
+                score, description, record, strip, frames = result
                 images += frames
                 scores.append(score)
                 if demo < p.demonstrations:
                     descriptions.append(description)
+                    truths.append(record)
                 strips.append(strip)
                 ctx.progress(demo + 1, total, **gate_values(scores))
         finally:
             world.demonstrator.seat(0.0)
             for n in self._names(world):
                 world.experimenter.restore_colour(n)
-        ctx.provide("task_description", TaskDescription(descriptions))
+        ctx.provide("task_description", TaskDescription(descriptions, truths))
         from devstages.stages.observe_task.plots import plot_strip
         plot_strip(ctx.plots_dir / f"{ctx.label}_task_points.png", *strips[0], dt_s=dt,
                    title=f"{ctx.label}: demonstration 0 of {total}")
@@ -233,7 +235,8 @@ class ObserveTaskStage(Stage):
 
     def _demonstration(self, ctx, obs_params: ObserverParams, steps: int, demo: int,
                        attempt: int, paint: bool):
-        """One demonstration watched and scored: (score, description, plot strip, frames)."""
+        """One demonstration watched and scored: (score, description, what truly happened
+        (for imitate_task's scoring), plot strip, frames)."""
         p, world = self.params, ctx.world
         dt = steps * world.dt_s
         colours = self._setup_trial(world, ctx.rng, paint)
@@ -263,7 +266,8 @@ class ObserveTaskStage(Stage):
                                   "viewpoint_seen_deg": math.degrees(observer.viewpoint.yaw_rad),
                                   **extra, "description": loggable_description(description)})
         strip = (key_images, description, states, seen, truth, score)
-        return (score, shapes, extra), description, strip, frames
+        record = self._measure_truth(world, states, obs_params.change_m, true_yaw)
+        return (score, shapes, extra), description, record, strip, frames
 
     def _watch(self, ctx, observer: TaskObserver, steps: int, demo: int):
         """Frame by frame until the script is done: render, look, record the truth, step."""
@@ -305,6 +309,12 @@ class ObserveTaskStage(Stage):
             cache["occlusion"] = {n: v for n, v in truth.demonstrator_occlusion().items()
                                   if n in positions}
         return TruthFrame(positions, hand, dict(cache["occlusion"]), world.demonstrator.holding)
+
+    def _measure_truth(self, world, states, change_m: float, true_yaw_rad: float) -> dict:
+        """What the demonstrator truly did (scoring only: imitate_task scores against it)."""
+        specs = {n: world.experimenter.object_spec(n) for n in self._names(world)}
+        objects = [{"name": n, "colour": s.colour, "shape": s.shape} for n, s in specs.items()]
+        return demonstration_truth(states, objects, true_yaw_rad, self.params.margin_m, change_m)
 
     def _measure_viewpoint(self, world) -> float:
         """Which way the demonstrator truly faced (scoring only)."""
