@@ -46,11 +46,15 @@ stages:
       targets_per_round_min: {min: 3}
       reach_success_rate: {min: 0.75}
     max_attempts: 1
-  # the one watched demonstration imitated: the whole pick / place / check loop runs, the rate
-  # means little
+  # the one watched demonstration imitated: the whole pick / place / check loop runs and is
+  # scored against the demonstration; a success rate over one task means little, so the smoke
+  # run gates the loop (every step attempted, the picks held) and the pathway gates the rate
   - stage: imitate_task
     params: {tasks: 1}
     gate:
-      task_success_rate: {min: 0.5}
+      task_success_rate: null          # the pathway's gate, dropped here
+      tasks: {min: 1}
+      steps_not_attempted: {max: 0}
+      pick_success_rate: {min: 0.5}
       turn_overlap_s: {max: 0.0}
     max_attempts: 1

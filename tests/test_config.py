@@ -103,6 +103,23 @@ def test_extends_merges_stage_lists_by_label(write_config, fake_registry):
     assert cfg.stages[0].max_attempts == 2
 
 
+def test_extends_drops_a_parents_gate_metric_given_null(write_config, fake_registry):
+    write_config(GOOD.replace("gate: {seen: {min: 0.1}}", "gate: {seen: {min: 0.1}, "
+                              "seen_twice: {max: 3}}"), "base.yaml")
+    child = write_config("extends: base.yaml\nname: child\nstages:\n"
+                         "  - stage: consumer\n    gate: {seen_twice: null}\n", "child.yaml")
+    # the fake consumer names no metric seen_twice: the parent alone would be refused
+    with pytest.raises(InputError, match="seen_twice"):
+        load_config(write_config(GOOD.replace("{seen: {min: 0.1}}", "{seen_twice: {max: 3}}"),
+                                 "alone.yaml"))
+    assert list(load_config(child).stages[1].gate) == ["seen"]
+    # null drops only a gate metric: anywhere else it is the value it says
+    other = write_config("extends: base.yaml\nname: other\nstages:\n"
+                         "  - stage: consumer\n    gate: {seen: null}\n", "other.yaml")
+    with pytest.raises(InputError, match="gate"):
+        load_config(other)
+
+
 def test_extends_keeps_the_order_the_extending_file_lists(write_config, fake_registry):
     write_config("name: base\nseed: 1\nrobot: hoap2_arm\nscene: {table: false, objects: []}\n"
                  "stages:\n  - stage: sleeper\n    name: a\n  - stage: sleeper\n    name: b\n"

@@ -58,6 +58,10 @@ def _merge(base: Tree, over: Tree) -> Tree:
                 merge_stages(dst["stages"], value)
             elif isinstance(value, Mapping) and isinstance(dst.get(key), Mapping):
                 merge_into(dst[key], value, sub, src_origin)
+            elif value is None and _is_gate_metric(sub) and key in dst:
+                # `metric: null` in an extending file drops the parent's gate on that metric
+                del dst[key]
+                _drop_origins(origin, sub)
             else:
                 dst[key] = copy.deepcopy(value)
                 _drop_origins(origin, sub)
@@ -89,6 +93,11 @@ def _merge(base: Tree, over: Tree) -> Tree:
         return over
     merge_into(data, over.data, (), over.origin)
     return Tree(data, origin)
+
+
+def _is_gate_metric(path: tuple) -> bool:
+    """stages[i].gate.<metric>"""
+    return len(path) == 4 and path[0] == "stages" and path[2] == "gate"
 
 
 def stage_order(n_parent: int, placed: list[int]) -> list[int]:
