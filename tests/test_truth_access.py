@@ -169,14 +169,18 @@ def truth_violations(source: str, where: str = "<source>") -> list[str]:
         alias_attrs |= checker.new_alias_attrs
 
 
-def package_violations() -> list[str]:
-    found = []
+def package_sources(exempt: tuple[str, ...] = EXEMPT_FOLDERS):
+    """(path relative to the package, path shown in messages, source) of every module outside
+    the exempt folders."""
     for path in sorted(PACKAGE.rglob("*.py")):
         rel = path.relative_to(PACKAGE)
-        if rel.parts[0] in EXEMPT_FOLDERS:
-            continue
-        found += truth_violations(path.read_text(), str(path.relative_to(PACKAGE.parent)))
-    return found
+        if rel.parts[0] not in exempt:
+            yield rel, str(path.relative_to(PACKAGE.parent)), path.read_text()
+
+
+def package_violations() -> list[str]:
+    return [found for _, where, source in package_sources()
+            for found in truth_violations(source, where)]
 
 
 def test_truth_is_read_only_by_metric_and_trial_setup_functions():

@@ -24,7 +24,7 @@ import ast
 import textwrap
 from pathlib import Path
 
-from tests.test_truth_access import ALLOWED_PREFIXES, PACKAGE
+from tests.test_truth_access import ALLOWED_PREFIXES, package_sources
 
 EXEMPT_FOLDERS = ("sim",)
 LOGGING_FOLDERS = ("core", "record")  # they log the true state (/robot/joint_state, /robot/tf)
@@ -176,15 +176,9 @@ def _robot_side(rel: Path) -> bool:
 
 
 def package_violations() -> list[str]:
-    found = []
-    for path in sorted(PACKAGE.rglob("*.py")):
-        rel = path.relative_to(PACKAGE)
-        if rel.parts[0] in EXEMPT_FOLDERS:
-            continue
-        found += world_violations(path.read_text(), str(path.relative_to(PACKAGE.parent)),
-                                  robot_side=_robot_side(rel),
-                                  logs_truth=rel.parts[0] in LOGGING_FOLDERS)
-    return found
+    return [found for rel, where, source in package_sources(EXEMPT_FOLDERS)
+            for found in world_violations(source, where, robot_side=_robot_side(rel),
+                                          logs_truth=rel.parts[0] in LOGGING_FOLDERS)]
 
 
 def test_the_package_uses_the_world_only_through_its_classified_calls():
