@@ -209,7 +209,7 @@ class ImitateTaskStage(Stage):
         the demonstration's objects first; the demonstration's object names)."""
         truth = td.truth[i]
         names = [o["name"] for o in truth["objects"]]
-        layout = setup_trial_layout(rng, truth, self.params)
+        layout = setup_trial_layout(rng, truth, self.params, self.region)
         scene = {}
         for n, colour in colours.items():
             pool = names + [o for o in ctx.world.experimenter.object_names() if o not in names]
