@@ -156,12 +156,13 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
 
 def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: Region,
              rules: PlanRules, rng: np.random.Generator, samples: int = 40,
-             park: bool = False) -> dict[str, np.ndarray] | list | None:
+             park: bool = False, also=None) -> dict[str, np.ndarray] | list | None:
     """The last resort when no one or two objects can be moved: a new place for every object (a
     layout as the experimenter's set-up draws them), the one of `samples` draws whose objects
     move least in total and can be put down one after the other, in that order. With `park`,
     when no draw can be reached one move per object: the moves (name, xy) of the first draw
-    that can with one object put aside first (`_parked_moves`)."""
+    that can with one object put aside first (`_parked_moves`). `also(xy)`: one more test a
+    draw (name -> (x, y)) must pass (room left for a later step)."""
     names = sorted(current)
     best, best_cost, parked = None, np.inf, None
     for _ in range(samples):
@@ -169,6 +170,8 @@ def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: R
             layout = sample_layout(rng, names, wanted, region, rules, restarts=20)
         except ValueError:
             return None
+        if also is not None and not also(layout):
+            continue
         moved = [n for n in names if np.linalg.norm(layout[n] - current[n]) > 1e-6]
         c = float(sum(np.linalg.norm(layout[n] - current[n]) for n in moved))
         if c >= best_cost:

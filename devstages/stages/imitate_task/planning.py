@@ -10,6 +10,9 @@ import numpy as np
 from devstages.imitation.placement import (Region, plan_all, plan_step, reproduced,
                                            robot_displacement, target_slots)
 from devstages.imitation.relations import Viewer
+from devstages.imitation.slots import _checks, _holds_xy, stated
+
+ROOM_SAMPLES = 120  # new layouts of every object drawn in search of one that leaves the room
 
 
 class StepPlanner:
@@ -28,8 +31,8 @@ class StepPlanner:
         return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
 
     def next_absolute(self, demo, k) -> tuple | None:
-        """(mover, displacement in the robot's frame) when key point k+1 is an absolute step of
-        one object, else None."""
+        """(mover, displacement in the robot's frame, the relations key point k+1 states) when
+        key point k+1 is an absolute step of one object, else None."""
         points = demo["task_points"]
         if k + 1 >= len(points) or points[k + 1]["step"] != "absolute" \
                 or len(points[k + 1]["moved"]) != 1:
@@ -39,7 +42,7 @@ class StepPlanner:
         if m not in before or m not in after:
             return None
         delta = np.subtract(after[m][:2], before[m][:2])
-        return m, robot_displacement(delta, self.viewer(demo))
+        return m, robot_displacement(delta, self.viewer(demo)), stated(self.wanted(demo, k + 1))
 
     def preferred(self, demo, k, own_xy) -> dict:
         """Where the moved objects would go if the demonstrated displacement carried over."""
@@ -71,6 +74,13 @@ class StepPlanner:
                                      fixed=fixed, also=also)
                     if plan is not None:
                         return plan
+            if also is not None and self.params.move_all and not fixed:
+                # no one or two moves leave the room: a new place for every object that does
+                for rules in (rule_sets[0], rule_sets[-1]):
+                    plan = plan_all(own_xy, required, self.region, rules, rng,
+                                    samples=ROOM_SAMPLES, also=also)
+                    if plan is not None:
+                        return plan
         if self.params.move_all and not fixed:
             for rules in (rule_sets[0], rule_sets[-1]):
                 plan = plan_all(own_xy, required, self.region, rules, rng,
@@ -79,19 +89,26 @@ class StepPlanner:
                     return plan
         return None
 
-    def room_for(self, name: str, displacement_m):
+    def room_for(self, name: str, displacement_m, required_next: dict | None = None):
         """A test of a layout (name -> (x, y)): `name` moved by `displacement_m` would land on a
-        cell of the region, `min_distance_m` clear of the others."""
+        cell of the region, `min_distance_m` clear of the others, and (given them) the next
+        key point's stated relations would hold clearly there (band_m: as its plan needs)."""
         cells = self.region.grid()
         d = np.asarray(displacement_m, float)[:2]
         reach = 0.75 * self.params.grid_m * np.sqrt(2.0)
+        checks = _checks(required_next, tuple(self.params.relation_kinds)) \
+            if required_next is not None else []
 
         def test(xy) -> bool:
             end = np.asarray(xy[name], float) + d
             if np.min(np.sum((cells - end) ** 2, axis=1)) > reach ** 2:
                 return False
-            return all(np.hypot(end[0] - q[0], end[1] - q[1]) >= self.params.min_distance_m
-                       for n, q in xy.items() if n != name)
+            if not all(np.hypot(end[0] - q[0], end[1] - q[1]) >= self.params.min_distance_m
+                       for n, q in xy.items() if n != name):
+                return False
+            after = {n: (float(q[0]), float(q[1])) for n, q in xy.items()}
+            after[name] = (float(end[0]), float(end[1]))
+            return _holds_xy(after, checks, 0.03, self.params.band_m)
         return test
 
     def plan_displacement(self, own_xy, required, preferred, movers, fixed) -> dict | None:

@@ -199,3 +199,61 @@ def test_a_relational_plan_leaves_room_for_the_next_absolute_step():
     assert ahead is not None and test({**own, **ahead})
     layout = {**own, **ahead}
     assert layout["A"][1] - layout["B"][1] >= 0.03
+
+
+def test_the_look_ahead_moves_every_object_when_fewer_moves_leave_no_room():
+    """A row A, B, C (A leftmost) with C at the region's right edge and C's next move 12 cm to
+    the right: moving one or two objects cannot make room on a 5 cm deep side with objects 8.5
+    cm apart; the look ahead then puts every object somewhere new so that C's move lands on
+    the region, clear of the others, the row kept."""
+    from devstages.imitation.placement import Region
+    from devstages.stages.imitate_task.keepout import KeepOut
+    from devstages.stages.imitate_task.planning import StepPlanner
+
+    params = ImitateTaskParams(hand_clearance=False)
+    region = Region((0.25, 0.30), (-0.34, -0.06))
+    planner = StepPlanner(params, region, KeepOut(params, ((0.3, -0.2, 0.3),)))
+    own = {"A": np.array([0.27, -0.10]), "B": np.array([0.27, -0.20]),
+           "C": np.array([0.27, -0.30])}
+    wanted = {("lateral", "A", "B"): "+", ("lateral", "A", "C"): "+",
+              ("lateral", "B", "C"): "+"}
+    room = ("C", np.array([0.0, -0.12]), wanted)
+    test = planner.room_for(*room)
+    assert not test(own)
+    rng = np.random.default_rng(0)
+    plan = planner.plan(own, wanted, wanted, {}, ["B"], rng, room=room)
+    assert isinstance(plan, dict) and set(plan) == {"A", "B", "C"}
+    layout = {**own, **plan}
+    assert test(layout)
+    assert layout["A"][1] > layout["B"][1] > layout["C"][1]
+
+
+def test_a_first_hop_the_rectangle_cannot_hold_is_laid_out_over_the_reach():
+    """The ball (the demonstrator's leftmost) hops 14 cm towards the block, changing no
+    ordering: in the set-up rectangle's 7 cm depth no layout leaves its end 9 cm from the
+    others with the row kept; the experimenter then lays the first state out over the robot's
+    whole reach, where the hop fits."""
+    from devstages.imitation.placement import Region
+
+    states = [{"ball": (0.48, -0.12), "block": (0.50, 0.12), "can": (0.47, 0.27)},
+              {"ball": (0.48, 0.02), "block": (0.50, 0.12), "can": (0.47, 0.27)}]
+    true_states = [TruthState(10 * k, 10 * k + 5, 6,
+                              {n: np.array([*xy, 0.65]) for n, xy in s.items()}, required=True)
+                   for k, s in enumerate(states)]
+    truth = demonstration_truth(true_states, OBJECTS, np.pi, 0.03)
+    assert truth["states"][1]["step"] == "absolute"
+    params = ImitateTaskParams()
+    hop = demonstrated_displacement(truth, 1, "ball")
+
+    def has_room(layout, reach):
+        end = layout["ball"] + hop
+        return reach.contains(end) and all(np.linalg.norm(end - layout[n]) >=
+                                           params.layout_spacing_m for n in ("block", "can"))
+
+    rect = Region(tuple(params.layout_x_m), tuple(params.layout_y_m))
+    reach = Region((0.25, 0.34), (-0.34, -0.04))
+    assert not has_room(setup_trial_layout(np.random.default_rng(0), truth, params, rect), rect)
+    for seed in range(2):
+        layout = setup_trial_layout(np.random.default_rng(seed), truth, params, reach)
+        assert has_room(layout, reach)
+        assert layout["ball"][1] > layout["block"][1] > layout["can"][1]
