@@ -30,11 +30,26 @@ class StepPlanner:
     def viewer(self, demo: dict) -> Viewer:
         return Viewer(self.params.viewpoint, float(demo["viewers"][self.params.viewpoint]))
 
+    def step_kind(self, demo: dict, k: int) -> str:
+        """How the robot reproduces key point k: as described, except that a step of one
+        mover that left every stated relation of `relation_kinds` as it was is absolute (D5.2:
+        "there is no difference in the ordering of objects": in the relations it reproduces
+        nothing changed, only the displacement is left to mimic; a description judges
+        "relational" on a depth order or a pair at the margin as well)."""
+        point = demo["task_points"][k]
+        if point["step"] != "relational" or k == 0 or len(point["moved"]) != 1:
+            return point["step"]
+        kinds = tuple(self.params.relation_kinds)
+
+        def relations(j):
+            return {key: v for key, v in stated(self.wanted(demo, j)).items() if key[0] in kinds}
+        return "absolute" if relations(k) == relations(k - 1) else point["step"]
+
     def next_absolute(self, demo, k) -> tuple | None:
         """(mover, displacement in the robot's frame, the relations key point k+1 states) when
         key point k+1 is an absolute step of one object, else None."""
         points = demo["task_points"]
-        if k + 1 >= len(points) or points[k + 1]["step"] != "absolute" \
+        if k + 1 >= len(points) or self.step_kind(demo, k + 1) != "absolute" \
                 or len(points[k + 1]["moved"]) != 1:
             return None
         m = points[k + 1]["moved"][0]

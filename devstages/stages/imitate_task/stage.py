@@ -309,7 +309,7 @@ class ImitateTaskStage(Stage):
 
     def _step(self, ctx, t, k, demo, scene, colours, seen, names) -> dict:
         p = self.params
-        point = demo["task_points"][k]
+        point = dict(demo["task_points"][k], step=self.planner.step_kind(demo, k))
         wanted = self.planner.wanted(demo, k)
         required = stated(wanted)
         kinds = tuple(p.relation_kinds)

@@ -257,3 +257,31 @@ def test_a_first_hop_the_rectangle_cannot_hold_is_laid_out_over_the_reach():
         layout = setup_trial_layout(np.random.default_rng(seed), truth, params, reach)
         assert has_room(layout, reach)
         assert layout["ball"][1] > layout["block"][1] > layout["can"][1]
+
+
+def test_a_step_that_changed_only_a_depth_order_is_reproduced_as_absolute():
+    """The description calls a step relational when a depth order changed too; the robot
+    reproduces lateral and between relations only, so a step of one mover that left all of
+    those as they were is mimicked by its displacement (and looked ahead for); a step that
+    swapped a left/right order stays relational."""
+    from devstages.imitation.placement import Region
+    from devstages.stages.imitate_task.keepout import KeepOut
+    from devstages.stages.imitate_task.planning import StepPlanner
+
+    params = ImitateTaskParams()
+    planner = StepPlanner(params, Region(), KeepOut(params, ((0.3, -0.2, 0.3),)))
+    rel = [["A", "left of", "B"], ["B", "right of", "A"]]
+    points = [{"step": "initial", "moved": [], "positions_m": {"A": [0.5, 0.0], "B": [0.5, 0.1]},
+               "relations": {"demonstrator": rel + [["A", "behind", "B"], ["B", "in front of", "A"]]}},
+              {"step": "relational", "moved": ["A"], "positions_m": {"A": [0.52, -0.06],
+                                                                     "B": [0.5, 0.1]},
+               "relations": {"demonstrator": rel}},
+              {"step": "relational", "moved": ["A"], "positions_m": {"A": [0.5, 0.2],
+                                                                     "B": [0.5, 0.1]},
+               "relations": {"demonstrator": [["A", "right of", "B"], ["B", "left of", "A"]]}}]
+    demo = {"objects": [{"name": "A"}, {"name": "B"}], "task_points": points,
+            "viewers": {"demonstrator": np.pi, "robot": 0.0}}
+    assert [planner.step_kind(demo, k) for k in range(3)] == ["initial", "absolute",
+                                                               "relational"]
+    assert planner.next_absolute(demo, 0)[0] == "A"
+    assert planner.next_absolute(demo, 1) is None
