@@ -128,7 +128,9 @@ stages:
   # with the robot's own objects on its side of the table (the relations the demonstrator truly
   # produced at every step, the demonstrated displacement for a step that changed no ordering):
   # pick by visual servoing and reflex grasp, place by carry / lower / open / retract, check by
-  # re-mapping; in turns with the demonstrator. Scored against the demonstration's truth
+  # re-mapping; in turns with the demonstrator. Scored against the demonstration's truth. The
+  # experimenter's set-up leaves a first absolute step room where the arm reaches; the robot's
+  # plans leave a later one room (moving every object if need be)
   - stage: imitate_task
     params: {tasks: 10}
     gate:
