@@ -52,5 +52,6 @@ stages:
     params: {tasks: 1}
     gate:
       task_success_rate: {min: 0.5}
+      tasks: {min: 1}                   # the smoke run's one task (pathway.yaml gates ten)
       turn_overlap_s: {max: 0.0}
     max_attempts: 1
