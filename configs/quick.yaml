@@ -47,13 +47,12 @@ stages:
       reach_success_rate: {min: 0.75}
     max_attempts: 1
   # the one watched demonstration imitated: the whole pick / place / check loop runs and is
-  # scored against the demonstration; a success rate over one task means little, so the smoke
-  # run gates the loop (every step attempted, the picks held) and the pathway gates the rate
+  # scored against the demonstration (every step attempted, the picks held, the task done)
   - stage: imitate_task
     params: {tasks: 1}
     gate:
-      task_success_rate: null          # the pathway's gate, dropped here
-      tasks: {min: 1}
+      task_success_rate: {min: 0.5}     # the one task reproduced, as the demonstration scores it
+      tasks: {min: 1}                   # the smoke run's one task (pathway.yaml gates ten)
       steps_not_attempted: {max: 0}
       pick_success_rate: {min: 0.5}
       turn_overlap_s: {max: 0.0}

@@ -209,7 +209,7 @@ class ImitateTaskStage(Stage):
         the demonstration's objects first; the demonstration's object names)."""
         truth = td.truth[i]
         names = [o["name"] for o in truth["objects"]]
-        layout = setup_trial_layout(rng, truth, self.params)
+        layout = setup_trial_layout(rng, truth, self.params, self.region)
         scene = {}
         for n, colour in colours.items():
             pool = names + [o for o in ctx.world.experimenter.object_names() if o not in names]
@@ -309,7 +309,7 @@ class ImitateTaskStage(Stage):
 
     def _step(self, ctx, t, k, demo, scene, colours, seen, names) -> dict:
         p = self.params
-        point = demo["task_points"][k]
+        point = dict(demo["task_points"][k], step=self.planner.step_kind(demo, k))
         wanted = self.planner.wanted(demo, k)
         required = stated(wanted)
         kinds = tuple(p.relation_kinds)
