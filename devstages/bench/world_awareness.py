@@ -62,13 +62,14 @@ def kinematic_arm_head_map(samples: int = 400, seed: int = 0):
     return out
 
 
-def _stage_cost(stage: str, trials: int, products: dict) -> dict[str, float]:
+def _stage_cost(stage: str, trials: int, products: dict, gate: dict | None = None,
+                **params) -> dict[str, float]:
     from devstages.testing import run_single_stage
 
     with tempfile.TemporaryDirectory(prefix=f"devstages-bench-{stage}-") as tmp:
         wall, cpu = time.perf_counter(), time.process_time()
-        r = run_single_stage(stage, {"trials": trials}, scene=SCENE, out_dir=Path(tmp),
-                             products=products)
+        r = run_single_stage(stage, {"trials": trials, **params}, scene=SCENE,
+                             out_dir=Path(tmp), products=products, gate=gate)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     m = r.metrics
     out = {f"{stage}_trial_wall_s": wall / trials, f"{stage}_trial_cpu_s": cpu / trials,
@@ -84,5 +85,8 @@ def figures() -> dict[str, float]:
     products = {"arm_head_map": kinematic_arm_head_map()}
     out = {}
     out.update(_stage_cost("reach", 6, products))
-    out.update(_stage_cost("visual_grasp", 6, products))
+    # the cost of a training grasp: the held-out evaluation (20 grasps to its last checkpoint)
+    # is measured in the curricula
+    out.update(_stage_cost("visual_grasp", 6, products, heldout_placements=0,
+                           gate={"grasp_success_rate": {"min": 0.0}}))
     return out
