@@ -369,3 +369,29 @@ def test_progress_lines_count_and_estimate_the_time_left(monkeypatch):
     assert progress.due()
     progress.line("x")
     assert not progress.due() and stream.getvalue() == "x\n"
+
+
+def test_abandoned_scratch_folders_are_removed_and_live_ones_kept(tmp_path):
+    """A worker killed mid-task leaves its scratch folder; the next task (or the sweep's end)
+    removes it because no one holds its lock. A running task's folder stays."""
+    from devstages.sweep import task
+
+    dead, live, unlocked = (tmp_path / f"{task.SCRATCH_PREFIX}{n}" for n in ("a", "b", "c"))
+    for folder in (dead, live, unlocked):
+        (folder / "run").mkdir(parents=True)
+    (dead / task.SCRATCH_LOCK).touch()
+    (live / task.SCRATCH_LOCK).touch()
+    holder = subprocess.Popen([sys.executable, "-c",
+                               "import fcntl, sys, time\n"
+                               f"f = open({str(live / task.SCRATCH_LOCK)!r}, 'rb')\n"
+                               "fcntl.flock(f, fcntl.LOCK_EX)\n"
+                               "print('held', flush=True)\n"
+                               "time.sleep(60)\n"], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        assert task.remove_abandoned_scratch(tmp_path) == [dead]
+        assert not dead.exists() and live.is_dir() and unlocked.is_dir()
+    finally:
+        holder.kill()
+        holder.wait()
+    assert task.remove_abandoned_scratch(tmp_path) == [live]  # its owner is gone now

@@ -84,6 +84,11 @@ def test_a_lost_worker_has_its_run_retried_once(write_config, fake_registry, tmp
     assert err.count("its worker was lost after") == 2, err  # one retry each, not more
     with open(out / "sweep.csv") as f:
         assert [row["task_attempts"] for row in csv.DictReader(f)] == ["2", "2"]
+    # the killed workers could not remove their scratch folders: the sweep's end did
+    import tempfile
+    left = [p for run in (once, always)
+            for p in Path(tempfile.gettempdir()).glob(f"devstages-sweep-{run['run_id']}-*")]
+    assert left == []
 
 
 def test_an_address_nothing_answers_is_one_line(write_config, fake_registry, tmp_path, capsys):

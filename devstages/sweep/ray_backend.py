@@ -113,6 +113,8 @@ class RayBackend:
             except self.ray.exceptions.RayError as exc:
                 first = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
                 why = f"{type(exc).__name__}: {first}"
+                if isinstance(exc, self._lost_errors) and self.address == "local Ray":
+                    task.remove_abandoned_scratch()  # the dead worker's, here
                 if not isinstance(exc, self._lost_errors):
                     done.append(Finished(spec, staging, None, wall_s, "",
                                          error=f"task error: {why}", lost_workers=lost,
@@ -158,3 +160,5 @@ class RayBackend:
             self.stop()
         if self._started_here:
             self.ray.shutdown()
+            if self.address == "local Ray":  # its workers ran here: what a killed one left
+                task.remove_abandoned_scratch()

@@ -126,7 +126,7 @@ def pack(task_dir: Path) -> bytes:
     buffer = io.BytesIO()
     with tarfile.open(fileobj=buffer, mode="w:gz", compresslevel=1) as tar:
         for path in sorted(task_dir.iterdir()):
-            if path.name not in ("configs", "robots", "stages.json"):
+            if path.name not in ("configs", "robots", "stages.json", SCRATCH_LOCK):
                 tar.add(path, arcname=path.name)
     return buffer.getvalue()
 
@@ -140,18 +140,45 @@ def unpack(archive: bytes, task_dir: Path) -> None:
             tar.extractall(task_dir)
 
 
-def run_and_pack(payload: dict) -> dict:
-    """The whole task where no file system is shared: run in a scratch folder, bring back the
-    run folder and the output as an archive."""
+SCRATCH_PREFIX = "devstages-sweep-"
+SCRATCH_LOCK = ".owner.lock"  # held while the task runs; a killed worker's lock is released
+
+
+def remove_abandoned_scratch(root: Path | None = None) -> list[Path]:
+    """Scratch folders of tasks whose worker died (killed, lost) are removed: the owner's
+    lock on them is free. A folder whose lock someone holds, or that has none yet, is left."""
+    import fcntl
     import tempfile
 
-    scratch = Path(tempfile.mkdtemp(prefix=f"devstages-{payload['run_id']}-"))
-    try:
-        result = run_here(scratch, payload)
-        result["archive"] = pack(scratch)
-        return result
-    finally:
-        shutil.rmtree(scratch, ignore_errors=True)
+    removed = []
+    for folder in sorted(Path(root or tempfile.gettempdir()).glob(SCRATCH_PREFIX + "*")):
+        try:
+            with open(folder / SCRATCH_LOCK, "rb") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                shutil.rmtree(folder, ignore_errors=True)
+                removed.append(folder)
+        except OSError:  # no lock file yet, or held by a live task
+            continue
+    return removed
+
+
+def run_and_pack(payload: dict) -> dict:
+    """The whole task where no file system is shared: run in a scratch folder, bring back the
+    run folder and the output as an archive. The folder is removed when the task ends, and by
+    the next task on the host when its worker was killed before it could."""
+    import fcntl
+    import tempfile
+
+    remove_abandoned_scratch()
+    scratch = Path(tempfile.mkdtemp(prefix=f"{SCRATCH_PREFIX}{payload['run_id']}-"))
+    with open(scratch / SCRATCH_LOCK, "wb") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            result = run_here(scratch, payload)
+            result["archive"] = pack(scratch)
+            return result
+        finally:
+            shutil.rmtree(scratch, ignore_errors=True)
 
 
 def read_json(path: Path) -> Any:
