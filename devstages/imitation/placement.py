@@ -35,7 +35,7 @@ from devstages.imitation.slots import (ABSENT, KINDS, VIEWPOINTS, _checks, _hold
 
 __all__ = ["ABSENT", "KINDS", "VIEWPOINTS", "Clearance", "PlanRules", "Region", "correspondence",
            "nearest_clear_cell", "plan_all", "plan_step", "reproduced", "robot_displacement",
-           "sample_layout", "stated", "target_slots"]
+           "sample_layout", "sample_moves", "stated", "target_slots"]
 
 
 def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
@@ -69,7 +69,8 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
     for group in groups:
         if len(group) > 2:
             continue
-        cells = grid if len(group) == 1 else _coarse(grid, coarse_grid_m)
+        cells = _with_preferred(grid, preferred, group[0], region.grid_m) if len(group) == 1 \
+            else _coarse(grid, coarse_grid_m)
         cells_xy = [(float(x), float(y)) for x, y in cells]
         best, best_cost = None, np.inf
         for combo, combo_xy in zip(itertools.product(cells, repeat=len(group)),
@@ -91,6 +92,17 @@ def plan_step(current: dict[str, np.ndarray], wanted: dict[tuple, str],
         if best is not None:
             return best
     return None
+
+
+def _with_preferred(grid: np.ndarray, preferred: dict, name: str, grid_m: float) -> np.ndarray:
+    """The region's cells and, when it lies among them, the preferred place itself: a cell is
+    up to 0.7 grid steps from it, as much as an absolute step can afford to lose."""
+    if name not in preferred or not len(grid):
+        return grid
+    at = np.asarray(preferred[name], float)[:2]
+    if np.min(np.sum((grid - at) ** 2, axis=1)) > (0.75 * grid_m * np.sqrt(2.0)) ** 2:
+        return grid
+    return np.vstack([at[None, :], grid])
 
 
 def _feasible_order(current: dict[str, np.ndarray], final: dict[str, np.ndarray], group,
@@ -122,27 +134,31 @@ def _coarse(cells: np.ndarray, step_m: float) -> np.ndarray:
 
 
 def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple, str],
-                  region: Region, rules: PlanRules, restarts: int = 300) -> dict[str, np.ndarray]:
+                  region: Region, rules: PlanRules, restarts: int = 300,
+                  cells_for: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
     """A random layout of `names` in the region where every wanted slot holds clearly (the
     experimenter's set-up of the robot's side: the task's first key point). Objects are put one
     by one on random grid cells that keep the slots among those placed so far: the first that
     fits of the cells in a random order (a uniform draw among the fitting ones, without testing
-    them all)."""
+    them all). `cells_for`: name -> the only cells that object may take (placed first)."""
     cells = region.grid()
     cells_xy = [(float(x), float(y)) for x, y in cells]
+    cells_for = {n: c for n, c in (cells_for or {}).items() if n in names}
+    own_cells = {n: (c, [(float(x), float(y)) for x, y in c]) for n, c in cells_for.items()}
     for _ in range(restarts):
         layout: dict[str, np.ndarray] = {}
         xy: dict[str, tuple[float, float]] = {}
-        for n in rng.permutation(sorted(names)):
-            n = str(n)
+        rest = [str(n) for n in rng.permutation(sorted(set(names) - set(cells_for)))]
+        for n in [*sorted(cells_for), *rest]:
+            choices, choices_xy = own_cells.get(n, (cells, cells_xy))
             # the wanted slots among the objects placed so far and this one
             checks = _checks(wanted, rules.kinds, {*layout, n})
             placed = None
-            for i in rng.permutation(len(cells)):
-                trial = {**xy, n: cells_xy[i]}
+            for i in rng.permutation(len(choices)):
+                trial = {**xy, n: choices_xy[i]}
                 if (_clear_xy(trial, rules, [n])
                         and _holds_xy(trial, checks, rules.margin_m, rules.band_m)):
-                    placed = cells[i]
+                    placed = choices[i]
                     break
             if placed is None:
                 break
@@ -156,18 +172,21 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
 
 def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: Region,
              rules: PlanRules, rng: np.random.Generator, samples: int = 40,
-             park: bool = False, also=None) -> dict[str, np.ndarray] | list | None:
+             park: bool = False, also=None,
+             cells_for: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray] | list | None:
     """The last resort when no one or two objects can be moved: a new place for every object (a
     layout as the experimenter's set-up draws them), the one of `samples` draws whose objects
     move least in total and can be put down one after the other, in that order. With `park`,
     when no draw can be reached one move per object: the moves (name, xy) of the first draw
     that can with one object put aside first (`_parked_moves`). `also(xy)`: one more test a
-    draw (name -> (x, y)) must pass (room left for a later step)."""
+    draw (name -> (x, y)) must pass (room left for a later step); `cells_for` (name -> cells)
+    draws those objects only there (where `also` can hold for them)."""
     names = sorted(current)
     best, best_cost, parked = None, np.inf, None
     for _ in range(samples):
         try:
-            layout = sample_layout(rng, names, wanted, region, rules, restarts=20)
+            layout = sample_layout(rng, names, wanted, region, rules, restarts=20,
+                                   cells_for=cells_for)
         except ValueError:
             return None
         if also is not None and not also(layout):
@@ -182,6 +201,50 @@ def plan_all(current: dict[str, np.ndarray], wanted: dict[tuple, str], region: R
         elif park and best is None and parked is None:
             parked = _parked_moves(current, layout, moved, region, rules)
     return best if best is not None else parked
+
+
+def sample_moves(rng: np.random.Generator, current: dict[str, np.ndarray],
+                 wanted: dict[tuple, str], region: Region, rules: PlanRules, tries: int = 200,
+                 cells_for: dict[str, np.ndarray] | None = None, also=None
+                 ) -> list[tuple[str, np.ndarray]] | None:
+    """Every object to a new place, drawn move by move so the moves can be made in that
+    order: each object (in a random order) is picked where it stands then and put down on a
+    random cell clear of every other object where that one is at that moment (moved already
+    or not yet) and keeping the wanted slots among the objects already moved; `cells_for`
+    (name -> cells) draws those objects only there; the final layout must pass `also`. The
+    moves of the first draw of `tries` that works, else None. (`plan_all` draws final layouts
+    and then looks for an order; where every object must move on a crowded region most such
+    layouts have none.)"""
+    names = sorted(current)
+    cells = region.grid()
+    cells_xy = [(float(x), float(y)) for x, y in cells]
+    own_cells = {n: (c, [(float(x), float(y)) for x, y in c])
+                 for n, c in (cells_for or {}).items() if n in names}
+    for _ in range(tries):
+        layout = {n: np.asarray(v, float) for n, v in current.items()}
+        xy = {n: (float(v[0]), float(v[1])) for n, v in layout.items()}
+        moves, done = [], set()
+        for n in (str(m) for m in rng.permutation(names)):
+            if not _pickable(layout, n, rules):
+                break
+            choices, choices_xy = own_cells.get(n, (cells, cells_xy))
+            checks = _checks(wanted, rules.kinds, {*done, n})
+            placed = None
+            for i in rng.permutation(len(choices)):
+                trial = {**xy, n: choices_xy[i]}
+                if (_clear_xy(trial, rules, [n])
+                        and _holds_xy({m: trial[m] for m in (*done, n)}, checks,
+                                      rules.margin_m, rules.band_m)):
+                    placed = np.asarray(choices[i], float)
+                    break
+            if placed is None:
+                break
+            layout[n], xy[n] = placed, (float(placed[0]), float(placed[1]))
+            moves.append((n, placed))
+            done.add(n)
+        if len(moves) == len(names) and (also is None or also(xy)):
+            return moves
+    return None
 
 
 def _parked_moves(current: dict[str, np.ndarray], final: dict[str, np.ndarray], moved,

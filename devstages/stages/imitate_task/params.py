@@ -140,10 +140,15 @@ class ImitateTaskParams(ServoParams):
         0.015, min=0.0, max=0.05, unit="m",
         help="the experimenter's set-up: every stated relation this far from the relation "
              "margin (as the demonstrator's own layouts)")
-    absolute_check_m: float = param(0.02, min=0.0, unit="m",
+    absolute_check_m: float = param(0.01, min=0.0, max=0.1, unit="m",
                                     help="the robot's own check of an absolute step: each moved "
-                                         "object seen this near its planned place (else the "
-                                         "step is corrected like a relational one)")
+                                         "object seen this near the demonstrated displacement "
+                                         "(else the step is corrected like a relational one); "
+                                         "wider when its own looks at objects it did not move "
+                                         "spread more (precision.py). Its description of the "
+                                         "demonstrated move is itself up to about a centimetre "
+                                         "off: a check as loose as the 2 cm an imitation is "
+                                         "judged by accepts moves that fail it")
     settle_s: float = param(0.4, min=0.0, unit="s", help="time a placed object is left to settle")
     transport_speed: float = param(2.0, min=0.5, max=4.0,
                                    help="VITE gains of the transport moves (lift, carry, lower, "

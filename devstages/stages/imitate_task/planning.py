@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 
 from devstages.imitation.placement import (Region, plan_all, plan_step, reproduced,
-                                           robot_displacement, target_slots)
+                                           robot_displacement, sample_moves, target_slots)
 from devstages.imitation.relations import Viewer
+from devstages.imitation.clearance import _clear_xy
 from devstages.imitation.slots import _checks, _holds_xy, stated
 
 ROOM_SAMPLES = 120  # new layouts of every object drawn in search of one that leaves the room
@@ -19,8 +20,10 @@ class StepPlanner:
     """Plans a key point on the robot's `region` (a `placement.Region`) with the rule sets of
     its `keep_out` (`KeepOut`: they change as the robot learns its slack)."""
 
-    def __init__(self, params, region: Region, keep_out) -> None:
+    def __init__(self, params, region: Region, keep_out, check_m=None) -> None:
         self.params, self.region, self.keep_out = params, region, keep_out
+        # the absolute step's check (`precision.EyePrecision.check_m`: what its eyes allow)
+        self.check_m = check_m or (lambda: params.absolute_check_m)
 
     # ---- what to reproduce ---------------------------------------------------------------------
     def wanted(self, demo: dict, k: int) -> dict:
@@ -90,10 +93,15 @@ class StepPlanner:
                     if plan is not None:
                         return plan
             if also is not None and self.params.move_all and not fixed:
-                # no one or two moves leave the room: a new place for every object that does
+                # no one or two moves leave the room: a new place for every object that does,
+                # the next mover drawn only where its move would land on the region
+                starts = {room[0]: self.room_starts(room[1])}
                 for rules in (rule_sets[0], rule_sets[-1]):
                     plan = plan_all(own_xy, required, self.region, rules, rng,
-                                    samples=ROOM_SAMPLES, also=also)
+                                    samples=ROOM_SAMPLES, also=also, cells_for=starts)
+                    if plan is None:
+                        plan = sample_moves(rng, own_xy, required, self.region, rules,
+                                            tries=ROOM_SAMPLES, cells_for=starts, also=also)
                     if plan is not None:
                         return plan
         if self.params.move_all and not fixed:
@@ -104,15 +112,26 @@ class StepPlanner:
                     return plan
         return None
 
+    def room_starts(self, displacement_m) -> np.ndarray:
+        """The region's cells from which a move by `displacement_m` lands on the region."""
+        cells = self.region.grid()
+        ends = cells + np.asarray(displacement_m, float)[:2]
+        reach = 0.75 * self.params.grid_m * np.sqrt(2.0)
+        near = np.min(np.sum((ends[:, None, :] - cells[None, :, :]) ** 2, axis=2), axis=1)
+        return cells[near <= reach ** 2]
+
     def room_for(self, name: str, displacement_m, required_next: dict | None = None):
         """A test of a layout (name -> (x, y)): `name` moved by `displacement_m` would land on a
-        cell of the region, `min_distance_m` clear of the others, and (given them) the next
-        key point's stated relations would hold clearly there (band_m: as its plan needs)."""
+        cell of the region, clear of the others by the tightest keep-out a plan of the next
+        step may use (it moves only `name`: its plan needs that much) and `min_distance_m`,
+        and (given them) the next key point's stated relations would hold clearly there
+        (band_m: as its plan needs)."""
         cells = self.region.grid()
         d = np.asarray(displacement_m, float)[:2]
         reach = 0.75 * self.params.grid_m * np.sqrt(2.0)
         checks = _checks(required_next, tuple(self.params.relation_kinds)) \
             if required_next is not None else []
+        tightest = self.keep_out.rule_sets[-1]
 
         def test(xy) -> bool:
             end = np.asarray(xy[name], float) + d
@@ -123,12 +142,13 @@ class StepPlanner:
                 return False
             after = {n: (float(q[0]), float(q[1])) for n, q in xy.items()}
             after[name] = (float(end[0]), float(end[1]))
-            return _holds_xy(after, checks, 0.03, self.params.band_m)
+            return _clear_xy(after, tightest, [name]) and \
+                _holds_xy(after, checks, 0.03, self.params.band_m)
         return test
 
     def plan_displacement(self, own_xy, required, preferred, movers, fixed) -> dict | None:
         """An absolute step (only the movers move): the roomiest rule set whose plan puts them
-        within `absolute_check_m` of the demonstrated displacement, else the plan nearest to
+        within the check (`check_m`) of the demonstrated displacement, else the plan nearest to
         it under any rule set (the hand's keep-out must not cost the displacement)."""
         best, best_cost = None, np.inf
         for rules in self.keep_out.rule_sets:
@@ -137,7 +157,7 @@ class StepPlanner:
                 continue
             cost = max(float(np.linalg.norm(np.subtract(plan[m], preferred.get(m, own_xy[m]))))
                        for m in plan)
-            if cost <= self.params.absolute_check_m:
+            if cost <= self.check_m():
                 return plan
             if cost < best_cost - 1e-9:
                 best, best_cost = plan, cost
@@ -145,7 +165,7 @@ class StepPlanner:
 
     def sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
         """The robot's own check of a key point (its eyes): the stated relations hold, and for
-        an absolute step every moved object lies within absolute_check_m of where the plan put
+        an absolute step every moved object lies within the check (`check_m`) of where the plan put
         it and, when `carried` (what the hand felt it held and put down) is given, was carried
         there: a pick that failed left it where it was, and a planned move of 2-3 cm is within
         the eyes' error of there (the eyes alone can judge a failed pick done)."""
@@ -159,5 +179,5 @@ class StepPlanner:
         movers = [m for m in point["moved"] if m in targets and m in own_xy]
         if carried is not None and not all(m in carried for m in movers):
             return False
-        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <=
-                   self.params.absolute_check_m for m in movers)
+        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <= self.check_m()
+                   for m in movers)
