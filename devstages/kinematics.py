@@ -12,6 +12,7 @@ import numpy as np
 
 _IDENTITY_3 = np.eye(3)
 _IDENTITY_4 = np.eye(4)
+_FLOAT = np.dtype(float)
 _MOTIONS_KEPT = 4096  # joint motions a chain keeps (then it starts afresh)
 
 
@@ -97,11 +98,21 @@ class KinematicChain:
                 rotation_about_axis(self.joint_axes[i], qi, self._axis_cross_pairs[i]))
         return motion
 
+    @cached_property
+    def _origins(self) -> tuple:
+        """Each joint's origin as its own 4x4 array, so the hot path does not index the stack."""
+        return tuple(self.joint_origins)
+
     def _moved(self, pose: np.ndarray, i: int, qi) -> np.ndarray:
-        """`pose` (the frame before joint i) carried through joint i's origin and motion."""
-        return (pose @ self.joint_origins[i]) @ self._motion(i, qi)
+        """`pose` (the frame before joint i) carried through joint i's origin and motion.
+        `ndarray.dot` is the product `@` computes (the same BLAS call on two C-ordered 4x4
+        arrays, bit for bit: tests/control/test_kinematics_speed.py), at half its cost on
+        arrays this small."""
+        return pose.dot(self._origins[i]).dot(self._motion(i, qi))
 
     def _check(self, q) -> np.ndarray:
+        if type(q) is np.ndarray and q.dtype == _FLOAT and q.shape == (self.n_joints,):
+            return q  # what np.asarray would return: the array itself
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
@@ -167,13 +178,14 @@ class KinematicChain:
         def pose_of(q) -> np.ndarray:
             q = self._check(q)
             pose = prefix
-            for i in range(joints, n):
-                key = q[joints:i + 1].tobytes()
+            values = q[joints:].tobytes()  # q[joints:i + 1].tobytes() is its first 8 (i + 1 -
+            for end, i in enumerate(range(joints, n), 1):  # joints) bytes
+                key = values[:8 * end]
                 after = kept.get(key)
                 if after is None:
                     after = kept[key] = self._moved(pose, i, q[i])
                 pose = after
-            key = q[joints:].tobytes() + b"tip"
+            key = values + b"tip"
             tip = kept.get(key)
             if tip is None:
                 tip = kept[key] = pose @ self.tip_offset

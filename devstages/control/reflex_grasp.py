@@ -21,11 +21,24 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.linalg import _umath_linalg
 
 from devstages.kinematics import clip
 
 
 _WRIST_DAMPING = 1e-6 * np.eye(2)  # the wrist solve's Levenberg term (made once)
+_SERVO_DAMPING = 1e-4 * np.eye(3)  # the servo-joint solve's
+
+
+def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(a, b) for one square system and a vector at a third of its cost: the
+    LAPACK routine it calls, called directly (the same numbers). A singular or non-finite
+    system goes through np.linalg.solve, which raises on it as before (after numpy's warning
+    of an invalid value: the damped systems solved here are never singular)."""
+    x = _umath_linalg.solve1(a, b, signature="dd->d")
+    if not math.isfinite(x.dot(x)):
+        return np.linalg.solve(a, b)
+    return x
 
 
 def _norm(v: np.ndarray) -> float:
@@ -48,6 +61,8 @@ class GraspFamily:
         self.servo_idx = [names.index(j) for j in self.servo_joints]
         self.wrist_idx = [names.index(j) for j in self.wrist_joints]
         self.held_idx = [(names.index(j), float(v)) for j, v in self.held]
+        # the same joints as index arrays: numpy turns a list index into one on every use
+        self._servo_at, self._wrist_at = np.array(self.servo_idx), np.array(self.wrist_idx)
         self.lower = np.asarray(self.hand_chain.lower, dtype=float)
         self.upper = np.asarray(self.hand_chain.upper, dtype=float)
         self._wrist = np.zeros(2)
@@ -90,7 +105,7 @@ class GraspFamily:
     def posture_pose(self, servo) -> tuple[np.ndarray, np.ndarray]:
         """(posture, the hand's 4x4 pose there): `posture` and the pose it was solved to."""
         q = np.zeros(len(self.joint_names))
-        q[self.servo_idx] = clip(servo, self._servo_lo, self._servo_hi)
+        q[self._servo_at] = clip(servo, self._servo_lo, self._servo_hi)
         for i, v in self.held_idx:
             q[i] = v
         pose_of = self._wrist_pose_function(q)
@@ -101,10 +116,11 @@ class GraspFamily:
                 best, best_r = wrist, r
             if r < 1e-5:
                 break
-        q[self.wrist_idx] = best
+        q[self._wrist_at] = best
         if best_r < 1e-5:
             self._wrist = best
-        pose = self._last_pose if np.array_equal(self._last_pose_q, q) else pose_of(q)
+        last_q = self._last_pose_q
+        pose = self._last_pose if last_q is not None and (last_q == q).all() else pose_of(q)
         return q, pose
 
     def _wrist_pose_function(self, q):
@@ -128,25 +144,30 @@ class GraspFamily:
         """Gauss-Newton on the two wrist joints; (wrist, residual norm). q is modified."""
         lo, hi = self._wrist_lo, self._wrist_hi
         wrist = clip(wrist, lo, hi)
+        r_norm = None  # the residual's norm at q as it is, once known
         for _ in range(12):
-            q[self.wrist_idx] = wrist
+            q[self._wrist_at] = wrist
             r = self._orientation_residual(q, pose_of)
-            if _norm(r) < 1e-7:
+            r_norm = _norm(r)
+            if r_norm < 1e-7:
                 break
             jac = np.empty((2, 2))
             for k in range(2):
                 dq = q.copy()
                 dq[self.wrist_idx[k]] += 1e-5
                 jac[:, k] = (self._orientation_residual(dq, pose_of) - r) / 1e-5
-            step = np.linalg.solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
+            step = _solve(jac.T @ jac + _WRIST_DAMPING, -jac.T @ r)
             moved = clip(wrist + clip(step, -0.5, 0.5), lo, hi)
-            if np.array_equal(moved, wrist):
+            if (moved == wrist).all():
                 # held at a limit: every later iteration would compute this same step (a
                 # third of the iterations, on the postures whose orientation is out of reach)
                 break
             wrist = moved
-        q[self.wrist_idx] = wrist
-        return wrist, _norm(self._orientation_residual(q, pose_of))
+            r_norm = None
+        if r_norm is None:  # the last step moved the wrist: its residual is not known yet
+            q[self._wrist_at] = wrist
+            r_norm = _norm(self._orientation_residual(q, pose_of))
+        return wrist, r_norm
 
     def hand_position(self, servo) -> np.ndarray:
         return self.posture_pose(servo)[1][:3, 3].copy()
@@ -174,7 +195,7 @@ class GraspFamily:
                 break
             if jac is None:
                 jac = self.jacobian_m(s, x)
-            step = np.linalg.solve(jac.T @ jac + 1e-4 * np.eye(3), jac.T @ e)
+            step = _solve(jac.T @ jac + _SERVO_DAMPING, jac.T @ e)
             norm = _norm(step)
             if norm > 0.2:
                 step *= 0.2 / norm

@@ -136,3 +136,21 @@ def test_the_solves_norm_is_np_linalg_norm_bit_for_bit():
             v[rng.integers(v.size)] = rng.choice([0.0, -0.0, np.nan, np.inf, -np.inf])
         want = float(np.linalg.norm(v))
         assert np.array_equal(_norm(v), want, equal_nan=True), v
+
+
+def test_the_products_and_solves_written_for_speed_are_numpys_bit_for_bit():
+    """ndarray.dot of two 4x4 poses is their `@`; the wrist and servo solves' direct LAPACK
+    call is np.linalg.solve, and a singular system still raises."""
+    from devstages.control.reflex_grasp import _solve
+
+    rng = np.random.default_rng(2)
+    for _ in range(2000):
+        a, b = rng.normal(size=(4, 4)), rng.normal(size=(4, 4))
+        assert a.dot(b).tobytes() == (a @ b).tobytes()
+    for n in (2, 3):
+        for _ in range(500):
+            jac = rng.normal(size=(n, n)) * 10.0 ** rng.integers(-6, 3)
+            a, b = jac.T @ jac + 1e-6 * np.eye(n), rng.normal(size=n)
+            assert _solve(a, b).tobytes() == np.linalg.solve(a, b).tobytes()
+    with pytest.raises(np.linalg.LinAlgError), pytest.warns(RuntimeWarning):
+        _solve(np.zeros((2, 2)), np.ones(2))
