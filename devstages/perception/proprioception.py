@@ -21,11 +21,49 @@ estimate, and the estimate is then the reading itself.
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections import deque
 
 import numpy as np
 
 _CHI2_1_MEDIAN = 0.4549  # median of a squared standard normal
+
+
+class _MedianWindow:
+    """The last `size` values and their median, kept sorted as they come and go: np.median of
+    the window's values (the same number: the middle value, or the two middle values' mean;
+    NaN while one is NaN) without sorting it again at every reading."""
+
+    def __init__(self, size: int) -> None:
+        self._values: deque[float] = deque()
+        self._sorted: list[float] = []  # the values that are not NaN, in order
+        self._size = size
+        self._nans = 0
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def extend(self, values) -> None:
+        for v in values:
+            if len(self._values) == self._size:
+                old = self._values.popleft()
+                if old != old:
+                    self._nans -= 1
+                else:
+                    del self._sorted[bisect.bisect_left(self._sorted, old)]
+            self._values.append(v)
+            if v != v:
+                self._nans += 1
+            else:
+                bisect.insort(self._sorted, v)
+
+    def median(self) -> float:
+        if self._nans:
+            return float("nan")
+        ordered, n = self._sorted, len(self._sorted)
+        mid = n // 2
+        return ordered[mid] if n % 2 else (ordered[mid - 1] + ordered[mid]) / 2.0
 
 
 class JointEstimator:
@@ -41,7 +79,7 @@ class JointEstimator:
 
         self.drift_rad = float(drift_rad)
         self.min_samples = int(min_samples)
-        self._excess: deque[float] = deque(maxlen=int(window))
+        self._excess = _MedianWindow(int(window))
         self._offset: np.ndarray | None = None
         self._var: np.ndarray | None = None
         self._command: np.ndarray | None = None
@@ -52,7 +90,7 @@ class JointEstimator:
         """The encoder noise estimated so far (NaN before `min_samples` readings)."""
         if len(self._excess) < self.min_samples:
             return float("nan")
-        return float(np.sqrt(np.median(self._excess) / _CHI2_1_MEDIAN))
+        return math.sqrt(self._excess.median() / _CHI2_1_MEDIAN)
 
     def update(self, reading, command, elapsed_s: float) -> np.ndarray:
         """Fold in one reading of the group (rad) taken `elapsed_s` after the previous one,

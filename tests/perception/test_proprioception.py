@@ -63,3 +63,22 @@ def test_a_move_beyond_the_speed_limit_is_followed_not_averaged_away():
     assert max(errors) < 0.02  # within a few noise std of the moving joint at every step
     assert errors[-1] < 0.005
 
+
+
+def test_the_noise_window_median_is_np_median_of_the_last_readings():
+    from collections import deque
+
+    from devstages.perception.proprioception import _MedianWindow
+
+    rng = np.random.default_rng(0)
+    for size in (1, 2, 7, 96):
+        window, plain = _MedianWindow(size), deque(maxlen=size)
+        for step in range(400):
+            values = np.maximum(rng.normal(size=int(rng.integers(1, 4))) ** 3, 0.0)
+            if step % 97 == 5:
+                values[0] = np.nan  # a NaN makes the median NaN until it leaves the window
+            window.extend(values.tolist())
+            plain.extend(values.tolist())
+            want, got = float(np.median(plain)), window.median()
+            assert len(window) == len(plain)
+            assert got == want or (np.isnan(got) and np.isnan(want))
