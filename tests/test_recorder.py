@@ -1,6 +1,8 @@
 """The recorder writes what the reader reads back, a killed run's log is still readable, and
 each topic has one channel with the schema declared for it."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -154,3 +156,21 @@ def test_declarations_are_checked_when_the_schema_is_built():
     assert schema["required"] == ["a"] and schema["additionalProperties"] is False
     assert schema["properties"]["b"]["properties"]["c"] == {"type": "array",
                                                              "items": {"type": "string"}}
+
+
+def test_a_message_is_encoded_as_the_cleaning_pass_would_encode_it():
+    """encode_json skips the cleaning pass when nothing needs cleaning: the same bytes."""
+    import json
+
+    from devstages.record.writer import _finite_or_none, _json_default, encode_json
+
+    messages = [{"a": 1.0, "b": float("nan")}, {"a": None, "b": 2}, {"v": [1.0, None]},
+                {"x": np.array([1.0, np.inf]), "y": np.arange(4.0).reshape(2, 2)},
+                {"s": "nullable", "t": (1, 2.5)}, {"f": np.float32(1.5), "i": np.int64(3),
+                                                   "b": np.bool_(True), "d": np.float64(0.1)},
+                {"n": {"m": [float("-inf")], "k": 1}}, {1: 2.0}, {"z": -0.0}, {"e": [], "o": {}},
+                {}, None, [1, 2], {"p": Path("a/b")}]
+    for m in messages:
+        cleaned = json.dumps(_finite_or_none(m) or {}, default=_json_default,
+                             separators=(",", ":"), allow_nan=False).encode()
+        assert encode_json(m) == cleaned, m

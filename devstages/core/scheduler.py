@@ -76,14 +76,16 @@ class Scheduler:
                                gui=self.gui)
         log = self.cfg.log
         if log.state_hz > 0:
+            joint_names = {g: list(world.groups[g].joint_names) for g in world.groups}
+            schema = _schema("JOINT_STATE_SCHEMA")
+
             def log_state(t_ns: int) -> None:
                 state = world.joint_state()
                 recorder.write("/robot/joint_state", {
                     "timestamp": {"sec": t_ns // 10**9, "nsec": t_ns % 10**9},
-                    "groups": [{"name": g, "joints": list(world.groups[g].joint_names),
-                                "position": [float(x) for x in q]} for g, q in state.items()],
-                }, t_ns, schema_name="devstages.JointState",
-                    schema=_schema("JOINT_STATE_SCHEMA"))
+                    "groups": [{"name": g, "joints": joint_names[g], "position": q.tolist()}
+                               for g, q in state.items()],
+                }, t_ns, schema_name="devstages.JointState", schema=schema)
             world.on_state(log_state, every_s=1.0 / log.state_hz)
         scene_log = SceneLogger(recorder, world)
         if log.tf_hz > 0:

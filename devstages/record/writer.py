@@ -56,6 +56,18 @@ def _finite_or_none(value: Any) -> Any:
 
 
 def encode_json(message: Any) -> bytes:
+    """The message as compact JSON, non-finite numbers and None left out (`_finite_or_none`).
+    Most messages hold neither: they are encoded as they are, which gives the same bytes
+    without the cleaning pass over every value; one that raises on a non-finite number or
+    shows a null (or the word inside a string) is cleaned first."""
+    if message:
+        try:
+            text = json.dumps(message, default=_json_default, separators=(",", ":"),
+                              allow_nan=False)
+        except ValueError:
+            text = None
+        if text is not None and "null" not in text:
+            return text.encode()
     return json.dumps(_finite_or_none(message) or {}, default=_json_default,
                       separators=(",", ":"), allow_nan=False).encode()
 

@@ -179,11 +179,15 @@ def frame_tree(world) -> list[FrameLink]:
     links = []
     for prefix, body, index, urdf in _bodies(world):
         parents = urdf_parents(urdf)
-        poses = {name: _link_world_frame(c, body, i) for name, i in index.items()}
+        poses = _link_world_frames(c, body, index)
+        inverted = {}  # a parent's inverse, once for all its children
         for name, (pos, orn) in poses.items():
             parent = parents.get(name)
             if parent in poses:
-                pos, orn = c.multiplyTransforms(*c.invertTransform(*poses[parent]), pos, orn)
+                inverse = inverted.get(parent)
+                if inverse is None:
+                    inverse = inverted[parent] = c.invertTransform(*poses[parent])
+                pos, orn = c.multiplyTransforms(*inverse, pos, orn)
                 parent_frame = prefix + parent
             else:
                 parent_frame = WORLD_FRAME
@@ -195,7 +199,17 @@ def frame_tree(world) -> list[FrameLink]:
 
 
 def _rounded(values) -> tuple[float, ...]:
-    return tuple(round(float(v), TF_DECIMALS) + 0.0 for v in values)  # + 0.0: no "-0.0"
+    return tuple([round(float(v), TF_DECIMALS) + 0.0 for v in values])  # + 0.0: no "-0.0"
+
+
+def _link_world_frames(client, body: int, index: dict[str, int]) -> dict[str, tuple]:
+    """Link name -> `_link_world_frame`, in `index`'s order: the moving links' states in one
+    call (one forward pass of the body instead of one per link, the same numbers)."""
+    moving = [i for i in index.values() if i >= 0]
+    states = dict(zip(moving, client.getLinkStates(body, moving, computeForwardKinematics=True)
+                      if moving else ()))
+    return {name: (states[i][4], states[i][5]) if i >= 0 else _link_world_frame(client, body, i)
+            for name, i in index.items()}
 
 
 def _link_world_frame(client, body: int, index: int) -> tuple[tuple, tuple]:

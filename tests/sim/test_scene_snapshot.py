@@ -79,3 +79,30 @@ def test_objects_in_their_current_colour_and_parked_ones_left_out(world):
         world.experimenter.restore_colour("ball")
     top, leg = snap.table_shapes(world)
     assert np.isclose(top.position_m[2] + top.size_m[2] / 2, world.table.top_z_m)
+
+
+def test_the_batched_link_states_give_the_frame_tree_of_one_call_per_link(world):
+    """frame_tree reads the moving links in one call: the frames of one getLinkState per link
+    (the tree as first written), bit for bit, as the arm moves."""
+    c = world._client
+
+    def one_call_per_link():
+        links = []
+        for prefix, body, index, urdf in snap._bodies(world):
+            parents = snap.urdf_parents(urdf)
+            poses = {name: snap._link_world_frame(c, body, i) for name, i in index.items()}
+            for name, (pos, orn) in poses.items():
+                parent = parents.get(name)
+                if parent in poses:
+                    pos, orn = c.multiplyTransforms(*c.invertTransform(*poses[parent]), pos, orn)
+                links.append((prefix + name, snap._rounded(pos), snap._rounded(orn)))
+        return links
+
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        for name, group in world.groups.items():
+            world.command_joints(name, rng.uniform(group.lower_rad, group.upper_rad))
+        world.step(10)
+        robot = [(link.child, link.position_m, link.quat_xyzw)
+                 for link in snap.frame_tree(world) if link.child not in world._objects]
+        assert robot == one_call_per_link()
