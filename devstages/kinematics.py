@@ -32,6 +32,22 @@ def rotation_about_axis(axis: np.ndarray, angle_rad: float, cross=None) -> np.nd
     return _IDENTITY_3 + s * k + (1.0 - c) * kk
 
 
+def _rotation_motion(angle_rad, cross_floats) -> np.ndarray:
+    """homogeneous(rotation_about_axis(axis, angle_rad)) from the axis's K and K @ K as floats:
+    each entry (I + s K) + (1 - c) K K summed and multiplied as numpy does it element by element
+    (IEEE operations: the same numbers), without numpy's per-operation cost on a 3x3."""
+    k, kk = cross_floats
+    c, s = np.cos(angle_rad), np.sin(angle_rad)  # numpy's, as rotation_about_axis takes them
+    s, v = float(s), float(1.0 - c)
+    return np.array((1.0 + s * k[0] + v * kk[0], 0.0 + s * k[1] + v * kk[1],
+                     0.0 + s * k[2] + v * kk[2], 0.0,
+                     0.0 + s * k[3] + v * kk[3], 1.0 + s * k[4] + v * kk[4],
+                     0.0 + s * k[5] + v * kk[5], 0.0,
+                     0.0 + s * k[6] + v * kk[6], 0.0 + s * k[7] + v * kk[7],
+                     1.0 + s * k[8] + v * kk[8], 0.0,
+                     0.0, 0.0, 0.0, 1.0)).reshape(4, 4)
+
+
 def clip(x, lower, upper) -> np.ndarray:
     """np.clip(x, lower, upper)'s value (NaN and signed zeros included) at a third of its cost:
     the control loops clip a few small vectors every step."""
@@ -94,9 +110,14 @@ class KinematicChain:
         if motion is None:
             if len(self._motions) >= _MOTIONS_KEPT:
                 self._motions.clear()
-            motion = self._motions[key] = homogeneous(
-                rotation_about_axis(self.joint_axes[i], qi, self._axis_cross_pairs[i]))
+            motion = self._motions[key] = _rotation_motion(qi, self._axis_cross_floats[i])
         return motion
+
+    @cached_property
+    def _axis_cross_floats(self) -> tuple:
+        """Each joint axis's (K, K @ K) as nine Python floats each, for `_rotation_motion`."""
+        return tuple((tuple(k.ravel().tolist()), tuple(kk.ravel().tolist()))
+                     for k, kk in self._axis_cross_pairs)
 
     @cached_property
     def _origins(self) -> tuple:

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from devstages.control.fast_linalg import lstsq_solution
 from devstages.control.ik import nearest_ik, track_ik
 from devstages.control.vite import go_signal, vite_step
 from devstages.kinematics import clip
@@ -47,17 +48,23 @@ def coherence_step(jac, dtheta_d, dx_d, w_theta, w_x) -> np.ndarray:
     the null space), see `cartesian_limit_step`.
     """
     jac = np.asarray(jac, dtype=float)
-    w_theta = np.broadcast_to(np.asarray(w_theta, dtype=float), (jac.shape[1],))
-    w_x = np.broadcast_to(np.asarray(w_x, dtype=float), (jac.shape[0],))
+    w_theta = _vector(w_theta, jac.shape[1])
+    w_x = _vector(w_x, jac.shape[0])
     dtheta_d = np.asarray(dtheta_d, dtype=float)
     dx_d = np.asarray(dx_d, dtype=float)
-    if not np.any(w_x > 0):
+    if not (w_x > 0).any():
         return dtheta_d.copy()
-    if not np.any(w_theta > 0):
+    if not (w_theta > 0).any():
         return np.linalg.pinv(jac) @ dx_d
     lhs = np.diag(w_theta) + jac.T @ (w_x[:, None] * jac)
     rhs = jac.T @ (w_x * dx_d) + w_theta * dtheta_d
-    return np.linalg.lstsq(lhs, rhs, rcond=None)[0]
+    return lstsq_solution(lhs, rhs)
+
+
+def _vector(w, n: int) -> np.ndarray:
+    """np.broadcast_to(np.asarray(w, dtype=float), (n,)): a vector of n weights (read only)."""
+    w = np.asarray(w, dtype=float)
+    return w if w.shape == (n,) else np.broadcast_to(w, (n,))
 
 
 def coherence_step_inverse(jac, dtheta_d, dx_d, wa, wc) -> np.ndarray:

@@ -21,24 +21,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.linalg import _umath_linalg
 
+from devstages.control.fast_linalg import solve as _solve
 from devstages.kinematics import clip
 
 
 _WRIST_DAMPING = 1e-6 * np.eye(2)  # the wrist solve's Levenberg term (made once)
 _SERVO_DAMPING = 1e-4 * np.eye(3)  # the servo-joint solve's
-
-
-def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.linalg.solve(a, b) for one square system and a vector at a third of its cost: the
-    LAPACK routine it calls, called directly (the same numbers). A singular or non-finite
-    system goes through np.linalg.solve, which raises on it as before (after numpy's warning
-    of an invalid value: the damped systems solved here are never singular)."""
-    x = _umath_linalg.solve1(a, b, signature="dd->d")
-    if not math.isfinite(x.dot(x)):
-        return np.linalg.solve(a, b)
-    return x
 
 
 def _norm(v: np.ndarray) -> float:

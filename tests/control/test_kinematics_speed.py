@@ -139,18 +139,25 @@ def test_the_solves_norm_is_np_linalg_norm_bit_for_bit():
 
 
 def test_the_products_and_solves_written_for_speed_are_numpys_bit_for_bit():
-    """ndarray.dot of two 4x4 poses is their `@`; the wrist and servo solves' direct LAPACK
-    call is np.linalg.solve, and a singular system still raises."""
-    from devstages.control.reflex_grasp import _solve
+    """ndarray.dot of two 4x4 poses is their `@`; the control loops' direct LAPACK calls are
+    np.linalg.solve and np.linalg.lstsq, and a singular system still raises."""
+    from devstages.control.fast_linalg import lstsq_solution, solve
 
     rng = np.random.default_rng(2)
     for _ in range(2000):
         a, b = rng.normal(size=(4, 4)), rng.normal(size=(4, 4))
         assert a.dot(b).tobytes() == (a @ b).tobytes()
-    for n in (2, 3):
-        for _ in range(500):
-            jac = rng.normal(size=(n, n)) * 10.0 ** rng.integers(-6, 3)
-            a, b = jac.T @ jac + 1e-6 * np.eye(n), rng.normal(size=n)
-            assert _solve(a, b).tobytes() == np.linalg.solve(a, b).tobytes()
+    for n in (2, 3, 6, 7):
+        for _ in range(300):
+            jac = rng.normal(size=(3, n)) * 10.0 ** rng.integers(-6, 3)
+            lhs = np.diag(rng.uniform(0.0, 0.1, n)) + jac.T @ jac
+            b = rng.normal(size=n)
+            assert solve(lhs + 1e-6 * np.eye(n), b).tobytes() == \
+                np.linalg.solve(lhs + 1e-6 * np.eye(n), b).tobytes()
+            assert lstsq_solution(lhs, b).tobytes() == \
+                np.linalg.lstsq(lhs, b, rcond=None)[0].tobytes()
+            wide, dx = rng.normal(size=(3, n)), rng.normal(size=3)  # a 3-D hand, n joints
+            assert lstsq_solution(wide, dx).tobytes() == \
+                np.linalg.lstsq(wide, dx, rcond=None)[0].tobytes()
     with pytest.raises(np.linalg.LinAlgError), pytest.warns(RuntimeWarning):
-        _solve(np.zeros((2, 2)), np.ones(2))
+        solve(np.zeros((2, 2)), np.ones(2))
