@@ -36,16 +36,32 @@ def channel_mean(rgb: np.ndarray) -> np.ndarray:
 
 
 def chroma_distance2(chroma: np.ndarray, target) -> np.ndarray:
-    """`((chroma - target) ** 2).sum(axis=-1)` for (..., 2) chromaticities, bit for bit."""
-    d = chroma - target
-    return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+    """`((chroma - target) ** 2).sum(axis=-1)` for (..., 2) chromaticities, bit for bit. Each
+    channel is taken apart first: numpy pays its loop set-up per pixel on a broadcast over a
+    2-long last axis (a tenth of the cost on an eye image)."""
+    target = np.asarray(target)
+    if target.shape != (2,):
+        d = chroma - target
+        return d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]
+    d0 = chroma[..., 0] - target[0]
+    d1 = chroma[..., 1] - target[1]
+    d0 *= d0
+    d1 *= d1
+    d0 += d1
+    return d0
 
 
 def chromaticity(rgb) -> np.ndarray:
-    """(..., 2) normalised (r, g) of (..., 3) RGB values."""
+    """(..., 2) normalised (r, g) of (..., 3) RGB values (each channel divided on its own,
+    the numbers of the broadcast division at a fraction of its cost on an image)."""
     rgb = np.asarray(rgb, dtype=np.float32)
     total = np.maximum(channel_sum(rgb), 1.0)
-    return rgb[..., :2] / np.asarray(total)[..., None]
+    if rgb.ndim < 2:
+        return rgb[..., :2] / np.asarray(total)[..., None]
+    out = np.empty(rgb.shape[:-1] + (2,), dtype=np.result_type(rgb, total))
+    np.divide(rgb[..., 0], total, out=out[..., 0])
+    np.divide(rgb[..., 1], total, out=out[..., 1])
+    return out
 
 
 def colour_mask(image: np.ndarray, colour_rgb, *, max_chroma_distance: float = 0.08,

@@ -66,19 +66,45 @@ def palette_masks(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
         img = ndimage.gaussian_filter(img, sigma=(smooth_px, smooth_px, 0))
     chroma = chromaticity(img)
     names = list(palette)
-    dist = np.stack([chroma_distance2(chroma, chromaticity(np.asarray(palette[n], float)))
-                     for n in names])
-    nearest = np.argmin(dist, axis=0)
+    # the nearest colour and its distance, as np.argmin and np.min over the stacked distances
+    # give them (the first of equal distances), without the stack
+    nearest = np.zeros(chroma.shape[:-1], dtype=np.intp)
+    best = None
+    for i, n in enumerate(names):
+        d = chroma_distance2(chroma, chromaticity(np.asarray(palette[n], float)))
+        if best is None:
+            best = d
+        else:
+            nearer = d < best
+            nearest[nearer] = i
+            best = np.where(nearer, d, best)
     bright = channel_sum(img) >= 3.0 * min_brightness
-    close = dist.min(axis=0) <= max_chroma_distance ** 2
+    close = best <= max_chroma_distance ** 2
     plus = ndimage.generate_binary_structure(2, 1)
     out = {}
     for i, name in enumerate(names):
         mask = bright & close & (nearest == i)
         if open_px > 0 and mask.any():
             # a plus-shaped opening removes isolated noise pixels, keeps 2-px-wide parts
-            mask = ndimage.binary_opening(mask, structure=plus, iterations=open_px)
+            mask = opened(mask, plus, open_px)
         out[name] = mask
+    return out
+
+
+def opened(mask: np.ndarray, structure: np.ndarray, iterations: int) -> np.ndarray:
+    """`ndimage.binary_opening(mask, structure, iterations)`, computed over the mask's bounding
+    box grown by what the opening can reach (the same pixels: an opening stays inside its
+    mask's erosion grown back, and outside the box the mask is empty, as the image's border is
+    to the opening), at a fraction of the cost of a whole image when the mask is small."""
+    reach = iterations * (max(structure.shape) // 2) + 1
+    any_rows, any_cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    if any_rows.size == 0:
+        return ndimage.binary_opening(mask, structure=structure, iterations=iterations)
+    r0, r1 = max(int(any_rows[0]) - reach, 0), int(any_rows[-1]) + reach + 1
+    c0, c1 = max(int(any_cols[0]) - reach, 0), int(any_cols[-1]) + reach + 1
+    out = np.zeros_like(mask, dtype=bool)
+    out[r0:r1, c0:c1] = ndimage.binary_opening(mask[r0:r1, c0:c1], structure=structure,
+                                               iterations=iterations)
     return out
 
 

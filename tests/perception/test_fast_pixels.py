@@ -75,3 +75,50 @@ def test_pixel_arithmetic_equals_numpys_reductions_bit_for_bit():
                 assert (blob.centroid_px[0], blob.centroid_px[1], blob.area_px,
                         blob.bbox_px) == ref
     assert found >= 12  # the objects, the skin of the hand, the table were seen
+
+
+def _reference_palette_masks(image, palette, open_px=1):
+    """segmentation.palette_masks as first written: the distances stacked, argmin and min over
+    them, a whole-image opening per colour."""
+    img = ndimage.gaussian_filter(np.asarray(image)[..., :3].astype(np.float32),
+                                  sigma=(0.7, 0.7, 0))
+    chroma = chromaticity(img)
+    names = list(palette)
+    dist = np.stack([chroma_distance2(chroma, chromaticity(np.asarray(palette[n], float)))
+                     for n in names])
+    nearest = np.argmin(dist, axis=0)
+    keep = (channel_sum(img) >= 120.0) & (dist.min(axis=0) <= 0.08 ** 2)
+    plus = ndimage.generate_binary_structure(2, 1)
+    out = {}
+    for i, name in enumerate(names):
+        mask = keep & (nearest == i)
+        if open_px > 0 and mask.any():
+            mask = ndimage.binary_opening(mask, structure=plus, iterations=open_px)
+        out[name] = mask
+    return out
+
+
+def test_palette_masks_and_the_boxed_opening_equal_the_whole_image_ones():
+    from devstages.perception.segmentation import opened, palette_masks
+    seen = 0
+    for image in _images():
+        for open_px in (1, 2):
+            got = palette_masks(image, COLOURS, open_px=open_px)
+            want = _reference_palette_masks(image, COLOURS, open_px=open_px)
+            assert list(got) == list(want)
+            for name in want:
+                assert np.array_equal(got[name], want[name]), name
+                seen += int(want[name].any())
+    assert seen >= 12
+    rng = np.random.default_rng(3)
+    for structure in (np.ones((3, 3), dtype=bool), ndimage.generate_binary_structure(2, 1)):
+        for k in range(300):  # masks touching the border, empty ones, speckle, small blocks
+            h, w = rng.integers(1, 40, 2)
+            mask = rng.random((h, w)) < rng.uniform(0.0, 0.9)
+            if k % 3 == 0:
+                mask[:] = False
+                r, c = rng.integers(0, h), rng.integers(0, w)
+                mask[r:r + rng.integers(1, 8), c:c + rng.integers(1, 8)] = True
+            for iterations in (1, 2):
+                assert np.array_equal(opened(mask, structure, iterations), ndimage.binary_opening(
+                    mask, structure=structure, iterations=iterations))
