@@ -17,6 +17,7 @@ import numpy as np
 from scipy import ndimage
 
 from devstages.perception.blobs import channel_mean, channel_sum, chroma_distance2, chromaticity
+from devstages.perception.segmentation import opened
 
 _EIGHT = np.ones((3, 3), dtype=bool)
 SHAPE_NAMES = ("sphere", "box", "cylinder")
@@ -48,19 +49,29 @@ class ColourBlob:
         return out
 
 
-def _components(mask: np.ndarray, min_area_px: int):
+def _components(mask: np.ndarray, min_area_px: int, box=None):
     """(crop, row offset, column offset) of each component of at least `min_area_px` pixels,
-    holes filled (a highlight inside a blob is part of it)."""
-    labels, n = ndimage.label(mask, structure=_EIGHT)
+    holes filled (a highlight inside a blob is part of it), in the order of a whole-image
+    labelling. Labelled inside `box` (row and column slices holding every pixel of the mask;
+    default its bounding box): its components, numbered in the same raster order, are the
+    whole image's, at a fraction of the cost when the mask is small."""
+    if box is None:
+        rows = np.flatnonzero(mask.any(axis=1))
+        if rows.size == 0:
+            return []
+        cols = np.flatnonzero(mask.any(axis=0))
+        box = (slice(int(rows[0]), int(rows[-1]) + 1), slice(int(cols[0]), int(cols[-1]) + 1))
+    r0, c0 = box[0].start or 0, box[1].start or 0
+    labels, n = ndimage.label(mask[box], structure=_EIGHT)
     if n == 0:
         return []
     areas = np.bincount(labels.ravel())
     out = []
-    for label, box in enumerate(ndimage.find_objects(labels), start=1):
-        if box is None or areas[label] < min_area_px:
+    for label, sub in enumerate(ndimage.find_objects(labels), start=1):
+        if sub is None or areas[label] < min_area_px:
             continue
-        crop = ndimage.binary_fill_holes(labels[box] == label)
-        out.append((crop, box[0].start, box[1].start))
+        crop = ndimage.binary_fill_holes(labels[sub] == label)
+        out.append((crop, sub[0].start + r0, sub[1].start + c0))
     return out
 
 
@@ -93,7 +104,7 @@ def palette_blobs(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
     names = list(palette)
     targets = chromaticity(np.array([palette[n] for n in names], dtype=np.float32))
     chroma = chromaticity(img)
-    r, g = chroma[..., 0], chroma[..., 1]
+    r, g = np.ascontiguousarray(chroma[..., 0]), np.ascontiguousarray(chroma[..., 1])
     best = np.full(r.shape, max_chroma_distance ** 2, dtype=np.float32)
     classes = np.full(r.shape, -1, dtype=np.int64)
     for k, (tr, tg) in enumerate(targets):
@@ -103,11 +114,13 @@ def palette_blobs(image: np.ndarray, palette: dict[str, tuple[int, int, int]], *
         classes[closer] = k
     classes[channel_sum(img) < 3.0 * min_brightness] = -1
     out = []
-    for k in np.unique(classes):
-        if k < 0:
+    # each colour's bounding box, all in one pass (find_objects of the classes numbered from 1)
+    boxes = ndimage.find_objects(classes + 1, max_label=len(names))
+    for k, box in enumerate(boxes):  # the colours seen, in order, as np.unique gives them
+        if box is None:
             continue
         mask = classes == k
-        for crop, v0, u0 in _components(mask, min_area_px):
+        for crop, v0, u0 in _components(mask, min_area_px, box):
             blob = _blob(names[k], crop, v0, u0, mask.shape)
             if not blob.touches_border and blob.area_px <= max_area_frac * mask.size:
                 out.append(blob)
@@ -138,7 +151,7 @@ def skin_mask(image: np.ndarray, skin_rgb, confuser_brightness: float, *,
     mask = skin_chroma_mask(img, skin_rgb)
     if confuser_brightness > 0:
         mask &= channel_mean(img) >= brightness_ratio * confuser_brightness
-    mask = ndimage.binary_opening(mask, structure=np.ones((3, 3), dtype=bool))
+    mask = opened(mask, _EIGHT, 1)
     out = np.zeros(mask.shape, dtype=bool)
     for crop, v0, u0 in _components(mask, min_area_px):
         out[v0:v0 + crop.shape[0], u0:u0 + crop.shape[1]] |= crop
@@ -149,7 +162,12 @@ def hand_point_px(mask: np.ndarray, rest_px: np.ndarray | None, *, tip_band_px: 
                   min_area_px: int = 10) -> np.ndarray | None:
     """The hand in a skin mask: the end of the arm's largest skin component farthest from where
     the hand rests (the forearm trails back towards the body). None when no skin is seen."""
-    labels, n = ndimage.label(mask, structure=_EIGHT)
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return None
+    cols = np.flatnonzero(mask.any(axis=0))
+    r0, c0 = int(rows[0]), int(cols[0])  # labelled in the mask's box: the same components
+    labels, n = ndimage.label(mask[r0:int(rows[-1]) + 1, c0:int(cols[-1]) + 1], structure=_EIGHT)
     if n == 0:
         return None
     areas = np.bincount(labels.ravel())[1:]
@@ -157,6 +175,7 @@ def hand_point_px(mask: np.ndarray, rest_px: np.ndarray | None, *, tip_band_px: 
     if areas[best - 1] < min_area_px:
         return None
     rows, cols = np.nonzero(labels == best)
+    rows, cols = rows + r0, cols + c0
     pts = np.stack([cols + 0.5, rows + 0.5], axis=1)
     if rest_px is None:
         return pts.mean(axis=0)

@@ -57,10 +57,15 @@ def _model_mask(features, model: ColourModel) -> np.ndarray:
 
 def _pick_blob(mask: np.ndarray, min_area_px: int, pick: str = "largest") -> Blob | None:
     """Like blobs.largest_blob, but fills holes only inside the winner's bounding box (the
-    whole-image fill costs more than everything else here)."""
-    labels, n = ndimage.label(mask, structure=np.ones((3, 3), dtype=bool))
-    if n == 0:
+    whole-image fill costs more than everything else here). Labelled inside the mask's own
+    bounding box: the same components, numbered in the same raster order."""
+    any_rows = np.flatnonzero(mask.any(axis=1))
+    if any_rows.size == 0:
         return None
+    any_cols = np.flatnonzero(mask.any(axis=0))
+    r0, c0 = int(any_rows[0]), int(any_cols[0])
+    labels, n = ndimage.label(mask[r0:int(any_rows[-1]) + 1, c0:int(any_cols[-1]) + 1],
+                              structure=np.ones((3, 3), dtype=bool))
     areas = np.bincount(labels.ravel())[1:]
     boxes = ndimage.find_objects(labels)
     best = int(np.argmax(areas)) + 1
@@ -73,8 +78,8 @@ def _pick_blob(mask: np.ndarray, min_area_px: int, pick: str = "largest") -> Blo
     if area < min_area_px:
         return None
     rows, cols = np.nonzero(crop)
-    rows = rows + rows_sl.start
-    cols = cols + cols_sl.start
+    rows = rows + (rows_sl.start + r0)
+    cols = cols + (cols_sl.start + c0)
     h, w = mask.shape
     bbox = (int(cols.min()), int(rows.min()), int(cols.max()), int(rows.max()))
     border = bbox[0] == 0 or bbox[1] == 0 or bbox[2] == w - 1 or bbox[3] == h - 1
