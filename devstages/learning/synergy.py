@@ -38,27 +38,41 @@ class PalmHold:
     approach_elevation_rad: float           # held elevation of that axis (0: horizontal)
     level_axis: tuple[float, float, float]  # palm-frame axis held horizontal (the jaws' axis)
 
-    def errors(self, q_arm: np.ndarray) -> np.ndarray:
-        """(approach elevation error, level-axis tilt) as sines: zero when the palm is held."""
-        rotation = self.chain.pose(np.asarray(q_arm, float)[list(self.chain_to_arm)])[:3, :3]
+    def errors(self, q_arm: np.ndarray, pose_of=None) -> np.ndarray:
+        """(approach elevation error, level-axis tilt) as sines: zero when the palm is held.
+        `pose_of`: the chain's pose as a function of its joints (default `chain.pose`)."""
+        q_chain = np.asarray(q_arm, float)[list(self.chain_to_arm)]
+        rotation = (pose_of or self.chain.pose)(q_chain)[:3, :3]
         approach = rotation @ np.asarray(self.approach_axis, float)
         level = rotation @ np.asarray(self.level_axis, float)
         return np.array([approach[2] - np.sin(self.approach_elevation_rad), level[2]])
+
+    def _hold_pose_function(self, q_arm: np.ndarray):
+        """`chain.pose` for postures that differ from q_arm in the hold joints only: the joints
+        before the first of them carried once (`prefix_pose`, bit for bit the same poses)."""
+        chain = self.chain
+        if not hasattr(chain, "suffix_poses"):
+            return chain.pose
+        where = [self.chain_to_arm.index(j) for j in self.joint_indices if j in self.chain_to_arm]
+        first = min(where, default=chain.n_joints)
+        q_chain = np.asarray(q_arm, float)[list(self.chain_to_arm)]
+        return chain.suffix_poses(chain.prefix_pose(q_chain, first), first)
 
     def solve(self, q_arm: np.ndarray, lower: np.ndarray, upper: np.ndarray, *,
               iterations: int = 8, tol: float = 1e-6) -> np.ndarray:
         """q_arm with the two hold joints moved (damped Gauss-Newton, numeric Jacobian)."""
         q = np.array(q_arm, float)
         idx = list(self.joint_indices)
+        pose_of = self._hold_pose_function(q)  # only the hold joints move below
         for _ in range(iterations):
-            err = self.errors(q)
+            err = self.errors(q, pose_of)
             if np.max(np.abs(err)) < tol:
                 break
             jac = np.empty((2, 2))
             for k, j in enumerate(idx):
                 dq = q.copy()
                 dq[j] += 1e-6
-                jac[:, k] = (self.errors(dq) - err) / 1e-6
+                jac[:, k] = (self.errors(dq, pose_of) - err) / 1e-6
             step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ err)
             q[idx] = np.clip(q[idx] + step, lower[idx], upper[idx])
         return q

@@ -120,3 +120,32 @@ def test_a_saved_map_keeps_its_palm_hold(world, synergy, tmp_path):
     h = m.head_coords[3]
     assert np.allclose(loaded.arm_for_head(h), m.arm_for_head(h))
     assert np.isclose(loaded.coverage_margin(h), m.coverage_margin(h))
+
+
+def test_the_palm_hold_solved_on_a_kept_prefix_is_the_plain_solve_bit_for_bit(synergy):
+    """PalmHold.solve carries the joints before the wrist once (the chain's prefix pose): the
+    postures of whole forward passes, bit for bit."""
+    hold = synergy.hold
+
+    def plain_solve(q_arm, lower, upper, iterations=8, tol=1e-6):
+        q = np.array(q_arm, float)
+        idx = list(hold.joint_indices)
+        for _ in range(iterations):
+            err = hold.errors(q, hold.chain.pose)
+            if np.max(np.abs(err)) < tol:
+                break
+            jac = np.empty((2, 2))
+            for k, j in enumerate(idx):
+                dq = q.copy()
+                dq[j] += 1e-6
+                jac[:, k] = (hold.errors(dq, hold.chain.pose) - err) / 1e-6
+            step = np.linalg.solve(jac.T @ jac + 1e-6 * np.eye(2), -jac.T @ err)
+            q[idx] = np.clip(q[idx] + step, lower[idx], upper[idx])
+        return q
+
+    rng = np.random.default_rng(5)
+    for z in rng.uniform(-1.2, 1.2, (60, 3)):
+        q = np.clip(synergy.centre_rad + synergy.matrix @ np.clip(z, -1, 1), synergy.lower_rad,
+                    synergy.upper_rad)
+        want = plain_solve(q, synergy.lower_rad, synergy.upper_rad)
+        assert synergy.posture(z).tobytes() == want.tobytes()
