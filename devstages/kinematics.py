@@ -12,6 +12,7 @@ import numpy as np
 
 _IDENTITY_3 = np.eye(3)
 _IDENTITY_4 = np.eye(4)
+_FLOAT = np.dtype(float)
 _MOTIONS_KEPT = 4096  # joint motions a chain keeps (then it starts afresh)
 
 
@@ -29,6 +30,22 @@ def rotation_about_axis(axis: np.ndarray, angle_rad: float, cross=None) -> np.nd
     k, kk = cross if cross is not None else rodrigues_pair(axis)
     c, s = np.cos(angle_rad), np.sin(angle_rad)
     return _IDENTITY_3 + s * k + (1.0 - c) * kk
+
+
+def _rotation_motion(angle_rad, cross_floats) -> np.ndarray:
+    """homogeneous(rotation_about_axis(axis, angle_rad)) from the axis's K and K @ K as floats:
+    each entry (I + s K) + (1 - c) K K summed and multiplied as numpy does it element by element
+    (IEEE operations: the same numbers), without numpy's per-operation cost on a 3x3."""
+    k, kk = cross_floats
+    c, s = np.cos(angle_rad), np.sin(angle_rad)  # numpy's, as rotation_about_axis takes them
+    s, v = float(s), float(1.0 - c)
+    return np.array((1.0 + s * k[0] + v * kk[0], 0.0 + s * k[1] + v * kk[1],
+                     0.0 + s * k[2] + v * kk[2], 0.0,
+                     0.0 + s * k[3] + v * kk[3], 1.0 + s * k[4] + v * kk[4],
+                     0.0 + s * k[5] + v * kk[5], 0.0,
+                     0.0 + s * k[6] + v * kk[6], 0.0 + s * k[7] + v * kk[7],
+                     1.0 + s * k[8] + v * kk[8], 0.0,
+                     0.0, 0.0, 0.0, 1.0)).reshape(4, 4)
 
 
 def clip(x, lower, upper) -> np.ndarray:
@@ -93,15 +110,30 @@ class KinematicChain:
         if motion is None:
             if len(self._motions) >= _MOTIONS_KEPT:
                 self._motions.clear()
-            motion = self._motions[key] = homogeneous(
-                rotation_about_axis(self.joint_axes[i], qi, self._axis_cross_pairs[i]))
+            motion = self._motions[key] = _rotation_motion(qi, self._axis_cross_floats[i])
         return motion
 
+    @cached_property
+    def _axis_cross_floats(self) -> tuple:
+        """Each joint axis's (K, K @ K) as nine Python floats each, for `_rotation_motion`."""
+        return tuple((tuple(k.ravel().tolist()), tuple(kk.ravel().tolist()))
+                     for k, kk in self._axis_cross_pairs)
+
+    @cached_property
+    def _origins(self) -> tuple:
+        """Each joint's origin as its own 4x4 array, so the hot path does not index the stack."""
+        return tuple(self.joint_origins)
+
     def _moved(self, pose: np.ndarray, i: int, qi) -> np.ndarray:
-        """`pose` (the frame before joint i) carried through joint i's origin and motion."""
-        return (pose @ self.joint_origins[i]) @ self._motion(i, qi)
+        """`pose` (the frame before joint i) carried through joint i's origin and motion.
+        `ndarray.dot` is the product `@` computes (the same BLAS call on two C-ordered 4x4
+        arrays, bit for bit: tests/control/test_kinematics_speed.py), at half its cost on
+        arrays this small."""
+        return pose.dot(self._origins[i]).dot(self._motion(i, qi))
 
     def _check(self, q) -> np.ndarray:
+        if type(q) is np.ndarray and q.dtype == _FLOAT and q.shape == (self.n_joints,):
+            return q  # what np.asarray would return: the array itself
         q = np.asarray(q, dtype=float)
         if q.shape != (self.n_joints,):
             raise ValueError(f"expected {self.n_joints} joint values, got shape {q.shape}")
@@ -167,13 +199,14 @@ class KinematicChain:
         def pose_of(q) -> np.ndarray:
             q = self._check(q)
             pose = prefix
-            for i in range(joints, n):
-                key = q[joints:i + 1].tobytes()
+            values = q[joints:].tobytes()  # q[joints:i + 1].tobytes() is its first 8 (i + 1 -
+            for end, i in enumerate(range(joints, n), 1):  # joints) bytes
+                key = values[:8 * end]
                 after = kept.get(key)
                 if after is None:
                     after = kept[key] = self._moved(pose, i, q[i])
                 pose = after
-            key = q[joints:].tobytes() + b"tip"
+            key = values + b"tip"
             tip = kept.get(key)
             if tip is None:
                 tip = kept[key] = pose @ self.tip_offset
