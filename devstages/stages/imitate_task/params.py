@@ -143,9 +143,8 @@ class ImitateTaskParams(ServoParams):
     absolute_check_m: float = param(0.01, min=0.0, max=0.1, unit="m",
                                     help="the robot's own check of an absolute step: each moved "
                                          "object seen this near the demonstrated displacement "
-                                         "(else the step is corrected like a relational one); "
-                                         "wider when its own looks at objects it did not move "
-                                         "spread more (precision.py). Its description of the "
+                                         "(else the step is corrected like a relational one). "
+                                         "Its description of the "
                                          "demonstrated move is itself up to about a centimetre "
                                          "off: a check as loose as the 2 cm an imitation is "
                                          "judged by accepts moves that fail it")

@@ -20,10 +20,8 @@ class StepPlanner:
     """Plans a key point on the robot's `region` (a `placement.Region`) with the rule sets of
     its `keep_out` (`KeepOut`: they change as the robot learns its slack)."""
 
-    def __init__(self, params, region: Region, keep_out, check_m=None) -> None:
+    def __init__(self, params, region: Region, keep_out) -> None:
         self.params, self.region, self.keep_out = params, region, keep_out
-        # the absolute step's check (`precision.EyePrecision.check_m`: what its eyes allow)
-        self.check_m = check_m or (lambda: params.absolute_check_m)
 
     # ---- what to reproduce ---------------------------------------------------------------------
     def wanted(self, demo: dict, k: int) -> dict:
@@ -148,7 +146,7 @@ class StepPlanner:
 
     def plan_displacement(self, own_xy, required, preferred, movers, fixed) -> dict | None:
         """An absolute step (only the movers move): the roomiest rule set whose plan puts them
-        within the check (`check_m`) of the demonstrated displacement, else the plan nearest to
+        within `absolute_check_m` of the demonstrated displacement, else the plan nearest to
         it under any rule set (the hand's keep-out must not cost the displacement)."""
         best, best_cost = None, np.inf
         for rules in self.keep_out.rule_sets:
@@ -157,7 +155,7 @@ class StepPlanner:
                 continue
             cost = max(float(np.linalg.norm(np.subtract(plan[m], preferred.get(m, own_xy[m]))))
                        for m in plan)
-            if cost <= self.check_m():
+            if cost <= self.params.absolute_check_m:
                 return plan
             if cost < best_cost - 1e-9:
                 best, best_cost = plan, cost
@@ -165,7 +163,7 @@ class StepPlanner:
 
     def sees_done(self, own_xy, required, point, targets, carried=None) -> bool:
         """The robot's own check of a key point (its eyes): the stated relations hold, and for
-        an absolute step every moved object lies within the check (`check_m`) of where the plan put
+        an absolute step every moved object lies within absolute_check_m of where the plan put
         it and, when `carried` (what the hand felt it held and put down) is given, was carried
         there: a pick that failed left it where it was, and a planned move of 2-3 cm is within
         the eyes' error of there (the eyes alone can judge a failed pick done)."""
@@ -179,5 +177,5 @@ class StepPlanner:
         movers = [m for m in point["moved"] if m in targets and m in own_xy]
         if carried is not None and not all(m in carried for m in movers):
             return False
-        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <= self.check_m()
-                   for m in movers)
+        return all(np.linalg.norm(np.subtract(own_xy[m], targets[m])) <=
+                   self.params.absolute_check_m for m in movers)

@@ -53,7 +53,6 @@ from devstages.stages.imitate_task.keepout import KeepOut
 from devstages.stages.imitate_task.layout import setup_trial, setup_trial_layout
 from devstages.stages.imitate_task.pick import DeferredMemory, Picker, believed_position
 from devstages.stages.imitate_task.planning import StepPlanner
-from devstages.stages.imitate_task.precision import EyePrecision
 from devstages.stages.imitate_task.region import ReachableRegion
 from devstages.stages.imitate_task.scoring import TaskScorer
 from devstages.stages.imitate_task.topics import TOPICS, loggable_positions, loggable_task
@@ -178,8 +177,7 @@ class ImitateTaskStage(Stage):
                                      ctx.world.experimenter.table_top_z_m() or 0.0)
         self.region = self.reach.region
         self.keep_out = KeepOut(p, self.reach.yaw_nodes)
-        self.eyes = EyePrecision(p.absolute_check_m)
-        self.planner = StepPlanner(p, self.region, self.keep_out, self.eyes.check_m)
+        self.planner = StepPlanner(p, self.region, self.keep_out)
         self.scorer = TaskScorer(p)
         self.picker = Picker(p, self.bench, self.servo, self.memory, self.reach, self.keep_out,
                              self.scorer)
@@ -351,7 +349,7 @@ class ImitateTaskStage(Stage):
                              [{"object": n, "x_m": float(v[0]), "y_m": float(v[1])}
                               for n, v in _moves(plan)]}, "seen_m", "preferred_m", "targets_m"))
             if plan is None or attempt > 0 and point["step"] == "absolute" and all(
-                    np.linalg.norm(np.subtract(xy, own_xy[n])) <= self.eyes.check_m()
+                    np.linalg.norm(np.subtract(xy, own_xy[n])) <= p.absolute_check_m
                     for n, xy in _moves(plan)):
                 break  # (an absolute step: no place nearer the demonstrated one than here)
             res["planned"] = True
@@ -359,7 +357,6 @@ class ImitateTaskStage(Stage):
             res["targets_own_m"] = {n: np.asarray(v).tolist() for n, v in _moves(plan)}
             seen = self._carry_out(ctx, plan, scene, colours, seen, res, ledger)
         own_xy = {n: believed_position(s)[:2] for n, s in seen.items()}
-        res["absolute_check_m"] = self.eyes.check_m()
         res["self_check"] = len(own_xy) == len(colours) and self.planner.sees_done(
             own_xy, required, point, _goal(point, res, preferred), ledger.carried)
         res.update(self.scorer.score_step(ctx.world, scene, wanted, point, before_true,
@@ -378,7 +375,6 @@ class ImitateTaskStage(Stage):
         res["own_misses_m"]."""
         moved: set[str] = set()
         placed: dict[str, np.ndarray] = {}
-        before = {n: believed_position(s)[:2] for n, s in seen.items()}
         for name, xy in _moves(plan):
             where = seen[name]
             if name in moved:  # put aside a moment ago: find it there
@@ -395,11 +391,8 @@ class ImitateTaskStage(Stage):
             elif pick["touched"]:
                 ledger.failed.add(name)  # the jaws closed on nothing: something is in the way
             if self._made_room(ctx, pick, name, scene, colours, res, ledger):
-                moved.add(pick.get("blocked_by"))
                 break
         seen = self._map(ctx, colours)
-        self.eyes.record(before, {n: believed_position(s)[:2] for n, s in seen.items()},
-                         set(colours) - moved)
         res.setdefault("own_misses_m", []).extend(
             self.keep_out.own_misses(placed, seen, believed_position))
         return seen

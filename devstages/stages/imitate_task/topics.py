@@ -37,7 +37,6 @@ TOPICS = {
              "moves": [{"object": "string", "x_m": "number", "y_m": "number"}]},
     "step": {"task": "integer", "index": "integer", "kind": "string", "moved": ["string"],
              "planned": "boolean", "corrections": "integer", "targets_own_m?": _XY,
-             "absolute_check_m": "number",
              "own_misses_m?": ["number"], "self_check": "boolean", "own_ok": "boolean",
              "right": "integer", "judged": "integer", "exact": "boolean",
              "depth_right": "integer", "depth_judged": "integer", "true_xy": _XY,

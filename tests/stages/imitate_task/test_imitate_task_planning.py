@@ -1,5 +1,4 @@
-"""imitate_task's planning of absolute steps: the demonstrated place itself, and a check no
-finer than its own eyes."""
+"""imitate_task's planning of absolute steps: the demonstrated place itself."""
 
 import numpy as np
 
@@ -7,7 +6,6 @@ from devstages.imitation.placement import Region
 from devstages.stages.imitate_task.keepout import KeepOut
 from devstages.stages.imitate_task.params import ImitateTaskParams
 from devstages.stages.imitate_task.planning import StepPlanner
-from devstages.stages.imitate_task.precision import SPREAD_AFTER, EyePrecision
 
 
 def test_an_absolute_plan_puts_the_object_on_the_demonstrated_place_not_the_nearest_cell():
@@ -26,18 +24,3 @@ def test_an_absolute_plan_puts_the_object_on_the_demonstrated_place_not_the_near
     far = {"A": np.array([0.3046, -0.3853])}
     plan = planner.plan(own, wanted, wanted, far, ["A"], np.random.default_rng(0), ("B",))
     assert region.contains(plan["A"]) and np.allclose(plan["A"], [0.30, -0.34])
-
-
-def test_the_absolute_check_is_no_finer_than_the_robots_own_looks():
-    eyes = EyePrecision(0.01)
-    assert eyes.check_m() == 0.01
-    rng = np.random.default_rng(1)
-    for _ in range(SPREAD_AFTER):  # clean eyes: 2 mm between looks
-        a = {"A": rng.uniform(0, 1, 2)}
-        eyes.record(a, {"A": a["A"] + [0.002, 0.0]}, {"A"})
-    assert eyes.check_m() == 0.01
-    noisy = EyePrecision(0.01)
-    for _ in range(SPREAD_AFTER):  # 1 cm between looks; moved objects are not counted
-        a = {"A": rng.uniform(0, 1, 2), "B": rng.uniform(0, 1, 2)}
-        noisy.record(a, {"A": a["A"] + [0.0, 0.01], "B": a["B"] + 0.1}, {"A"})
-    assert abs(noisy.check_m() - 0.021) < 1e-9
