@@ -22,12 +22,12 @@ from scipy import ndimage
 from devstages.imitation.blob_pairing import (behind_its_colour, merge_fragments,
                                               stereo_measurements)
 from devstages.imitation.relations import ROBOT, Viewer, describe, orderings_equal
+from devstages.imitation.table_tracker import TableTracker
 from devstages.imitation.task_description import ABSOLUTE, INITIAL, RELATIONAL
 from devstages.imitation.task_points import FrameCues, TaskPoint, TaskPointDetector
 from devstages.imitation.viewpoint import ViewpointEstimator, ViewpointParams, colour_mask
 from devstages.perception.camera import Intrinsics
-from devstages.perception.multi_tracker import HandTracker, MultiObjectTracker, STATIC, \
-    StereoView, TrackerParams
+from devstages.perception.multi_tracker import HandTracker, STATIC, StereoView, TrackerParams
 from devstages.perception.scene_blobs import (NO_EVIDENCE, ColourBlob, ShapeEvidence,
                                               classify_shape, hand_point_px, mask_overlap,
                                               palette_blobs, shape_evidence,
@@ -55,6 +55,8 @@ class ObserverParams:
     #                             colour, when same-coloured blobs could pair either way
     min_area_px: int = 4
     blur_px: float = 0.8  # Gaussian smoothing before segmentation: steadies blob edges in noise
+    birth_clear_m: float = 0.06  # a new track needs this clearance from its colour's tracks
+    #                              (nearer, it is a second view of a known object: TableTracker)
     on_support: bool = True  # at a task point the objects rest on one horizontal surface: place
     #                          them where their lines of sight meet it (see _on_support)
     tracker: TrackerParams | None = None
@@ -97,7 +99,7 @@ class TaskObserver:
         self.skin_rgb = skin_rgb
         self.intr = intrinsics
         tp = params.tracker or TrackerParams(dt_s=params.dt_s)
-        self.tracker = MultiObjectTracker(tp)
+        self.tracker = TableTracker(tp, params.birth_clear_m)
         self.hand = HandTracker(tp)
         self.detector = TaskPointDetector(params.confirm_frames, params.change_m)
         self.viewpoint = ViewpointEstimator(params.viewpoint, intrinsics, shirt_rgb, table_rgb)
