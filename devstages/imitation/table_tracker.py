@@ -9,6 +9,19 @@ tracker (perception/multi_tracker.py) with two rules that hold for solid objects
   track. Born, it stood in for the object whenever the arm hid the larger part, and the object's
   identity went back and forth between the two tracks. Two objects cannot lie closer than their
   sizes, so a clearance of about one object's width loses no object.
+- **A track seen in the last frame is not lost.** Beyond its gate a measurement is offered to
+  the unmatched tracks of its colour (object permanence: an object reappearing where its covered
+  track did not expect it) only if they were also unmatched in the frame before. A track that
+  has its object in view cannot have it 4 sigma away a frame later; what lies there is another
+  object's blob, or a blob merged in the image with the arm or a same-coloured neighbour and
+  paired across the eyes into a point between them. Taken, such a point dragged a just-placed
+  object's track into "being moved" and on to a same-coloured object the hand went to pick up.
+- **An object seen coming to rest knows its velocity.** A track carried out of sight in the
+  hand comes back with a velocity uncertainty of a hand's speed, so for some frames after it
+  is seen at rest its gate stays at its widest (35 cm). When its measurements show it static,
+  its velocity covariance is set back to that of a track first seen at rest
+  (`velocity_std_m_s`, cross terms zero): the gate of the object just put down is again a few
+  centimetres, and a same-coloured blob a hand's reach away is not taken for it.
 - **Covariance kept a covariance.** A track unseen for long (a static object under the hand)
   has its velocity uncertainty bounded at a hand's speed; it is bounded by scaling the velocity
   rows and columns of P together (P <- D P D), which keeps P positive semi-definite. Scaling the
@@ -20,10 +33,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from scipy.optimize import linear_sum_assignment
+
 from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
                                                 MultiObjectTracker, Track, TrackerParams)
 
 MAX_SPEED_M_S = 1.0  # the most a covered object's velocity uncertainty grows to (a hand's speed)
+REST_VELOCITY_STD_M_S = 0.05  # a track's velocity uncertainty when first seen at rest
 
 
 class TableTracker(MultiObjectTracker):
@@ -48,6 +64,49 @@ class TableTracker(MultiObjectTracker):
             scale = np.ones(6)
             scale[3:] = MAX_SPEED_M_S / sigma_v
             kf.P = kf.P * np.outer(scale, scale)
+
+    def _associate(self, measurements, pts) -> tuple[list[tuple[Track, int]], set[int]]:
+        """Each colour's tracks and measurements paired by least total distance within the
+        tracks' gates, then the left-over measurements offered to the colour's tracks that are
+        lost (unmatched this frame and the one before) within their reacquisition reach."""
+        pairs: list[tuple[Track, int]] = []
+        used: set[int] = set()
+        for colour in sorted({t.colour for t in self.tracks}):
+            tracks = [t for t in self.tracks if t.colour == colour]
+            idx = [i for i, m in enumerate(measurements) if m[0] == colour]
+            if not idx:
+                continue
+            cost = np.array([[np.linalg.norm(pts[i] - t.position_m) for i in idx]
+                             for t in tracks])
+            gates = np.array([self._gate_m(t) for t in tracks])[:, None]
+            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
+            taken = set()
+            for r, c in zip(rows, cols):
+                if cost[r, c] <= gates[r, 0]:
+                    pairs.append((tracks[r], idx[c]))
+                    used.add(idx[c])
+                    taken.add(r)
+            lost = [r for r in range(len(tracks)) if r not in taken and tracks[r].misses > 0]
+            free_m = [k for k, i in enumerate(idx) if i not in used]
+            if lost and free_m:
+                sub = cost[np.ix_(lost, free_m)]
+                reach = np.array([self.p.reacquire_static_m if tracks[r].state == STATIC
+                                  else self.p.reacquire_max_m for r in lost])
+                sub = np.where(sub <= reach[:, None], sub, 1e6)
+                for r, c in zip(*linear_sum_assignment(sub)):
+                    if sub[r, c] <= reach[r]:
+                        pairs.append((tracks[lost[r]], idx[free_m[c]]))
+                        used.add(idx[free_m[c]])
+        return pairs, used
+
+    def _classify(self, track: Track, hand: HandTracker | None) -> None:
+        was = track.state
+        super()._classify(track, hand)
+        if track.measured and track.state == STATIC and was != STATIC:
+            kf = track.kf
+            kf.P[:3, 3:] = 0.0
+            kf.P[3:, :3] = 0.0
+            kf.P[3:, 3:] = REST_VELOCITY_STD_M_S ** 2 * np.eye(3)
 
     def _births(self, unexplained: list[int], measurements, pts, pairs) -> None:
         if self.frame > 0:
