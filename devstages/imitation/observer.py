@@ -55,6 +55,7 @@ class ObserverParams:
     #                             colour, when same-coloured blobs could pair either way
     min_area_px: int = 4
     blur_px: float = 0.8  # Gaussian smoothing before segmentation: steadies blob edges in noise
+    moved_m: float = 0.04  # a partial view shifts a still object's point less than this
     birth_clear_m: float = 0.06  # a new track needs this clearance from its colour's tracks
     #                              (nearer, it is a second view of a known object: TableTracker)
     on_support: bool = True  # at a task point the objects rest on one horizontal surface: place
@@ -146,10 +147,11 @@ class TaskObserver:
                 hand_point = ray.point_m
         self.hand.step(hand_point)
         self.viewpoint.observe(smoothed, skins, hand_point, hand_still, eye_poses)
+        view = StereoView(eye_poses["left"][:3, 3], eye_poses["right"][:3, 3])
         pairs = self.tracker.step(measurements, self.hand,
-                                  weigh=self._weigher(pairs_blobs, skins),
-                                  view=StereoView(eye_poses["left"][:3, 3],
-                                                  eye_poses["right"][:3, 3]))
+                                  weigh=self._weigher(pairs_blobs, skins,
+                                                      [m[1] for m in measurements], view),
+                                  view=view)
         self._prune()
         matched = {t.id: pairs_blobs[i] for t, i in pairs}
         occluded = self._occlusion(matched, skins, blobs, eye_poses)
@@ -185,17 +187,24 @@ class TaskObserver:
                                    self.tracker.tracks, self.p.pairing_prior,
                                    self.p.stereo_gap_m)
 
-    def _weigher(self, pair_blobs: list[dict], skins):
+    def _weigher(self, pair_blobs: list[dict], skins, points: list, view: StereoView):
         """How much each measurement is worth to a track. A still object's blob that shrank is
         a partial view (an arm in front): its centroid, and more so its stereo depth, is off by
-        centimetres, enough to read a velocity, so it is not used; a blob the skin touches is
-        used with a larger variance."""
+        centimetres, enough to read a velocity, so it is not used, unless its point lies farther
+        from the track than a partial view can shift it (`moved_m`, the line of sight's share
+        discounted as stereo depth is vaguer): then the hand has lifted the object, and a track
+        that never used what it saw would stay on the table while its object is carried off. A
+        blob the skin touches is used with a larger variance."""
         touched: dict[int, bool] = {}
+
+        def moved(track, i: int) -> bool:
+            a, b = view.lateral([track.position_m, points[i]])
+            return float(np.linalg.norm(a - b)) > self.p.moved_m
 
         def weigh(track, i: int) -> float:
             pair = pair_blobs[i]
             notes = self.notes.get(track.id)
-            if track.state == STATIC and notes is not None and any(
+            if track.state == STATIC and notes is not None and not moved(track, i) and any(
                     pair[e].area_px < self.p.area_drop * notes.ref_area.get(e, 0.0)
                     or pair[e].area_px * self.p.area_drop > notes.ref_area.get(e, math.inf)
                     for e in EYES):

@@ -1,14 +1,17 @@
 """Identities kept by the tracker the observer watches with, on synthetic stereo points (no
 simulator): the demonstrator's arm cutting an object's blob in two must not start a second
-track for it (one of two same-coloured objects, scored as the stage scores identity), and a
-track hidden for long keeps a valid covariance and takes its object back."""
+track for it (one of two same-coloured objects, scored as the stage scores identity); a track
+hidden for long keeps a valid covariance and takes its object back; an object just put down
+does not take a same-coloured blob a hand away; and an object lifted while partly covered is
+followed, not left on the table."""
 
 import numpy as np
 
-from devstages.imitation.observer import ObserverParams, TaskObserver
+from devstages.imitation.observer import ObserverParams, TaskObserver, _TrackNotes
 from devstages.imitation.scoring import identity_map
 from devstages.perception.camera import Intrinsics
-from devstages.perception.multi_tracker import HandTracker, TrackerParams
+from devstages.perception.multi_tracker import HandTracker, StereoView, TrackerParams
+from devstages.perception.scene_blobs import ColourBlob
 from devstages.palette import COLOURS
 
 DT = 0.0875
@@ -68,3 +71,55 @@ def test_a_track_hidden_for_long_keeps_a_covariance_and_takes_its_object_back():
         assert np.isfinite(track.position_sigma_m())
     assert len(tracker.tracks) == 1 and tracker.tracks[0].matched
     assert np.linalg.norm(tracker.tracks[0].position_m - a) < 0.01
+
+
+def test_an_object_just_put_down_does_not_take_a_blob_a_hand_away():
+    """Carried out of sight, a track comes back with a hand's velocity uncertainty; seen at
+    rest it must again have a tight gate, and, seen in the last frame, it is not lost: a
+    same-coloured blob 10 cm away (another object's, or one merged with the arm) is not it."""
+    tracker, hand = _observer_tracker()
+    start, placed = np.array([0.40, 0.10, 0.66]), np.array([0.557, -0.163, 0.658])
+    for k in range(40):
+        if k < 5:
+            at, seen = start, True  # at rest before the pick
+        elif k < 25:  # carried to `placed`, hidden in the hand from frame 8
+            at = start + (placed - start) * (k - 4) / 20 + np.array([0.0, 0.0, 0.05])
+            seen = k < 8
+        else:
+            at, seen = placed, True  # put down
+        hand.step(at + np.array([0.0, 0.0, 0.05]))
+        tracker.step([("blue", at)] if seen else [], hand)
+    (track,) = tracker.tracks
+    assert track.state == "static"
+    hand.step(np.array([0.418, -0.085, 0.72]))  # the hand goes to another object
+    tracker.step([("blue", np.array([0.470, -0.116, 0.671]))], hand)  # 10 cm from `placed`
+    assert np.linalg.norm(track.position_m - placed) < 0.02
+
+
+def _blob(area_px: int) -> ColourBlob:
+    side = int(np.ceil(np.sqrt(area_px)))
+    crop = np.zeros((side, side), dtype=bool)
+    crop.flat[:area_px] = True
+    return ColourBlob("blue", np.array([60.0, 40.0]), area_px, (55, 35, 54 + side, 34 + side),
+                      crop, (96, 128))
+
+
+def test_a_shrunk_blob_of_a_still_object_is_used_once_it_is_too_far_for_a_partial_view():
+    """A still object partly covered is seen but not used (its point is biased); lifted in the
+    hand, still partly covered, its point is a hand's lift away: then it is used, or the track
+    stays on the table while its object is carried off (and a second track is born for it)."""
+    params = ObserverParams(dt_s=DT, tracker=TrackerParams(dt_s=DT))
+    observer = TaskObserver(params, {"blue": COLOURS["blue"]}, COLOURS["skin"],
+                            {"left": EYE, "right": EYE}, shirt_rgb=COLOURS["shirt"],
+                            table_rgb=COLOURS["table"])
+    at = np.array([0.55, 0.25, 0.655])
+    observer.tracker.step([("blue", at)])
+    (track,) = observer.tracker.tracks
+    observer.notes[track.id] = _TrackNotes(ref_area={"left": 40.0, "right": 40.0})
+    view = StereoView(np.array([0.0, 0.035, 1.0]), np.array([0.0, -0.035, 1.0]))
+    skins = {e: np.zeros((96, 128), dtype=bool) for e in ("left", "right")}
+    pair = {"left": _blob(22), "right": _blob(20)}  # shrunk by half: partly covered
+    points = [at + np.array([0.0, 0.0, 0.01]), at + np.array([0.0, 0.0, 0.08])]
+    weigh = observer._weigher([pair, pair], skins, points, view)
+    assert weigh(track, 0) == float("inf")  # 1 cm off: a partial view, not used
+    assert np.isfinite(weigh(track, 1))  # 8 cm up: lifted, used
