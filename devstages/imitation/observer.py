@@ -192,14 +192,19 @@ class TaskObserver:
         a partial view (an arm in front): its centroid, and more so its stereo depth, is off by
         centimetres, enough to read a velocity, so it is not used, unless its point lies farther
         from the track than a partial view can shift it (`moved_m`, the line of sight's share
-        discounted as stereo depth is vaguer): then the hand has lifted the object, and a track
-        that never used what it saw would stay on the table while its object is carried off. A
-        blob the skin touches is used with a larger variance."""
+        discounted as stereo depth is vaguer) and no farther than a still object can have gone
+        unseen (`reacquire_static_m`, in plain metres: a point paired wrongly across the eyes is
+        off along the line of sight): then the hand has lifted the object, and a track that
+        never used what it saw would stay on the table while its object is carried off. (Farther,
+        it is another object's blob, or a phantom paired across the eyes from a blob that two
+        same-coloured objects make in one eye.) A blob the skin touches is used with a larger
+        variance."""
         touched: dict[int, bool] = {}
 
         def moved(track, i: int) -> bool:
             a, b = view.lateral([track.position_m, points[i]])
-            return float(np.linalg.norm(a - b)) > self.p.moved_m
+            return float(np.linalg.norm(a - b)) > self.p.moved_m and float(np.linalg.norm(
+                points[i] - track.position_m)) <= self.tracker.p.reacquire_static_m
 
         def weigh(track, i: int) -> float:
             pair = pair_blobs[i]

@@ -9,12 +9,14 @@ tracker (perception/multi_tracker.py) with two rules that hold for solid objects
   track. Born, it stood in for the object whenever the arm hid the larger part, and the object's
   identity went back and forth between the two tracks. Two objects cannot lie closer than their
   sizes, so a clearance of about one object's width loses no object.
-- **A track seen in the last frame is not lost.** Beyond its gate a measurement is offered to
-  the unmatched tracks of its colour (object permanence: an object reappearing where its covered
-  track did not expect it) only if they were also unmatched in the frame before. A track that
-  has its object in view cannot have it 4 sigma away a frame later; what lies there is another
-  object's blob, or a blob merged in the image with the arm or a same-coloured neighbour and
-  paired across the eyes into a point between them. Taken, such a point dragged a just-placed
+- **A still track seen in the last frame is not lost.** Beyond its gate a measurement is
+  offered to the unmatched tracks of its colour (object permanence: an object reappearing where
+  its covered track did not expect it), but to a static one only if it was also unmatched in
+  the frame before. An object seen at rest a frame ago is not 4 sigma away now; what lies there
+  is another object's blob, or a blob merged in the image with the arm or a same-coloured
+  neighbour and paired across the eyes into a point between them. (A moving track keeps the
+  offer: how fast its object goes is known poorly, and its object may be where it did not
+  expect it after a single frame.) Taken, such a point dragged a just-placed
   object's track into "being moved" and on to a same-coloured object the hand went to pick up.
 - **An object seen coming to rest knows its velocity.** A track carried out of sight in the
   hand comes back with a velocity uncertainty of a hand's speed, so for some frames after it
@@ -68,7 +70,7 @@ class TableTracker(MultiObjectTracker):
     def _associate(self, measurements, pts) -> tuple[list[tuple[Track, int]], set[int]]:
         """Each colour's tracks and measurements paired by least total distance within the
         tracks' gates, then the left-over measurements offered to the colour's tracks that are
-        lost (unmatched this frame and the one before) within their reacquisition reach."""
+        lost (unmatched this frame, and the one before if static) within their reach."""
         pairs: list[tuple[Track, int]] = []
         used: set[int] = set()
         for colour in sorted({t.colour for t in self.tracks}):
@@ -86,7 +88,8 @@ class TableTracker(MultiObjectTracker):
                     pairs.append((tracks[r], idx[c]))
                     used.add(idx[c])
                     taken.add(r)
-            lost = [r for r in range(len(tracks)) if r not in taken and tracks[r].misses > 0]
+            lost = [r for r in range(len(tracks)) if r not in taken
+                    and (tracks[r].misses > 0 or tracks[r].state != STATIC)]
             free_m = [k for k, i in enumerate(idx) if i not in used]
             if lost and free_m:
                 sub = cost[np.ix_(lost, free_m)]

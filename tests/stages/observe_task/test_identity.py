@@ -119,7 +119,9 @@ def test_a_shrunk_blob_of_a_still_object_is_used_once_it_is_too_far_for_a_partia
     view = StereoView(np.array([0.0, 0.035, 1.0]), np.array([0.0, -0.035, 1.0]))
     skins = {e: np.zeros((96, 128), dtype=bool) for e in ("left", "right")}
     pair = {"left": _blob(22), "right": _blob(20)}  # shrunk by half: partly covered
-    points = [at + np.array([0.0, 0.0, 0.01]), at + np.array([0.0, 0.0, 0.08])]
-    weigh = observer._weigher([pair, pair], skins, points, view)
+    points = [at + np.array([0.0, 0.0, 0.01]), at + np.array([0.0, 0.0, 0.08]),
+              at + np.array([-0.12, -0.04, 0.09])]
+    weigh = observer._weigher([pair] * 3, skins, points, view)
     assert weigh(track, 0) == float("inf")  # 1 cm off: a partial view, not used
     assert np.isfinite(weigh(track, 1))  # 8 cm up: lifted, used
+    assert weigh(track, 2) == float("inf")  # 16 cm off: not where a still object can have gone
