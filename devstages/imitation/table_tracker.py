@@ -1,0 +1,126 @@
+"""The objects on the demonstrator's table as the watching robot tracks them: the multi-object
+tracker (perception/multi_tracker.py) with two rules that hold for solid objects on a table.
+
+- **A known object is not born again.** After the first frame (the robot's survey of the table)
+  a measurement no track explains starts a track only if it lies farther than `birth_clear_m`
+  from every track of its colour. Nearer, it is a second view of that object: the demonstrator's
+  arm across a blob cuts it in two, and the smaller part, paired across the eyes, is a stereo
+  point a few centimetres from the object's track, unexplained because the larger part took the
+  track. Born, it stood in for the object whenever the arm hid the larger part, and the object's
+  identity went back and forth between the two tracks. Two objects cannot lie closer than their
+  sizes, so a clearance of about one object's width loses no object.
+- **A still track seen in the last frame is not lost.** Beyond its gate a measurement is
+  offered to the unmatched tracks of its colour (object permanence: an object reappearing where
+  its covered track did not expect it), but to a static one only if it was also unmatched in
+  the frame before. An object seen at rest a frame ago is not 4 sigma away now; what lies there
+  is another object's blob, or a blob merged in the image with the arm or a same-coloured
+  neighbour and paired across the eyes into a point between them. (A moving track keeps the
+  offer: how fast its object goes is known poorly, and its object may be where it did not
+  expect it after a single frame.) Taken, such a point dragged a just-placed
+  object's track into "being moved" and on to a same-coloured object the hand went to pick up.
+- **An object seen coming to rest knows its velocity.** A track carried out of sight in the
+  hand comes back with a velocity uncertainty of a hand's speed, so for some frames after it
+  is seen at rest its gate stays at its widest (35 cm). When its measurements show it static,
+  its velocity covariance is set back to that of a track first seen at rest
+  (`velocity_std_m_s`, cross terms zero): the gate of the object just put down is again a few
+  centimetres, and a same-coloured blob a hand's reach away is not taken for it.
+- **Covariance kept a covariance.** A track unseen for long (a static object under the hand)
+  has its velocity uncertainty bounded at a hand's speed; it is bounded by scaling the velocity
+  rows and columns of P together (P <- D P D), which keeps P positive semi-definite. Scaling the
+  velocity block alone broke that after about 30 unseen frames: the position variance went
+  negative, its square root NaN, and a track with a NaN gate can never take a measurement again.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scipy.optimize import linear_sum_assignment
+
+from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
+                                                MultiObjectTracker, Track, TrackerParams)
+
+MAX_SPEED_M_S = 1.0  # the most a covered object's velocity uncertainty grows to (a hand's speed)
+REST_VELOCITY_STD_M_S = 0.05  # a track's velocity uncertainty when first seen at rest
+
+
+class TableTracker(MultiObjectTracker):
+    """MultiObjectTracker for objects on a table (see the module's docstring)."""
+
+    def __init__(self, params: TrackerParams, birth_clear_m: float = 0.06) -> None:
+        super().__init__(params)
+        self.birth_clear_m = float(birth_clear_m)
+
+    def _predict(self, track: Track, hand: HandTracker | None) -> None:
+        kf = track.kf
+        if track.state == STATIC:
+            kf.x[3:, 0] = 0.0  # a static object stays put; only its uncertainty grows
+        elif track.state == BEING_MOVED and not track.matched and hand is not None \
+                and hand.active:
+            kf.x[3:, 0] = hand.velocity_m_s  # hidden in the hand: goes where the hand goes
+        elif track.state == MOVING and not track.measured:
+            kf.x[3:, 0] *= self.p.coast_velocity_keep  # unseen and on its own: slowing down
+        kf.predict()
+        sigma_v = float(np.sqrt(max(np.max(np.diag(kf.P)[3:]), 0.0)))
+        if sigma_v > MAX_SPEED_M_S:
+            scale = np.ones(6)
+            scale[3:] = MAX_SPEED_M_S / sigma_v
+            kf.P = kf.P * np.outer(scale, scale)
+
+    def _associate(self, measurements, pts) -> tuple[list[tuple[Track, int]], set[int]]:
+        """Each colour's tracks and measurements paired by least total distance within the
+        tracks' gates, then the left-over measurements offered to the colour's tracks that are
+        lost (unmatched this frame, and the one before if static) within their reach."""
+        pairs: list[tuple[Track, int]] = []
+        used: set[int] = set()
+        for colour in sorted({t.colour for t in self.tracks}):
+            tracks = [t for t in self.tracks if t.colour == colour]
+            idx = [i for i, m in enumerate(measurements) if m[0] == colour]
+            if not idx:
+                continue
+            cost = np.array([[np.linalg.norm(pts[i] - t.position_m) for i in idx]
+                             for t in tracks])
+            gates = np.array([self._gate_m(t) for t in tracks])[:, None]
+            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
+            taken = set()
+            for r, c in zip(rows, cols):
+                if cost[r, c] <= gates[r, 0]:
+                    pairs.append((tracks[r], idx[c]))
+                    used.add(idx[c])
+                    taken.add(r)
+            lost = [r for r in range(len(tracks)) if r not in taken
+                    and (tracks[r].misses > 0 or tracks[r].state != STATIC)]
+            free_m = [k for k, i in enumerate(idx) if i not in used]
+            if lost and free_m:
+                sub = cost[np.ix_(lost, free_m)]
+                reach = np.array([self.p.reacquire_static_m if tracks[r].state == STATIC
+                                  else self.p.reacquire_max_m for r in lost])
+                sub = np.where(sub <= reach[:, None], sub, 1e6)
+                for r, c in zip(*linear_sum_assignment(sub)):
+                    if sub[r, c] <= reach[r]:
+                        pairs.append((tracks[lost[r]], idx[free_m[c]]))
+                        used.add(idx[free_m[c]])
+        return pairs, used
+
+    def _classify(self, track: Track, hand: HandTracker | None) -> None:
+        was = track.state
+        super()._classify(track, hand)
+        if track.measured and track.state == STATIC and was != STATIC:
+            kf = track.kf
+            kf.P[:3, 3:] = 0.0
+            kf.P[3:, :3] = 0.0
+            kf.P[3:, 3:] = REST_VELOCITY_STD_M_S ** 2 * np.eye(3)
+
+    def _births(self, unexplained: list[int], measurements, pts, pairs) -> None:
+        if self.frame > 0:
+            unexplained = [i for i in unexplained if not self._known(measurements[i][0], pts[i])]
+        super()._births(unexplained, measurements, pts, pairs)
+
+    def _known(self, colour: str, point_m: np.ndarray) -> bool:
+        """Is there a track of this colour within `birth_clear_m` of the point?"""
+        return any(t.colour == colour and
+                   float(np.linalg.norm(t.position_m - point_m)) <= self.birth_clear_m
+                   for t in self.tracks)
+
+
+__all__ = ["TableTracker", "STATIC", "MOVING", "BEING_MOVED"]
