@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from scipy.optimize import linear_sum_assignment
 
 from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
                                                 MultiObjectTracker, Track, TrackerParams)
@@ -67,40 +66,10 @@ class TableTracker(MultiObjectTracker):
             scale[3:] = MAX_SPEED_M_S / sigma_v
             kf.P = kf.P * np.outer(scale, scale)
 
-    def _associate(self, measurements, pts) -> tuple[list[tuple[Track, int]], set[int]]:
-        """Each colour's tracks and measurements paired by least total distance within the
-        tracks' gates, then the left-over measurements offered to the colour's tracks that are
-        lost (unmatched this frame, and the one before if static) within their reach."""
-        pairs: list[tuple[Track, int]] = []
-        used: set[int] = set()
-        for colour in sorted({t.colour for t in self.tracks}):
-            tracks = [t for t in self.tracks if t.colour == colour]
-            idx = [i for i, m in enumerate(measurements) if m[0] == colour]
-            if not idx:
-                continue
-            cost = np.array([[np.linalg.norm(pts[i] - t.position_m) for i in idx]
-                             for t in tracks])
-            gates = np.array([self._gate_m(t) for t in tracks])[:, None]
-            rows, cols = linear_sum_assignment(np.where(cost <= gates, cost, 1e6))
-            taken = set()
-            for r, c in zip(rows, cols):
-                if cost[r, c] <= gates[r, 0]:
-                    pairs.append((tracks[r], idx[c]))
-                    used.add(idx[c])
-                    taken.add(r)
-            lost = [r for r in range(len(tracks)) if r not in taken
-                    and (tracks[r].misses > 0 or tracks[r].state != STATIC)]
-            free_m = [k for k, i in enumerate(idx) if i not in used]
-            if lost and free_m:
-                sub = cost[np.ix_(lost, free_m)]
-                reach = np.array([self.p.reacquire_static_m if tracks[r].state == STATIC
-                                  else self.p.reacquire_max_m for r in lost])
-                sub = np.where(sub <= reach[:, None], sub, 1e6)
-                for r, c in zip(*linear_sum_assignment(sub)):
-                    if sub[r, c] <= reach[r]:
-                        pairs.append((tracks[lost[r]], idx[free_m[c]]))
-                        used.add(idx[free_m[c]])
-        return pairs, used
+    def _may_reacquire(self, track: Track) -> bool:
+        """Only a track unmatched this frame and the one before if static (a still object seen
+        a frame ago is where it was: a point beyond its gate is another object's)."""
+        return track.misses > 0 or track.state != STATIC
 
     def _classify(self, track: Track, hand: HandTracker | None) -> None:
         was = track.state

@@ -247,7 +247,8 @@ class MultiObjectTracker:
             # object permanence: a measurement outside every gate is first offered to the
             # tracks of its colour that found nothing (an object reappearing where its covered
             # track did not expect it), before it may start a new track
-            free_t = [r for r in range(len(tracks)) if r not in taken]
+            free_t = [r for r in range(len(tracks))
+                      if r not in taken and self._may_reacquire(tracks[r])]
             free_m = [k for k, i in enumerate(idx) if i not in used]
             if free_t and free_m:
                 sub = cost[np.ix_(free_t, free_m)]
@@ -259,6 +260,10 @@ class MultiObjectTracker:
                         pairs.append((tracks[free_t[r]], idx[free_m[c]]))
                         used.add(idx[free_m[c]])
         return pairs, used
+
+    def _may_reacquire(self, track: Track) -> bool:
+        """May a track that found nothing in its gate take a point within its reach?"""
+        return True
 
     def _update(self, pairs, pts, hand, weigh, view) -> None:
         """Each track's filter updated with its paired measurement (its variance scaled by
