@@ -1,5 +1,5 @@
 """The objects on the demonstrator's table as the watching robot tracks them: the multi-object
-tracker (perception/multi_tracker.py) with two rules that hold for solid objects on a table.
+tracker (perception/multi_tracker.py) with three rules that hold for solid objects on a table.
 
 - **A known object is not born again.** After the first frame (the robot's survey of the table)
   a measurement no track explains starts a track only if it lies farther than `birth_clear_m`
@@ -24,22 +24,15 @@ tracker (perception/multi_tracker.py) with two rules that hold for solid objects
   its velocity covariance is set back to that of a track first seen at rest
   (`velocity_std_m_s`, cross terms zero): the gate of the object just put down is again a few
   centimetres, and a same-coloured blob a hand's reach away is not taken for it.
-- **Covariance kept a covariance.** A track unseen for long (a static object under the hand)
-  has its velocity uncertainty bounded at a hand's speed; it is bounded by scaling the velocity
-  rows and columns of P together (P <- D P D), which keeps P positive semi-definite. Scaling the
-  velocity block alone broke that after about 30 unseen frames: the position variance went
-  negative, its square root NaN, and a track with a NaN gate can never take a measurement again.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-
 from devstages.perception.multi_tracker import (BEING_MOVED, MOVING, STATIC, HandTracker,
                                                 MultiObjectTracker, Track, TrackerParams)
 
-MAX_SPEED_M_S = 1.0  # the most a covered object's velocity uncertainty grows to (a hand's speed)
 REST_VELOCITY_STD_M_S = 0.05  # a track's velocity uncertainty when first seen at rest
 
 
@@ -49,22 +42,6 @@ class TableTracker(MultiObjectTracker):
     def __init__(self, params: TrackerParams, birth_clear_m: float = 0.06) -> None:
         super().__init__(params)
         self.birth_clear_m = float(birth_clear_m)
-
-    def _predict(self, track: Track, hand: HandTracker | None) -> None:
-        kf = track.kf
-        if track.state == STATIC:
-            kf.x[3:, 0] = 0.0  # a static object stays put; only its uncertainty grows
-        elif track.state == BEING_MOVED and not track.matched and hand is not None \
-                and hand.active:
-            kf.x[3:, 0] = hand.velocity_m_s  # hidden in the hand: goes where the hand goes
-        elif track.state == MOVING and not track.measured:
-            kf.x[3:, 0] *= self.p.coast_velocity_keep  # unseen and on its own: slowing down
-        kf.predict()
-        sigma_v = float(np.sqrt(max(np.max(np.diag(kf.P)[3:]), 0.0)))
-        if sigma_v > MAX_SPEED_M_S:
-            scale = np.ones(6)
-            scale[3:] = MAX_SPEED_M_S / sigma_v
-            kf.P = kf.P * np.outer(scale, scale)
 
     def _may_reacquire(self, track: Track) -> bool:
         """Only a track unmatched this frame and the one before if static (a still object seen

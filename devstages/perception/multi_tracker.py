@@ -38,6 +38,7 @@ from devstages.perception.tracker import constant_velocity_filter
 
 STATIC, MOVING, BEING_MOVED = "static", "moving", "being_moved"
 MOTION_STATES = (STATIC, MOVING, BEING_MOVED)
+MAX_SPEED_M_S = 1.0  # the most a covered object's velocity uncertainty grows to (a hand's speed)
 
 
 @dataclass(frozen=True)
@@ -193,10 +194,14 @@ class MultiObjectTracker:
         elif track.state == MOVING and not track.measured:
             kf.x[3:, 0] *= self.p.coast_velocity_keep  # unseen and on its own: slowing down
         kf.predict()
-        # the velocity a static or coasting track may have stays bounded (a hand's speed)
-        sigma_v = np.sqrt(np.diag(kf.P)[3:])
-        if np.any(sigma_v > 1.0):
-            kf.P[3:, 3:] *= (1.0 / max(sigma_v)) ** 2
+        # the velocity a static or coasting track may have stays bounded (a hand's speed): the
+        # velocity rows and columns scaled together, so the covariance stays a covariance
+        # (scaling the velocity block alone breaks it after some 30 unseen frames: NaN)
+        sigma_v = float(np.sqrt(max(np.max(np.diag(kf.P)[3:]), 0.0)))
+        if sigma_v > MAX_SPEED_M_S:
+            scale = np.ones(6)
+            scale[3:] = MAX_SPEED_M_S / sigma_v
+            kf.P = kf.P * np.outer(scale, scale)
 
     def _gate_m(self, track: Track) -> float:
         gate = self.p.gate_sigma * np.sqrt(track.position_sigma_m() ** 2 +
