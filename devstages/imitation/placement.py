@@ -133,6 +133,31 @@ def _coarse(cells: np.ndarray, step_m: float) -> np.ndarray:
     return cells[on] if on.any() else cells
 
 
+def _cell_choices(region: Region, cells_for: dict | None, names) -> tuple[tuple, dict]:
+    """The region's cells and each of `cells_for`'s own cells, as arrays and as plain
+    (x, y) floats (what the tests of a draw take)."""
+    cells = region.grid()
+    every = (cells, [(float(x), float(y)) for x, y in cells])
+    own = {n: (c, [(float(x), float(y)) for x, y in c])
+           for n, c in (cells_for or {}).items() if n in names}
+    return every, own
+
+
+def _draw_cell(rng: np.random.Generator, name: str, xy: dict, choices: tuple,
+               rules: PlanRules, checks, judged=None) -> np.ndarray | None:
+    """The first of `choices` (cells, the same as floats), in a random order, where `name` is
+    clear of the others in `xy` and the `checks` hold among the `judged` objects (all of `xy`
+    and `name` when None): a uniform draw among the fitting cells without testing them all."""
+    cells, cells_xy = choices
+    for i in rng.permutation(len(cells)):
+        trial = {**xy, name: cells_xy[i]}
+        seen = trial if judged is None else {m: trial[m] for m in judged}
+        if _clear_xy(trial, rules, [name]) and \
+                _holds_xy(seen, checks, rules.margin_m, rules.band_m):
+            return np.asarray(cells[i], float)
+    return None
+
+
 def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple, str],
                   region: Region, rules: PlanRules, restarts: int = 300,
                   cells_for: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
@@ -141,29 +166,20 @@ def sample_layout(rng: np.random.Generator, names: list[str], wanted: dict[tuple
     by one on random grid cells that keep the slots among those placed so far: the first that
     fits of the cells in a random order (a uniform draw among the fitting ones, without testing
     them all). `cells_for`: name -> the only cells that object may take (placed first)."""
-    cells = region.grid()
-    cells_xy = [(float(x), float(y)) for x, y in cells]
     cells_for = {n: c for n, c in (cells_for or {}).items() if n in names}
-    own_cells = {n: (c, [(float(x), float(y)) for x, y in c]) for n, c in cells_for.items()}
+    every, own_cells = _cell_choices(region, cells_for, names)
     for _ in range(restarts):
         layout: dict[str, np.ndarray] = {}
         xy: dict[str, tuple[float, float]] = {}
         rest = [str(n) for n in rng.permutation(sorted(set(names) - set(cells_for)))]
         for n in [*sorted(cells_for), *rest]:
-            choices, choices_xy = own_cells.get(n, (cells, cells_xy))
             # the wanted slots among the objects placed so far and this one
             checks = _checks(wanted, rules.kinds, {*layout, n})
-            placed = None
-            for i in rng.permutation(len(choices)):
-                trial = {**xy, n: choices_xy[i]}
-                if (_clear_xy(trial, rules, [n])
-                        and _holds_xy(trial, checks, rules.margin_m, rules.band_m)):
-                    placed = choices[i]
-                    break
+            placed = _draw_cell(rng, n, xy, own_cells.get(n, every), rules, checks)
             if placed is None:
                 break
-            layout[n] = np.array(placed, float)
-            xy[n] = (float(layout[n][0]), float(layout[n][1]))
+            layout[n] = placed
+            xy[n] = (float(placed[0]), float(placed[1]))
         if len(layout) == len(names):
             return layout
     raise ValueError("no layout of the robot's region makes the first key point hold: widen "
@@ -216,10 +232,7 @@ def sample_moves(rng: np.random.Generator, current: dict[str, np.ndarray],
     and then looks for an order; where every object must move on a crowded region most such
     layouts have none.)"""
     names = sorted(current)
-    cells = region.grid()
-    cells_xy = [(float(x), float(y)) for x, y in cells]
-    own_cells = {n: (c, [(float(x), float(y)) for x, y in c])
-                 for n, c in (cells_for or {}).items() if n in names}
+    every, own_cells = _cell_choices(region, cells_for, names)
     for _ in range(tries):
         layout = {n: np.asarray(v, float) for n, v in current.items()}
         xy = {n: (float(v[0]), float(v[1])) for n, v in layout.items()}
@@ -227,16 +240,9 @@ def sample_moves(rng: np.random.Generator, current: dict[str, np.ndarray],
         for n in (str(m) for m in rng.permutation(names)):
             if not _pickable(layout, n, rules):
                 break
-            choices, choices_xy = own_cells.get(n, (cells, cells_xy))
             checks = _checks(wanted, rules.kinds, {*done, n})
-            placed = None
-            for i in rng.permutation(len(choices)):
-                trial = {**xy, n: choices_xy[i]}
-                if (_clear_xy(trial, rules, [n])
-                        and _holds_xy({m: trial[m] for m in (*done, n)}, checks,
-                                      rules.margin_m, rules.band_m)):
-                    placed = np.asarray(choices[i], float)
-                    break
+            placed = _draw_cell(rng, n, xy, own_cells.get(n, every), rules, checks,
+                                judged=(*done, n))
             if placed is None:
                 break
             layout[n], xy[n] = placed, (float(placed[0]), float(placed[1]))
